@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.22)
+project(objrec VERSION 0.1.0 LANGUAGES C CXX)
+
+# objrec: 3D object recognition service. See README.md and docs/.
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+add_compile_options(-Wall -Wextra)
+
+option(OBJREC_BUILD_TESTS "Build unit and integration tests" ON)
+option(OBJREC_BUILD_BENCHMARKS "Build the opt-in benchmark targets" ON)
+
+# Every dependency is a Debian 12 package (scripts/setup.sh installs them).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# PCL is only used inside .cpp files of the core; its headers are slow to compile.
+find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search features filters segmentation sample_consensus)
+find_package(TBB REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(Threads REQUIRED)
+
+add_subdirectory(service)
+add_subdirectory(model_db)
+add_subdirectory(clients)
+if(OBJREC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,14 @@
+# objrec_core: the recognition library. It never links the middleware; only objrec-service (the DDS adapter)
+# and the client library do.
+add_library(objrec_core
+  src/cloud.cpp
+  src/cloud_io.cpp
+  src/error.cpp
+  src/pose.cpp
+)
+target_include_directories(objrec_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(objrec_core
+  PUBLIC Eigen3::Eigen
+  PRIVATE ${PCL_LIBRARIES} TBB::tbb yaml-cpp spdlog::spdlog)
+target_include_directories(objrec_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(objrec_core PRIVATE ${PCL_DEFINITIONS})

@@ -1,0 +1,117 @@
+// One parameter struct per pipeline stage, with in-class defaults. The service, the CLI tools and the tests fill
+// the same structs from one YAML file (config.hpp); `objrec-eval print-config` prints every field with its unit,
+// valid range and meaning (the table in config.cpp is the single place where those are written down).
+//
+// Defaults come from the seed papers where they give one (paper 003: statistical outlier removal, FPFH radius
+// sets of Table III, RANSAC initial alignment, ICP, fitness of eq. 1) and from the benchmark in README.md where
+// they do not.
+#pragma once
+
+#include "objrec/cloud_io.hpp"
+
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace objrec {
+
+/// Scene -> object clusters (paper 003 section III, plus plane removal and clustering for multi-object scenes).
+struct PreprocessParams {
+  bool use_world_transform = false;  ///< apply T_world_sensor before cropping
+  Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();
+  bool crop_enabled = false;  ///< keep only points inside [crop_min, crop_max] (world frame when transformed)
+  Eigen::Vector3f crop_min{-10.f, -10.f, -10.f};  ///< [m]
+  Eigen::Vector3f crop_max{10.f, 10.f, 10.f};     ///< [m]
+  float voxel_size = 0.003f;    ///< [m] scene downsampling before outlier removal, (0.0005, 0.05]
+  int outlier_mean_k = 20;      ///< neighbours of statistical outlier removal; 0 disables it
+  float outlier_stddev = 2.0f;  ///< SOR: drop points whose mean neighbour distance exceeds mean + k*stddev
+  bool remove_plane = false;    ///< remove the dominant plane (a table) before clustering
+  float plane_distance = 0.01f;       ///< [m] plane inlier distance
+  float plane_min_share = 0.15f;      ///< the plane is removed only if it holds at least this share of points
+  float cluster_tolerance = 0.012f;   ///< [m] Euclidean clustering distance, > voxel_size
+  int cluster_min_points = 60;        ///< smaller clusters are noise
+  int cluster_max_points = 500000;
+  int max_clusters = 16;              ///< largest clusters kept, the rest are reported as dropped
+};
+
+/// Local features of clusters and model views (paper 003 Algorithm 1, lines 5-6).
+struct FeatureParams {
+  float voxel_size = 0.003f;         ///< [m] resolution of model views and of clusters, (0.0005, 0.05]
+  float normal_radius = 0.01f;       ///< [m] normal estimation radius, >= 2 * voxel_size
+  float keypoint_spacing = 0.006f;   ///< [m] FPFH is computed at keypoints this far apart (>= voxel_size)
+  std::vector<float> fpfh_radii{0.015f, 0.025f};  ///< [m] FPFH radius set; paper 003 test05 uses 5 and 15 mm
+};
+
+/// Candidate selection before RANSAC: a global descriptor per view, searched with FLANN, plus size checks.
+struct ShortlistParams {
+  bool enabled = true;     ///< false: every view is a candidate (the seed's exhaustive Algorithm 2 loop)
+  int max_views = 8;       ///< views passed on to RANSAC
+  int max_per_object = 3;  ///< at most this many views of one object, so that several objects compete
+  float size_margin = 0.25f;  ///< a cluster may exceed an object's extent by this share before it is ruled out
+};
+
+/// RANSAC initial alignment from FPFH correspondences with pre-rejection (paper 003 Algorithm 1 line 7).
+struct RansacParams {
+  int max_iterations = 3000;     ///< hypotheses per (view, radius)
+  int feature_neighbours = 3;    ///< each cluster feature is matched to this many nearest model features
+  float edge_similarity = 0.9f;  ///< pre-rejection: sampled triangles must have edge ratios above this
+  float inlier_distance = 0.008f;  ///< [m] a transformed cluster point within this of the model is an inlier
+  float stop_inlier_fraction = 0.8f;  ///< stop early once this share of scored cluster points are inliers
+  int score_points = 200;        ///< cluster points used to score a hypothesis (the full cluster for ICP)
+  std::uint64_t seed = 20240917; ///< random seed; each (cluster, view, radius) gets its own stream from it
+};
+
+/// ICP refinement (paper 003 Algorithm 1 line 12), point-to-plane against the object's fused model.
+struct IcpParams {
+  int max_iterations = 30;
+  float max_correspondence_distance = 0.01f;  ///< [m] pairs farther apart are ignored
+  float convergence_translation = 1e-5f;       ///< [m] stop when an update moves less than this...
+  float convergence_rotation_deg = 0.01f;     ///< ...and rotates less than this
+  int max_points = 1500;       ///< cluster points used (evenly subsampled)
+  int refine_candidates = 3;   ///< best RANSAC hypotheses (over views) that are refined and scored
+};
+
+/// Which number decides between objects and against the threshold.
+enum class ScoreKind { Fitness, Coverage, Combined };
+
+/// Fitness (paper 003 eq. 1) and the two-sided verification, and the decision.
+struct ScoringParams {
+  float inlier_distance = 0.005f;  ///< [m] delta_th of eq. 1: a cluster point is explained within this distance
+  float visibility_angle_deg = 0.35f;  ///< angular z-buffer cell for "model surface seen from the sensor"
+  ScoreKind decide_by = ScoreKind::Combined;
+  float accept_threshold = 0.5f;   ///< below this the cluster is "unknown", [0, 1]
+};
+
+/// The whole recognition pipeline.
+struct RecognitionParams {
+  PreprocessParams preprocess;
+  FeatureParams features;
+  ShortlistParams shortlist;
+  RansacParams ransac;
+  IcpParams icp;
+  ScoringParams scoring;
+  InputLimits input;
+  int threads = 1;  ///< worker threads for one request; results do not depend on it. 0 = all cores
+};
+
+/// Building a model view from frames (enrolment).
+struct EnrolmentParams {
+  float voxel_size = 0.003f;      ///< [m] must match features.voxel_size of recognition
+  int outlier_mean_k = 20;        ///< statistical outlier removal on the accumulated frames; 0 disables
+  float outlier_stddev = 2.0f;
+  bool register_to_object = false;  ///< align a new view to the object's enrolled views before storing it
+  float register_min_fitness = 0.6f;  ///< registration below this fitness is refused
+  int min_points = 100;           ///< a view with fewer points after filtering is refused
+};
+
+/// Everything a config file holds.
+struct Config {
+  RecognitionParams recognition;
+  EnrolmentParams enrolment;
+};
+
+const char* toString(ScoreKind kind);
+
+}  // namespace objrec

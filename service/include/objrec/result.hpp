@@ -1,0 +1,75 @@
+// Results carry their own quality: every cluster's answer says which object, where (T_sensor_object), how well
+// it fits (fitness, coverage, score, inliers), how long each stage took, and whether it is valid and why not.
+#pragma once
+
+#include "objrec/cloud.hpp"
+
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace objrec {
+
+/// Name given to a cluster that matches no enrolled object well enough.
+inline const std::string kUnknownObject = "unknown";
+
+/// Wall-clock time spent in each stage [ms]. For a cluster, preprocess is the share of the whole scene.
+struct StageTimings {
+  double preprocess_ms = 0;  ///< conversion, world transform, crop, voxel, outlier and plane removal, clustering
+  double features_ms = 0;    ///< cluster normals and FPFH
+  double shortlist_ms = 0;   ///< global descriptor search and size checks
+  double ransac_ms = 0;      ///< correspondences and RANSAC over all candidate views and radii
+  double icp_ms = 0;         ///< ICP refinement of the best hypotheses
+  double verify_ms = 0;      ///< fitness and coverage of the refined hypotheses
+  double total_ms = 0;
+};
+
+/// One scored hypothesis, kept for diagnostics and for ROC analysis.
+struct CandidateScore {
+  std::string object;
+  std::int64_t view_id = 0;
+  std::string view_name;
+  float radius = 0;        ///< [m] FPFH radius whose RANSAC alignment won for this view
+  double fitness = 0;      ///< paper 003 eq. 1 after ICP
+  double coverage = 0;     ///< share of the model surface, as seen from the sensor, explained by the cluster
+  double score = 0;        ///< what the decision uses (ScoringParams::decide_by)
+  Eigen::Isometry3d T_sensor_object = Eigen::Isometry3d::Identity();
+};
+
+/// The answer for one object cluster.
+struct ClusterResult {
+  bool valid = false;          ///< true: `object` is recognised at `T_sensor_object`
+  std::string reason;          ///< why not valid ("score 0.31 below threshold 0.50", "no candidate view", ...)
+  std::string object = kUnknownObject;  ///< recognised object, or "unknown"
+  std::string best_candidate;  ///< best-scoring object even when rejected ("" if none was scored)
+  std::int64_t view_id = 0;    ///< view whose alignment won
+  std::string view_name;
+  Eigen::Isometry3d T_sensor_object = Eigen::Isometry3d::Identity();  ///< p_sensor = T * p_object
+  double fitness = 0;          ///< paper 003 eq. 1: share of cluster points with a model point within delta_th
+  double coverage = 0;         ///< share of the visible model surface with a cluster point within delta_th
+  double score = 0;            ///< the decision score, compared with the threshold
+  int inliers = 0;             ///< cluster points explained by the model (the numerator of fitness)
+  double rmse = 0;             ///< [m] RMS distance of the inliers
+  float radius = 0;            ///< [m] FPFH radius of the winning RANSAC alignment
+  std::size_t cluster_size = 0;  ///< points in the (voxel-filtered) cluster
+  Eigen::Vector3f cluster_centroid = Eigen::Vector3f::Zero();  ///< sensor frame [m]
+  Aabb cluster_box;            ///< sensor frame [m]
+  int shortlist_size = 0;      ///< candidate views that went to RANSAC
+  StageTimings timings;
+  std::vector<CandidateScore> candidates;  ///< refined hypotheses, best first
+};
+
+/// The answer for one input cloud.
+struct RecognitionOutput {
+  std::vector<ClusterResult> clusters;  ///< one per object cluster, largest cluster first
+  std::size_t input_points = 0;         ///< points in the input (including invalid ones)
+  std::size_t finite_points = 0;        ///< of which finite
+  std::size_t dropped_clusters = 0;     ///< clusters beyond max_clusters
+  std::uint64_t catalogue_version = 0;  ///< catalogue the answer was computed against
+  StageTimings timings;                 ///< whole request
+  std::string frame_id;                 ///< frame of the poses (the input's sensor frame)
+};
+
+}  // namespace objrec

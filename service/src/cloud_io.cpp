@@ -1,0 +1,317 @@
+// Cloud file and buffer conversions. This is the only place that knows the PointCloud2 byte layout.
+#include "objrec/cloud_io.hpp"
+
+#include "objrec/error.hpp"
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/console/print.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+#include <pcl/point_types.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+
+namespace objrec {
+
+namespace {
+
+std::size_t typeSize(std::uint8_t datatype) {
+  switch (static_cast<PointFieldType>(datatype)) {
+    case PointFieldType::Int8: case PointFieldType::Uint8: return 1;
+    case PointFieldType::Int16: case PointFieldType::Uint16: return 2;
+    case PointFieldType::Int32: case PointFieldType::Uint32: case PointFieldType::Float32: return 4;
+    case PointFieldType::Float64: return 8;
+  }
+  return 0;
+}
+
+// Reads one scalar of `datatype` at `p` as double, swapping bytes for big-endian data.
+double readScalar(const std::uint8_t* p, std::uint8_t datatype, bool swap) {
+  std::uint8_t buf[8];
+  const std::size_t n = typeSize(datatype);
+  std::memcpy(buf, p, n);
+  if (swap) std::reverse(buf, buf + n);
+  switch (static_cast<PointFieldType>(datatype)) {
+    case PointFieldType::Int8: { std::int8_t v; std::memcpy(&v, buf, 1); return v; }
+    case PointFieldType::Uint8: return buf[0];
+    case PointFieldType::Int16: { std::int16_t v; std::memcpy(&v, buf, 2); return v; }
+    case PointFieldType::Uint16: { std::uint16_t v; std::memcpy(&v, buf, 2); return v; }
+    case PointFieldType::Int32: { std::int32_t v; std::memcpy(&v, buf, 4); return v; }
+    case PointFieldType::Uint32: { std::uint32_t v; std::memcpy(&v, buf, 4); return v; }
+    case PointFieldType::Float32: { float v; std::memcpy(&v, buf, 4); return v; }
+    case PointFieldType::Float64: { double v; std::memcpy(&v, buf, 8); return v; }
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+std::string fieldList(const std::vector<PointFieldDesc>& fields) {
+  std::string s;
+  for (const auto& f : fields) s += (s.empty() ? "" : ", ") + f.name;
+  return s.empty() ? "(none)" : s;
+}
+
+const PointFieldDesc* findField(const std::vector<PointFieldDesc>& fields, std::initializer_list<const char*> names) {
+  for (const char* name : names)
+    for (const auto& f : fields)
+      if (f.name == name) return &f;
+  return nullptr;
+}
+
+void checkField(const PointFieldDesc& f, std::uint32_t point_step) {
+  const std::size_t size = typeSize(f.datatype);
+  if (size == 0)
+    throw Error(ErrorCode::InvalidInput, "field '" + f.name + "' has unknown datatype " + std::to_string(f.datatype) +
+                                             " (expected 1..8, as in sensor_msgs/PointField)");
+  const std::size_t end = f.offset + size * std::max<std::uint32_t>(f.count, 1);
+  if (end > point_step)
+    throw Error(ErrorCode::InvalidInput, "field '" + f.name + "' (offset " + std::to_string(f.offset) + ", " +
+                                             std::to_string(size * std::max<std::uint32_t>(f.count, 1)) +
+                                             " bytes) does not fit in point_step " + std::to_string(point_step));
+}
+
+PointCloud2View viewOf(const pcl::PCLPointCloud2& blob) {
+  PointCloud2View v;
+  v.height = blob.height;
+  v.width = blob.width;
+  for (const auto& f : blob.fields) v.fields.push_back({f.name, f.offset, f.datatype, f.count});
+  v.is_bigendian = blob.is_bigendian;
+  v.point_step = blob.point_step;
+  v.row_step = blob.row_step;
+  v.data = blob.data.data();
+  v.data_size = blob.data.size();
+  return v;
+}
+
+std::string extensionOf(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext;
+}
+
+// PCL prints its own diagnostics to stderr; objrec reports errors itself, once, with the file's name.
+struct QuietPcl {
+  pcl::console::VERBOSITY_LEVEL saved = pcl::console::getVerbosityLevel();
+  QuietPcl() { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); }
+  ~QuietPcl() { pcl::console::setVerbosityLevel(saved); }
+};
+
+}  // namespace
+
+PointCloud2View PointCloud2Buffer::view() const {
+  PointCloud2View v;
+  v.height = height;
+  v.width = width;
+  v.fields = fields;
+  v.point_step = point_step;
+  v.row_step = row_step;
+  v.data = data.data();
+  v.data_size = data.size();
+  v.frame_id = frame_id;
+  return v;
+}
+
+PointCloud fromPointCloud2(const PointCloud2View& msg, const InputLimits& limits) {
+  const std::uint64_t n = std::uint64_t(msg.width) * msg.height;
+  if (n == 0)
+    throw Error(ErrorCode::InvalidInput, "cloud is empty (width " + std::to_string(msg.width) + " x height " +
+                                             std::to_string(msg.height) + ")");
+  if (n > limits.max_points)
+    throw Error(ErrorCode::InvalidInput, "cloud has " + std::to_string(n) + " points (" + std::to_string(msg.width) +
+                                             " x " + std::to_string(msg.height) + "), more than the limit of " +
+                                             std::to_string(limits.max_points));
+  if (msg.point_step == 0) throw Error(ErrorCode::InvalidInput, "point_step is 0");
+  const PointFieldDesc* fx = findField(msg.fields, {"x"});
+  const PointFieldDesc* fy = findField(msg.fields, {"y"});
+  const PointFieldDesc* fz = findField(msg.fields, {"z"});
+  if (!fx || !fy || !fz)
+    throw Error(ErrorCode::InvalidInput, "cloud has no x, y and z fields; its fields are: " + fieldList(msg.fields));
+  for (const PointFieldDesc* f : {fx, fy, fz}) {
+    checkField(*f, msg.point_step);
+    if (f->datatype != std::uint8_t(PointFieldType::Float32) && f->datatype != std::uint8_t(PointFieldType::Float64))
+      throw Error(ErrorCode::InvalidInput, "field '" + f->name + "' has datatype " + std::to_string(f->datatype) +
+                                               "; coordinates must be float32 (7) or float64 (8)");
+  }
+  const PointFieldDesc* frgb = findField(msg.fields, {"rgb", "rgba"});
+  const PointFieldDesc* fint = findField(msg.fields, {"intensity", "i"});
+  if (frgb) {
+    checkField(*frgb, msg.point_step);
+    if (typeSize(frgb->datatype) != 4)
+      throw Error(ErrorCode::InvalidInput, "field '" + frgb->name + "' must be packed in 4 bytes (float32 or uint32)");
+  }
+  if (fint) checkField(*fint, msg.point_step);
+
+  const std::uint64_t min_row = std::uint64_t(msg.width) * msg.point_step;
+  if (msg.row_step < min_row)
+    throw Error(ErrorCode::InvalidInput, "row_step " + std::to_string(msg.row_step) + " is smaller than width x point_step = " +
+                                             std::to_string(min_row));
+  const std::uint64_t needed = std::uint64_t(msg.height - 1) * msg.row_step + min_row;
+  if (msg.data_size < needed)
+    throw Error(ErrorCode::InvalidInput, "data holds " + std::to_string(msg.data_size) + " bytes, but " +
+                                             std::to_string(msg.width) + " x " + std::to_string(msg.height) +
+                                             " points of point_step " + std::to_string(msg.point_step) + " need " +
+                                             std::to_string(needed));
+  if (!msg.data) throw Error(ErrorCode::InvalidInput, "cloud data is missing");
+
+  PointCloud cloud;
+  cloud.width = msg.width;
+  cloud.height = msg.height;
+  cloud.frame_id = msg.frame_id;
+  cloud.points.resize(n);
+  if (frgb) cloud.rgb.resize(n);
+  if (fint) cloud.intensity.resize(n);
+  const bool swap = msg.is_bigendian;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (std::uint32_t r = 0; r < msg.height; ++r) {
+    const std::uint8_t* row = msg.data + std::uint64_t(r) * msg.row_step;
+    for (std::uint32_t c = 0; c < msg.width; ++c) {
+      const std::uint8_t* pt = row + std::uint64_t(c) * msg.point_step;
+      const std::size_t i = std::size_t(r) * msg.width + c;
+      Eigen::Vector3f p(float(readScalar(pt + fx->offset, fx->datatype, swap)),
+                        float(readScalar(pt + fy->offset, fy->datatype, swap)),
+                        float(readScalar(pt + fz->offset, fz->datatype, swap)));
+      if (!(p.cwiseAbs().maxCoeff() <= limits.max_abs_coordinate)) p.setConstant(nan);  // also catches NaN
+      cloud.points[i] = p;
+      if (frgb) {
+        std::uint32_t packed;
+        std::memcpy(&packed, pt + frgb->offset, 4);
+        if (swap) packed = __builtin_bswap32(packed);
+        cloud.rgb[i] = {std::uint8_t((packed >> 16) & 0xff), std::uint8_t((packed >> 8) & 0xff),
+                        std::uint8_t(packed & 0xff)};
+      }
+      if (fint) cloud.intensity[i] = float(readScalar(pt + fint->offset, fint->datatype, swap));
+    }
+  }
+  return cloud;
+}
+
+PointCloud2Buffer toPointCloud2(const PointCloud& cloud) {
+  PointCloud2Buffer out;
+  out.width = cloud.organized() ? cloud.width : std::uint32_t(cloud.size());
+  out.height = cloud.organized() ? cloud.height : 1;
+  out.frame_id = cloud.frame_id;
+  const auto f32 = std::uint8_t(PointFieldType::Float32);
+  out.fields = {{"x", 0, f32, 1}, {"y", 4, f32, 1}, {"z", 8, f32, 1}};
+  std::uint32_t step = 12;
+  if (cloud.hasRgb()) { out.fields.push_back({"rgb", step, f32, 1}); step += 4; }
+  if (cloud.hasIntensity()) { out.fields.push_back({"intensity", step, f32, 1}); step += 4; }
+  out.point_step = step;
+  out.row_step = step * out.width;
+  out.data.resize(std::size_t(out.row_step) * out.height);
+  bool dense = true;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    std::uint8_t* p = out.data.data() + i * step;
+    std::memcpy(p, cloud.points[i].data(), 12);
+    dense = dense && cloud.points[i].allFinite();
+    std::uint32_t off = 12;
+    if (cloud.hasRgb()) {
+      const auto& c = cloud.rgb[i];
+      const std::uint32_t packed = (std::uint32_t(c[0]) << 16) | (std::uint32_t(c[1]) << 8) | c[2];
+      std::memcpy(p + off, &packed, 4);
+      off += 4;
+    }
+    if (cloud.hasIntensity()) std::memcpy(p + off, &cloud.intensity[i], 4);
+  }
+  out.is_dense = dense;
+  return out;
+}
+
+PointCloud loadCloud(const std::string& path, const InputLimits& limits) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw Error(ErrorCode::NotFound, "cloud file '" + path + "' does not exist");
+  if (std::filesystem::is_directory(path, ec)) throw Error(ErrorCode::Io, "cloud file '" + path + "' is a directory");
+  const std::string ext = extensionOf(path);
+  pcl::PCLPointCloud2 blob;
+  Eigen::Vector4f origin = Eigen::Vector4f::Zero();
+  Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();
+  int rc = -1;
+  {
+    QuietPcl quiet;
+    try {
+      if (ext == ".pcd") {
+        pcl::PCDReader reader;
+        int version = 0;
+        rc = reader.read(path, blob, origin, orientation, version);
+      } else if (ext == ".ply") {
+        pcl::PLYReader reader;
+        int version = 0;
+        rc = reader.read(path, blob, origin, orientation, version);
+      } else {
+        throw Error(ErrorCode::InvalidInput, "cloud file '" + path + "': unknown extension '" + ext + "' (expected .pcd or .ply)");
+      }
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw Error(ErrorCode::Io, "cloud file '" + path + "' could not be read: " + e.what());
+    }
+  }
+  if (rc < 0) throw Error(ErrorCode::Io, "cloud file '" + path + "' could not be read: not a valid " + ext.substr(1) + " file");
+  PointCloud cloud;
+  try {
+    cloud = fromPointCloud2(viewOf(blob), limits);
+  } catch (const Error& e) {
+    throw Error(e.code(), "cloud file '" + path + "': " + e.what());
+  }
+  if (origin.head<3>().norm() > 0 || !orientation.isApprox(Eigen::Quaternionf::Identity()))
+    cloud.sensor_origin = origin.head<3>();
+  return cloud;
+}
+
+namespace {
+template <typename CloudT>
+void writeCloud(const std::string& path, const CloudT& pc) {
+  const std::string ext = extensionOf(path);
+  int rc = -1;
+  QuietPcl quiet;
+  if (ext == ".pcd") rc = pcl::io::savePCDFileBinary(path, pc);
+  else if (ext == ".ply") rc = pcl::io::savePLYFileBinary(path, pc);
+  else throw Error(ErrorCode::InvalidInput, "cannot write '" + path + "': unknown extension (use .pcd or .ply)");
+  if (rc < 0) throw Error(ErrorCode::Io, "could not write '" + path + "'");
+}
+}  // namespace
+
+void saveCloud(const std::string& path, const Points3f& points, const Points3f& normals) {
+  if (!normals.empty() && normals.size() != points.size())
+    throw Error(ErrorCode::Internal, "saveCloud: normals do not match points");
+  if (normals.empty()) {
+    pcl::PointCloud<pcl::PointXYZ> pc;
+    pc.resize(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) pc[i].getVector3fMap() = points[i];
+    writeCloud(path, pc);
+  } else {
+    pcl::PointCloud<pcl::PointNormal> pc;
+    pc.resize(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      pc[i].getVector3fMap() = points[i];
+      pc[i].getNormalVector3fMap() = normals[i];
+    }
+    writeCloud(path, pc);
+  }
+}
+
+void saveCloud(const std::string& path, const PointCloud& cloud) {
+  pcl::PointCloud<pcl::PointXYZRGB> pc;
+  pc.resize(cloud.size());
+  if (cloud.organized()) { pc.width = cloud.width; pc.height = cloud.height; }
+  pc.is_dense = countFinite(cloud.points) == cloud.size();
+  if (cloud.sensor_origin) pc.sensor_origin_.head<3>() = *cloud.sensor_origin;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    pc[i].getVector3fMap() = cloud.points[i];
+    if (cloud.hasRgb()) { pc[i].r = cloud.rgb[i][0]; pc[i].g = cloud.rgb[i][1]; pc[i].b = cloud.rgb[i][2]; }
+  }
+  if (cloud.hasRgb()) {
+    writeCloud(path, pc);
+  } else {
+    pcl::PointCloud<pcl::PointXYZ> xyz;
+    xyz.resize(pc.size());
+    xyz.width = pc.width; xyz.height = pc.height; xyz.is_dense = pc.is_dense;
+    xyz.sensor_origin_ = pc.sensor_origin_;
+    for (std::size_t i = 0; i < pc.size(); ++i) xyz[i].getVector3fMap() = cloud.points[i];
+    writeCloud(path, xyz);
+  }
+}
+
+}  // namespace objrec

@@ -1,0 +1,1 @@
+# (tests of this component are added here)
