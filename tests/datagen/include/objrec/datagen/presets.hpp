@@ -1,0 +1,23 @@
+// Ready-made dataset specs, so that the demo, the tests and the benchmark do not need to know every option.
+//
+// | preset         | enrolled objects x views          | isolated queries (unknown)  | scenes | typical time (2 cores) |
+// | demo           | 6 catalogue x 6                   | 12 (2, from 1 object)       | 2      | ~1 s                   |
+// | test-small     | 3 catalogue x 4 (2 frames)        | 8 (2, from 1 object)        | 2      | < 1 s                  |
+// | benchmark      | 12 catalogue (+10 meshes) x 8     | 400 (60, from 4 objects)    | 20     | see README             |
+// | benchmark-1000 | ~125 catalogue variants (+meshes) x 8 | 500 (75, from 4 objects) | 20     | see README             |
+#pragma once
+
+#include "objrec/datagen/dataset.hpp"
+
+#include <string>
+#include <vector>
+
+namespace objrec::datagen {
+
+std::vector<std::string> presetNames();
+
+/// The spec of preset `name`. `meshes_dir` (fetch-meshes.sh output; may be empty) adds real meshes to the benchmark
+/// presets where they exist there; the other presets ignore it. Throws Error(InvalidInput) for an unknown preset.
+DatasetSpec presetSpec(const std::string& name, const std::string& meshes_dir = "");
+
+}  // namespace objrec::datagen
