@@ -5,7 +5,7 @@ set -euo pipefail
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git
-  libpcl-dev libeigen3-dev libflann-dev
+  libpcl-dev libeigen3-dev libflann-dev libnanoflann-dev
   libopencv-dev libopencv-contrib-dev
   cyclonedds-dev cyclonedds-tools
   libsqlite3-dev sqlite3

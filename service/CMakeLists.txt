@@ -5,6 +5,15 @@ add_library(objrec_core
   src/cloud_io.cpp
   src/error.cpp
   src/pose.cpp
+  src/config.cpp
+  src/search.cpp
+  src/features.cpp
+  src/model.cpp
+  src/preprocess.cpp
+  src/registration.cpp
+  src/verification.cpp
+  src/recognizer.cpp
+  src/view_builder.cpp
 )
 target_include_directories(objrec_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(objrec_core

@@ -79,7 +79,7 @@ enum class ScoreKind { Fitness, Coverage, Combined };
 /// Fitness (paper 003 eq. 1) and the two-sided verification, and the decision.
 struct ScoringParams {
   float inlier_distance = 0.005f;  ///< [m] delta_th of eq. 1: a cluster point is explained within this distance
-  float visibility_angle_deg = 0.35f;  ///< angular z-buffer cell for "model surface seen from the sensor"
+  float visibility_cell_voxels = 1.5f;  ///< z-buffer cell for "model surface seen from the sensor", in voxels at the cluster's range
   ScoreKind decide_by = ScoreKind::Combined;
   float accept_threshold = 0.5f;   ///< below this the cluster is "unknown", [0, 1]
 };

@@ -1,0 +1,383 @@
+// The config table: every parameter is listed once below (visitConfig) with its key, unit, valid range and
+// meaning. Reading, printing and validation all walk the same table, so the documentation cannot drift.
+#include "objrec/config.hpp"
+
+#include "objrec/error.hpp"
+#include "objrec/pose.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <set>
+#include <sstream>
+
+namespace objrec {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Range {
+  double lo = -kInf, hi = kInf;
+};
+
+template <class V>
+void visitConfig(Config& c, V& v) {
+  auto& r = c.recognition;
+  v.begin("recognition", "The recognition pipeline (service, objrec-recognize, objrec-eval).");
+  v.field("threads", r.threads, "", Range{0, 256}, "worker threads per request; results do not depend on it; 0 = all cores");
+
+  v.begin("preprocess", "Scene -> object clusters (paper 003 section III).");
+  auto& p = r.preprocess;
+  v.field("use_world_transform", p.use_world_transform, "", {}, "apply T_world_sensor before cropping");
+  v.transform("T_world_sensor", p.T_world_sensor, "pose of the sensor in the world, [tx, ty, tz, qx, qy, qz, qw]");
+  v.field("crop_enabled", p.crop_enabled, "", {}, "keep only points inside [crop_min, crop_max] (world frame when transformed)");
+  v.vec3("crop_min", p.crop_min, "m", "crop box corner [x, y, z]");
+  v.vec3("crop_max", p.crop_max, "m", "crop box corner [x, y, z]");
+  v.field("voxel_size", p.voxel_size, "m", Range{0.0005, 0.05}, "scene downsampling before outlier removal");
+  v.field("outlier_mean_k", p.outlier_mean_k, "", Range{0, 200}, "neighbours of statistical outlier removal; 0 disables it");
+  v.field("outlier_stddev", p.outlier_stddev, "", Range{0.1, 10}, "drop points farther than mean + k * stddev from their neighbours");
+  v.field("remove_plane", p.remove_plane, "", {}, "remove the dominant plane (a table) before clustering");
+  v.field("plane_distance", p.plane_distance, "m", Range{0.001, 0.1}, "plane inlier distance");
+  v.field("plane_min_share", p.plane_min_share, "", Range{0, 1}, "remove the plane only if it holds this share of the points");
+  v.field("cluster_tolerance", p.cluster_tolerance, "m", Range{0.001, 0.2}, "Euclidean clustering distance, > voxel_size");
+  v.field("cluster_min_points", p.cluster_min_points, "", Range{3, 1e7}, "smaller clusters are noise");
+  v.field("cluster_max_points", p.cluster_max_points, "", Range{3, 1e8}, "larger clusters are split off as background");
+  v.field("max_clusters", p.max_clusters, "", Range{1, 1000}, "largest clusters recognised per request");
+  v.end();
+
+  v.begin("features", "Local features of clusters and model views (paper 003 Algorithm 1, lines 5-6).");
+  auto& f = r.features;
+  v.field("voxel_size", f.voxel_size, "m", Range{0.0005, 0.05}, "resolution of model views and clusters");
+  v.field("normal_radius", f.normal_radius, "m", Range{0.001, 0.2}, "normal estimation radius, >= 2 * voxel_size");
+  v.field("keypoint_spacing", f.keypoint_spacing, "m", Range{0.0005, 0.1}, "FPFH is computed at keypoints this far apart");
+  v.floats("fpfh_radii", f.fpfh_radii, "m", Range{0.001, 0.5}, "FPFH radius set (paper 003 Table III; test05 used 5 and 15 mm)");
+  v.end();
+
+  v.begin("shortlist", "Candidate views for RANSAC: FLANN over per-view global descriptors plus size checks.");
+  auto& s = r.shortlist;
+  v.field("enabled", s.enabled, "", {}, "false = every view is a candidate (the seed's exhaustive loop)");
+  v.field("max_views", s.max_views, "", Range{1, 100000}, "views passed on to RANSAC");
+  v.field("max_per_object", s.max_per_object, "", Range{1, 1000}, "at most this many views of one object");
+  v.field("size_margin", s.size_margin, "", Range{0, 10}, "a cluster may exceed an object's extent by this share");
+  v.end();
+
+  v.begin("ransac", "RANSAC initial alignment from FPFH correspondences (paper 003 Algorithm 1, line 7).");
+  auto& a = r.ransac;
+  v.field("max_iterations", a.max_iterations, "", Range{1, 1e7}, "hypotheses per view and radius");
+  v.field("feature_neighbours", a.feature_neighbours, "", Range{1, 16}, "model features matched to each cluster feature");
+  v.field("edge_similarity", a.edge_similarity, "", Range{0, 1}, "pre-rejection: edge-length ratio of sampled triangles");
+  v.field("inlier_distance", a.inlier_distance, "m", Range{0.0005, 0.2}, "correspondence inlier distance");
+  v.field("stop_inlier_fraction", a.stop_inlier_fraction, "", Range{0, 1}, "stop early once this share of correspondences agree");
+  v.field("score_points", a.score_points, "", Range{10, 1e6}, "cluster points scoring the fitness of a view's alignment");
+  v.field("seed", a.seed, "", {}, "random seed; each (cluster, view, radius) gets its own stream");
+  v.end();
+
+  v.begin("icp", "ICP refinement (paper 003 Algorithm 1, line 12), point-to-plane on the object's fused model.");
+  auto& i = r.icp;
+  v.field("max_iterations", i.max_iterations, "", Range{0, 1000}, "ICP iterations");
+  v.field("max_correspondence_distance", i.max_correspondence_distance, "m", Range{0.0005, 0.5}, "pairs farther apart are ignored");
+  v.field("convergence_translation", i.convergence_translation, "m", Range{0, 1}, "stop when an update moves less than this");
+  v.field("convergence_rotation_deg", i.convergence_rotation_deg, "deg", Range{0, 90}, "... and rotates less than this");
+  v.field("max_points", i.max_points, "", Range{10, 1e7}, "cluster points used (evenly subsampled)");
+  v.field("refine_candidates", i.refine_candidates, "", Range{1, 1000}, "best objects (by RANSAC fitness) refined and verified");
+  v.end();
+
+  v.begin("scoring", "Fitness (paper 003 eq. 1), coverage, and the decision.");
+  auto& sc = r.scoring;
+  v.field("inlier_distance", sc.inlier_distance, "m", Range{0.0005, 0.2}, "delta_th of eq. 1");
+  v.field("visibility_cell_voxels", sc.visibility_cell_voxels, "voxels", Range{0.5, 20}, "z-buffer cell of the visibility test");
+  v.scoreKind("decide_by", sc.decide_by, "fitness | coverage | combined (= sqrt(fitness * coverage))");
+  v.field("accept_threshold", sc.accept_threshold, "", Range{0, 1}, "below this score the cluster is 'unknown'");
+  v.end();
+
+  v.begin("input", "Sanity limits for every input cloud.");
+  v.field("max_points", r.input.max_points, "", Range{1, 1e9}, "larger clouds are refused");
+  v.field("max_abs_coordinate", r.input.max_abs_coordinate, "m", Range{1, 1e9}, "points farther than this are treated as invalid");
+  v.end();
+  v.end();
+
+  auto& e = c.enrolment;
+  v.begin("enrolment", "Building model views from frames (objrec-enroll, live enrolment).");
+  v.field("voxel_size", e.voxel_size, "m", Range{0.0005, 0.05}, "must match recognition.features.voxel_size");
+  v.field("outlier_mean_k", e.outlier_mean_k, "", Range{0, 200}, "statistical outlier removal on the accumulated frames; 0 disables");
+  v.field("outlier_stddev", e.outlier_stddev, "", Range{0.1, 10}, "outlier threshold multiplier");
+  v.field("register_to_object", e.register_to_object, "", {}, "align a new view to the object's enrolled views first");
+  v.field("register_min_fitness", e.register_min_fitness, "", Range{0, 1}, "registration below this fitness is refused");
+  v.field("min_points", e.min_points, "", Range{3, 1e7}, "a view with fewer points after filtering is refused");
+  v.end();
+}
+
+std::string pathOf(const std::vector<std::string>& stack, const std::string& key) {
+  std::string s;
+  for (const auto& k : stack) s += k + ".";
+  return s + key;
+}
+
+// Reads values from YAML; remembers which keys it knew so that the rest can be reported as unknown.
+class Reader {
+ public:
+  Reader(YAML::Node root, std::string source) : source_(std::move(source)) { nodes_.push_back(root); }
+
+  void begin(const char* name, const char*) {
+    YAML::Node parent = nodes_.back();
+    YAML::Node child;
+    if (parent && parent.IsMap() && parent[name]) child = parent[name];
+    if (child && !child.IsMap()) fail(name, "must be a mapping");
+    known_.insert(pathOf(stack_, name));
+    stack_.push_back(name);
+    nodes_.push_back(child);
+  }
+  void end() {
+    stack_.pop_back();
+    nodes_.pop_back();
+  }
+
+  template <class T>
+  void field(const char* key, T& value, const char*, Range, const char*) {
+    if (YAML::Node n = get(key)) {
+      try {
+        if constexpr (std::is_same_v<T, bool>) {
+          value = n.as<bool>();
+        } else if constexpr (std::is_floating_point_v<T>) {
+          value = T(n.as<double>());
+        } else {
+          const double d = n.as<double>();
+          if (d != std::floor(d)) fail(key, "must be an integer");
+          value = T(n.as<long long>());
+        }
+      } catch (const YAML::Exception&) {
+        fail(key, std::string("has an invalid value '") + n.Scalar() + "'");
+      }
+    }
+  }
+  void floats(const char* key, std::vector<float>& value, const char*, Range, const char*) {
+    if (YAML::Node n = get(key)) {
+      if (!n.IsSequence()) fail(key, "must be a list of numbers");
+      value.clear();
+      try {
+        for (const auto& x : n) value.push_back(x.as<float>());
+      } catch (const YAML::Exception&) {
+        fail(key, "must be a list of numbers");
+      }
+    }
+  }
+  void vec3(const char* key, Eigen::Vector3f& value, const char*, const char*) {
+    if (YAML::Node n = get(key)) {
+      std::vector<float> v;
+      floats(key, v, "", {}, "");
+      if (v.size() != 3) fail(key, "must have 3 numbers [x, y, z]");
+      value = {v[0], v[1], v[2]};
+    }
+  }
+  void transform(const char* key, Eigen::Isometry3d& value, const char*) {
+    if (YAML::Node n = get(key)) {
+      std::vector<float> v;
+      floats(key, v, "", {}, "");
+      std::string text;
+      for (float x : v) text += (text.empty() ? "" : ",") + std::to_string(x);
+      try {
+        value = parseTransform(text);
+      } catch (const Error& e) {
+        fail(key, e.what());
+      }
+    }
+  }
+  void scoreKind(const char* key, ScoreKind& value, const char*) {
+    if (YAML::Node n = get(key)) {
+      const std::string s = n.as<std::string>();
+      if (s == "fitness") value = ScoreKind::Fitness;
+      else if (s == "coverage") value = ScoreKind::Coverage;
+      else if (s == "combined") value = ScoreKind::Combined;
+      else fail(key, "must be fitness, coverage or combined, not '" + s + "'");
+    }
+  }
+
+  // Reports the first key in the file that the table does not know.
+  void checkUnknown(const YAML::Node& node, const std::vector<std::string>& stack) const {
+    if (!node || !node.IsMap()) return;
+    for (const auto& kv : node) {
+      const std::string key = kv.first.as<std::string>();
+      const std::string path = pathOf(stack, key);
+      if (!known_.count(path))
+        throw Error(ErrorCode::Config, source_ + ": unknown key '" + path + "' (see objrec-eval print-config)");
+      if (kv.second.IsMap()) {
+        auto deeper = stack;
+        deeper.push_back(key);
+        checkUnknown(kv.second, deeper);
+      }
+    }
+  }
+
+ private:
+  YAML::Node get(const char* key) {
+    known_.insert(pathOf(stack_, key));
+    YAML::Node n = nodes_.back();
+    if (!n || !n.IsMap() || !n[key]) return YAML::Node();
+    return n[key];
+  }
+  [[noreturn]] void fail(const char* key, const std::string& what) const {
+    throw Error(ErrorCode::Config, source_ + ": '" + pathOf(stack_, key) + "' " + what);
+  }
+  std::string source_;
+  std::vector<YAML::Node> nodes_;
+  std::vector<std::string> stack_;
+  std::set<std::string> known_;
+};
+
+// Emits YAML with a comment per key.
+class Writer {
+ public:
+  explicit Writer(bool documented) : documented_(documented) {}
+  void begin(const char* name, const char* doc) {
+    if (documented_ && doc) out_ << indent() << "# " << doc << "\n";
+    out_ << indent() << name << ":\n";
+    ++depth_;
+  }
+  void end() { --depth_; }
+  template <class T>
+  void field(const char* key, T& value, const char* unit, Range range, const char* doc) {
+    comment(unit, range, doc);
+    out_ << indent() << key << ": ";
+    if constexpr (std::is_same_v<T, bool>) out_ << (value ? "true" : "false");
+    else if constexpr (std::is_floating_point_v<T>) out_ << number(value);
+    else out_ << value;
+    out_ << "\n";
+  }
+  void floats(const char* key, std::vector<float>& value, const char* unit, Range range, const char* doc) {
+    comment(unit, range, doc);
+    out_ << indent() << key << ": [";
+    for (std::size_t i = 0; i < value.size(); ++i) out_ << (i ? ", " : "") << number(value[i]);
+    out_ << "]\n";
+  }
+  void vec3(const char* key, Eigen::Vector3f& value, const char* unit, const char* doc) {
+    std::vector<float> v{value.x(), value.y(), value.z()};
+    floats(key, v, unit, {}, doc);
+  }
+  void transform(const char* key, Eigen::Isometry3d& value, const char* doc) {
+    comment("", {}, doc);
+    const PoseTQ p = toPoseTQ(value);
+    out_ << indent() << key << ": [" << number(p.t.x()) << ", " << number(p.t.y()) << ", " << number(p.t.z()) << ", "
+         << number(p.q.x()) << ", " << number(p.q.y()) << ", " << number(p.q.z()) << ", " << number(p.q.w()) << "]\n";
+  }
+  void scoreKind(const char* key, ScoreKind& value, const char* doc) {
+    comment("", {}, doc);
+    out_ << indent() << key << ": " << toString(value) << "\n";
+  }
+  std::string str() const { return out_.str(); }
+
+ private:
+  static std::string number(double v) {
+    std::ostringstream s;
+    s << std::setprecision(7) << v;
+    return s.str();
+  }
+  void comment(const char* unit, Range range, const char* doc) {
+    if (!documented_) return;
+    out_ << indent() << "# " << doc;
+    if (unit && *unit) out_ << " [" << unit << "]";
+    if (std::isfinite(range.lo) || std::isfinite(range.hi))
+      out_ << " (range " << number(range.lo) << " .. " << number(range.hi) << ")";
+    out_ << "\n";
+  }
+  std::string indent() const { return std::string(std::size_t(depth_) * 2, ' '); }
+  bool documented_;
+  int depth_ = 0;
+  std::ostringstream out_;
+};
+
+// Checks ranges.
+class Validator {
+ public:
+  void begin(const char* name, const char*) { stack_.push_back(name); }
+  void end() { stack_.pop_back(); }
+  template <class T>
+  void field(const char* key, T& value, const char*, Range range, const char*) {
+    if constexpr (!std::is_same_v<T, bool>) check(key, double(value), range);
+  }
+  void floats(const char* key, std::vector<float>& value, const char*, Range range, const char*) {
+    if (value.empty()) throw Error(ErrorCode::Config, "'" + pathOf(stack_, key) + "' must not be empty");
+    for (float v : value) check(key, v, range);
+  }
+  void vec3(const char*, Eigen::Vector3f&, const char*, const char*) {}
+  void transform(const char*, Eigen::Isometry3d&, const char*) {}
+  void scoreKind(const char*, ScoreKind&, const char*) {}
+
+ private:
+  void check(const char* key, double v, Range range) {
+    if (!(v >= range.lo && v <= range.hi)) {
+      std::ostringstream s;
+      s << "'" << pathOf(stack_, key) << "' = " << v << " is outside its valid range " << range.lo << " .. " << range.hi;
+      throw Error(ErrorCode::Config, s.str());
+    }
+  }
+  std::vector<std::string> stack_;
+};
+
+}  // namespace
+
+const char* toString(ScoreKind kind) {
+  switch (kind) {
+    case ScoreKind::Fitness: return "fitness";
+    case ScoreKind::Coverage: return "coverage";
+    case ScoreKind::Combined: return "combined";
+  }
+  return "combined";
+}
+
+void validateConfig(const Config& config) {
+  Config copy = config;
+  Validator v;
+  visitConfig(copy, v);
+  const auto& r = config.recognition;
+  if (r.preprocess.crop_enabled && !(r.preprocess.crop_min.array() <= r.preprocess.crop_max.array()).all())
+    throw Error(ErrorCode::Config, "'recognition.preprocess.crop_min' must not exceed crop_max");
+  if (r.features.normal_radius < 2 * r.features.voxel_size)
+    throw Error(ErrorCode::Config, "'recognition.features.normal_radius' must be at least 2 * voxel_size");
+  if (r.preprocess.cluster_tolerance <= r.preprocess.voxel_size)
+    throw Error(ErrorCode::Config, "'recognition.preprocess.cluster_tolerance' must exceed preprocess.voxel_size");
+}
+
+Config parseConfig(const std::string& yaml, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    throw Error(ErrorCode::Config, source + ": not valid YAML: " + e.what());
+  }
+  if (root && !root.IsNull() && !root.IsMap()) throw Error(ErrorCode::Config, source + ": the top level must be a mapping");
+  Config config;
+  Reader reader(root, source);
+  visitConfig(config, reader);
+  reader.checkUnknown(root, {});
+  try {
+    validateConfig(config);
+  } catch (const Error& e) {
+    throw Error(ErrorCode::Config, source + ": " + e.what());
+  }
+  return config;
+}
+
+Config loadConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) {
+    if (!std::filesystem::exists(path)) throw Error(ErrorCode::NotFound, "config file '" + path + "' does not exist");
+    throw Error(ErrorCode::Io, "config file '" + path + "' cannot be read");
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parseConfig(ss.str(), path);
+}
+
+std::string configToYaml(const Config& config, bool documented) {
+  Config copy = config;
+  Writer w(documented);
+  visitConfig(copy, w);
+  return w.str();
+}
+
+}  // namespace objrec

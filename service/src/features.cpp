@@ -1,0 +1,298 @@
+#include "objrec/features.hpp"
+
+#include "objrec/error.hpp"
+#include "objrec/search.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace objrec {
+
+namespace {
+
+constexpr int kD2Bins = 24;
+constexpr float kD2MaxDistance = 0.48f;  // [m] household objects; longer distances fall in the last bin
+
+bool finite(const Eigen::Vector3f& p) { return p.allFinite(); }
+
+// Voxel key of a point; 21 bits per axis covers +-1 km at 1 mm voxels.
+std::uint64_t voxelKey(const Eigen::Vector3f& p, float inv_voxel) {
+  const auto cell = [&](float v) { return std::uint64_t(std::int64_t(std::floor(v * inv_voxel)) + (1 << 20)) & 0x1fffff; };
+  return (cell(p.x()) << 42) | (cell(p.y()) << 21) | cell(p.z());
+}
+
+// Indices of the finite points sorted by voxel key (stable, so ties keep input order).
+std::vector<std::pair<std::uint64_t, std::uint32_t>> sortedByVoxel(const Points3f& points, float voxel) {
+  if (!(voxel > 0)) throw Error(ErrorCode::Config, "voxel size must be > 0, got " + std::to_string(voxel));
+  const float inv = 1.f / voxel;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;
+  keyed.reserve(points.size());
+  for (std::uint32_t i = 0; i < points.size(); ++i)
+    if (finite(points[i])) keyed.emplace_back(voxelKey(points[i], inv), i);
+  std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  return keyed;
+}
+
+// PCL's pair feature (pcl::computePairFeatures): the Darboux-frame angles between two oriented points.
+// Returns false for coincident points or parallel geometry, which PCL skips as well.
+bool pairFeatures(const Eigen::Vector3f& p1, const Eigen::Vector3f& n1, const Eigen::Vector3f& p2,
+                  const Eigen::Vector3f& n2, float& f1, float& f2, float& f3) {
+  Eigen::Vector3f d = p2 - p1;
+  const float f4 = d.norm();
+  if (f4 == 0.0f) return false;
+  Eigen::Vector3f u = n1, nt = n2;
+  const float angle1 = n1.dot(d) / f4;
+  const float angle2 = n2.dot(d) / f4;
+  // The source is the point whose normal makes the smaller angle with the line (same as acos(|a1|) > acos(|a2|)).
+  if (std::fabs(angle1) < std::fabs(angle2)) {
+    u = n2;
+    nt = n1;
+    d = -d;
+    f3 = -angle2;
+  } else {
+    f3 = angle1;
+  }
+  Eigen::Vector3f v = d.cross(u);
+  const float v_norm = v.norm();
+  if (v_norm == 0.0f) return false;
+  v /= v_norm;
+  const Eigen::Vector3f w = u.cross(v);
+  f2 = v.dot(nt);
+  f1 = std::atan2(w.dot(nt), u.dot(nt));
+  return true;
+}
+
+int bin11(float x) { return std::clamp(int(std::floor(x)), 0, 10); }
+
+}  // namespace
+
+OrientedPoints voxelFilter(const Points3f& points, const Points3f& normals, float voxel) {
+  const bool with_normals = !normals.empty();
+  if (with_normals && normals.size() != points.size())
+    throw Error(ErrorCode::Internal, "voxelFilter: normals do not match points");
+  const auto keyed = sortedByVoxel(points, voxel);
+  OrientedPoints out;
+  for (std::size_t a = 0; a < keyed.size();) {
+    std::size_t b = a;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Vector3f nsum = Eigen::Vector3f::Zero();
+    for (; b < keyed.size() && keyed[b].first == keyed[a].first; ++b) {
+      sum += points[keyed[b].second].cast<double>();
+      if (with_normals && finite(normals[keyed[b].second])) nsum += normals[keyed[b].second];
+    }
+    out.points.push_back((sum / double(b - a)).cast<float>());
+    if (with_normals) {
+      const float len = nsum.norm();
+      out.normals.push_back(len > 1e-6f ? Eigen::Vector3f(nsum / len)
+                                        : Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()));
+    }
+    a = b;
+  }
+  return out;
+}
+
+Points3f voxelFilter(const Points3f& points, float voxel) { return voxelFilter(points, {}, voxel).points; }
+
+Points3f estimateNormals(const Points3f& points, float radius, const Eigen::Vector3f& viewpoint) {
+  // PCA over the radius neighbourhood (as pcl::NormalEstimation), smallest eigenvector, flipped to the viewpoint.
+  Points3f out(points.size(), Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()));
+  if (points.empty()) return out;
+  const PointIndex index(points);
+  const bool known_viewpoint = viewpoint.allFinite();
+  const Eigen::Vector3f c = centroid(points);
+  std::vector<std::pair<std::uint32_t, float>> nn;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    index.within(points[i], radius, nn);
+    if (nn.size() < 3) continue;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& [j, d2] : nn) mean += points[j].cast<double>();
+    mean /= double(nn.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& [j, d2] : nn) {
+      const Eigen::Vector3d q = points[j].cast<double>() - mean;
+      cov += q * q.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+    es.computeDirect(cov);
+    Eigen::Vector3f n = es.eigenvectors().col(0).cast<float>().normalized();
+    if (!n.allFinite()) continue;
+    const Eigen::Vector3f towards = known_viewpoint ? Eigen::Vector3f(viewpoint - points[i]) : Eigen::Vector3f(points[i] - c);
+    if (n.dot(towards) < 0) n = -n;
+    out[i] = n;
+  }
+  return out;
+}
+
+OrientedPoints dropInvalidNormals(const Points3f& points, const Points3f& normals) {
+  OrientedPoints out;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!finite(normals[i])) continue;
+    out.points.push_back(points[i]);
+    out.normals.push_back(normals[i]);
+  }
+  return out;
+}
+
+std::vector<std::uint32_t> selectKeypoints(const Points3f& points, float spacing) {
+  const auto keyed = sortedByVoxel(points, spacing);
+  std::vector<std::uint32_t> keypoints;
+  for (std::size_t a = 0; a < keyed.size();) {
+    std::size_t b = a;
+    Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+    for (; b < keyed.size() && keyed[b].first == keyed[a].first; ++b) mean += points[keyed[b].second];
+    mean /= float(b - a);
+    std::uint32_t best = keyed[a].second;
+    float best_d = std::numeric_limits<float>::infinity();
+    for (std::size_t k = a; k < b; ++k) {
+      const float d = (points[keyed[k].second] - mean).squaredNorm();
+      if (d < best_d) { best_d = d; best = keyed[k].second; }
+    }
+    keypoints.push_back(best);
+    a = b;
+  }
+  std::sort(keypoints.begin(), keypoints.end());
+  return keypoints;
+}
+
+std::vector<FpfhSet> computeFpfh(const OrientedPoints& cloud, const std::vector<std::uint32_t>& keypoints,
+                                 const std::vector<float>& radii) {
+  // The definition of pcl::FPFHEstimation (Rusu et al. 2009) with the keypoints as input and the whole cloud as
+  // search surface, computed for all radii at once: one neighbourhood search at the largest radius, and each
+  // pair's Darboux angles computed once for every radius that contains the pair.
+  std::vector<FpfhSet> sets;
+  for (float r : radii) sets.push_back(FpfhSet{r, {}, {}});
+  const std::size_t n = cloud.size();
+  if (n == 0 || keypoints.empty() || radii.empty()) return sets;
+  const std::size_t nr = radii.size();
+  std::vector<float> r2(nr);
+  for (std::size_t k = 0; k < nr; ++k) r2[k] = radii[k] * radii[k];
+  const float rmax = *std::max_element(radii.begin(), radii.end());
+  const PointIndex index(cloud.points);
+
+  // Which points need an SPFH: every neighbour of a keypoint (within the largest radius).
+  std::vector<char> needed(n, 0);
+  std::vector<std::vector<std::pair<std::uint32_t, float>>> key_nn(keypoints.size());
+  for (std::size_t k = 0; k < keypoints.size(); ++k) {
+    index.within(cloud.points[keypoints[k]], rmax, key_nn[k]);
+    for (const auto& [j, d2] : key_nn[k]) needed[j] = 1;
+  }
+
+  // SPFH (three 11-bin histograms) of each needed point at each radius, normalised like PCL: 100 / (neighbours - 1).
+  std::vector<float> spfh(n * nr * kFpfhSize, 0.f);
+  std::vector<std::pair<std::uint32_t, float>> nn;
+  std::vector<int> counts(nr);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!needed[i]) continue;
+    index.within(cloud.points[i], rmax, nn);
+    std::fill(counts.begin(), counts.end(), 0);
+    for (const auto& [j, d2] : nn)
+      for (std::size_t k = 0; k < nr; ++k) counts[k] += d2 <= r2[k] ? 1 : 0;
+    for (const auto& [j, d2] : nn) {
+      if (j == i) continue;
+      float f1, f2, f3;
+      if (!pairFeatures(cloud.points[i], cloud.normals[i], cloud.points[j], cloud.normals[j], f1, f2, f3)) continue;
+      const int b1 = bin11(11.f * float((f1 + M_PI) * (1.0 / (2.0 * M_PI))));
+      const int b2 = bin11(11.f * float((f2 + 1.0) * 0.5));
+      const int b3 = bin11(11.f * float((f3 + 1.0) * 0.5));
+      for (std::size_t k = 0; k < nr; ++k) {
+        if (d2 > r2[k]) continue;
+        const float incr = 100.f / float(counts[k] - 1);
+        float* h = &spfh[(i * nr + k) * kFpfhSize];
+        h[b1] += incr;
+        h[11 + b2] += incr;
+        h[22 + b3] += incr;
+      }
+    }
+  }
+
+  // FPFH of each keypoint: the neighbours' SPFH weighted by 1 / squared distance, each sub-histogram scaled to 100.
+  for (std::size_t k = 0; k < nr; ++k) {
+    FpfhSet& set = sets[k];
+    for (std::size_t q = 0; q < keypoints.size(); ++q) {
+      double hist[kFpfhSize] = {0};
+      double sums[3] = {0, 0, 0};
+      int members = 0;
+      for (const auto& [j, d2] : key_nn[q]) {
+        if (d2 > r2[k]) continue;
+        ++members;
+        if (d2 == 0.f) continue;
+        const float w = 1.f / d2;
+        const float* h = &spfh[(std::size_t(j) * nr + k) * kFpfhSize];
+        for (int b = 0; b < kFpfhSize; ++b) {
+          const float v = h[b] * w;
+          hist[b] += v;
+          sums[b / 11] += v;
+        }
+      }
+      if (members < 2) continue;  // PCL gives NaN here; such keypoints are left out
+      set.keypoints.push_back(keypoints[q]);
+      for (int b = 0; b < kFpfhSize; ++b) {
+        const double s = sums[b / 11];
+        set.values.push_back(float(s != 0 ? hist[b] * (100.0 / s) : hist[b]));
+      }
+    }
+  }
+  return sets;
+}
+
+int globalDescriptorSize(std::size_t radii) { return int(radii) * kFpfhSize + kD2Bins; }
+
+std::vector<float> globalDescriptor(const OrientedPoints& cloud, const std::vector<FpfhSet>& fpfh) {
+  std::vector<float> g;
+  g.reserve(globalDescriptorSize(fpfh.size()));
+  for (const FpfhSet& set : fpfh) {
+    std::vector<double> mean(kFpfhSize, 0.0);
+    for (std::size_t i = 0; i < set.size(); ++i)
+      for (int b = 0; b < kFpfhSize; ++b) mean[b] += set.row(i)[b];
+    const double total = std::accumulate(mean.begin(), mean.end(), 0.0);
+    for (int b = 0; b < kFpfhSize; ++b) g.push_back(total > 0 ? float(std::sqrt(mean[b] / total)) : 0.f);
+  }
+  // D2 over the keypoints of the first radius (or all points when there is no descriptor).
+  std::vector<std::uint32_t> idx;
+  if (!fpfh.empty() && fpfh[0].size() > 0) idx = fpfh[0].keypoints;
+  else { idx.resize(cloud.size()); std::iota(idx.begin(), idx.end(), 0u); }
+  std::vector<double> d2(kD2Bins, 0.0);
+  const std::size_t stride = std::max<std::size_t>(1, idx.size() / 400);  // at most ~400 x 400 pairs
+  double pairs = 0;
+  for (std::size_t a = 0; a < idx.size(); a += stride)
+    for (std::size_t b = a + stride; b < idx.size(); b += stride) {
+      const float d = (cloud.points[idx[a]] - cloud.points[idx[b]]).norm();
+      const int bin = std::min(kD2Bins - 1, int(d / kD2MaxDistance * kD2Bins));
+      d2[bin] += 1;
+      pairs += 1;
+    }
+  for (int b = 0; b < kD2Bins; ++b) g.push_back(pairs > 0 ? float(std::sqrt(d2[b] / pairs)) : 0.f);
+  return g;
+}
+
+void computeViewDescriptors(ModelViewData& view, const FeatureParams& params) {
+  if (view.cloud.normals.size() != view.cloud.points.size())
+    throw Error(ErrorCode::Internal, "view '" + view.object + "/" + view.name + "' has no normals");
+  const auto keypoints = selectKeypoints(view.cloud.points, params.keypoint_spacing);
+  view.fpfh = computeFpfh(view.cloud, keypoints, params.fpfh_radii);
+  view.global_descriptor = globalDescriptor(view.cloud, view.fpfh);
+}
+
+Eigen::Vector3f principalExtents(const Points3f& points) {
+  if (points.size() < 2) return Eigen::Vector3f::Zero();
+  const Eigen::Vector3f c = centroid(points);
+  Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
+  for (const auto& p : points) cov += (p - c) * (p - c).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> es(cov);
+  const Eigen::Matrix3f axes = es.eigenvectors();
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
+  Eigen::Vector3f hi = -lo;
+  for (const auto& p : points) {
+    const Eigen::Vector3f q = axes.transpose() * (p - c);
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  Eigen::Vector3f ext = hi - lo;
+  std::sort(ext.data(), ext.data() + 3, std::greater<float>());
+  return ext;
+}
+
+}  // namespace objrec

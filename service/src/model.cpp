@@ -1,0 +1,154 @@
+#include "objrec/model.hpp"
+
+#include "model_index.hpp"
+#include "objrec/error.hpp"
+#include "objrec/features.hpp"
+
+#include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+namespace objrec {
+
+namespace {
+
+const FpfhSet* findRadius(const ModelViewData& view, float radius) {
+  for (const auto& set : view.fpfh)
+    if (std::abs(set.radius - radius) < 1e-6f) return &set;
+  return nullptr;
+}
+
+// Fills in descriptors the stored view lacks for the configured radii. Returns whether anything was computed.
+bool completeDescriptors(ModelViewData& view, const FeatureParams& params) {
+  bool complete = view.global_descriptor.size() == std::size_t(globalDescriptorSize(params.fpfh_radii.size()));
+  for (float r : params.fpfh_radii) complete = complete && findRadius(view, r) != nullptr;
+  if (complete) return false;
+  computeViewDescriptors(view, params);
+  return true;
+}
+
+std::shared_ptr<const ModelView> makeView(ModelViewData data, const FeatureParams& params) {
+  auto view = std::make_shared<ModelView>();
+  view->data = std::move(data);
+  view->centroid = centroid(view->data.cloud.points);
+  auto index = std::make_shared<ViewIndex>();
+  index->points = std::make_unique<PointIndex>(view->data.cloud.points);
+  for (float r : params.fpfh_radii) {
+    const FpfhSet* set = findRadius(view->data, r);
+    index->fpfh_sets.push_back(set);
+    index->fpfh.push_back(std::make_unique<FeatureIndex>(set->values, kFpfhSize));
+  }
+  view->index = std::move(index);
+  return view;
+}
+
+float diameterOf(const Points3f& points) {
+  const std::size_t stride = std::max<std::size_t>(1, points.size() / 1500);
+  float best = 0;
+  for (std::size_t a = 0; a < points.size(); a += stride)
+    for (std::size_t b = a + stride; b < points.size(); b += stride)
+      best = std::max(best, (points[a] - points[b]).squaredNorm());
+  return std::sqrt(best);
+}
+
+std::shared_ptr<const ObjectModel> makeObject(const std::string& name, std::vector<std::shared_ptr<const ModelView>> views,
+                                              const FeatureParams& params) {
+  auto object = std::make_shared<ObjectModel>();
+  object->name = name;
+  object->views = std::move(views);
+  Points3f points, normals;
+  for (const auto& v : object->views) {
+    points.insert(points.end(), v->data.cloud.points.begin(), v->data.cloud.points.end());
+    normals.insert(normals.end(), v->data.cloud.normals.begin(), v->data.cloud.normals.end());
+  }
+  OrientedPoints fused = voxelFilter(points, normals, params.voxel_size);
+  object->fused = dropInvalidNormals(fused.points, fused.normals);
+  object->extent = principalExtents(object->fused.points);
+  object->diameter = diameterOf(object->fused.points);
+  auto index = std::make_shared<ObjectIndex>();
+  index->fused = std::make_unique<PointIndex>(object->fused.points);
+  object->index = std::move(index);
+  return object;
+}
+
+// Identity of an object's view set, to reuse unchanged objects from the previous library.
+std::set<std::int64_t> viewIds(const ObjectModel& object) {
+  std::set<std::int64_t> ids;
+  for (const auto& v : object.views) ids.insert(v->data.id);
+  return ids;
+}
+
+}  // namespace
+
+std::shared_ptr<const ModelLibrary> ModelLibrary::build(std::vector<ModelViewData> views, const FeatureParams& params,
+                                                        std::uint64_t catalogue_version,
+                                                        const std::shared_ptr<const ModelLibrary>& previous) {
+  std::shared_ptr<ModelLibrary> lib(new ModelLibrary());
+  lib->params_ = params;
+  lib->catalogue_version_ = catalogue_version;
+  std::sort(views.begin(), views.end(), [](const ModelViewData& a, const ModelViewData& b) {
+    return std::tie(a.object, a.name, a.id) < std::tie(b.object, b.name, b.id);
+  });
+
+  // Group by object.
+  std::vector<std::string> names;
+  std::vector<std::vector<std::size_t>> members;
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    if (views[i].cloud.empty()) throw Error(ErrorCode::Database, "view '" + views[i].object + "/" + views[i].name + "' has no points");
+    if (names.empty() || names.back() != views[i].object) { names.push_back(views[i].object); members.emplace_back(); }
+    members.back().push_back(i);
+  }
+
+  std::vector<std::shared_ptr<const ObjectModel>> objects(names.size());
+  std::vector<int> recomputed(views.size(), 0);
+  tbb::parallel_for(std::size_t(0), names.size(), [&](std::size_t o) {
+    std::set<std::int64_t> ids;
+    for (std::size_t i : members[o]) ids.insert(views[i].id);
+    if (previous) {
+      const ObjectModel* old = previous->findObject(names[o]);
+      // Ids are assigned by the database and never reused, so an equal id set means unchanged views.
+      if (old && !ids.count(0) && viewIds(*old) == ids && previous->params_.fpfh_radii == params.fpfh_radii &&
+          previous->params_.voxel_size == params.voxel_size) {
+        objects[o] = previous->objects_[previous->object_by_name_.at(names[o])];
+        return;
+      }
+    }
+    std::vector<std::shared_ptr<const ModelView>> object_views;
+    for (std::size_t i : members[o]) {
+      recomputed[i] = completeDescriptors(views[i], params) ? 1 : 0;
+      object_views.push_back(makeView(std::move(views[i]), params));
+    }
+    objects[o] = makeObject(names[o], std::move(object_views), params);
+  });
+
+  for (std::size_t o = 0; o < objects.size(); ++o) {
+    lib->object_by_name_[names[o]] = o;
+    for (const auto& v : objects[o]->views) {
+      if (std::abs(v->data.voxel_size - params.voxel_size) > 0.01f * params.voxel_size)
+        spdlog::warn("view {}/{} was filtered at {} m but recognition uses {} m voxels; re-enrol it for best results",
+                     v->data.object, v->data.name, v->data.voxel_size, params.voxel_size);
+      lib->views_.push_back(v);
+    }
+  }
+  lib->objects_ = std::move(objects);
+  lib->missing_descriptors_ = std::size_t(std::count(recomputed.begin(), recomputed.end(), 1));
+
+  auto global = std::make_shared<GlobalIndex>();
+  const int dim = globalDescriptorSize(params.fpfh_radii.size());
+  std::vector<float> rows;
+  rows.reserve(lib->views_.size() * std::size_t(dim));
+  for (const auto& v : lib->views_) rows.insert(rows.end(), v->data.global_descriptor.begin(), v->data.global_descriptor.end());
+  global->descriptors = std::make_unique<FeatureIndex>(std::move(rows), dim);
+  lib->global_index_ = std::move(global);
+  return lib;
+}
+
+const ObjectModel* ModelLibrary::findObject(const std::string& name) const {
+  const auto it = object_by_name_.find(name);
+  return it == object_by_name_.end() ? nullptr : objects_[it->second].get();
+}
+
+}  // namespace objrec

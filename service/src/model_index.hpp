@@ -1,0 +1,26 @@
+// Search structures behind ModelLibrary (internal to the core).
+#pragma once
+
+#include "objrec/model.hpp"
+#include "objrec/search.hpp"
+
+#include <memory>
+#include <vector>
+
+namespace objrec {
+
+struct ViewIndex {
+  std::unique_ptr<PointIndex> points;                 ///< view points, object frame
+  std::vector<std::unique_ptr<FeatureIndex>> fpfh;    ///< per configured radius, in FeatureParams order
+  std::vector<const FpfhSet*> fpfh_sets;              ///< the matching descriptor sets of the view
+};
+
+struct ObjectIndex {
+  std::unique_ptr<PointIndex> fused;  ///< fused model points, object frame
+};
+
+struct ModelLibrary::GlobalIndex {
+  std::unique_ptr<FeatureIndex> descriptors;  ///< one row per view, in views() order
+};
+
+}  // namespace objrec

@@ -1,0 +1,123 @@
+// The pipeline's stages as plain functions (internal to the core; recognizer.cpp strings them together).
+// Frames: the sensor frame of the input; the work frame W (the world frame when a world transform is given, else
+// the sensor frame); each object's own frame. T_a_b maps points of frame b into frame a.
+#pragma once
+
+#include "objrec/model.hpp"
+#include "objrec/params.hpp"
+#include "objrec/search.hpp"
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <unordered_map>
+#include <vector>
+
+namespace objrec::pipeline {
+
+using Deadline = std::optional<std::chrono::steady_clock::time_point>;
+/// Throws Error(Timeout) naming `stage` when the deadline has passed.
+void checkDeadline(const Deadline& deadline, const char* stage);
+
+/// The filtered scene in the work frame.
+struct Scene {
+  Points3f points;                   ///< voxel-filtered, outliers removed (the plane, if removed, is not here)
+  Points3f occluders;                ///< every filtered point incl. the plane: what can hide a model's surface
+  Eigen::Isometry3f T_sensor_work = Eigen::Isometry3f::Identity();
+  std::size_t input_points = 0;
+  std::size_t finite_points = 0;
+};
+
+/// Conversion to the work frame, crop box, voxel grid, statistical outlier removal, optional plane removal
+/// (paper 003 section III). Throws Error(InvalidInput) for an empty, all-NaN or too small cloud.
+Scene prepareScene(const PointCloud& cloud, const PreprocessParams& params, const InputLimits& limits);
+
+/// Euclidean clusters of the scene, largest first (ties broken by position, so the order is deterministic).
+std::vector<Points3f> extractClusters(const Scene& scene, const PreprocessParams& params, std::size_t* dropped);
+
+/// A cluster ready for matching: work-frame points, normals towards the sensor, FPFH and global descriptor.
+struct ClusterFeatures {
+  OrientedPoints cloud;                 ///< work frame
+  std::vector<FpfhSet> fpfh;            ///< per configured radius
+  std::vector<float> global;
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+  Eigen::Vector3f extent = Eigen::Vector3f::Zero();  ///< sorted principal extents [m]
+  Eigen::Vector3f sensor_origin = Eigen::Vector3f::Zero();  ///< work frame
+  std::vector<std::uint32_t> score_points;  ///< evenly spread subset used to score RANSAC hypotheses
+};
+
+ClusterFeatures describeCluster(const Points3f& points, const Eigen::Vector3f& sensor_origin, const FeatureParams& features,
+                                const RansacParams& ransac);
+
+/// Candidate views for a cluster: FLANN search over the views' global descriptors, then size checks.
+/// `allowed` (may be empty = all) restricts the objects. Returned in increasing descriptor distance.
+std::vector<const ModelView*> shortlistViews(const ClusterFeatures& cluster, const ModelLibrary& library,
+                                             const ShortlistParams& params, const std::vector<const ObjectModel*>& allowed);
+
+/// A rigid alignment of a cluster to a model: T_object_work maps cluster (work-frame) points into the object.
+struct Alignment {
+  bool valid = false;
+  Eigen::Isometry3f T_object_work = Eigen::Isometry3f::Identity();
+  float fitness = 0;      ///< share of the cluster's score points with a model point within the inlier distance
+  int inliers = 0;
+  float radius = 0;       ///< FPFH radius that produced it
+  int iterations = 0;
+};
+
+/// RANSAC initial alignment of the cluster to one view from FPFH correspondences at one radius (with
+/// pre-rejection of sampled triangles whose edge lengths disagree). `seed` fixes the random stream.
+Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, const ModelView& view,
+                      const RansacParams& params, float fitness_distance, std::uint64_t seed);
+
+/// Point-to-plane ICP of the cluster against the object's fused model, starting from `initial`.
+Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, const Alignment& initial,
+                    const IcpParams& params, float fitness_distance);
+
+class DepthBuffer;
+
+/// How well an aligned model explains the cluster and the cluster explains the model.
+struct Verification {
+  double fitness = 0;    ///< paper 003 eq. 1: cluster points with a model point within delta_th / cluster points
+  double coverage = 0;   ///< visible model points with a cluster point within delta_th / visible model points
+  int inliers = 0;
+  double rmse = 0;
+  int visible = 0;       ///< model points seen from the sensor and not hidden by the scene
+};
+
+/// Z-buffer around the sensor on the plane z = 1 of the sensor frame: per cell, the smallest range seen.
+class DepthBuffer {
+ public:
+  /// `cell` is the cell side on the z = 1 plane (about the angular resolution in radians).
+  DepthBuffer(const Eigen::Isometry3f& T_sensor_work, float cell);
+  void insert(const Eigen::Vector3f& p_work);
+  /// Cell of a work-frame point and its range from the sensor; false when the point is behind the sensor.
+  bool locate(const Eigen::Vector3f& p_work, std::int64_t& cell, float& range) const;
+  /// Smallest range inserted in `cell`, or +inf.
+  float depth(std::int64_t cell) const;
+  bool empty() const { return cells_.empty(); }
+  /// A buffer with the same frame and cell size and no content.
+  DepthBuffer emptyLike() const;
+
+ private:
+  Eigen::Isometry3f T_sensor_work_;
+  float inv_cell_;
+  std::unordered_map<std::int64_t, float> cells_;
+};
+
+/// `scene_depth` is the z-buffer of the whole filtered scene (see sceneDepthFor), so that model surface hidden
+/// behind other objects is not held against the hypothesis.
+Verification verify(const ClusterFeatures& cluster, const PointIndex& cluster_index, const ObjectModel& object,
+                    const Eigen::Isometry3f& T_object_work, const DepthBuffer& scene_depth, const ScoringParams& params,
+                    float voxel_size);
+
+/// The scene's z-buffer with cells of `visibility_cell_voxels` voxels at the cluster's range.
+DepthBuffer sceneDepthFor(const Scene& scene, const ClusterFeatures& cluster, const ScoringParams& params, float voxel_size);
+
+/// Score of a verification under `kind`.
+double decisionScore(const Verification& v, ScoreKind kind);
+
+/// Least-squares rigid transform mapping `src` onto `dst` (Kabsch/Umeyama without scale).
+Eigen::Isometry3f rigidFromPairs(const Points3f& src, const Points3f& dst);
+
+}  // namespace objrec::pipeline

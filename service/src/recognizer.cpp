@@ -1,0 +1,289 @@
+// The recogniser's top level, step by step as in paper 003: cluster extraction (section III), then per cluster
+// registration against candidate model views (Algorithm 1) and the choice of the best model (Algorithm 2),
+// with a shortlist in front and a two-sided verification behind.
+#include "objrec/recognizer.hpp"
+
+#include "objrec/error.hpp"
+#include "pipeline.hpp"
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <sstream>
+#include <thread>
+
+namespace objrec {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// splitmix64: independent, reproducible random streams per (cluster, view, radius).
+std::uint64_t mix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+// Runs fn(i) for i in [0, n) on up to `threads` threads; each i writes only its own output slot, so the
+// result does not depend on the thread count.
+template <class Fn>
+void parallelFor(std::size_t n, int threads, Fn&& fn) {
+  if (threads <= 1 || n <= 1) {
+    for (std::size_t i = 0; i < n; ++i) fn(i);
+    return;
+  }
+  tbb::task_arena arena(threads);
+  arena.execute([&] { tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) { fn(i); }); });
+}
+
+std::string format(const char* fmt, double a, double b) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, fmt, a, b);
+  return buf;
+}
+
+// One refined and verified hypothesis.
+struct Hypothesis {
+  const ObjectModel* object = nullptr;
+  const ModelView* view = nullptr;
+  pipeline::Alignment alignment;
+  pipeline::Verification verification;
+  double score = 0;
+};
+
+// Higher score first; ties by fitness, then names and ids, so the winner never depends on evaluation order.
+bool better(const Hypothesis& a, const Hypothesis& b) {
+  if (a.score != b.score) return a.score > b.score;
+  if (a.verification.fitness != b.verification.fitness) return a.verification.fitness > b.verification.fitness;
+  if (a.object->name != b.object->name) return a.object->name < b.object->name;
+  return a.view->data.id < b.view->data.id;
+}
+
+ClusterResult recognizeCluster(const Points3f& points, std::size_t cluster_index, const pipeline::Scene& scene,
+                               const ModelLibrary& library, const RecognitionParams& params,
+                               const std::vector<const ObjectModel*>& allowed, const pipeline::Deadline& deadline) {
+  ClusterResult result;
+  const Eigen::Vector3f sensor_origin = scene.T_sensor_work.inverse().translation();
+  const Eigen::Isometry3f T_sensor_work = scene.T_sensor_work;
+
+  // Cluster features (Algorithm 1, line 5): voxel grid, normals towards the sensor, FPFH at each radius.
+  // The seed's centroid shift (lines 1-2) is implicit: the rigid fits below centre both point sets.
+  auto t = Clock::now();
+  const pipeline::ClusterFeatures cluster =
+      pipeline::describeCluster(points, sensor_origin, params.features, params.ransac);
+  result.timings.features_ms = msSince(t);
+  result.cluster_size = cluster.cloud.size();
+  result.cluster_centroid = T_sensor_work * cluster.centroid;
+  {
+    Points3f in_sensor = cluster.cloud.points;
+    transformInPlace(in_sensor, T_sensor_work);
+    result.cluster_box = bounds(in_sensor);
+  }
+  if (cluster.cloud.size() < 3) {
+    result.reason = "cluster has too few points with normals";
+    return result;
+  }
+  pipeline::checkDeadline(deadline, "feature extraction");
+
+  // Shortlist: global descriptor search plus size checks, instead of every view of the database.
+  t = Clock::now();
+  const std::vector<const ModelView*> candidates = pipeline::shortlistViews(cluster, library, params.shortlist, allowed);
+  result.timings.shortlist_ms = msSince(t);
+  result.shortlist_size = int(candidates.size());
+  if (candidates.empty()) {
+    result.reason = "no enrolled view is compatible with this cluster (size or descriptor)";
+    return result;
+  }
+
+  // Algorithm 1, lines 4-11: for each candidate view and radius, RANSAC initial alignment; keep the radius
+  // whose alignment has the best fitness.
+  t = Clock::now();
+  const std::size_t radii = params.features.fpfh_radii.size();
+  std::vector<pipeline::Alignment> per_task(candidates.size() * radii);
+  parallelFor(per_task.size(), params.threads, [&](std::size_t task) {
+    pipeline::checkDeadline(deadline, "RANSAC alignment");
+    const ModelView& view = *candidates[task / radii];
+    const std::size_t r = task % radii;
+    const std::uint64_t seed = mix(params.ransac.seed ^ mix(cluster_index * 1000003ull + std::uint64_t(view.data.id)) ^ mix(r));
+    per_task[task] = pipeline::ransacAlign(cluster, r, view, params.ransac, params.scoring.inlier_distance, seed);
+  });
+  std::vector<pipeline::Alignment> per_view(candidates.size());
+  for (std::size_t v = 0; v < candidates.size(); ++v)
+    for (std::size_t r = 0; r < radii; ++r) {
+      const auto& a = per_task[v * radii + r];
+      if (a.valid && (!per_view[v].valid || a.fitness > per_view[v].fitness)) per_view[v] = a;
+    }
+  result.timings.ransac_ms = msSince(t);
+  pipeline::checkDeadline(deadline, "RANSAC alignment");
+
+  // Algorithm 2: the best view of each object competes; the best few objects are refined by ICP (Algorithm 1,
+  // line 12) against the object's fused model and verified in both directions.
+  std::map<const ObjectModel*, std::size_t> best_of_object;
+  for (std::size_t v = 0; v < candidates.size(); ++v) {
+    if (!per_view[v].valid) continue;
+    const ObjectModel* o = library.findObject(candidates[v]->data.object);
+    auto it = best_of_object.find(o);
+    if (it == best_of_object.end() || per_view[v].fitness > per_view[it->second].fitness) best_of_object[o] = v;
+  }
+  std::vector<std::size_t> ranked;
+  for (const auto& [o, v] : best_of_object) ranked.push_back(v);
+  std::sort(ranked.begin(), ranked.end(), [&](std::size_t a, std::size_t b) {
+    if (per_view[a].fitness != per_view[b].fitness) return per_view[a].fitness > per_view[b].fitness;
+    return candidates[a]->data.id < candidates[b]->data.id;
+  });
+  if (ranked.size() > std::size_t(std::max(1, params.icp.refine_candidates))) ranked.resize(std::size_t(params.icp.refine_candidates));
+  if (ranked.empty()) {
+    result.reason = "RANSAC found no alignment with any candidate view";
+    return result;
+  }
+
+  const PointIndex cluster_index_tree(cluster.cloud.points);
+  const pipeline::DepthBuffer scene_depth =
+      pipeline::sceneDepthFor(scene, cluster, params.scoring, params.features.voxel_size);
+  std::vector<Hypothesis> hypotheses(ranked.size());
+  std::vector<double> icp_ms(ranked.size()), verify_ms(ranked.size());
+  parallelFor(ranked.size(), params.threads, [&](std::size_t h) {
+    pipeline::checkDeadline(deadline, "ICP refinement");
+    Hypothesis& hyp = hypotheses[h];
+    hyp.view = candidates[ranked[h]];
+    hyp.object = library.findObject(hyp.view->data.object);
+    auto t_icp = Clock::now();
+    hyp.alignment = pipeline::icpRefine(cluster, *hyp.object, per_view[ranked[h]], params.icp, params.scoring.inlier_distance);
+    icp_ms[h] = msSince(t_icp);
+    auto t_verify = Clock::now();
+    hyp.verification = pipeline::verify(cluster, cluster_index_tree, *hyp.object, hyp.alignment.T_object_work, scene_depth,
+                                        params.scoring, params.features.voxel_size);
+    hyp.score = pipeline::decisionScore(hyp.verification, params.scoring.decide_by);
+    verify_ms[h] = msSince(t_verify);
+  });
+  for (std::size_t h = 0; h < ranked.size(); ++h) {
+    result.timings.icp_ms += icp_ms[h];
+    result.timings.verify_ms += verify_ms[h];
+  }
+  std::sort(hypotheses.begin(), hypotheses.end(), better);
+
+  // Decision: the best hypothesis, if its score clears the threshold; else the cluster is unknown.
+  for (const Hypothesis& h : hypotheses) {
+    CandidateScore c;
+    c.object = h.object->name;
+    c.view_id = h.view->data.id;
+    c.view_name = h.view->data.name;
+    c.radius = h.alignment.radius;
+    c.fitness = h.verification.fitness;
+    c.coverage = h.verification.coverage;
+    c.score = h.score;
+    c.T_sensor_object = (T_sensor_work * h.alignment.T_object_work.inverse()).cast<double>();
+    result.candidates.push_back(c);
+  }
+  const Hypothesis& best = hypotheses.front();
+  result.best_candidate = best.object->name;
+  result.view_id = best.view->data.id;
+  result.view_name = best.view->data.name;
+  result.T_sensor_object = result.candidates.front().T_sensor_object;
+  result.fitness = best.verification.fitness;
+  result.coverage = best.verification.coverage;
+  result.score = best.score;
+  result.inliers = best.verification.inliers;
+  result.rmse = best.verification.rmse;
+  result.radius = best.alignment.radius;
+  if (best.score >= params.scoring.accept_threshold) {
+    result.valid = true;
+    result.object = best.object->name;
+  } else {
+    result.reason = format("score %.3f is below the acceptance threshold %.3f", best.score, params.scoring.accept_threshold);
+  }
+  return result;
+}
+
+}  // namespace
+
+Recognizer::Recognizer(RecognitionParams params, std::shared_ptr<const ModelLibrary> library)
+    : params_(std::move(params)), library_(std::move(library)) {
+  if (!library_) throw Error(ErrorCode::Internal, "Recognizer needs a model library");
+  if (params_.threads <= 0) params_.threads = int(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+void Recognizer::setLibrary(std::shared_ptr<const ModelLibrary> library) {
+  if (!library) throw Error(ErrorCode::Internal, "Recognizer::setLibrary: null library");
+  std::atomic_store(&library_, std::move(library));
+}
+
+std::shared_ptr<const ModelLibrary> Recognizer::library() const { return std::atomic_load(&library_); }
+
+RecognitionOutput Recognizer::recognize(const PointCloud& cloud, const RequestOptions& options) const {
+  const auto t_start = Clock::now();
+  const std::shared_ptr<const ModelLibrary> library = this->library();  // one snapshot for the whole request
+
+  // Per-request overrides.
+  RecognitionParams params = params_;
+  if (options.T_world_sensor) {
+    params.preprocess.use_world_transform = true;
+    params.preprocess.T_world_sensor = *options.T_world_sensor;
+  }
+  if (options.crop_box) {
+    if (!options.crop_box->valid()) throw Error(ErrorCode::InvalidInput, "crop box has min > max");
+    params.preprocess.crop_enabled = true;
+    params.preprocess.crop_min = options.crop_box->min;
+    params.preprocess.crop_max = options.crop_box->max;
+  }
+  if (options.accept_threshold) params.scoring.accept_threshold = *options.accept_threshold;
+  if (options.remove_plane) params.preprocess.remove_plane = *options.remove_plane;
+  std::vector<const ObjectModel*> allowed;
+  for (const std::string& name : options.candidate_objects) {
+    const ObjectModel* o = library->findObject(name);
+    if (!o) {
+      std::string known;
+      for (const auto& obj : library->objects()) known += (known.empty() ? "" : ", ") + obj->name;
+      throw Error(ErrorCode::NotFound, "unknown object '" + name + "'; enrolled objects: " + (known.empty() ? "(none)" : known));
+    }
+    allowed.push_back(o);
+  }
+
+  RecognitionOutput out;
+  out.catalogue_version = library->catalogueVersion();
+  out.frame_id = cloud.frame_id;
+
+  // Section III: object cluster extraction.
+  auto t = Clock::now();
+  const pipeline::Scene scene = pipeline::prepareScene(cloud, params.preprocess, params.input);
+  out.input_points = scene.input_points;
+  out.finite_points = scene.finite_points;
+  const std::vector<Points3f> clusters = pipeline::extractClusters(scene, params.preprocess, &out.dropped_clusters);
+  out.timings.preprocess_ms = msSince(t);
+  pipeline::checkDeadline(options.deadline, "cluster extraction");
+
+  // Section IV: recognition of each cluster.
+  for (std::size_t c = 0; c < clusters.size(); ++c) {
+    if (library->views().empty()) {
+      ClusterResult r;
+      r.cluster_size = clusters[c].size();
+      r.cluster_centroid = scene.T_sensor_work * centroid(clusters[c]);
+      r.reason = "the model database holds no views";
+      out.clusters.push_back(std::move(r));
+      continue;
+    }
+    ClusterResult r = recognizeCluster(clusters[c], c, scene, *library, params, allowed, options.deadline);
+    r.timings.preprocess_ms = out.timings.preprocess_ms / double(clusters.size());
+    r.timings.total_ms = r.timings.preprocess_ms + r.timings.features_ms + r.timings.shortlist_ms + r.timings.ransac_ms +
+                         r.timings.icp_ms + r.timings.verify_ms;
+    out.timings.features_ms += r.timings.features_ms;
+    out.timings.shortlist_ms += r.timings.shortlist_ms;
+    out.timings.ransac_ms += r.timings.ransac_ms;
+    out.timings.icp_ms += r.timings.icp_ms;
+    out.timings.verify_ms += r.timings.verify_ms;
+    out.clusters.push_back(std::move(r));
+  }
+  out.timings.total_ms = msSince(t_start);
+  return out;
+}
+
+}  // namespace objrec

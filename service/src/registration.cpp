@@ -1,0 +1,270 @@
+// Cluster description, candidate shortlist, RANSAC initial alignment and ICP refinement
+// (paper 003 Algorithm 1). No PCL here: the searches run on the library's cached k-d trees.
+#include "model_index.hpp"
+#include "objrec/error.hpp"
+#include "objrec/features.hpp"
+#include "pipeline.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <map>
+#include <set>
+
+namespace objrec::pipeline {
+
+namespace {
+
+// Evenly spread subset of [0, n) with at most `max` elements.
+std::vector<std::uint32_t> evenSubset(std::size_t n, std::size_t max) {
+  std::vector<std::uint32_t> out;
+  if (n == 0 || max == 0) return out;
+  const double step = std::max(1.0, double(n) / double(max));
+  for (double x = 0; x < double(n) && out.size() < max; x += step) out.push_back(std::uint32_t(x));
+  return out;
+}
+
+}  // namespace
+
+Eigen::Isometry3f rigidFromPairs(const Points3f& src, const Points3f& dst) {
+  const std::size_t n = src.size();
+  Eigen::Vector3d cs = Eigen::Vector3d::Zero(), cd = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < n; ++i) { cs += src[i].cast<double>(); cd += dst[i].cast<double>(); }
+  cs /= double(n);
+  cd /= double(n);
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 0; i < n; ++i) H += (src[i].cast<double>() - cs) * (dst[i].cast<double>() - cd).transpose();
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  if ((svd.matrixV() * svd.matrixU().transpose()).determinant() < 0) D(2, 2) = -1;  // no reflections
+  const Eigen::Matrix3d R = svd.matrixV() * D * svd.matrixU().transpose();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = R;
+  T.translation() = cd - R * cs;
+  return T.cast<float>();
+}
+
+ClusterFeatures describeCluster(const Points3f& points, const Eigen::Vector3f& sensor_origin, const FeatureParams& features,
+                                const RansacParams& ransac) {
+  ClusterFeatures c;
+  c.sensor_origin = sensor_origin;
+  const Points3f filtered = voxelFilter(points, features.voxel_size);
+  const Points3f normals = estimateNormals(filtered, features.normal_radius, sensor_origin);
+  c.cloud = dropInvalidNormals(filtered, normals);
+  const auto keypoints = selectKeypoints(c.cloud.points, features.keypoint_spacing);
+  c.fpfh = computeFpfh(c.cloud, keypoints, features.fpfh_radii);
+  c.global = globalDescriptor(c.cloud, c.fpfh);
+  c.centroid = centroid(c.cloud.points);
+  c.extent = principalExtents(c.cloud.points);
+  c.score_points = evenSubset(c.cloud.size(), std::size_t(std::max(ransac.score_points, 1)));
+  return c;
+}
+
+std::vector<const ModelView*> shortlistViews(const ClusterFeatures& cluster, const ModelLibrary& library,
+                                             const ShortlistParams& params, const std::vector<const ObjectModel*>& allowed) {
+  const std::set<const ObjectModel*> allowed_set(allowed.begin(), allowed.end());
+  const auto permitted = [&](const ObjectModel& o) { return allowed_set.empty() || allowed_set.count(&o) > 0; };
+  // Size check: a partial view cannot be much larger than the whole object.
+  const auto fits = [&](const ObjectModel& o) {
+    return cluster.extent[0] <= o.diameter * (1.f + params.size_margin) &&
+           cluster.extent[1] <= o.extent[0] * (1.f + params.size_margin) &&
+           cluster.extent[2] <= o.extent[1] * (1.f + params.size_margin);
+  };
+  std::vector<const ObjectModel*> object_of(library.views().size(), nullptr);
+  {
+    std::size_t i = 0;
+    for (const auto& o : library.objects())
+      for (std::size_t k = 0; k < o->views.size(); ++k) object_of[i++] = o.get();
+  }
+
+  std::vector<const ModelView*> out;
+  if (!params.enabled) {
+    std::size_t i = 0;
+    for (const auto& v : library.views()) {
+      const ObjectModel& o = *object_of[i++];
+      if (permitted(o)) out.push_back(v.get());
+    }
+    return out;
+  }
+
+  const FeatureIndex& index = *library.globalIndex()->descriptors;
+  if (index.size() == 0 || cluster.global.size() != std::size_t(index.dim())) return out;
+  // Ask for more neighbours than needed: the size check and the per-object cap thin them out.
+  const int k = int(std::min<std::size_t>(index.size(), std::size_t(std::max(params.max_views * 8, 64))));
+  std::vector<std::uint32_t> idx(static_cast<std::size_t>(k));
+  std::vector<float> d2(static_cast<std::size_t>(k));
+  const int found = index.knn(cluster.global.data(), k, idx.data(), d2.data());
+  std::map<const ObjectModel*, int> per_object;
+  for (int n = 0; n < found && int(out.size()) < params.max_views; ++n) {
+    const ObjectModel& o = *object_of[idx[std::size_t(n)]];
+    if (!permitted(o) || !fits(o)) continue;
+    if (per_object[&o] >= params.max_per_object) continue;
+    ++per_object[&o];
+    out.push_back(library.views()[idx[std::size_t(n)]].get());
+  }
+  return out;
+}
+
+Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, const ModelView& view,
+                      const RansacParams& params, float fitness_distance, std::uint64_t seed) {
+  Alignment best;
+  const FpfhSet& cf = cluster.fpfh[radius_index];
+  const ViewIndex& vi = *view.index;
+  const FpfhSet& mf = *vi.fpfh_sets[radius_index];
+  const FeatureIndex& feature_tree = *vi.fpfh[radius_index];
+  best.radius = cf.radius;
+  if (cf.size() < 3 || mf.size() < 3) return best;
+
+  // Correspondences: each cluster keypoint to its k nearest model keypoints in FPFH space.
+  const int k = std::max(1, std::min<int>(params.feature_neighbours, int(mf.size())));
+  const std::size_t n = cf.size();
+  Points3f q(n);
+  std::vector<Eigen::Vector3f> p(n * std::size_t(k));
+  std::vector<std::uint32_t> nn(static_cast<std::size_t>(k));
+  std::vector<float> nd(static_cast<std::size_t>(k));
+  for (std::size_t i = 0; i < n; ++i) {
+    q[i] = cluster.cloud.points[cf.keypoints[i]];
+    const int got = feature_tree.knn(cf.row(i), k, nn.data(), nd.data());
+    for (int a = 0; a < k; ++a) p[i * k + a] = view.data.cloud.points[mf.keypoints[nn[std::size_t(std::min(a, got - 1))]]];
+  }
+
+  const float d2_max = params.inlier_distance * params.inlier_distance;
+  const auto consensus = [&](const Eigen::Isometry3f& T, int stop_below_best) {
+    int count = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3f t = T * q[i];
+      for (int a = 0; a < k; ++a)
+        if ((t - p[i * k + a]).squaredNorm() < d2_max) { ++count; break; }
+      // Give up once even all remaining points could not beat the best.
+      if (count + int(n - i - 1) <= stop_below_best) return -1;
+    }
+    return count;
+  };
+
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<std::size_t> pick(0, n - 1);
+  std::uniform_int_distribution<int> pick_match(0, k - 1);
+  const float min_edge = 2.f * params.inlier_distance;
+  int best_count = 2;
+  Eigen::Isometry3f best_T = Eigen::Isometry3f::Identity();
+  const int stop_count = int(std::ceil(params.stop_inlier_fraction * float(n)));
+  int needed = params.max_iterations;
+  int it = 0;
+  Points3f src(3), dst(3);
+  for (; it < std::min(params.max_iterations, needed); ++it) {
+    std::size_t s[3] = {pick(rng), pick(rng), pick(rng)};
+    if (s[0] == s[1] || s[0] == s[2] || s[1] == s[2]) continue;
+    for (int j = 0; j < 3; ++j) {
+      src[j] = q[s[j]];
+      dst[j] = p[s[j] * k + pick_match(rng)];
+    }
+    // Pre-rejection (polygonal edge-length test): a rigid motion preserves distances.
+    bool similar = true;
+    for (int a = 0; a < 3 && similar; ++a) {
+      const int b = (a + 1) % 3;
+      const float ls = (src[a] - src[b]).norm(), ld = (dst[a] - dst[b]).norm();
+      if (ls < min_edge || ld < min_edge || std::min(ls, ld) < params.edge_similarity * std::max(ls, ld)) similar = false;
+    }
+    if (!similar) continue;
+    const Eigen::Isometry3f T = rigidFromPairs(src, dst);
+    const int count = consensus(T, best_count);
+    if (count > best_count) {
+      best_count = count;
+      best_T = T;
+      if (count >= stop_count) { ++it; break; }
+      // Adaptive stopping: iterations for 99 % confidence of drawing one all-inlier triple.
+      const double w = double(count) / double(n);
+      const double denom = std::log(std::max(1e-12, 1.0 - w * w * w));
+      needed = int(std::min<double>(params.max_iterations, std::ceil(std::log(0.01) / denom)));
+    }
+  }
+  best.iterations = it;
+  if (best_count <= 2) return best;
+
+  // Refit on the consensus set (closest of the k matches of each inlier).
+  src.clear();
+  dst.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3f t = best_T * q[i];
+    int best_a = -1;
+    float best_d = d2_max;
+    for (int a = 0; a < k; ++a) {
+      const float d = (t - p[i * k + a]).squaredNorm();
+      if (d < best_d) { best_d = d; best_a = a; }
+    }
+    if (best_a >= 0) { src.push_back(q[i]); dst.push_back(p[i * k + best_a]); }
+  }
+  if (src.size() >= 3) best_T = rigidFromPairs(src, dst);
+
+  // Fitness against this view (eq. 1 on the cluster's score points) decides between radii and views.
+  int inliers = 0;
+  const float fd2 = fitness_distance * fitness_distance;
+  for (std::uint32_t i : cluster.score_points) {
+    std::uint32_t m;
+    float d2;
+    if (vi.points->nearest(best_T * cluster.cloud.points[i], m, d2) && d2 <= fd2) ++inliers;
+  }
+  best.valid = true;
+  best.T_object_work = best_T;
+  best.inliers = inliers;
+  best.fitness = cluster.score_points.empty() ? 0.f : float(inliers) / float(cluster.score_points.size());
+  return best;
+}
+
+Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, const Alignment& initial,
+                    const IcpParams& params, float fitness_distance) {
+  Alignment out = initial;
+  const PointIndex& model = *object.index->fused;
+  const Points3f& model_points = object.fused.points;
+  const Points3f& model_normals = object.fused.normals;
+  const auto src = evenSubset(cluster.cloud.size(), std::size_t(std::max(params.max_points, 1)));
+  Eigen::Isometry3d T = initial.T_object_work.cast<double>();
+  const float max_d2 = params.max_correspondence_distance * params.max_correspondence_distance;
+  const double conv_rot = params.convergence_rotation_deg * M_PI / 180.0;
+  int it = 0;
+  for (; it < params.max_iterations; ++it) {
+    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    int pairs = 0;
+    for (std::uint32_t i : src) {
+      const Eigen::Vector3d x = T * cluster.cloud.points[i].cast<double>();
+      std::uint32_t m;
+      float d2;
+      if (!model.nearest(x.cast<float>(), m, d2) || d2 > max_d2) continue;
+      const Eigen::Vector3d nm = model_normals[m].cast<double>();
+      const double r = nm.dot(x - model_points[m].cast<double>());
+      Eigen::Matrix<double, 6, 1> J;
+      J << x.cross(nm), nm;  // left perturbation: d r / d(omega, t)
+      H += J * J.transpose();
+      g += J * r;
+      ++pairs;
+    }
+    if (pairs < 6) break;
+    const Eigen::Matrix<double, 6, 1> x = -H.ldlt().solve(g);
+    if (!x.allFinite()) break;
+    const Eigen::Vector3d w = x.head<3>();
+    Eigen::Isometry3d dT = Eigen::Isometry3d::Identity();
+    if (w.norm() > 0) dT.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+    dT.translation() = x.tail<3>();
+    T = dT * T;
+    if (x.tail<3>().norm() < params.convergence_translation && w.norm() < conv_rot) { ++it; break; }
+  }
+  out.T_object_work = T.cast<float>();
+  out.iterations = it;
+  // Quick fitness on the ICP points; the verification computes the reported one.
+  int inliers = 0;
+  const float fd2 = fitness_distance * fitness_distance;
+  for (std::uint32_t i : src) {
+    std::uint32_t m;
+    float d2;
+    if (model.nearest(out.T_object_work * cluster.cloud.points[i], m, d2) && d2 <= fd2) ++inliers;
+  }
+  out.inliers = inliers;
+  out.fitness = src.empty() ? 0.f : float(inliers) / float(src.size());
+  return out;
+}
+
+}  // namespace objrec::pipeline
