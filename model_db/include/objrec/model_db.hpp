@@ -1,0 +1,172 @@
+// The model database: objrec's multi-view object models stored in ONE SQLite file in WAL mode.
+//
+// What it stores is what the enrolment code hands it (`ModelViewData`: points, normals, FPFH sets, a global
+// descriptor); it computes nothing. Every change is one SQLite transaction (BEGIN IMMEDIATE ... COMMIT) that also
+// bumps the catalogue version, so a process killed at any moment leaves the file as before or as after the
+// change, never half-written, and a reader that sees version N sees exactly the first N changes.
+//
+// Concurrency contract:
+//  - One `ModelDatabase` object is used from one thread at a time (the connection is opened without SQLite's
+//    mutex). Use one object per thread, or guard it. Do not carry an open object across fork().
+//  - Any number of `ModelDatabase` objects, in any number of processes, may open the same file. Readers never
+//    block and are never blocked (WAL): a service keeps reading while an enrolment tool writes. Writers take
+//    the file's write lock in turn; a writer that cannot get it within `busy_timeout` fails with
+//    ErrorCode::Database ("... is locked by another process").
+//  - A reader notices changes by polling `catalogueVersion()` (one indexed row read, a few microseconds).
+//
+// Durability: `PRAGMA synchronous=FULL` in WAL mode, i.e. every commit is fsync'ed before the call returns, so a
+// reported enrolment survives a process kill *and* a power cut (robots get switched off at the switch).
+// NORMAL would already be safe against a process kill (the WAL is in the OS page cache) but may lose the last
+// commits on power loss; enrolment is rare and human-paced, so the extra fsync (milliseconds) is worth it.
+//
+// Errors: every failure throws objrec::Error whose message names the file. NotFound for a missing file or an
+// unknown object/view, InvalidInput for unusable data from the caller, Database for everything about the file
+// (not SQLite, corrupt, another application's, locked, read-only, newer schema, truncated blobs).
+//
+// The file is inspectable with the `sqlite3` shell; the schema is written out in model_db/src/schema.cpp.
+#pragma once
+
+#include "objrec/error.hpp"
+#include "objrec/model.hpp"
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace objrec {
+
+enum class OpenMode {
+  ReadWrite,  ///< enrolment tools; fails at open if the file or its directory is read-only
+  ReadOnly,   ///< the recognition service and inspection tools; every change throws ErrorCode::Database
+};
+
+/// What `addView` does when the object already has a view of that name.
+enum class IfViewExists {
+  Fail,     ///< throw ErrorCode::InvalidInput naming the view
+  Replace,  ///< delete the old view (and its descriptors) and store the new one, in the same transaction
+};
+
+/// One row of `listObjects()`.
+struct ObjectInfo {
+  std::int64_t id = 0;
+  std::string name;
+  std::size_t view_count = 0;
+  std::size_t total_points = 0;  ///< sum of the views' point counts
+  std::string created_at;        ///< ISO-8601 UTC
+  std::string metadata;          ///< JSON text set by `setObjectMetadata`, empty when none
+};
+
+/// Which descriptor a view has stored (one row of the descriptors table, without the data).
+struct DescriptorInfo {
+  std::string kind;   ///< "fpfh" or "global"
+  float radius = 0;   ///< [m] FPFH support radius; 0 for the global descriptor
+  int dim = 0;        ///< values per descriptor (kFpfhSize for FPFH)
+  std::size_t count = 0;  ///< number of descriptors (keypoints for FPFH, 1 for the global descriptor)
+};
+
+/// One row of `listViews()`: everything about a view except its points and descriptor values.
+struct ViewInfo {
+  std::int64_t id = 0;
+  std::string object;
+  std::string name;
+  std::size_t points = 0;
+  bool has_normals = false;
+  std::string source;
+  float voxel_size = 0;  ///< [m]
+  int frames = 1;
+  std::string added_at;  ///< ISO-8601 UTC
+  Eigen::Vector3f viewpoint = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+  std::vector<DescriptorInfo> descriptors;  ///< ordered by kind, then radius
+};
+
+/// A connection to one model database file. Move-only; closing (destruction) never throws.
+class ModelDatabase {
+ public:
+  /// Schema version this build writes and reads. Files with a lower version are migrated when opened
+  /// ReadWrite; files with a higher one are refused.
+  static int supportedSchemaVersion();
+
+  static constexpr std::chrono::milliseconds kDefaultBusyTimeout{5000};
+
+  /// Opens (or, with `create_if_missing` and ReadWrite, creates) the database at `path`.
+  /// Sets WAL mode, synchronous=FULL and foreign keys, checks that the file is an objrec database of a
+  /// supported schema version (migrating an older one when ReadWrite). `busy_timeout` is how long any
+  /// operation waits for another process's lock before failing.
+  /// Throws: NotFound if the file (or, when creating, its directory) does not exist; Database if it is not an
+  /// SQLite file or is corrupt, belongs to another application, has a newer schema, is locked longer than
+  /// `busy_timeout`, or is read-only (file or directory) while ReadWrite was asked for.
+  static ModelDatabase open(const std::string& path, OpenMode mode = OpenMode::ReadWrite,
+                            bool create_if_missing = false,
+                            std::chrono::milliseconds busy_timeout = kDefaultBusyTimeout);
+
+  ModelDatabase(ModelDatabase&&) noexcept;
+  ModelDatabase& operator=(ModelDatabase&&) noexcept;
+  ~ModelDatabase();
+
+  const std::string& path() const;
+  OpenMode mode() const;
+
+  // ---- changes: each is one transaction and bumps catalogueVersion() by exactly 1 ---------------------------
+
+  /// Stores `view` (its `id` is ignored), creating `view.object` if it does not exist yet, and returns the new
+  /// view id. Ids are never reused, also not by Replace, so an id always names the same content.
+  /// `added_at` is stored as given, or the current UTC time when empty.
+  /// Throws InvalidInput (nothing stored) when: object or view name is empty; there are no points; normals are
+  /// neither empty nor one per point; voxel_size is negative or not finite; frames < 1; the viewpoint is partly
+  /// NaN or infinite; an FPFH set has a radius that is not > 0 and finite, a duplicate radius, values that are
+  /// not keypoints * kFpfhSize, or a keypoint index >= the number of points; or the view exists and
+  /// `if_exists` is Fail.
+  std::int64_t addView(const ModelViewData& view, IfViewExists if_exists = IfViewExists::Fail);
+
+  /// Replaces all descriptors of view `view_id` by `fpfh` and `global_descriptor` (empty = none), e.g. after
+  /// re-indexing with other radii. Same validation as addView; NotFound if the id does not exist.
+  void replaceDescriptors(std::int64_t view_id, const std::vector<FpfhSet>& fpfh,
+                          const std::vector<float>& global_descriptor);
+
+  /// Removes one view and its descriptors. The object stays, possibly with no views (remove it with
+  /// removeObject). NotFound if the object or view does not exist.
+  void removeView(const std::string& object, const std::string& view);
+
+  /// Removes an object with all its views and descriptors. NotFound if it does not exist.
+  void removeObject(const std::string& object);
+
+  /// Sets an object's free-form metadata (JSON text; empty clears it). InvalidInput if it is not valid JSON,
+  /// NotFound if the object does not exist.
+  void setObjectMetadata(const std::string& object, const std::string& metadata_json);
+
+  // ---- reads: never change catalogueVersion() --------------------------------------------------------------
+
+  /// Number of committed changes since the file was created (0 for a new file). Cheap enough to poll.
+  std::uint64_t catalogueVersion();
+
+  /// All objects, ordered by name.
+  std::vector<ObjectInfo> listObjects();
+
+  /// The views of `object`, ordered by name. NotFound if the object does not exist.
+  std::vector<ViewInfo> listViews(const std::string& object);
+
+  /// One view with points, normals and descriptors (FPFH sets ordered by radius).
+  /// NotFound if the object, view or id does not exist; Database if a stored blob has the wrong size.
+  ModelViewData getView(const std::string& object, const std::string& view);
+  ModelViewData getView(std::int64_t view_id);
+
+  /// Every view of every object, ordered by (object name, view name) byte-wise (the order of std::string's
+  /// operator<), read from one consistent snapshot. When `catalogue_version` is given it receives the version
+  /// of that same snapshot, so a caller that builds a library from the result labels it correctly even if a
+  /// writer commits meanwhile. Database if a stored blob has the wrong size (the message names the view).
+  std::vector<ModelViewData> loadAllViews(std::uint64_t* catalogue_version = nullptr);
+
+  /// Checks the file: SQLite's `PRAGMA integrity_check` and `foreign_key_check`, and that every stored blob has
+  /// the size its counts say. Returns the problems found, empty when the database is sound. Reads every page:
+  /// takes time proportional to the file size.
+  std::vector<std::string> integrityCheck();
+
+ private:
+  struct Impl;
+  explicit ModelDatabase(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace objrec
