@@ -1,0 +1,68 @@
+// Benchmark (opt-in, not a test): how long the service's catalogue load takes.
+//
+//   model_db_bench_load [views=1000] [points=3000] [directory=system temp dir]
+//
+// Enrols `views` views of `points` points with normals, FPFH at every 10th point for 2 radii and a 32-float
+// global descriptor (50 objects), one addView (= one fsync'ed transaction) each; then times loadAllViews()
+// (first call after reopening, then best/median of 5), getView, listObjects and a catalogueVersion() poll.
+// The database lives in a fresh temp directory that is removed at the end.
+#include "model_db_test_support.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+using namespace objrec;
+using namespace objrec::test;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::size_t n_views = argc > 1 ? std::stoul(argv[1]) : 1000;
+  const std::size_t n_points = argc > 2 ? std::stoul(argv[2]) : 3000;
+  if (argc > 3) setenv("TMPDIR", argv[3], 1);
+  TempDir dir;
+  const std::string path = dir.file("bench.db");
+
+  {
+    auto db = ModelDatabase::open(path, OpenMode::ReadWrite, true);
+    const auto t0 = Clock::now();
+    for (std::size_t i = 0; i < n_views; ++i) {
+      db.addView(makeView("object_" + std::to_string(i % 50), "view_" + std::to_string(i), i + 1, n_points));
+    }
+    const double s = secondsSince(t0);
+    std::printf("enrol   %zu views x %zu points: %.2f s (%.1f ms per view, one fsync'ed transaction each)\n",
+                n_views, n_points, s, 1e3 * s / static_cast<double>(n_views));
+  }
+  std::printf("file    %.1f MB\n", static_cast<double>(std::filesystem::file_size(path)) / 1e6);
+
+  auto db = ModelDatabase::open(path, OpenMode::ReadOnly);
+  auto t0 = Clock::now();
+  std::size_t loaded = db.loadAllViews().size();
+  std::printf("load    first loadAllViews after open: %.3f s (%zu views)\n", secondsSince(t0), loaded);
+  std::vector<double> times;
+  for (int i = 0; i < 5; ++i) {
+    t0 = Clock::now();
+    loaded = db.loadAllViews().size();
+    times.push_back(secondsSince(t0));
+  }
+  std::sort(times.begin(), times.end());
+  std::printf("load    loadAllViews best %.3f s, median %.3f s (5 runs, file in the OS page cache)\n", times[0],
+              times[2]);
+
+  t0 = Clock::now();
+  for (std::size_t i = 0; i < 100; ++i) db.getView("object_" + std::to_string(i % 50), "view_" + std::to_string(i));
+  std::printf("get     getView(object, view): %.3f ms each\n", secondsSince(t0) * 1e3 / 100);
+  t0 = Clock::now();
+  const auto objects = db.listObjects();
+  std::printf("list    listObjects (%zu objects): %.3f ms\n", objects.size(), secondsSince(t0) * 1e3);
+  constexpr int kPolls = 100000;
+  std::uint64_t sum = 0;
+  t0 = Clock::now();
+  for (int i = 0; i < kPolls; ++i) sum += db.catalogueVersion();
+  std::printf("poll    catalogueVersion: %.2f us each (version %llu)\n", secondsSince(t0) * 1e6 / kPolls,
+              static_cast<unsigned long long>(sum / kPolls));
+  return loaded == n_views ? 0 : 1;
+}
