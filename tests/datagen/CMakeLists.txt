@@ -17,3 +17,16 @@ target_link_libraries(objrec_datagen PUBLIC objrec_core Eigen3::Eigen PRIVATE TB
 
 add_executable(objrec-datagen tools/objrec_datagen_main.cpp)
 target_link_libraries(objrec-datagen PRIVATE objrec_datagen CLI11::CLI11)
+
+# A contact sheet of rendered objects, for looking at the catalogue or at meshes by eye.
+add_executable(objrec-datagen-preview tools/objrec_datagen_preview.cpp)
+target_link_libraries(objrec-datagen-preview PRIVATE objrec_datagen CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)
+
+# Tests: all datagen tests together take a few seconds (they render small datasets).
+objrec_add_test(datagen_geometry_test
+  SOURCES test/test_mesh_io.cpp test/test_shapes.cpp test/test_render.cpp test/test_noise.cpp
+  LIBS objrec_datagen)
+objrec_add_test(datagen_dataset_test SOURCES test/test_dataset.cpp LIBS objrec_datagen nlohmann_json::nlohmann_json)
+objrec_add_test(datagen_cli_test SOURCES test/test_cli.cpp LIBS objrec_datagen)
+target_compile_definitions(datagen_cli_test PRIVATE OBJREC_DATAGEN_EXE="$<TARGET_FILE:objrec-datagen>")
+add_dependencies(datagen_cli_test objrec-datagen)

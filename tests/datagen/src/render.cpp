@@ -39,50 +39,68 @@ RenderResult render(const CameraIntrinsics& cam, const std::vector<RenderItem>& 
   std::vector<int> face(N, -1);
 
   // Pass 1: z-buffer. Depth is interpolated as 1/z, which is linear in image coordinates for a planar triangle.
+  // Triangles crossing the near plane are clipped against it (Sutherland-Hodgman), so large planes that reach
+  // behind the camera still draw their visible part.
   std::vector<std::vector<Eigen::Vector3f>> cam_vertices(items.size());
+  auto rasterize = [&](const Eigen::Vector3f& pa, const Eigen::Vector3f& pb, const Eigen::Vector3f& pc, int item, int f) {
+    auto proj = [&](const Eigen::Vector3f& p) {
+      const float iz = 1.f / p.z();
+      return Eigen::Vector3f(cam.fx * p.x() * iz + cam.cx, cam.fy * p.y() * iz + cam.cy, iz);
+    };
+    const Eigen::Vector3f a = proj(pa), b = proj(pb), c = proj(pc);
+    const float area = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+    if (!(std::abs(area) >= 1e-9f)) return;
+    const float fu0 = std::max(0.f, std::ceil(std::min({a.x(), b.x(), c.x()})));
+    const float fu1 = std::min(float(W - 1), std::floor(std::max({a.x(), b.x(), c.x()})));
+    const float fv0 = std::max(0.f, std::ceil(std::min({a.y(), b.y(), c.y()})));
+    const float fv1 = std::min(float(H - 1), std::floor(std::max({a.y(), b.y(), c.y()})));
+    if (!(fu0 <= fu1 && fv0 <= fv1)) return;
+    const int u0 = int(fu0), u1 = int(fu1), v0 = int(fv0), v1 = int(fv1);
+    const float inv_area = 1.f / area;
+    // Barycentric weights as affine functions of (u, v): w_i = A_i u + B_i v + C_i.
+    const float A0 = (b.y() - c.y()) * inv_area, B0 = (c.x() - b.x()) * inv_area;
+    const float A1 = (c.y() - a.y()) * inv_area, B1 = (a.x() - c.x()) * inv_area;
+    const float C0 = (b.x() * c.y() - c.x() * b.y()) * inv_area, C1 = (c.x() * a.y() - a.x() * c.y()) * inv_area;
+    const float eps = -1e-6f;
+    for (int v = v0; v <= v1; ++v) {
+      const float fv = static_cast<float>(v);
+      float* drow = &out.depth[static_cast<std::size_t>(v) * W];
+      for (int u = u0; u <= u1; ++u) {
+        const float fu = static_cast<float>(u);
+        const float w0 = A0 * fu + B0 * fv + C0, w1 = A1 * fu + B1 * fv + C1, w2 = 1.f - w0 - w1;
+        if (w0 < eps || w1 < eps || w2 < eps) continue;
+        const float z = 1.f / (w0 * a.z() + w1 * b.z() + w2 * c.z());
+        if (z < drow[u]) {
+          drow[u] = z;
+          const std::size_t i = static_cast<std::size_t>(v) * W + u;
+          out.object[i] = item;
+          face[i] = f;
+        }
+      }
+    }
+  };
   for (std::size_t it = 0; it < items.size(); ++it) {
     if (!items[it].mesh) throw Error(ErrorCode::InvalidInput, "render: item without a mesh");
     const Mesh& mesh = *items[it].mesh;
     auto& cv = cam_vertices[it];
     cv.resize(mesh.vertices.size());
-    std::vector<Eigen::Vector3f> proj(mesh.vertices.size());  // (u, v, 1/z)
-    for (std::size_t i = 0; i < cv.size(); ++i) {
-      cv[i] = items[it].T_camera_object * mesh.vertices[i];
-      const float iz = 1.f / cv[i].z();
-      proj[i] = {cam.fx * cv[i].x() * iz + cam.cx, cam.fy * cv[i].y() * iz + cam.cy, iz};
-    }
+    for (std::size_t i = 0; i < cv.size(); ++i) cv[i] = items[it].T_camera_object * mesh.vertices[i];
     for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
       const auto& t = mesh.triangles[f];
-      if (cv[t[0]].z() < cam.near_m || cv[t[1]].z() < cam.near_m || cv[t[2]].z() < cam.near_m) continue;
-      const Eigen::Vector3f &a = proj[t[0]], &b = proj[t[1]], &c = proj[t[2]];
-      const float area = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
-      if (std::abs(area) < 1e-9f) continue;
-      const int u0 = std::max(0, static_cast<int>(std::ceil(std::min({a.x(), b.x(), c.x()}))));
-      const int u1 = std::min(W - 1, static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()}))));
-      const int v0 = std::max(0, static_cast<int>(std::ceil(std::min({a.y(), b.y(), c.y()}))));
-      const int v1 = std::min(H - 1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}))));
-      if (u0 > u1 || v0 > v1) continue;
-      const float inv_area = 1.f / area;
-      // Barycentric weights as affine functions of (u, v): w_i = A_i u + B_i v + C_i.
-      const float A0 = (b.y() - c.y()) * inv_area, B0 = (c.x() - b.x()) * inv_area;
-      const float A1 = (c.y() - a.y()) * inv_area, B1 = (a.x() - c.x()) * inv_area;
-      const float C0 = (b.x() * c.y() - c.x() * b.y()) * inv_area, C1 = (c.x() * a.y() - a.x() * c.y()) * inv_area;
-      const float eps = -1e-6f;
-      for (int v = v0; v <= v1; ++v) {
-        const float fv = static_cast<float>(v);
-        float* drow = &out.depth[static_cast<std::size_t>(v) * W];
-        for (int u = u0; u <= u1; ++u) {
-          const float fu = static_cast<float>(u);
-          const float w0 = A0 * fu + B0 * fv + C0, w1 = A1 * fu + B1 * fv + C1, w2 = 1.f - w0 - w1;
-          if (w0 < eps || w1 < eps || w2 < eps) continue;
-          const float z = 1.f / (w0 * a.z() + w1 * b.z() + w2 * c.z());
-          if (z < drow[u]) {
-            drow[u] = z;
-            const std::size_t i = static_cast<std::size_t>(v) * W + u;
-            out.object[i] = static_cast<int>(it);
-            face[i] = static_cast<int>(f);
-          }
+      const Eigen::Vector3f* p[3] = {&cv[t[0]], &cv[t[1]], &cv[t[2]]};
+      const int in_front = (p[0]->z() >= cam.near_m) + (p[1]->z() >= cam.near_m) + (p[2]->z() >= cam.near_m);
+      if (in_front == 3) {
+        rasterize(*p[0], *p[1], *p[2], int(it), int(f));
+      } else if (in_front > 0) {
+        Eigen::Vector3f poly[4];
+        int n = 0;
+        for (int k = 0; k < 3; ++k) {
+          const Eigen::Vector3f &s = *p[k], &e = *p[(k + 1) % 3];
+          const bool s_in = s.z() >= cam.near_m, e_in = e.z() >= cam.near_m;
+          if (s_in) poly[n++] = s;
+          if (s_in != e_in) poly[n++] = s + (e - s) * ((cam.near_m - s.z()) / (e.z() - s.z()));
         }
+        for (int k = 1; k + 1 < n; ++k) rasterize(poly[0], poly[k], poly[k + 1], int(it), int(f));
       }
     }
   }

@@ -129,7 +129,7 @@ Mesh mug(Dims& d) {
   return m;
 }
 
-Mesh cup(Dims& d) { return vessel(d(0.031f), d(0.043f), d(0.092f), 0.004f, 0.007f); }
+Mesh cup(Dims& d) { return vessel(d(0.031f), d(0.043f), d(0.105f), 0.004f, 0.007f); }
 
 Mesh bowl(Dims& d) {
   const float R = d(0.085f), h = d(0.062f), w = 0.005f, foot_r = R * 0.45f, foot = 0.008f;

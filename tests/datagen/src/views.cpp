@@ -83,11 +83,18 @@ Points3f captureModelView(const Mesh& mesh, const Eigen::Isometry3f& T_object_ca
   if (p.frames < 1) throw Error(ErrorCode::InvalidInput, "frames per view must be >= 1");
   const std::vector<RenderItem> items{{&mesh, T_object_camera.inverse(), 0}};
   const RenderResult frame = render(p.camera, items);  // the geometry is the same in every frame
+  Aabb crop = meshBounds(mesh);
+  crop.min.array() -= p.crop_margin_m;
+  crop.max.array() += p.crop_margin_m;
   Points3f acc;
   for (int f = 0; f < p.frames; ++f) {
     const NoisyCloud noisy = applyNoise(frame, p.camera, p.noise, rng);
-    for (std::size_t i = 0; i < noisy.size(); ++i)
-      if (noisy.label[i] == 0) acc.push_back(T_object_camera * noisy.points[i]);
+    for (std::size_t i = 0; i < noisy.size(); ++i) {
+      if (noisy.label[i] != 0) continue;
+      const Eigen::Vector3f q = T_object_camera * noisy.points[i];
+      if (p.crop_margin_m < 0 || ((q.array() >= crop.min.array()).all() && (q.array() <= crop.max.array()).all()))
+        acc.push_back(q);
+    }
   }
   return p.voxel_m > 0 ? voxelFilter(acc, p.voxel_m) : acc;
 }

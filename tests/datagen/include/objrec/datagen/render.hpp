@@ -21,7 +21,7 @@ struct CameraIntrinsics {
   float fy = 525.f;      ///< focal length [px]
   float cx = 319.5f;     ///< principal point [px]
   float cy = 239.5f;     ///< principal point [px]
-  float near_m = 0.05f;  ///< [m] triangles with any vertex nearer than this are not drawn
+  float near_m = 0.05f;  ///< [m] near clipping plane: surfaces nearer than this are not drawn
 
   /// Ray through pixel (u, v), scaled so that its z is 1 (point = ray * depth).
   Eigen::Vector3f ray(float u, float v) const { return {(u - cx) / fx, (v - cy) / fy, 1.f}; }

@@ -38,10 +38,14 @@ struct ModelViewParams {
   NoiseParams noise;     ///< applied independently to each frame
   int frames = 4;        ///< frames accumulated per view, >= 1
   float voxel_m = 0.001f;  ///< [m] voxel size of the light filter of the accumulated cloud; 0 = no filter
+  /// [m] points farther than this outside the object's bounding box are dropped, as the seed's enrolment crops the
+  /// object before adding a view (flying pixels near the silhouette stay, far outliers go); < 0 = keep everything.
+  float crop_margin_m = 0.02f;
 };
 
 /// Renders `mesh` seen from T_object_camera `frames` times with independent noise, keeps the object's points
-/// (with its flying pixels, outliers, backscatter), moves them into the object frame and voxel-filters them.
+/// (with its flying pixels, outliers, backscatter), moves them into the object frame, crops them to the object's
+/// bounding box plus crop_margin_m and voxel-filters them.
 Points3f captureModelView(const Mesh& mesh, const Eigen::Isometry3f& T_object_camera, const ModelViewParams& params, Rng& rng);
 
 /// Centroid per occupied voxel of size `voxel_m` (> 0), in a deterministic order (sorted by voxel).
