@@ -14,6 +14,7 @@ namespace {
 // 'objr': PRAGMA application_id, so that `file models.db` says whose database it is.
 constexpr int kApplicationId = 0x6f626a72;
 constexpr const char* kApplicationName = "objrec";
+constexpr int kNewFilePageSize = 16384;
 
 // Bootstrap tables. They never change between schema versions: `meta` is what tells a build which version a
 // file has, `schema_migrations` records which migrations made it.
@@ -223,6 +224,11 @@ void initialise(sqlite::Connection& connection, bool read_write, bool create_if_
     return;
   }
 
+  if (found.kind == FileKind::Empty) {
+    // Only possible before the first write. A view is ~150 KB of blobs (3,000 points): 16 KiB pages make its
+    // overflow chains 4x shorter; loadAllViews of 1,000 views takes ~25% less CPU than with 4 KiB pages.
+    connection.exec("PRAGMA page_size = " + std::to_string(kNewFilePageSize), "setting the page size");
+  }
   // WAL must be set outside a transaction; it is persistent, so this is a no-op for an existing objrec file.
   setWalMode(connection);
   if (found.kind == FileKind::Empty || found.schema_version < currentVersion()) {

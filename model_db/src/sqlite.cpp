@@ -30,6 +30,14 @@ Error makeError(const std::string& path, int rc, int system_errno, bool read_wri
       return Error(ErrorCode::Database, "model database " + path + " is locked by another process (gave up after " +
                                             std::to_string(busy_timeout.count()) + " ms) while " + tail);
     case SQLITE_READONLY:
+      if (!read_write && (rc == SQLITE_READONLY_DIRECTORY || rc == SQLITE_READONLY_CANTINIT ||
+                          rc == SQLITE_READONLY_RECOVERY || rc == SQLITE_READONLY_CANTLOCK)) {
+        // A WAL reader needs <path>-shm; it cannot create it in a read-only directory.
+        return Error(ErrorCode::Database,
+                     "model database " + path + " cannot be read: it is in WAL mode and SQLite must create or "
+                     "write " + path + "-shm, but the directory or that file is not writable by this process "
+                     "(give this user write access to the directory); " + tail);
+      }
       return Error(ErrorCode::Database, "model database " + path + " is read-only; " + tail);
     case SQLITE_NOTADB:
     case SQLITE_CORRUPT:

@@ -8,11 +8,13 @@
 // Concurrency contract:
 //  - One `ModelDatabase` object is used from one thread at a time (the connection is opened without SQLite's
 //    mutex). Use one object per thread, or guard it. Do not carry an open object across fork().
-//  - Any number of `ModelDatabase` objects, in any number of processes, may open the same file. Readers never
-//    block and are never blocked (WAL): a service keeps reading while an enrolment tool writes. Writers take
+//  - Any number of `ModelDatabase` objects, in any number of processes, may open the same file. Readers and
+//    the writer do not wait for each other (WAL): a service keeps reading while an enrolment tool writes. Writers take
 //    the file's write lock in turn; a writer that cannot get it within `busy_timeout` fails with
 //    ErrorCode::Database ("... is locked by another process").
-//  - A reader notices changes by polling `catalogueVersion()` (one indexed row read, a few microseconds).
+//  - A reader notices changes by polling `catalogueVersion()` (one indexed row read, ~10 microseconds).
+//  - WAL needs `<file>-shm` beside the file: even a ReadOnly open fails (with a message saying so) in a
+//    directory this process cannot write, unless the -shm file is already there and writable.
 //
 // Durability: `PRAGMA synchronous=FULL` in WAL mode, i.e. every commit is fsync'ed before the call returns, so a
 // reported enrolment survives a process kill *and* a power cut (robots get switched off at the switch).
@@ -81,7 +83,8 @@ struct ViewInfo {
   std::vector<DescriptorInfo> descriptors;  ///< ordered by kind, then radius
 };
 
-/// A connection to one model database file. Move-only; closing (destruction) never throws.
+/// A connection to one model database file. Move-only (a moved-from object may only be destroyed or assigned
+/// to); closing (destruction) never throws.
 class ModelDatabase {
  public:
   /// Schema version this build writes and reads. Files with a lower version are migrated when opened

@@ -78,22 +78,28 @@ class ChangePlan {
     while (version_ < version) apply(next());
   }
 
-  /// Performs `c` on `db` (one transaction, as every ModelDatabase change).
-  static void perform(ModelDatabase& db, const Change& c) {
+  /// Performs `c` on `db` (one transaction, as every ModelDatabase change). `before_write` is called once the
+  /// data is generated, right before the ModelDatabase call that makes the change.
+  template <typename F>
+  static void perform(ModelDatabase& db, const Change& c, F&& before_write) {
     switch (c.kind) {
-      case Kind::Add: db.addView(viewFor(c.object, c.view, Entry{c.seed, c.seed, c.points})); break;
-      case Kind::Replace:
-        db.addView(viewFor(c.object, c.view, Entry{c.seed, c.seed, c.points}), IfViewExists::Replace);
+      case Kind::Add:
+      case Kind::Replace: {
+        const ModelViewData view = viewFor(c.object, c.view, Entry{c.seed, c.seed, c.points});
+        before_write();
+        db.addView(view, c.kind == Kind::Replace ? IfViewExists::Replace : IfViewExists::Fail);
         break;
+      }
       case Kind::Reindex: {
         const auto id = findViewId(db, c.object, c.view);
         ModelViewData d = db.getView(id);
         fillDescriptors(d, c.seed);
+        before_write();
         db.replaceDescriptors(id, d.fpfh, d.global_descriptor);
         break;
       }
-      case Kind::RemoveView: db.removeView(c.object, c.view); break;
-      case Kind::RemoveObject: db.removeObject(c.object); break;
+      case Kind::RemoveView: before_write(); db.removeView(c.object, c.view); break;
+      case Kind::RemoveObject: before_write(); db.removeObject(c.object); break;
     }
   }
 

@@ -37,15 +37,17 @@ std::string expectError(F&& f, ErrorCode code, const std::vector<std::string>& p
   return "";
 }
 
-// The number N of the last "committed N" line in `output`, or `fallback`.
-std::uint64_t lastCommitted(const std::string& output, std::uint64_t fallback) {
+// The number N of the last complete "<word> N" line in `output`, or `fallback`.
+std::uint64_t lastNumberAfter(const std::string& output, const std::string& word, std::uint64_t fallback) {
   std::uint64_t last = fallback;
   std::size_t pos = 0;
-  while ((pos = output.find("committed ", pos)) != std::string::npos) {
-    pos += 10;
-    const auto end = output.find('\n', pos);
+  const std::string key = "\n" + word + " ";
+  const std::string text = "\n" + output;
+  while ((pos = text.find(key, pos)) != std::string::npos) {
+    pos += key.size();
+    const auto end = text.find('\n', pos);
     if (end == std::string::npos) break;  // a line cut by the kill
-    last = std::stoull(output.substr(pos, end - pos));
+    last = std::stoull(text.substr(pos, end - pos));
   }
   return last;
 }
@@ -66,10 +68,12 @@ TEST(model_db_process, KilledWriterLeavesTheDatabaseBeforeOrAfterEachChange) {
   RecordProperty("kill_seed", std::to_string(seed));
   std::mt19937 rng(seed);
 
-  constexpr int kRounds = 12;
+  constexpr int kRounds = 16;
   constexpr std::size_t kMinPoints = 3000, kMaxPoints = 8000;
   ChangePlan plan(kMinPoints, kMaxPoints);
   int rounds_with_unreported_commit = 0;
+  int kills_inside_a_write = 0;  // killed after "writing N" and before "committed N": inside the ModelDatabase call
+  int kills_rolled_back = 0;     // ...and change N is not in the file: killed before its commit record was written
   const auto start = Clock::now();
   for (int round = 0; round < kRounds; ++round) {
     SCOPED_TRACE("round " + std::to_string(round));
@@ -87,7 +91,9 @@ TEST(model_db_process, KilledWriterLeavesTheDatabaseBeforeOrAfterEachChange) {
     const int status = child.wait();
     const std::string output = child.readRest();
     ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "the child ended on its own: " << output;
-    reported = lastCommitted(output, reported);
+    const std::uint64_t writing = lastNumberAfter(output, "writing", 0);
+    reported = lastNumberAfter(output, "committed", reported);
+    if (writing > reported) ++kills_inside_a_write;
 
     // What a service would do next: open the file read-only (this also recovers the WAL) and check it.
     auto db = ModelDatabase::open(path, OpenMode::ReadOnly);
@@ -99,15 +105,20 @@ TEST(model_db_process, KilledWriterLeavesTheDatabaseBeforeOrAfterEachChange) {
     ASSERT_GE(version, reported) << "a change reported as committed was lost";
     ASSERT_LE(version, reported + 1) << "more changes than the child made";
     if (version == reported + 1) ++rounds_with_unreported_commit;
+    if (writing > reported && version == reported) ++kills_rolled_back;
     ASSERT_GE(version, plan.version());
     plan.advanceTo(version);
     EXPECT_EQ(compareWithPlan(views, plan), "");
     std::cout << "round " << round << ": catalogue version " << version << ", " << views.size() << " views\n";
   }
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  std::cout << kRounds << " kills, " << plan.version() << " committed changes, " << rounds_with_unreported_commit
-            << " kills after a commit reached the WAL but before the child reported it (e.g. during its fsync), " << seconds << " s\n";
+  std::cout << kRounds << " kills, " << kills_inside_a_write << " of them inside a ModelDatabase change call ("
+            << kills_rolled_back << " before the commit record, " << rounds_with_unreported_commit
+            << " after it, e.g. during the fsync), " << plan.version() << " committed changes, " << seconds << " s\n";
   EXPECT_GT(plan.version(), 20u) << "too few changes to mean anything";
+  // Most of the child's time is spent inside the write calls (blob inserts, fsync), so with 8 rounds killed at
+  // random moments of the loop, missing every one of them means the test no longer tests what it claims.
+  EXPECT_GE(kills_inside_a_write, 2);
 }
 
 // ---- concurrency --------------------------------------------------------------------------------------------
@@ -234,7 +245,7 @@ TEST(model_db_process, ReadOnlyFileIsReportedToAWriterAndStillReadable) {
   EXPECT_EQ(rawQuery(path, "SELECT count(*) FROM views"), "2") << "nothing was written";
 }
 
-TEST(model_db_process, ReadOnlyDirectoryIsReportedToAWriter) {
+TEST(model_db_process, ReadOnlyDirectoryIsReportedToWritersAndReaders) {
   TempDir dir;
   const auto sub = dir.path() / "ro";
   std::filesystem::create_directory(sub);
@@ -252,6 +263,12 @@ TEST(model_db_process, ReadOnlyDirectoryIsReportedToAWriter) {
   if (rw.rfind("skip", 0) == 0) GTEST_SKIP() << rw;
   EXPECT_EQ(rw.rfind("error database error: ", 0), 0u) << rw;
   EXPECT_NE(rw.find("model database " + path + " is read-only"), std::string::npos) << rw;
+
+  // A WAL limitation, not a choice of ours: even a reader must create <file>-shm, so in a read-only directory
+  // (without a -shm left behind) it cannot read either. The message must say so rather than "read-only".
+  const std::string ro = tryOpenUnprivileged(path, "ro");
+  EXPECT_NE(ro.find("cannot be read: it is in WAL mode"), std::string::npos) << ro;
+  EXPECT_NE(ro.find(path + "-shm"), std::string::npos) << ro;
   allowEveryone(sub, 0755);
 }
 

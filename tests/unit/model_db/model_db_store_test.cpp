@@ -50,6 +50,7 @@ TEST_F(model_db_store, NewFileIsAnEmptyWalDatabaseAtCatalogueVersionZero) {
             std::to_string(ModelDatabase::supportedSchemaVersion()));
   EXPECT_FALSE(rawQuery(path, "SELECT value FROM meta WHERE key = 'created_at'").empty());
   EXPECT_EQ(rawQuery(path, "PRAGMA application_id"), std::to_string(0x6f626a72));
+  EXPECT_EQ(rawQuery(path, "PRAGMA page_size"), "16384");
 }
 
 TEST_F(model_db_store, RoundTripIsBitExact) {

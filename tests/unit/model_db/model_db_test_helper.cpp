@@ -3,7 +3,8 @@
 //
 //   model_db_test_helper enrol <db> <max_version> <min_points> <max_points>
 //       Opens (creating) <db>, continues the ChangePlan from the file's catalogue version and prints
-//       "ready <version>", then "committed <version>" after every committed change, until <max_version>.
+//       "ready <version>", then for every change "writing <version>" right before the ModelDatabase call and
+//       "committed <version>" after it returned, until the catalogue is at <max_version>.
 //   model_db_test_helper hold-write-lock <db>        BEGIN IMMEDIATE + an uncommitted insert; prints "locked",
 //   model_db_test_helper hold-exclusive-lock <db>    or an EXCLUSIVE locking-mode transaction (blocks readers);
 //       both hold the lock until stdin gets a line or closes, then roll back.
@@ -33,7 +34,7 @@ int enrol(const std::string& path, std::uint64_t max_version, std::size_t min_po
   say("ready " + std::to_string(plan.version()));
   while (plan.version() < max_version) {
     const auto change = plan.next();
-    ChangePlan::perform(db, change);
+    ChangePlan::perform(db, change, [&] { say("writing " + std::to_string(plan.version() + 1)); });
     plan.apply(change);
     say("committed " + std::to_string(plan.version()));
   }
