@@ -30,6 +30,9 @@ bool isSnakeName(const std::string& s) {
          std::all_of(s.begin(), s.end(), [](char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_'; });
 }
 
+/// Point clouds need depth, object and normal only.
+const RenderOptions kGeometryOnly{false, false};
+
 int textureIdFor(const std::string& name) { return static_cast<int>(hashName(name) & 0x7fffffff); }
 
 std::string fmt(const char* f, double v) {
@@ -242,7 +245,8 @@ class Generator {
     int attempt = 0;
     for (; attempt < 20; ++attempt) {
       T = sampleQueryPose(spec_.query_pose, spec_.camera, rng);
-      const RenderResult frame = render(spec_.camera, {{&object(oi).mesh, T, textureIdFor(object(oi).name)}});
+      thread_local RenderResult frame;
+      renderInto(spec_.camera, {{&object(oi).mesh, T, textureIdFor(object(oi).name)}}, frame, kGeometryOnly);
       const NoisyCloud noisy = applyNoise(frame, spec_.camera, noise, rng);
       points.clear();
       for (std::size_t i = 0; i < noisy.size(); ++i)
@@ -268,7 +272,7 @@ class Generator {
     const float table_x = spec_.scene.table_x_m, table_y = spec_.scene.table_y_m;
     const Mesh table = makeTablePlane(table_x, table_y);
     SceneLayout layout;
-    RenderResult frame;
+    thread_local RenderResult frame, alone;
     std::vector<RenderItem> items;
     std::vector<float> visible;
     int attempt = 0;
@@ -279,12 +283,12 @@ class Generator {
         const ResolvedObject& o = object(t.objects[layout.placed[k]]);
         items.push_back({&o.mesh, layout.T_camera_object[k], textureIdFor(o.name)});
       }
-      frame = render(spec_.camera, items);
+      renderInto(spec_.camera, items, frame, kGeometryOnly);
       // Occlusion: visible pixels in the scene over pixels when the object is drawn alone.
       visible.clear();
       bool ok = static_cast<int>(layout.placed.size()) >= std::min<int>(spec_.scene.objects_min, int(t.objects.size()));
       for (std::size_t k = 0; k < layout.placed.size(); ++k) {
-        const RenderResult alone = render(spec_.camera, {items[k + 1]});
+        renderInto(spec_.camera, {items[k + 1]}, alone, kGeometryOnly);
         const std::size_t all = alone.countObject(0);
         visible.push_back(all ? float(frame.countObject(int(k) + 1)) / float(all) : 0.f);
         ok = ok && all > 0 && visible.back() >= spec_.scene.min_visible_fraction;

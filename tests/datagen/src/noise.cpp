@@ -83,6 +83,7 @@ NoisyCloud applyNoise(const RenderResult& frame, const CameraIntrinsics& cam, co
   std::exponential_distribution<float> expo(1.f / p.backscatter_mean_m);
   const bool clean = p.isClean();
   const float inv_grazing_span = 1.f / (90.f - p.grazing_start_deg);
+  const float cos_grazing_start = std::cos(p.grazing_start_deg / kRadToDeg);
   auto sigmaAt = [&](float z) { return p.depth_sigma_k * z * z * std::exp(2.f * z / p.attenuation_length_m); };
   auto emit = [&](const Eigen::Vector3f& ray, float z, int label, PointKind kind) {
     if (!clean && p.depth_sigma_k > 0) z += sigmaAt(z) * gauss(rng);
@@ -127,9 +128,9 @@ NoisyCloud applyNoise(const RenderResult& frame, const CameraIntrinsics& cam, co
         bool keep = true;
         // 2. Drop-outs: grazing angle between the view ray and the normal, then random loss.
         if (p.grazing_max_prob > 0) {
-          const float c = std::abs(frame.normal_camera[i].dot(ray.normalized()));
-          const float theta = std::acos(std::min(1.f, c)) * kRadToDeg;
-          if (theta > p.grazing_start_deg) {
+          const float c = std::abs(frame.normal_camera[i].dot(ray)) / ray.norm();
+          if (c < cos_grazing_start) {
+            const float theta = std::acos(c) * kRadToDeg;
             const float s = (theta - p.grazing_start_deg) * inv_grazing_span;
             if (u01(rng) < p.grazing_max_prob * std::pow(s, p.grazing_exponent)) keep = false;
           }

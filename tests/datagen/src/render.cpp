@@ -24,19 +24,26 @@ float proceduralTexture(const Eigen::Vector3f& p, int texture_id, float cell_m) 
   return 0.15f + 0.8f * (0.6f * checker + 0.4f * stripes);
 }
 
-RenderResult render(const CameraIntrinsics& cam, const std::vector<RenderItem>& items, const ShadingParams& shading) {
+RenderResult render(const CameraIntrinsics& cam, const std::vector<RenderItem>& items, const RenderOptions& options) {
+  RenderResult out;
+  renderInto(cam, items, out, options);
+  return out;
+}
+
+void renderInto(const CameraIntrinsics& cam, const std::vector<RenderItem>& items, RenderResult& out,
+                const RenderOptions& shading) {
   if (cam.width <= 0 || cam.height <= 0 || cam.width > 8192 || cam.height > 8192 || !(cam.fx > 0) || !(cam.fy > 0))
     throw Error(ErrorCode::InvalidInput, "render: bad camera intrinsics");
   if (!(shading.texture_cell_m > 0)) throw Error(ErrorCode::InvalidInput, "render: texture_cell_m must be positive");
   const int W = cam.width, H = cam.height;
   const std::size_t N = static_cast<std::size_t>(W) * static_cast<std::size_t>(H);
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  RenderResult out;
   out.width = W;
   out.height = H;
   out.depth.assign(N, std::numeric_limits<float>::infinity());
   out.object.assign(N, -1);
-  std::vector<int> face(N, -1);
+  thread_local std::vector<int> face;  // winning triangle per pixel, reused between calls
+  face.assign(N, -1);
 
   // Pass 1: z-buffer. Depth is interpolated as 1/z, which is linear in image coordinates for a planar triangle.
   // Triangles crossing the near plane are clipped against it (Sutherland-Hodgman), so large planes that reach
@@ -107,8 +114,10 @@ RenderResult render(const CameraIntrinsics& cam, const std::vector<RenderItem>& 
 
   // Pass 2: per-pixel attributes from the winning face.
   out.normal_camera.assign(N, Eigen::Vector3f::Constant(nan));
-  out.point_object.assign(N, Eigen::Vector3f::Constant(nan));
-  out.intensity.assign(N, 0.f);
+  if (shading.object_points) out.point_object.assign(N, Eigen::Vector3f::Constant(nan));
+  else out.point_object.clear();
+  if (shading.intensity) out.intensity.assign(N, 0.f);
+  else out.intensity.clear();
   std::vector<Eigen::Isometry3f> T_object_camera(items.size());
   for (std::size_t it = 0; it < items.size(); ++it) T_object_camera[it] = items[it].T_camera_object.inverse();
   for (int v = 0; v < H; ++v)
@@ -126,12 +135,15 @@ RenderResult render(const CameraIntrinsics& cam, const std::vector<RenderItem>& 
       const Eigen::Vector3f p_cam = ray * out.depth[i];
       if (n.dot(ray) > 0) n = -n;  // face the camera
       out.normal_camera[i] = n;
-      out.point_object[i] = T_object_camera[it] * p_cam;
-      const float lambert = std::abs(n.dot(ray.normalized()));
-      const float albedo = proceduralTexture(out.point_object[i], items[it].texture_id, shading.texture_cell_m);
-      out.intensity[i] = albedo * (shading.ambient + (1.f - shading.ambient) * lambert);
+      if (!shading.object_points && !shading.intensity) continue;
+      const Eigen::Vector3f p_object = T_object_camera[it] * p_cam;
+      if (shading.object_points) out.point_object[i] = p_object;
+      if (shading.intensity) {
+        const float lambert = std::abs(n.dot(ray.normalized()));
+        const float albedo = proceduralTexture(p_object, items[it].texture_id, shading.texture_cell_m);
+        out.intensity[i] = albedo * (shading.ambient + (1.f - shading.ambient) * lambert);
+      }
     }
-  return out;
 }
 
 }  // namespace objrec::datagen

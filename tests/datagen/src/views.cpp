@@ -12,6 +12,7 @@ namespace objrec::datagen {
 namespace {
 constexpr float kPi = 3.14159265358979f;
 constexpr float kDeg = kPi / 180.f;
+const RenderOptions kGeometryOnly{false, false};
 
 Eigen::Vector3f direction(float azimuth, float elevation) {
   return {std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth), std::sin(elevation)};
@@ -82,7 +83,8 @@ Points3f voxelFilter(const Points3f& points, float voxel_m) {
 Points3f captureModelView(const Mesh& mesh, const Eigen::Isometry3f& T_object_camera, const ModelViewParams& p, Rng& rng) {
   if (p.frames < 1) throw Error(ErrorCode::InvalidInput, "frames per view must be >= 1");
   const std::vector<RenderItem> items{{&mesh, T_object_camera.inverse(), 0}};
-  const RenderResult frame = render(p.camera, items);  // the geometry is the same in every frame
+  thread_local RenderResult frame;  // reused: no per-view allocation of the per-pixel buffers
+  renderInto(p.camera, items, frame, kGeometryOnly);  // the geometry is the same in every frame
   Aabb crop = meshBounds(mesh);
   crop.min.array() -= p.crop_margin_m;
   crop.max.array() += p.crop_margin_m;

@@ -134,10 +134,11 @@ TEST(datagenRender, FullFrameWithSeveral10kTriangleMeshesIsFast) {
   const Mesh s = makeSphere(0.06f, 100);              // ~10,000 triangles
   ASSERT_GE(t.triangleCount(), 10000u);
   std::vector<RenderItem> items{{&t, pose({-0.12f, 0, 0.6f})}, {&s, pose({0.12f, 0, 0.6f})}, {&t, pose({0, 0.1f, 0.7f})}};
-  render(cam, items);  // warm up
+  RenderResult r;
+  renderInto(cam, items, r);  // warm up: allocates the buffers once
   const auto start = std::chrono::steady_clock::now();
   const int n = 5;
-  for (int k = 0; k < n; ++k) render(cam, items);
+  for (int k = 0; k < n; ++k) renderInto(cam, items, r);  // all outputs, intensity and object points included
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() / n;
   RecordProperty("render_ms", std::to_string(ms));
 #ifdef NDEBUG

@@ -36,8 +36,11 @@ struct RenderItem {
   int texture_id = 0;  ///< selects the procedural texture pattern (any int)
 };
 
-/// Shading of the intensity image (a headlight at the camera, procedural albedo).
-struct ShadingParams {
+/// What to compute besides depth, object and normal, and how to shade the intensity image (a headlight at the
+/// camera times a procedural albedo).
+struct RenderOptions {
+  bool object_points = true;     ///< fill RenderResult::point_object (else it is left empty)
+  bool intensity = true;         ///< fill RenderResult::intensity (else it is left empty)
   float texture_cell_m = 0.02f;  ///< [m] size of the procedural texture's cells, > 0
   float ambient = 0.25f;         ///< [0, 1] share of light that does not depend on the surface orientation
 };
@@ -50,7 +53,7 @@ struct RenderResult {
   std::vector<int> object;                     ///< index into the render items, -1 where nothing was hit
   std::vector<Eigen::Vector3f> normal_camera;  ///< unit face normal in the camera frame, facing the camera; NaN where nothing
   std::vector<Eigen::Vector3f> point_object;   ///< hit point in the hit object's own frame [m]; NaN where nothing
-  std::vector<float> intensity;                ///< [0, 1], 0 where nothing was hit
+  std::vector<float> intensity;                ///< shaded, textured grey value in [0, 1], 0 where nothing was hit
 
   std::size_t size() const { return depth.size(); }
   bool hit(std::size_t i) const { return object[i] >= 0; }
@@ -58,10 +61,14 @@ struct RenderResult {
   std::size_t countObject(int item) const;
 };
 
-/// Renders the items. Faces are drawn from both sides. Throws Error(InvalidInput) for a null mesh or bad
-/// intrinsics. Cost: linear in triangles plus covered pixels (a 640x480 frame with a few 10k-triangle meshes
-/// takes a few milliseconds).
-RenderResult render(const CameraIntrinsics& camera, const std::vector<RenderItem>& items, const ShadingParams& shading = {});
+/// Renders the items. Faces are drawn from both sides; surfaces nearer than camera.near_m are clipped. Throws
+/// Error(InvalidInput) for a null mesh or bad intrinsics. Cost: linear in triangles plus covered pixels (a
+/// 640x480 frame with a few 10k-triangle meshes takes a few milliseconds).
+RenderResult render(const CameraIntrinsics& camera, const std::vector<RenderItem>& items, const RenderOptions& options = {});
+
+/// As render(), into `out`, reusing its buffers (no allocation when called again with the same image size).
+void renderInto(const CameraIntrinsics& camera, const std::vector<RenderItem>& items, RenderResult& out,
+                const RenderOptions& options = {});
 
 /// The procedural albedo in [0.15, 0.95] at object-frame point `p_object`: a 3-D checker of `cell_m` cells mixed
 /// with stripes whose direction depends on `texture_id`. Deterministic.
