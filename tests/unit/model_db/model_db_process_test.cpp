@@ -173,17 +173,17 @@ TEST(model_db_process, WriteLockOfAnotherProcessBlocksWritersButNotReaders) {
   ASSERT_EQ(holder.readLine(10s).value_or("no output"), "locked");
 
   // Opening works (nothing to create or migrate), and so does reading: WAL readers use the last commit.
-  auto db = ModelDatabase::open(path, OpenMode::ReadWrite, false, 300ms);
+  auto db = ModelDatabase::open(path, OpenMode::ReadWrite, false, 1000ms);
   const auto t0 = Clock::now();
   EXPECT_EQ(db.loadAllViews().size(), 1u);
   EXPECT_EQ(db.listObjects().size(), 1u) << "the holder's uncommitted object is invisible";
   EXPECT_EQ(db.catalogueVersion(), 1u);
-  EXPECT_LT(Clock::now() - t0, 250ms) << "reads must not wait for the writer";
+  EXPECT_LT(Clock::now() - t0, 500ms) << "reads must not wait for the writer (they would take >= 1000 ms)";
 
   const auto t1 = Clock::now();
   expectError([&] { db.addView(makeView("mug", "side", 2, 100)); }, ErrorCode::Database,
-              {"model database " + path + " is locked by another process", "300 ms"});
-  EXPECT_GE(Clock::now() - t1, 280ms) << "the busy timeout was not waited";
+              {"model database " + path + " is locked by another process", "1000 ms"});
+  EXPECT_GE(Clock::now() - t1, 950ms) << "the busy timeout was not waited";
   EXPECT_EQ(db.catalogueVersion(), 1u);
 
   holder.writeLine("release");

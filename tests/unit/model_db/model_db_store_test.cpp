@@ -70,6 +70,9 @@ TEST_F(model_db_store, RoundTripIsBitExact) {
 
   ModelViewData one_radius = makeView("bowl", "top", 3, 300);
   fillDescriptors(one_radius, 3, {0.005f}, 0);  // a single FPFH radius, no global descriptor
+  FpfhSet empty_set;                              // and a radius at which no keypoint had a descriptor
+  empty_set.radius = 0.05f;
+  one_radius.fpfh.push_back(empty_set);
 
   const auto id_full = db.addView(full);
   const auto id_bare = db.addView(bare);
