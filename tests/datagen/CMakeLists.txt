@@ -26,7 +26,7 @@ target_link_libraries(objrec-datagen-preview PRIVATE objrec_datagen CLI11::CLI11
 objrec_add_test(datagen_geometry_test
   SOURCES test/test_mesh_io.cpp test/test_shapes.cpp test/test_render.cpp test/test_noise.cpp
   LIBS objrec_datagen)
-objrec_add_test(datagen_dataset_test SOURCES test/test_dataset.cpp LIBS objrec_datagen nlohmann_json::nlohmann_json)
+objrec_add_test(datagen_dataset_test SOURCES test/test_dataset.cpp LIBS objrec_datagen nlohmann_json::nlohmann_json TBB::tbb)
 objrec_add_test(datagen_cli_test SOURCES test/test_cli.cpp LIBS objrec_datagen)
 target_compile_definitions(datagen_cli_test PRIVATE OBJREC_DATAGEN_EXE="$<TARGET_FILE:objrec-datagen>")
 add_dependencies(datagen_cli_test objrec-datagen)

@@ -337,17 +337,27 @@ std::string metaCsv(const std::vector<QueryRow>& rows) {
   return s;
 }
 
+/// A float as the short decimal a person wrote (0.3, not 0.30000001192092896).
+nlohmann::json num(float x) {
+  if (!std::isfinite(x)) return nullptr;
+  return std::stod(fmt("%.6g", double(x)));
+}
+
 nlohmann::json noiseJson(const NoiseParams& n) {
   return {{"name", n.name},
-          {"depth_sigma_k", n.depth_sigma_k},
-          {"attenuation_length_m", std::isfinite(n.attenuation_length_m) ? nlohmann::json(n.attenuation_length_m) : nlohmann::json(nullptr)},
-          {"grazing_start_deg", n.grazing_start_deg},
-          {"grazing_exponent", n.grazing_exponent},
-          {"grazing_max_prob", n.grazing_max_prob},
-          {"random_dropout", n.random_dropout},
-          {"flying_pixel_prob", n.flying_pixel_prob},
-          {"outlier_fraction", n.outlier_fraction},
-          {"backscatter_fraction", n.backscatter_fraction}};
+          {"depth_sigma_k", num(n.depth_sigma_k)},
+          {"attenuation_length_m", num(n.attenuation_length_m)},
+          {"grazing_start_deg", num(n.grazing_start_deg)},
+          {"grazing_exponent", num(n.grazing_exponent)},
+          {"grazing_max_prob", num(n.grazing_max_prob)},
+          {"random_dropout", num(n.random_dropout)},
+          {"flying_pixel_prob", num(n.flying_pixel_prob)},
+          {"discontinuity_m", num(n.discontinuity_m)},
+          {"empty_background_m", num(n.empty_background_m)},
+          {"outlier_fraction", num(n.outlier_fraction)},
+          {"outlier_range_m", {num(n.outlier_min_m), num(n.outlier_max_m)}},
+          {"backscatter_fraction", num(n.backscatter_fraction)},
+          {"backscatter_mean_m", num(n.backscatter_mean_m)}};
 }
 
 }  // namespace
@@ -489,15 +499,17 @@ DatasetSummary generateDataset(const DatasetSpec& spec, const std::string& out_d
   gen_info["seed"] = spec.seed;
   gen_info["views"] = spec.views;
   gen_info["frames"] = spec.frames;
-  gen_info["voxel_m"] = spec.voxel_m;
+  gen_info["voxel_m"] = num(spec.voxel_m);
+  gen_info["unknown_fraction"] = num(spec.unknown_fraction);
+  gen_info["meshes_dir"] = spec.meshes_dir;
   gen_info["objects"] = spec.objects;
   gen_info["unknown_objects"] = spec.unknown;
   gen_info["model_noise"] = noiseJson(noiseLevel(spec.model_noise.empty() ? spec.noise.front() : spec.model_noise));
   nlohmann::json levels = nlohmann::json::array();
   for (const auto& n : spec.noise) levels.push_back(noiseJson(noiseLevel(n)));
   gen_info["query_noise"] = levels;
-  gen_info["camera"] = {{"width", spec.camera.width}, {"height", spec.camera.height}, {"fx", spec.camera.fx},
-                        {"fy", spec.camera.fy},       {"cx", spec.camera.cx},         {"cy", spec.camera.cy}};
+  gen_info["camera"] = {{"width", spec.camera.width}, {"height", spec.camera.height}, {"fx", num(spec.camera.fx)},
+                        {"fy", num(spec.camera.fy)},  {"cx", num(spec.camera.cx)},    {"cy", num(spec.camera.cy)}};
   j["generator"] = gen_info;
   writeText(out / "dataset.json", j.dump(2) + "\n");
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -10,6 +10,7 @@
 #include "test_util.hpp"
 
 #include <nlohmann/json.hpp>
+#include <tbb/global_control.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -194,12 +195,15 @@ std::map<std::string, std::string> allFiles(const fs::path& root) {
   return files;
 }
 
-TEST(datagenDataset, SameSeedGivesByteIdenticalOutput) {
+TEST(datagenDataset, SameSeedGivesByteIdenticalOutputWhateverTheThreadCount) {
   TempDir a("det-a"), b("det-b"), c("det-c");
   DatasetSpec spec = smallSpec();
   spec.noise = {"stereo", "turbid2"};
   generateDataset(spec, a.str());
-  generateDataset(spec, b.str());
+  {
+    tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);  // other schedule, same bytes
+    generateDataset(spec, b.str());
+  }
   spec.seed += 1;
   generateDataset(spec, c.str());
   const auto fa = allFiles(a.path()), fb = allFiles(b.path()), fc = allFiles(c.path());

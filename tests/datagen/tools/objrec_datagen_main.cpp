@@ -149,6 +149,7 @@ int main(int argc, char** argv) {
       spec.camera.width = static_cast<int>(v[0]), spec.camera.height = static_cast<int>(v[1]);
       spec.camera.fx = v[2], spec.camera.fy = v[3], spec.camera.cx = v[4], spec.camera.cy = v[5];
     }
+    dg::validateSpec(spec);  // before announcing anything
     if (!quiet)
       std::fprintf(stderr, "objrec-datagen: preset %s, %zu objects + %zu unknown, %d views x %d frames, %d queries, %d scenes -> %s\n",
                    spec.preset.c_str(), spec.objects.size(), spec.unknown.size(), spec.views, spec.frames, spec.queries,

@@ -70,13 +70,13 @@ struct SceneParams {
   int objects_max = 4;
   float table_x_m = 1.2f;             ///< [m] table plane size
   float table_y_m = 0.9f;
-  float area_x_m = 0.42f;             ///< [m] objects' centres lie in this rectangle around the table centre
-  float area_y_m = 0.30f;
+  float area_x_m = 0.32f;             ///< [m] objects' centres lie in this rectangle around the table centre
+  float area_y_m = 0.24f;             ///<     (small enough that objects often occlude each other)
   float gap_m = 0.01f;                ///< [m] minimum gap between the objects' footprint circles
   float camera_distance_min_m = 0.7f; ///< [m] camera to table centre
   float camera_distance_max_m = 1.0f;
-  float camera_elevation_min_deg = 30.f;  ///< [deg] camera above the table plane
-  float camera_elevation_max_deg = 60.f;
+  float camera_elevation_min_deg = 20.f;  ///< [deg] camera above the table plane
+  float camera_elevation_max_deg = 55.f;
   float min_visible_fraction = 0.3f;  ///< [0, 1] every object keeps at least this share of its unoccluded pixels
 };
 
