@@ -211,7 +211,7 @@ class Generator {
     const ResolvedObject& o = object(t.objects[0]);
     ModelViewParams p;
     p.camera = spec_.camera;
-    p.noise = noiseLevel(t.noise);
+    p.noise = noiseFor(spec_, t.noise);
     p.frames = spec_.frames;
     p.voxel_m = spec_.voxel_m;
     Rng rng(t.seed);
@@ -238,7 +238,7 @@ class Generator {
 
   TaskResult runIsolated(const Task& t) const {
     const int oi = t.objects[0];
-    const NoiseParams noise = noiseLevel(t.noise);
+    const NoiseParams noise = noiseFor(spec_, t.noise);
     Rng rng(t.seed);
     Points3f points;
     Eigen::Isometry3f T;
@@ -265,7 +265,7 @@ class Generator {
   }
 
   TaskResult runScene(const Task& t) const {
-    const NoiseParams noise = noiseLevel(t.noise);
+    const NoiseParams noise = noiseFor(spec_, t.noise);
     Rng rng(t.seed);
     std::vector<Aabb> boxes;
     for (int oi : t.objects) boxes.push_back(bounds_[oi]);
@@ -362,6 +362,13 @@ nlohmann::json noiseJson(const NoiseParams& n) {
 
 }  // namespace
 
+NoiseParams noiseFor(const DatasetSpec& spec, const std::string& name) {
+  NoiseParams p = noiseLevel(name);
+  for (const auto& [field, value] : spec.noise_overrides) setNoiseField(p, field, value);
+  validateNoise(p);
+  return p;
+}
+
 void validateSpec(const DatasetSpec& s) {
   auto fail = [](const std::string& m) { throw Error(ErrorCode::InvalidInput, m); };
   if (s.objects.empty() && s.unknown.empty()) fail("no objects given");
@@ -382,8 +389,17 @@ void validateSpec(const DatasetSpec& s) {
   if (!(s.mesh_size_min_m > 0 && s.mesh_size_max_m >= s.mesh_size_min_m && s.mesh_size_max_m <= 2))
     fail("mesh size range must satisfy 0 < min <= max <= 2 m");
   if (s.noise.empty()) fail("no noise level given");
-  for (const auto& n : s.noise) validateNoise(noiseLevel(n));
-  if (!s.model_noise.empty()) noiseLevel(s.model_noise);
+  for (const auto& n : s.noise) noiseFor(s, n);
+  if (!s.model_noise.empty()) noiseFor(s, s.model_noise);
+  if (!(s.view_sphere.jitter >= 0 && s.view_sphere.jitter <= 1)) fail("view jitter must be in [0, 1]");
+  if (!(s.scene.min_visible_fraction >= 0 && s.scene.min_visible_fraction <= 1)) fail("scene min visible fraction must be in [0, 1]");
+  if (!(s.scene.camera_distance_min_m > s.camera.near_m && s.scene.camera_distance_max_m >= s.scene.camera_distance_min_m))
+    fail("scene camera distance range must satisfy near < min <= max");
+  if (!(s.scene.camera_elevation_min_deg > 0 && s.scene.camera_elevation_max_deg >= s.scene.camera_elevation_min_deg &&
+        s.scene.camera_elevation_max_deg <= 90))
+    fail("scene camera elevation range must satisfy 0 < min <= max <= 90 deg");
+  if (!(s.scene.area_x_m > 0 && s.scene.area_y_m > 0 && s.scene.table_x_m >= s.scene.area_x_m && s.scene.table_y_m >= s.scene.area_y_m))
+    fail("scene placement area must be positive and fit on the table");
   if (s.scene.objects_min < 1 || s.scene.objects_max < s.scene.objects_min || s.scene.objects_max > 8)
     fail("scene objects must satisfy 1 <= min <= max <= 8");
   if (s.min_query_points < 1) fail("min query points must be >= 1");
@@ -504,9 +520,9 @@ DatasetSummary generateDataset(const DatasetSpec& spec, const std::string& out_d
   gen_info["meshes_dir"] = spec.meshes_dir;
   gen_info["objects"] = spec.objects;
   gen_info["unknown_objects"] = spec.unknown;
-  gen_info["model_noise"] = noiseJson(noiseLevel(spec.model_noise.empty() ? spec.noise.front() : spec.model_noise));
+  gen_info["model_noise"] = noiseJson(noiseFor(spec, spec.model_noise.empty() ? spec.noise.front() : spec.model_noise));
   nlohmann::json levels = nlohmann::json::array();
-  for (const auto& n : spec.noise) levels.push_back(noiseJson(noiseLevel(n)));
+  for (const auto& n : spec.noise) levels.push_back(noiseJson(noiseFor(spec, n)));
   gen_info["query_noise"] = levels;
   gen_info["camera"] = {{"width", spec.camera.width}, {"height", spec.camera.height}, {"fx", num(spec.camera.fx)},
                         {"fy", num(spec.camera.fy)},  {"cx", num(spec.camera.cx)},    {"cy", num(spec.camera.cy)}};

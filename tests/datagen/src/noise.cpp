@@ -74,6 +74,26 @@ void validateNoise(const NoiseParams& p) {
   check(p.backscatter_mean_m > 0, "backscatter_mean_m");
 }
 
+void setNoiseField(NoiseParams& p, const std::string& field, float value) {
+  const std::pair<const char*, float*> fields[] = {
+      {"depth_sigma_k", &p.depth_sigma_k},           {"attenuation_length_m", &p.attenuation_length_m},
+      {"grazing_start_deg", &p.grazing_start_deg},   {"grazing_exponent", &p.grazing_exponent},
+      {"grazing_max_prob", &p.grazing_max_prob},     {"random_dropout", &p.random_dropout},
+      {"flying_pixel_prob", &p.flying_pixel_prob},   {"discontinuity_m", &p.discontinuity_m},
+      {"empty_background_m", &p.empty_background_m}, {"outlier_fraction", &p.outlier_fraction},
+      {"outlier_min_m", &p.outlier_min_m},           {"outlier_max_m", &p.outlier_max_m},
+      {"backscatter_fraction", &p.backscatter_fraction}, {"backscatter_mean_m", &p.backscatter_mean_m}};
+  std::string all;
+  for (const auto& [name, ptr] : fields) {
+    if (field == name) {
+      *ptr = value;
+      return;
+    }
+    all += (all.empty() ? "" : ", ") + std::string(name);
+  }
+  throw Error(ErrorCode::InvalidInput, "unknown noise parameter '" + field + "' (valid: " + all + ")");
+}
+
 NoisyCloud applyNoise(const RenderResult& frame, const CameraIntrinsics& cam, const NoiseParams& p, Rng& rng) {
   validateNoise(p);
   NoisyCloud out;

@@ -48,6 +48,9 @@ TEST(datagenCli, BadOptionsFailWithAMessage) {
       {"--out " + dir.str() + "/a --preset gigantic", "gigantic", 2},
       {"--out " + dir.str() + "/a --query-distance 0.5", "--query-distance", 2},
       {"--out " + dir.str() + "/file/sub --preset test-small", "cannot create", 5},
+      {"--out " + dir.str() + "/a --noise-param fog=1", "unknown noise parameter 'fog'", 2},
+      {"--out " + dir.str() + "/a --noise-param outlier_fraction=lots", "not a number", 2},
+      {"--out " + dir.str() + "/a --scene-elevation 50,10", "scene camera elevation", 2},
   };
   test::writeFile(dir.path() / "file", "x");
   for (const auto& c : cases) {

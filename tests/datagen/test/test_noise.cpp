@@ -165,6 +165,10 @@ TEST(datagenNoise, LevelsByName) {
   NoiseParams bad;
   bad.outlier_fraction = 2;
   EXPECT_THROW(validateNoise(bad), Error);
+  NoiseParams p = noiseLevel("stereo");
+  setNoiseField(p, "outlier_fraction", 0.01f);
+  EXPECT_FLOAT_EQ(p.outlier_fraction, 0.01f);
+  EXPECT_THROW(setNoiseField(p, "fog_density", 1.f), Error);
 }
 
 }  // namespace

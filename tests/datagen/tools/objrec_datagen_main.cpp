@@ -60,9 +60,11 @@ int main(int argc, char** argv) {
   CLI::App app{"objrec-datagen: render a labelled recognition dataset (models/, queries/, queries.csv, dataset.json)"};
   std::string out, preset = "demo", objects, unknown, noise, model_noise, meshes;
   std::string mesh_size, view_radius, view_elevation, query_distance, query_elevation, scene_objects, camera;
+  std::string scene_distance, scene_elevation, scene_area, table_size;
+  std::vector<std::string> noise_params;
   std::optional<int> views, frames, queries, scenes, min_points;
   std::optional<std::uint64_t> seed;
-  std::optional<float> unknown_fraction, voxel, variation, query_roll;
+  std::optional<float> unknown_fraction, voxel, variation, query_roll, query_offset, view_jitter, scene_visible, scene_gap;
   bool list = false, force = false, quiet = false;
   app.add_option("--out", out, "output dataset folder (created; must be empty unless --force)");
   app.add_option("--preset", preset, "demo | test-small | benchmark | benchmark-1000 (default demo)");
@@ -85,7 +87,17 @@ int main(int argc, char** argv) {
   app.add_option("--query-distance", query_distance, "MIN,MAX object depth in isolated queries [m]");
   app.add_option("--query-elevation", query_elevation, "MIN,MAX viewing elevation in isolated queries [deg]");
   app.add_option("--query-roll", query_roll, "max camera roll in isolated queries [deg]");
+  app.add_option("--query-offset", query_offset, "object centre within this share of the half-image from the centre, 0..1");
+  app.add_option("--view-jitter", view_jitter, "random offset of model viewpoints, share of their spacing, 0..1");
   app.add_option("--scene-objects", scene_objects, "MIN,MAX objects per scene");
+  app.add_option("--scene-distance", scene_distance, "MIN,MAX camera distance to the table centre in scenes [m]");
+  app.add_option("--scene-elevation", scene_elevation, "MIN,MAX camera elevation above the table in scenes [deg]");
+  app.add_option("--scene-area", scene_area, "X,Y rectangle on the table holding the objects' centres [m]");
+  app.add_option("--table-size", table_size, "X,Y size of the table plane [m]");
+  app.add_option("--scene-min-visible", scene_visible, "re-draw a scene until every object shows this share, 0..1");
+  app.add_option("--scene-gap", scene_gap, "minimum gap between objects' footprints in scenes [m]");
+  app.add_option("--noise-param", noise_params, "KEY=VALUE override of a noise field for every level (repeatable), "
+                                                "e.g. outlier_fraction=0.01")->delimiter(',');
   app.add_option("--min-points", min_points, "re-draw an isolated query's pose when it has fewer points");
   app.add_option("--camera", camera, "W,H,FX,FY,CX,CY pinhole camera (default 640,480,525,525,319.5,239.5)");
   app.add_flag("--force", force, "replace the dataset in a non-empty --out folder");
@@ -120,6 +132,31 @@ int main(int argc, char** argv) {
     if (variation) spec.shape_variation = *variation;
     if (min_points) spec.min_query_points = *min_points;
     if (query_roll) spec.query_pose.roll_max_deg = *query_roll;
+    if (query_offset) spec.query_pose.image_offset = *query_offset;
+    if (view_jitter) spec.view_sphere.jitter = *view_jitter;
+    if (scene_visible) spec.scene.min_visible_fraction = *scene_visible;
+    if (scene_gap) spec.scene.gap_m = *scene_gap;
+    for (const auto& kv : noise_params) {
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos) throw Error(ErrorCode::InvalidInput, "--noise-param expects KEY=VALUE, got '" + kv + "'");
+      spec.noise_overrides.emplace_back(kv.substr(0, eq), parseNumbers("--noise-param " + kv.substr(0, eq), kv.substr(eq + 1), 1)[0]);
+    }
+    if (!scene_distance.empty()) {
+      const auto v = parseNumbers("--scene-distance", scene_distance, 2);
+      spec.scene.camera_distance_min_m = v[0], spec.scene.camera_distance_max_m = v[1];
+    }
+    if (!scene_elevation.empty()) {
+      const auto v = parseNumbers("--scene-elevation", scene_elevation, 2);
+      spec.scene.camera_elevation_min_deg = v[0], spec.scene.camera_elevation_max_deg = v[1];
+    }
+    if (!scene_area.empty()) {
+      const auto v = parseNumbers("--scene-area", scene_area, 2);
+      spec.scene.area_x_m = v[0], spec.scene.area_y_m = v[1];
+    }
+    if (!table_size.empty()) {
+      const auto v = parseNumbers("--table-size", table_size, 2);
+      spec.scene.table_x_m = v[0], spec.scene.table_y_m = v[1];
+    }
     if (!mesh_size.empty()) {
       const auto v = parseNumbers("--mesh-size", mesh_size, 2);
       spec.mesh_size_min_m = v[0], spec.mesh_size_max_m = v[1];

@@ -37,6 +37,8 @@ struct DatasetSpec {
   /// Noise level(s) of the queries, cycled over the queries: one name or several ("stereo,turbid2").
   std::vector<std::string> noise{"stereo"};
   std::string model_noise;           ///< noise level of the model views; empty = the first of `noise`
+  /// Field overrides applied to every noise level used (setNoiseField names), e.g. {"outlier_fraction", 0.01}.
+  std::vector<std::pair<std::string, float>> noise_overrides;
   std::uint64_t seed = 1;
   int min_query_points = 200;        ///< a pose whose query has fewer points is re-drawn (up to 20 times)
   CameraIntrinsics camera;
@@ -47,6 +49,9 @@ struct DatasetSpec {
 
 /// Throws Error(InvalidInput) naming the first bad field (counts, ranges, names, noise levels).
 void validateSpec(const DatasetSpec& spec);
+
+/// The noise level `name` with spec.noise_overrides applied. Throws Error(InvalidInput) for a bad name or field.
+NoiseParams noiseFor(const DatasetSpec& spec, const std::string& name);
 
 /// One object ready to render.
 struct ResolvedObject {

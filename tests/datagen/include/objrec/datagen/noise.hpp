@@ -71,4 +71,8 @@ NoisyCloud applyNoise(const RenderResult& frame, const CameraIntrinsics& camera,
 /// Throws Error(InvalidInput) naming the first field out of its documented range.
 void validateNoise(const NoiseParams& noise);
 
+/// Sets one field by its name as written above ("outlier_fraction", "depth_sigma_k", ...), for config files and
+/// the CLI's --noise-param. Throws Error(InvalidInput) for an unknown name (the message lists the valid ones).
+void setNoiseField(NoiseParams& noise, const std::string& field, float value);
+
 }  // namespace objrec::datagen
