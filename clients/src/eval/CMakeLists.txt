@@ -1,0 +1,19 @@
+# objrec_eval: the engine of objrec-eval (dataset reading, matching, open-set metrics, symmetry-aware pose
+# errors, the seed's occlusion generator, predictions CSV, report JSON, plots). It needs only objrec_core's
+# cloud I/O: the recogniser is passed in as a callable, so the library builds and is tested without it.
+# Added from clients/CMakeLists.txt with `add_subdirectory(src/eval)`.
+add_library(objrec_eval
+  dataset.cpp
+  evaluate.cpp
+  geometry.cpp
+  metrics.cpp
+  occlusion.cpp
+  plots.cpp
+  records.cpp
+  report.cpp
+)
+target_include_directories(objrec_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../../include)
+target_link_libraries(objrec_eval
+  PUBLIC objrec_core Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE ${OpenCV_LIBS})
+target_include_directories(objrec_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -1,0 +1,149 @@
+#include "objrec/eval/evaluate.hpp"
+
+#include "objrec/eval/plots.hpp"
+#include "objrec/eval/report.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <ostream>
+
+namespace objrec::eval {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+}  // namespace
+
+std::map<std::string, ObjectGeometry> loadGeometries(const Dataset& dataset, const SymmetryParams& params) {
+  std::map<std::string, ObjectGeometry> out;
+  for (const auto& [name, views] : dataset.models)
+    out.emplace(name, buildObjectGeometry(name, loadModelPoints(dataset, name), params));
+  return out;
+}
+
+QueryRecord toRecord(const RecognitionOutput& output, const QueryEntry& query) {
+  QueryRecord rec;
+  rec.id = query.id;
+  rec.base_id = query.id;
+  rec.truth = query.truth;
+  for (const auto& c : output.clusters) rec.detections.push_back(toDetection(c));
+  return rec;
+}
+
+EvalResult runEvaluation(const Dataset& dataset, const RecognizeFn& recognize, const EvalOptions& options,
+                         const RecognizeFn& exhaustive, const DiagnoseFn& diagnose) {
+  EvalResult result;
+  std::ostream* log = options.progress;
+  const auto t_start = Clock::now();
+
+  // 1. Object geometry (diameter, symmetries) for the pose errors.
+  result.geometry = options.geometry.empty() ? loadGeometries(dataset, options.symmetry) : options.geometry;
+  if (log) {
+    for (const auto& [name, g] : result.geometry)
+      *log << "objrec-eval: object " << name << ": " << g.input_points << " model points, diameter "
+           << g.diameter << " m, symmetry " << g.symmetry.describe() << "\n";
+    *log << "objrec-eval: " << dataset.queries.size() << " queries x " << (1 + options.occlusion.size())
+         << " level(s)" << (exhaustive ? ", with an exhaustive comparison run" : "") << "\n";
+  }
+
+  // 2. Every query, unoccluded and per occlusion range.
+  const std::optional<Aabb> region = options.occlude_inside_crop_box ? dataset.crop_box : std::nullopt;
+  const std::size_t total = dataset.queries.size();
+  for (std::size_t qi = 0; qi < total; ++qi) {
+    const QueryEntry& query = dataset.queries[qi];
+    const PointCloud cloud = loadCloud(query.cloud_path, options.limits);
+    for (std::size_t li = 0; li <= options.occlusion.size(); ++li) {
+      PointCloud occluded;
+      const PointCloud* input = &cloud;
+      QueryRecord base;
+      base.id = query.id;
+      base.base_id = query.id;
+      base.truth = query.truth;
+      if (li > 0) {
+        const OcclusionRange& range = options.occlusion[li - 1];
+        OcclusionResult occ = occlude(cloud, range, occlusionSeed(query.id, range, options.occlusion_seed), region);
+        occluded = std::move(occ.cloud);
+        input = &occluded;
+        base.id += range.idSuffix();
+        base.level = range.label();
+        base.occlusion_share = occ.removed_share;
+      }
+      auto runOne = [&](const RecognizeFn& fn, std::vector<QueryRecord>& out) {
+        QueryRecord rec = base;
+        const auto t0 = Clock::now();
+        try {
+          const RecognitionOutput output = fn(*input, rec.id);
+          rec.latency_ms = msSince(t0);
+          for (const auto& c : output.clusters) rec.detections.push_back(toDetection(c));
+          if (diagnose) rec.diagnostics = diagnose(output, query);
+        } catch (const std::exception& e) {
+          if (rec.latency_ms == 0) rec.latency_ms = msSince(t0);
+          rec.detections.clear();
+          rec.error = e.what();
+        }
+        out.push_back(std::move(rec));
+      };
+      runOne(recognize, result.records);
+      if (exhaustive) runOne(exhaustive, result.exhaustive_records);
+    }
+    if (log && options.progress_every > 0 &&
+        ((qi + 1) % static_cast<std::size_t>(options.progress_every) == 0 || qi + 1 == total)) {
+      const double s = msSince(t_start) / 1000.0;
+      const double left = s / static_cast<double>(qi + 1) * static_cast<double>(total - qi - 1);
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "objrec-eval: %zu/%zu queries, %.1f s elapsed, about %.0f s left", qi + 1, total,
+                    s, left);
+      *log << buf << std::endl;
+    }
+  }
+
+  // 3. Metrics and the report.
+  const std::vector<std::string> objects = dataset.objectNames();
+  result.metrics = computeMetrics(result.records, result.geometry, objects, options.occlusion, options.metrics);
+  if (exhaustive)
+    result.exhaustive_metrics =
+        computeMetrics(result.exhaustive_records, result.geometry, objects, options.occlusion, options.metrics);
+
+  ReportInputs in;
+  in.dataset_path = dataset.root;
+  in.dataset_queries = dataset.queries.size();
+  in.dataset_instances = dataset.instanceCount();
+  in.dataset_hints = dataset.hints;
+  in.objects = objects;
+  in.geometry = &result.geometry;
+  in.accept_threshold = options.accept_threshold;
+  in.occlusion = options.occlusion;
+  in.occlusion_seed = options.occlusion_seed;
+  in.metrics_options = options.metrics;
+  in.settings = options.settings;
+  in.metrics = &result.metrics;
+  in.exhaustive = result.exhaustive_metrics ? &*result.exhaustive_metrics : nullptr;
+  for (const auto& r : result.records)
+    if (r.error) in.errors.emplace_back(r.id, *r.error);
+  for (const auto& r : result.exhaustive_records)
+    if (r.error) in.errors.emplace_back(r.id + " (exhaustive)", *r.error);
+  result.report = buildReport(in);
+  return result;
+}
+
+std::vector<std::string> writeOutputs(const EvalResult& result, const OutputPaths& paths,
+                                      std::optional<double> accept_threshold) {
+  std::vector<std::string> written;
+  if (!paths.predictions_csv.empty()) {
+    writePredictionsCsv(paths.predictions_csv, result.records);
+    written.push_back(paths.predictions_csv);
+  }
+  if (!paths.report_json.empty()) {
+    writeJsonFile(paths.report_json, result.report);
+    written.push_back(paths.report_json);
+  }
+  if (!paths.plots_dir.empty())
+    for (auto& p : writePlots(paths.plots_dir, result.metrics, accept_threshold)) written.push_back(p);
+  return written;
+}
+
+}  // namespace objrec::eval
