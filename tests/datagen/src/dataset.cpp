@@ -106,9 +106,10 @@ void prepareOutputDir(const fs::path& dir, bool overwrite) {
     fs::create_directories(sub, ec);
     if (ec) throw Error(ErrorCode::Io, "cannot create output directory '" + sub.string() + "': " + ec.message());
   }
-  const fs::path probe = dir / "queries.csv";
-  std::ofstream test(probe);
-  if (!test) throw Error(ErrorCode::Io, "output directory '" + dir.string() + "' is not writable");
+  // queries.csv is written last, so a run that fails half-way leaves no table that looks complete.
+  const fs::path probe = dir / ".objrec-datagen-probe";
+  if (!std::ofstream(probe)) throw Error(ErrorCode::Io, "output directory '" + dir.string() + "' is not writable");
+  fs::remove(probe, ec);
 }
 
 void writeText(const fs::path& path, const std::string& text) {
@@ -152,7 +153,9 @@ class Generator {
     }
     // Isolated queries: balanced over the objects, in shuffled order.
     Rng rng(seedFor(spec_.seed, hashName("queries")));
-    const int n_unknown = unknown.empty() ? 0 : static_cast<int>(std::lround(spec_.queries * spec_.unknown_fraction));
+    const int n_unknown = unknown.empty() ? 0
+                          : known.empty() ? spec_.queries
+                                          : static_cast<int>(std::lround(spec_.queries * spec_.unknown_fraction));
     const int n_known = known.empty() ? 0 : spec_.queries - n_unknown;
     std::vector<int> picks;
     for (int k = 0; k < n_known; ++k) picks.push_back(known[k % known.size()]);
@@ -205,6 +208,7 @@ class Generator {
   }
 
   const ResolvedObject& object(int i) const { return objects_[static_cast<std::size_t>(i)]; }
+  const std::vector<ResolvedObject>& objects() const { return objects_; }
 
  private:
   TaskResult runModelView(const Task& t) const {
@@ -416,6 +420,7 @@ std::vector<ResolvedObject> resolveObjects(const DatasetSpec& spec) {
       o.enrolled = list == &spec.objects;
       if (isCatalogueShape(name)) {
         o.source = "catalogue";
+        o.symmetry = findShape(name)->symmetry;
         o.mesh = makeShape(name, spec.shape_variation);
       } else {
         const auto [base, variant] = splitVariantName(name);
@@ -509,6 +514,13 @@ DatasetSummary generateDataset(const DatasetSpec& spec, const std::string& out_d
   nlohmann::json j;
   if (crop.valid()) j["crop_box"] = boxJson(crop, 0.03f);
   j["query_crop_boxes"] = query_boxes;
+  nlohmann::json objects_json = nlohmann::json::object();
+  for (const auto& o : gen.objects()) {
+    const Eigen::Vector3f e = meshBounds(o.mesh).size();
+    objects_json[o.name] = {{"enrolled", o.enrolled}, {"source", o.source}, {"symmetry", o.symmetry},
+                            {"extent_m", {num(e.x()), num(e.y()), num(e.z())}}};
+  }
+  j["objects"] = objects_json;
   nlohmann::json gen_info;
   gen_info["tool"] = "objrec-datagen";
   gen_info["preset"] = spec.preset;

@@ -278,28 +278,28 @@ struct Entry {
 
 const std::vector<Entry>& entries() {
   static const std::vector<Entry> e{
-      {{"cereal_box", "box 0.19 x 0.07 x 0.28 m"}, [](Dims& d) { return boxShape(d, 0.19f, 0.07f, 0.28f); }},
-      {{"book", "flat box 0.17 x 0.035 x 0.24 m (near-confuser of cereal_box)"},
+      {{"cereal_box", "box 0.19 x 0.07 x 0.28 m", "d2"}, [](Dims& d) { return boxShape(d, 0.19f, 0.07f, 0.28f); }},
+      {{"book", "flat box 0.17 x 0.035 x 0.24 m (near-confuser of cereal_box)", "d2"},
        [](Dims& d) { return boxShape(d, 0.17f, 0.035f, 0.24f); }},
-      {{"tea_box", "box 0.16 x 0.085 x 0.075 m"}, [](Dims& d) { return boxShape(d, 0.16f, 0.085f, 0.075f); }},
-      {{"cube", "cube 0.12 m"}, [](Dims& d) { const float a = d(0.12f); return makeBox(a, a, a); }},
-      {{"bottle", "bottle: cylinder, rounded shoulder, neck and cap, 0.27 m tall"}, bottle},
-      {{"can", "drinks can with rims, r 0.033 m, 0.12 m tall"}, can},
+      {{"tea_box", "box 0.16 x 0.085 x 0.075 m", "d2"}, [](Dims& d) { return boxShape(d, 0.16f, 0.085f, 0.075f); }},
+      {{"cube", "cube 0.12 m", "octahedral"}, [](Dims& d) { const float a = d(0.12f); return makeBox(a, a, a); }},
+      {{"bottle", "bottle: cylinder, rounded shoulder, neck and cap, 0.27 m tall", "revolution_z"}, bottle},
+      {{"can", "drinks can with rims, r 0.033 m, 0.12 m tall", "revolution_z"}, can},
       {{"mug", "open mug with inner wall and a handle, r 0.041 m"}, mug},
-      {{"cup", "tapered open cup without handle (near-confuser of mug and can)"}, cup},
-      {{"bowl", "bowl with foot ring and inner wall, r 0.085 m"}, bowl},
+      {{"cup", "tapered open cup without handle (near-confuser of mug and can)", "revolution_z"}, cup},
+      {{"bowl", "bowl with foot ring and inner wall, r 0.085 m", "revolution_z"}, bowl},
       {{"hammer", "claw hammer: round handle, head with face and curved claw, 0.30 m"}, hammer},
       {{"wrench", "flat spanner with ring end and open jaw, 0.23 m"}, wrench},
       {{"spray_bottle", "rounded flat bottle with a trigger head overhanging one side"}, sprayBottle},
       {{"detergent_bottle", "flat bottle with a handle loop and an off-centre cap"}, detergentBottle},
-      {{"cone", "cone r 0.06 m, 0.16 m tall"}, cone},
-      {{"torus", "ring R 0.068 m, tube r 0.026 m"}, torus},
-      {{"ball", "sphere r 0.065 m (rotationally symmetric)"}, ball},
-      {{"pyramid", "square pyramid, base 0.15 m, 0.12 m tall"}, pyramid},
+      {{"cone", "cone r 0.06 m, 0.16 m tall", "revolution_z"}, cone},
+      {{"torus", "ring R 0.068 m, tube r 0.026 m", "revolution_z+flip"}, torus},
+      {{"ball", "sphere r 0.065 m (rotationally symmetric)", "sphere"}, ball},
+      {{"pyramid", "square pyramid, base 0.15 m, 0.12 m tall", "c4_z"}, pyramid},
       {{"l_bracket", "L-shaped angle bracket 0.13 x 0.085 m, 0.045 m wide"}, lBracket},
       {{"drill", "cordless drill: motor body, chuck and bit, slanted grip, battery"}, drill},
-      {{"mallet", "mallet: round handle, cylindrical head (near-confuser of hammer)"}, mallet},
-      {{"screwdriver", "screwdriver: ribbed handle, thin shaft, flat tip, 0.22 m"}, screwdriver},
+      {{"mallet", "mallet: round handle, cylindrical head (near-confuser of hammer)", "c2_z"}, mallet},
+      {{"screwdriver", "screwdriver: ribbed handle, thin shaft, flat tip, 0.22 m", "c2_z"}, screwdriver},
   };
   return e;
 }
@@ -447,6 +447,11 @@ std::pair<std::string, int> splitVariantName(const std::string& name) {
       name.find_first_not_of("0123456789", pos + 2) == std::string::npos && name.size() - pos - 2 <= 6)
     return {name.substr(0, pos), std::stoi(name.substr(pos + 2))};
   return {name, 0};
+}
+
+const ShapeInfo* findShape(const std::string& name) {
+  const Entry* e = findEntry(splitVariantName(name).first);
+  return e ? &e->info : nullptr;
 }
 
 bool isCatalogueShape(const std::string& name) { return findEntry(splitVariantName(name).first) != nullptr; }

@@ -213,6 +213,21 @@ TEST(datagenDataset, SameSeedGivesByteIdenticalOutputWhateverTheThreadCount) {
   EXPECT_NE(fa.at("models/mug/view_00.pcd"), fc.at("models/mug/view_00.pcd"));
 }
 
+TEST(datagenDataset, OnlyUnknownObjectsGiveOnlyUnknownQueriesAndNoModels) {
+  TempDir dir("only-unknown");
+  DatasetSpec spec = smallSpec();
+  spec.objects.clear();
+  spec.unknown = {"cup", "cone"};
+  spec.queries = 4;
+  spec.scenes = 1;
+  const DatasetSummary sum = generateDataset(spec, dir.str());
+  EXPECT_EQ(sum.isolated_queries, 4u);
+  EXPECT_EQ(sum.unknown_queries, 4u);
+  EXPECT_TRUE(fs::is_empty(dir.path() / "models"));
+  const auto rows = test::readCsv(dir.path() / "queries.csv");
+  for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_EQ(rows[i][1], "unknown");
+}
+
 TEST(datagenDataset, RefusesNonEmptyFolderUnlessOverwriting) {
   TempDir dir("force");
   DatasetSpec spec = smallSpec();

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <regex>
 #include <set>
 
@@ -35,6 +37,51 @@ TEST(datagenShapes, EveryShapeIsClosedEnoughCentredAndHouseholdSized) {
     EXPECT_GE(b.size().maxCoeff(), 0.10f);
     EXPECT_LE(b.size().maxCoeff(), 0.32f);
     EXPECT_GT(meshArea(m), 0.005);
+  }
+}
+
+/// Largest distance from a rotated vertex to the nearest original vertex (0 when R maps the mesh onto itself).
+float symmetryResidual(const Mesh& m, const Eigen::Matrix3f& R) {
+  float worst = 0;
+  for (const auto& v : m.vertices) {
+    const Eigen::Vector3f r = R * v;
+    float best = std::numeric_limits<float>::infinity();
+    for (const auto& w : m.vertices) best = std::min(best, (w - r).squaredNorm());
+    worst = std::max(worst, std::sqrt(best));
+  }
+  return worst;
+}
+
+TEST(datagenShapes, DeclaredSymmetriesHoldAndUndeclaredOnesDoNot) {
+  using AA = Eigen::AngleAxisf;
+  const float pi = 3.14159265f;
+  const Eigen::Matrix3f x180 = AA(pi, Eigen::Vector3f::UnitX()).toRotationMatrix(),
+                        y180 = AA(pi, Eigen::Vector3f::UnitY()).toRotationMatrix(),
+                        z180 = AA(pi, Eigen::Vector3f::UnitZ()).toRotationMatrix(),
+                        z90 = AA(pi / 2, Eigen::Vector3f::UnitZ()).toRotationMatrix(),
+                        x90 = AA(pi / 2, Eigen::Vector3f::UnitX()).toRotationMatrix(),
+                        z45 = AA(pi / 4, Eigen::Vector3f::UnitZ()).toRotationMatrix();  // maps 32/48/72-gons onto themselves
+  for (const auto& s : shapeCatalogue()) {
+    SCOPED_TRACE(s.name + " " + s.symmetry);
+    const Mesh m = makeShape(s.name);
+    std::vector<Eigen::Matrix3f> must;
+    if (s.symmetry == "d2") must = {x180, y180, z180};
+    else if (s.symmetry == "octahedral") must = {x90, z90};
+    else if (s.symmetry == "c2_z") must = {z180};
+    else if (s.symmetry == "c4_z") must = {z90};
+    else if (s.symmetry == "revolution_z") must = {z45};
+    else if (s.symmetry == "revolution_z+flip") must = {z45, x180};
+    else if (s.symmetry == "sphere") {
+      // A UV sphere's vertex grid is not mapped onto itself by every rotation: check the radius instead.
+      const float r = m.vertices.front().norm();
+      for (const auto& v : m.vertices) EXPECT_NEAR(v.norm(), r, 1e-5f);
+    } else {
+      ASSERT_EQ(s.symmetry, "none");
+    }
+    for (const auto& R : must) EXPECT_LT(symmetryResidual(m, R), 1e-4f);
+    if (s.symmetry == "none") {
+      for (const auto& R : {x180, y180, z180}) EXPECT_GT(symmetryResidual(m, R), 0.005f);
+    }
   }
 }
 

@@ -57,6 +57,7 @@ NoiseParams noiseFor(const DatasetSpec& spec, const std::string& name);
 struct ResolvedObject {
   std::string name;    ///< folder / queries.csv name
   std::string source;  ///< "catalogue" or the mesh file path
+  std::string symmetry = "unknown";  ///< ShapeInfo::symmetry for catalogue shapes, "unknown" for real meshes
   Mesh mesh;
   bool enrolled = true;
 };

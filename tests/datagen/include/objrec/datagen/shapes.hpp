@@ -38,6 +38,11 @@ std::vector<Eigen::Vector2f> roundedRectangle(float sx, float sy, float rr, int 
 struct ShapeInfo {
   std::string name;         ///< stable lower_snake_case name, used as the model folder name
   std::string description;  ///< one line for --list-shapes
+  /// Proper rotational symmetries of the shape in its frame (for pose errors against the closest symmetric
+  /// equivalent): "none"; "revolution_z" (any angle about z); "revolution_z+flip" (and 180 deg about x);
+  /// "c2_z" (180 deg about z); "c4_z" (multiples of 90 deg about z); "d2" (180 deg about x, y and z); "octahedral" (the 24 rotations of a
+  /// cube); "sphere" (every rotation). Variants keep their shape's symmetry.
+  std::string symmetry = "none";
 };
 
 /// All catalogue shapes, in a fixed order.
@@ -51,6 +56,9 @@ bool isCatalogueShape(const std::string& name);
 /// (shape, k), so the same name always gives the same mesh. Throws Error(NotFound) for an unknown name
 /// (the message lists the catalogue).
 Mesh makeShape(const std::string& name, float variation = 0.2f);
+
+/// The catalogue entry of a shape or variant name; nullptr for other names.
+const ShapeInfo* findShape(const std::string& name);
 
 /// "mug_v3" -> {"mug", 3}; "mug" -> {"mug", 0}.
 std::pair<std::string, int> splitVariantName(const std::string& name);
