@@ -55,14 +55,16 @@ void visitConfig(Config& c, V& v) {
   v.field("voxel_size", f.voxel_size, "m", Range{0.0005, 0.05}, "resolution of model views and clusters");
   v.field("normal_radius", f.normal_radius, "m", Range{0.001, 0.2}, "normal estimation radius, >= 2 * voxel_size");
   v.field("keypoint_spacing", f.keypoint_spacing, "m", Range{0.0005, 0.1}, "FPFH is computed at keypoints this far apart");
+  v.field("max_cluster_keypoints", f.max_cluster_keypoints, "", Range{3, 1e6}, "cluster keypoints kept: the most distinctive of twice as many");
+  v.field("fpfh_max_neighbours", f.fpfh_max_neighbours, "", Range{4, 1e6}, "neighbours per SPFH at most (denser neighbourhoods are thinned)");
   v.floats("fpfh_radii", f.fpfh_radii, "m", Range{0.001, 0.5}, "FPFH radius set (paper 003 Table III; test05 used 5 and 15 mm)");
   v.end();
 
   v.begin("shortlist", "Candidate views for RANSAC: FLANN over per-view global descriptors plus size checks.");
   auto& s = r.shortlist;
   v.field("enabled", s.enabled, "", {}, "false = every view is a candidate (the seed's exhaustive loop)");
-  v.field("max_views", s.max_views, "", Range{1, 100000}, "views passed on to RANSAC");
-  v.field("max_per_object", s.max_per_object, "", Range{1, 1000}, "at most this many views of one object");
+  v.field("max_objects", s.max_objects, "", Range{1, 100000}, "objects whose views go on to RANSAC");
+  v.field("views_per_object", s.views_per_object, "", Range{1, 1000}, "nearest views of each shortlisted object");
   v.field("size_margin", s.size_margin, "", Range{0, 10}, "a cluster may exceed an object's extent by this share");
   v.end();
 
@@ -70,7 +72,9 @@ void visitConfig(Config& c, V& v) {
   auto& a = r.ransac;
   v.field("max_iterations", a.max_iterations, "", Range{1, 1e7}, "hypotheses per view and radius");
   v.field("feature_neighbours", a.feature_neighbours, "", Range{1, 16}, "model features matched to each cluster feature");
-  v.field("edge_similarity", a.edge_similarity, "", Range{0, 1}, "pre-rejection: edge-length ratio of sampled triangles");
+  v.field("sample_with_normals", a.sample_with_normals, "", {}, "2 oriented correspondences per sample; false = 3 points (PCL, paper 003)");
+  v.field("normal_tolerance_deg", a.normal_tolerance_deg, "deg", Range{1, 90}, "pre-rejection: the pair's normal angles must agree within this");
+  v.field("edge_similarity", a.edge_similarity, "", Range{0, 1}, "pre-rejection: ratio of sampled distances in both clouds");
   v.field("inlier_distance", a.inlier_distance, "m", Range{0.0005, 0.2}, "correspondence inlier distance");
   v.field("stop_inlier_fraction", a.stop_inlier_fraction, "", Range{0, 1}, "stop early once this share of correspondences agree");
   v.field("score_points", a.score_points, "", Range{10, 1e6}, "cluster points scoring the fitness of a view's alignment");
@@ -121,13 +125,15 @@ std::string pathOf(const std::vector<std::string>& stack, const std::string& key
 // Reads values from YAML; remembers which keys it knew so that the rest can be reported as unknown.
 class Reader {
  public:
-  Reader(YAML::Node root, std::string source) : source_(std::move(source)) { nodes_.push_back(root); }
+  Reader(YAML::Node root, std::string source) : source_(std::move(source)) {
+    nodes_.push_back(root.IsDefined() && root.IsMap() ? root : YAML::Node(YAML::NodeType::Undefined));
+  }
 
   void begin(const char* name, const char*) {
-    YAML::Node parent = nodes_.back();
-    YAML::Node child;
-    if (parent && parent.IsMap() && parent[name]) child = parent[name];
-    if (child && !child.IsMap()) fail(name, "must be a mapping");
+    const YAML::Node parent = nodes_.back();  // const access never inserts keys
+    YAML::Node child(YAML::NodeType::Undefined);
+    if (parent.IsDefined() && parent.IsMap() && parent[name]) child = parent[name];
+    if (child.IsDefined() && !child.IsNull() && !child.IsMap()) fail(name, "must be a mapping");
     known_.insert(pathOf(stack_, name));
     stack_.push_back(name);
     nodes_.push_back(child);
@@ -214,10 +220,11 @@ class Reader {
   }
 
  private:
+  // The value of `key` in the current section, or an undefined node when absent.
   YAML::Node get(const char* key) {
     known_.insert(pathOf(stack_, key));
-    YAML::Node n = nodes_.back();
-    if (!n || !n.IsMap() || !n[key]) return YAML::Node();
+    const YAML::Node n = nodes_.back();  // const: operator[] on a non-const node would insert the key
+    if (!n.IsDefined() || !n.IsMap() || !n[key]) return YAML::Node(YAML::NodeType::Undefined);
     return n[key];
   }
   [[noreturn]] void fail(const char* key, const std::string& what) const {

@@ -13,8 +13,12 @@ namespace objrec {
 
 namespace {
 
-constexpr int kD2Bins = 24;
-constexpr float kD2MaxDistance = 0.48f;  // [m] household objects; longer distances fall in the last bin
+// Surflet-pair histogram (Wahl et al. 2003): over pairs of keypoints, their distance and three angles.
+constexpr int kPairDistanceBins = 8;
+constexpr float kPairMaxDistance = 0.32f;  // [m] household objects; longer distances fall in the last bin
+constexpr int kPairAngleBins = 5;
+constexpr int kSurfletSize = kPairDistanceBins * kPairAngleBins * kPairAngleBins * kPairAngleBins;
+constexpr std::size_t kSurfletMaxPoints = 300;  // ~45,000 pairs
 
 bool finite(const Eigen::Vector3f& p) { return p.allFinite(); }
 
@@ -158,7 +162,7 @@ std::vector<std::uint32_t> selectKeypoints(const Points3f& points, float spacing
 }
 
 std::vector<FpfhSet> computeFpfh(const OrientedPoints& cloud, const std::vector<std::uint32_t>& keypoints,
-                                 const std::vector<float>& radii) {
+                                 const std::vector<float>& radii, int max_neighbours) {
   // The definition of pcl::FPFHEstimation (Rusu et al. 2009) with the keypoints as input and the whole cloud as
   // search surface, computed for all radii at once: one neighbourhood search at the largest radius, and each
   // pair's Darboux angles computed once for every radius that contains the pair.
@@ -181,25 +185,41 @@ std::vector<FpfhSet> computeFpfh(const OrientedPoints& cloud, const std::vector<
   }
 
   // SPFH (three 11-bin histograms) of each needed point at each radius, normalised like PCL: 100 / (neighbours - 1).
+  // Dense neighbourhoods are thinned to `max_neighbours` pairs (every s-th neighbour in search order): the
+  // histograms are normalised, so this keeps their expectation and bounds the cost of large flat clusters.
   std::vector<float> spfh(n * nr * kFpfhSize, 0.f);
   std::vector<std::pair<std::uint32_t, float>> nn;
-  std::vector<int> counts(nr);
+  std::vector<int> counts(nr), stride(nr), rank(nr), used(nr);
+  const int cap = std::max(max_neighbours, 1);
   for (std::size_t i = 0; i < n; ++i) {
     if (!needed[i]) continue;
     index.within(cloud.points[i], rmax, nn);
     std::fill(counts.begin(), counts.end(), 0);
     for (const auto& [j, d2] : nn)
-      for (std::size_t k = 0; k < nr; ++k) counts[k] += d2 <= r2[k] ? 1 : 0;
+      if (j != i)
+        for (std::size_t k = 0; k < nr; ++k) counts[k] += d2 <= r2[k] ? 1 : 0;
+    for (std::size_t k = 0; k < nr; ++k) {
+      stride[k] = std::max(1, (counts[k] + cap - 1) / cap);
+      used[k] = (counts[k] + stride[k] - 1) / stride[k];
+      rank[k] = 0;
+    }
     for (const auto& [j, d2] : nn) {
       if (j == i) continue;
+      bool any = false;
+      std::uint32_t take = 0;  // bit k: this neighbour is used at radius k
+      for (std::size_t k = 0; k < nr; ++k) {
+        if (d2 > r2[k]) continue;
+        if (rank[k]++ % stride[k] == 0) { take |= 1u << k; any = true; }
+      }
+      if (!any) continue;
       float f1, f2, f3;
       if (!pairFeatures(cloud.points[i], cloud.normals[i], cloud.points[j], cloud.normals[j], f1, f2, f3)) continue;
       const int b1 = bin11(11.f * float((f1 + M_PI) * (1.0 / (2.0 * M_PI))));
       const int b2 = bin11(11.f * float((f2 + 1.0) * 0.5));
       const int b3 = bin11(11.f * float((f3 + 1.0) * 0.5));
       for (std::size_t k = 0; k < nr; ++k) {
-        if (d2 > r2[k]) continue;
-        const float incr = 100.f / float(counts[k] - 1);
+        if (!(take & (1u << k))) continue;
+        const float incr = 100.f / float(used[k]);
         float* h = &spfh[(i * nr + k) * kFpfhSize];
         h[b1] += incr;
         h[11 + b2] += incr;
@@ -238,33 +258,70 @@ std::vector<FpfhSet> computeFpfh(const OrientedPoints& cloud, const std::vector<
   return sets;
 }
 
-int globalDescriptorSize(std::size_t radii) { return int(radii) * kFpfhSize + kD2Bins; }
+FpfhSet mostDistinctive(const FpfhSet& set, std::size_t keep) {
+  if (set.size() <= keep) return set;
+  std::vector<double> mean(kFpfhSize, 0.0);
+  for (std::size_t i = 0; i < set.size(); ++i)
+    for (int b = 0; b < kFpfhSize; ++b) mean[std::size_t(b)] += set.row(i)[b] / double(set.size());
+  std::vector<std::pair<double, std::size_t>> distance(set.size());
+  for (std::size_t i = 0; i < set.size(); ++i) {
+    double d = 0;
+    for (int b = 0; b < kFpfhSize; ++b) d += (set.row(i)[b] - mean[std::size_t(b)]) * (set.row(i)[b] - mean[std::size_t(b)]);
+    distance[i] = {-d, i};  // farthest first; ties by index
+  }
+  std::sort(distance.begin(), distance.end());
+  std::vector<std::size_t> chosen;
+  for (std::size_t k = 0; k < keep; ++k) chosen.push_back(distance[k].second);
+  std::sort(chosen.begin(), chosen.end());
+  FpfhSet out;
+  out.radius = set.radius;
+  for (std::size_t i : chosen) {
+    out.keypoints.push_back(set.keypoints[i]);
+    out.values.insert(out.values.end(), set.row(i), set.row(i) + kFpfhSize);
+  }
+  return out;
+}
+
+int globalDescriptorSize(std::size_t radii) { return int(radii) * kFpfhSize + kSurfletSize; }
 
 std::vector<float> globalDescriptor(const OrientedPoints& cloud, const std::vector<FpfhSet>& fpfh) {
   std::vector<float> g;
-  g.reserve(globalDescriptorSize(fpfh.size()));
+  g.reserve(std::size_t(globalDescriptorSize(fpfh.size())));
   for (const FpfhSet& set : fpfh) {
     std::vector<double> mean(kFpfhSize, 0.0);
     for (std::size_t i = 0; i < set.size(); ++i)
-      for (int b = 0; b < kFpfhSize; ++b) mean[b] += set.row(i)[b];
+      for (int b = 0; b < kFpfhSize; ++b) mean[std::size_t(b)] += set.row(i)[b];
     const double total = std::accumulate(mean.begin(), mean.end(), 0.0);
-    for (int b = 0; b < kFpfhSize; ++b) g.push_back(total > 0 ? float(std::sqrt(mean[b] / total)) : 0.f);
+    for (int b = 0; b < kFpfhSize; ++b) g.push_back(total > 0 ? float(std::sqrt(mean[std::size_t(b)] / total)) : 0.f);
   }
-  // D2 over the keypoints of the first radius (or all points when there is no descriptor).
+  // Surflet pairs over (at most kSurfletMaxPoints evenly spread) keypoints of the first radius. The pair's
+  // distance carries the object's size, the angles its shape; an unordered pair uses the sorted |cosines| of
+  // the normals with the connecting line, and the cosine between the normals.
   std::vector<std::uint32_t> idx;
   if (!fpfh.empty() && fpfh[0].size() > 0) idx = fpfh[0].keypoints;
   else { idx.resize(cloud.size()); std::iota(idx.begin(), idx.end(), 0u); }
-  std::vector<double> d2(kD2Bins, 0.0);
-  const std::size_t stride = std::max<std::size_t>(1, idx.size() / 400);  // at most ~400 x 400 pairs
+  const std::size_t stride = std::max<std::size_t>(1, idx.size() / kSurfletMaxPoints);
+  std::vector<double> hist(std::size_t(kSurfletSize), 0.0);
   double pairs = 0;
+  const auto bin = [](float x, int bins) { return std::clamp(int(x * float(bins)), 0, bins - 1); };
   for (std::size_t a = 0; a < idx.size(); a += stride)
     for (std::size_t b = a + stride; b < idx.size(); b += stride) {
-      const float d = (cloud.points[idx[a]] - cloud.points[idx[b]]).norm();
-      const int bin = std::min(kD2Bins - 1, int(d / kD2MaxDistance * kD2Bins));
-      d2[bin] += 1;
+      const Eigen::Vector3f& p1 = cloud.points[idx[a]];
+      const Eigen::Vector3f& p2 = cloud.points[idx[b]];
+      Eigen::Vector3f d = p2 - p1;
+      const float len = d.norm();
+      if (len <= 0) continue;
+      d /= len;
+      const Eigen::Vector3f& n1 = cloud.normals[idx[a]];
+      const Eigen::Vector3f& n2 = cloud.normals[idx[b]];
+      float c1 = std::fabs(n1.dot(d)), c2 = std::fabs(n2.dot(d));
+      if (c1 > c2) std::swap(c1, c2);
+      const int h = ((bin(len / kPairMaxDistance, kPairDistanceBins) * kPairAngleBins + bin(c1, kPairAngleBins)) * kPairAngleBins +
+                     bin(c2, kPairAngleBins)) * kPairAngleBins + bin((n1.dot(n2) + 1.f) / 2.f, kPairAngleBins);
+      hist[std::size_t(h)] += 1;
       pairs += 1;
     }
-  for (int b = 0; b < kD2Bins; ++b) g.push_back(pairs > 0 ? float(std::sqrt(d2[b] / pairs)) : 0.f);
+  for (double v : hist) g.push_back(pairs > 0 ? float(std::sqrt(v / pairs)) : 0.f);
   return g;
 }
 
@@ -272,7 +329,7 @@ void computeViewDescriptors(ModelViewData& view, const FeatureParams& params) {
   if (view.cloud.normals.size() != view.cloud.points.size())
     throw Error(ErrorCode::Internal, "view '" + view.object + "/" + view.name + "' has no normals");
   const auto keypoints = selectKeypoints(view.cloud.points, params.keypoint_spacing);
-  view.fpfh = computeFpfh(view.cloud, keypoints, params.fpfh_radii);
+  view.fpfh = computeFpfh(view.cloud, keypoints, params.fpfh_radii, params.fpfh_max_neighbours);
   view.global_descriptor = globalDescriptor(view.cloud, view.fpfh);
 }
 

@@ -30,12 +30,13 @@ bool completeDescriptors(ModelViewData& view, const FeatureParams& params) {
   return true;
 }
 
-std::shared_ptr<const ModelView> makeView(ModelViewData data, const FeatureParams& params) {
+std::shared_ptr<const ModelView> makeView(ModelViewData data, const FeatureParams& params, float proximity_distance) {
   auto view = std::make_shared<ModelView>();
   view->data = std::move(data);
   view->centroid = centroid(view->data.cloud.points);
   auto index = std::make_shared<ViewIndex>();
   index->points = std::make_unique<PointIndex>(view->data.cloud.points);
+  index->near = ProximityGrid(view->data.cloud.points, view->data.cloud.normals, proximity_distance);
   for (float r : params.fpfh_radii) {
     const FpfhSet* set = findRadius(view->data, r);
     index->fpfh_sets.push_back(set);
@@ -83,11 +84,15 @@ std::set<std::int64_t> viewIds(const ObjectModel& object) {
 
 }  // namespace
 
-std::shared_ptr<const ModelLibrary> ModelLibrary::build(std::vector<ModelViewData> views, const FeatureParams& params,
+std::shared_ptr<const ModelLibrary> ModelLibrary::build(std::vector<ModelViewData> views,
+                                                        const RecognitionParams& recognition,
                                                         std::uint64_t catalogue_version,
                                                         const std::shared_ptr<const ModelLibrary>& previous) {
+  const FeatureParams& params = recognition.features;
+  const float proximity = recognition.ransac.inlier_distance;
   std::shared_ptr<ModelLibrary> lib(new ModelLibrary());
   lib->params_ = params;
+  lib->proximity_distance_ = proximity;
   lib->catalogue_version_ = catalogue_version;
   std::sort(views.begin(), views.end(), [](const ModelViewData& a, const ModelViewData& b) {
     return std::tie(a.object, a.name, a.id) < std::tie(b.object, b.name, b.id);
@@ -111,7 +116,8 @@ std::shared_ptr<const ModelLibrary> ModelLibrary::build(std::vector<ModelViewDat
       const ObjectModel* old = previous->findObject(names[o]);
       // Ids are assigned by the database and never reused, so an equal id set means unchanged views.
       if (old && !ids.count(0) && viewIds(*old) == ids && previous->params_.fpfh_radii == params.fpfh_radii &&
-          previous->params_.voxel_size == params.voxel_size) {
+          previous->params_.voxel_size == params.voxel_size && previous->params_.normal_radius == params.normal_radius &&
+          previous->params_.keypoint_spacing == params.keypoint_spacing && previous->proximity_distance_ == proximity) {
         objects[o] = previous->objects_[previous->object_by_name_.at(names[o])];
         return;
       }
@@ -119,7 +125,7 @@ std::shared_ptr<const ModelLibrary> ModelLibrary::build(std::vector<ModelViewDat
     std::vector<std::shared_ptr<const ModelView>> object_views;
     for (std::size_t i : members[o]) {
       recomputed[i] = completeDescriptors(views[i], params) ? 1 : 0;
-      object_views.push_back(makeView(std::move(views[i]), params));
+      object_views.push_back(makeView(std::move(views[i]), params, proximity));
     }
     objects[o] = makeObject(names[o], std::move(object_views), params);
   });

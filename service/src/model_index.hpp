@@ -11,6 +11,7 @@ namespace objrec {
 
 struct ViewIndex {
   std::unique_ptr<PointIndex> points;                 ///< view points, object frame
+  ProximityGrid near;                                 ///< "a view point within RANSAC's inlier distance"
   std::vector<std::unique_ptr<FeatureIndex>> fpfh;    ///< per configured radius, in FeatureParams order
   std::vector<const FpfhSet*> fpfh_sets;              ///< the matching descriptor sets of the view
 };

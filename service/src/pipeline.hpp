@@ -79,7 +79,7 @@ class DepthBuffer;
 /// How well an aligned model explains the cluster and the cluster explains the model.
 struct Verification {
   double fitness = 0;    ///< paper 003 eq. 1: cluster points with a model point within delta_th / cluster points
-  double coverage = 0;   ///< visible model points with a cluster point within delta_th / visible model points
+  double coverage = 0;   ///< visible model points with a scene point within delta_th / visible model points
   int inliers = 0;
   double rmse = 0;
   int visible = 0;       ///< model points seen from the sensor and not hidden by the scene
@@ -100,14 +100,18 @@ class DepthBuffer {
   DepthBuffer emptyLike() const;
 
  private:
+  // Cells as one integer, row-major with a row far wider than any image: neighbours are +-1 and +-kRow.
+  static constexpr std::int64_t kRow = std::int64_t(1) << 32;
+  static std::int64_t key(std::int64_t u, std::int64_t v) { return u * kRow + v; }
   Eigen::Isometry3f T_sensor_work_;
   float inv_cell_;
   std::unordered_map<std::int64_t, float> cells_;
 };
 
 /// `scene_depth` is the z-buffer of the whole filtered scene (see sceneDepthFor), so that model surface hidden
-/// behind other objects is not held against the hypothesis.
-Verification verify(const ClusterFeatures& cluster, const PointIndex& cluster_index, const ObjectModel& object,
+/// behind other objects is not held against the hypothesis; `scene_index` holds the scene points that can
+/// explain the model's visible surface.
+Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_index, const ObjectModel& object,
                     const Eigen::Isometry3f& T_object_work, const DepthBuffer& scene_depth, const ScoringParams& params,
                     float voxel_size);
 

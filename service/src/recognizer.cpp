@@ -3,6 +3,7 @@
 // with a shortlist in front and a two-sided verification behind.
 #include "objrec/recognizer.hpp"
 
+#include "model_index.hpp"
 #include "objrec/error.hpp"
 #include "pipeline.hpp"
 
@@ -68,10 +69,19 @@ bool better(const Hypothesis& a, const Hypothesis& b) {
   return a.view->data.id < b.view->data.id;
 }
 
-ClusterResult recognizeCluster(const Points3f& points, std::size_t cluster_index, const pipeline::Scene& scene,
-                               const ModelLibrary& library, const RecognitionParams& params,
-                               const std::vector<const ObjectModel*>& allowed, const pipeline::Deadline& deadline) {
+// A cluster's answer plus what the grouping step needs: the winning object and its alignment.
+struct ClusterOutcome {
   ClusterResult result;
+  const ObjectModel* object = nullptr;
+  Eigen::Isometry3f T_object_work = Eigen::Isometry3f::Identity();
+};
+
+ClusterOutcome recognizeCluster(const Points3f& points, std::size_t cluster_index, const pipeline::Scene& scene,
+                                const PointIndex& scene_index, const ModelLibrary& library,
+                                const RecognitionParams& params, const std::vector<const ObjectModel*>& allowed,
+                                const pipeline::Deadline& deadline) {
+  ClusterOutcome outcome;
+  ClusterResult& result = outcome.result;
   const Eigen::Vector3f sensor_origin = scene.T_sensor_work.inverse().translation();
   const Eigen::Isometry3f T_sensor_work = scene.T_sensor_work;
 
@@ -90,7 +100,7 @@ ClusterResult recognizeCluster(const Points3f& points, std::size_t cluster_index
   }
   if (cluster.cloud.size() < 3) {
     result.reason = "cluster has too few points with normals";
-    return result;
+    return outcome;
   }
   pipeline::checkDeadline(deadline, "feature extraction");
 
@@ -101,7 +111,7 @@ ClusterResult recognizeCluster(const Points3f& points, std::size_t cluster_index
   result.shortlist_size = int(candidates.size());
   if (candidates.empty()) {
     result.reason = "no enrolled view is compatible with this cluster (size or descriptor)";
-    return result;
+    return outcome;
   }
 
   // Algorithm 1, lines 4-11: for each candidate view and radius, RANSAC initial alignment; keep the radius
@@ -143,10 +153,9 @@ ClusterResult recognizeCluster(const Points3f& points, std::size_t cluster_index
   if (ranked.size() > std::size_t(std::max(1, params.icp.refine_candidates))) ranked.resize(std::size_t(params.icp.refine_candidates));
   if (ranked.empty()) {
     result.reason = "RANSAC found no alignment with any candidate view";
-    return result;
+    return outcome;
   }
 
-  const PointIndex cluster_index_tree(cluster.cloud.points);
   const pipeline::DepthBuffer scene_depth =
       pipeline::sceneDepthFor(scene, cluster, params.scoring, params.features.voxel_size);
   std::vector<Hypothesis> hypotheses(ranked.size());
@@ -160,7 +169,7 @@ ClusterResult recognizeCluster(const Points3f& points, std::size_t cluster_index
     hyp.alignment = pipeline::icpRefine(cluster, *hyp.object, per_view[ranked[h]], params.icp, params.scoring.inlier_distance);
     icp_ms[h] = msSince(t_icp);
     auto t_verify = Clock::now();
-    hyp.verification = pipeline::verify(cluster, cluster_index_tree, *hyp.object, hyp.alignment.T_object_work, scene_depth,
+    hyp.verification = pipeline::verify(cluster, scene_index, *hyp.object, hyp.alignment.T_object_work, scene_depth,
                                         params.scoring, params.features.voxel_size);
     hyp.score = pipeline::decisionScore(hyp.verification, params.scoring.decide_by);
     verify_ms[h] = msSince(t_verify);
@@ -198,10 +207,55 @@ ClusterResult recognizeCluster(const Points3f& points, std::size_t cluster_index
   if (best.score >= params.scoring.accept_threshold) {
     result.valid = true;
     result.object = best.object->name;
+    outcome.object = best.object;
+    outcome.T_object_work = best.alignment.T_object_work;
   } else {
     result.reason = format("score %.3f is below the acceptance threshold %.3f", best.score, params.scoring.accept_threshold);
   }
-  return result;
+  return outcome;
+}
+
+// Share of `points` (work frame) within `distance` of `object` placed at T_object_work.
+double explainedShare(const Points3f& points, const ObjectModel& object, const Eigen::Isometry3f& T_object_work, float distance) {
+  if (points.empty()) return 0;
+  std::size_t hit = 0;
+  for (const auto& p : points) hit += object.index->fused->anyWithin(T_object_work * p, distance) ? 1 : 0;
+  return double(hit) / double(points.size());
+}
+
+// Euclidean clustering splits an object whose visible parts are apart in depth (a drill's grip behind its
+// body). A cluster that a better detection's model already explains is a part of that object: it is merged into
+// it instead of being reported on its own. Detections are taken in decreasing score order.
+void groupExplainedClusters(std::vector<ClusterOutcome>& outcomes, const std::vector<Points3f>& clusters,
+                            const Eigen::Isometry3f& T_sensor_work, float distance, std::size_t& merged) {
+  std::vector<std::size_t> order(outcomes.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return outcomes[a].result.score > outcomes[b].result.score;
+  });
+  std::vector<char> absorbed(outcomes.size(), 0);
+  for (std::size_t i : order) {
+    ClusterOutcome& host = outcomes[i];
+    if (absorbed[i] || !host.result.valid) continue;
+    for (std::size_t j = 0; j < outcomes.size(); ++j) {
+      if (j == i || absorbed[j]) continue;
+      if (explainedShare(clusters[j], *host.object, host.T_object_work, distance) < 0.8) continue;
+      absorbed[j] = 1;
+      ++merged;
+      Points3f part = clusters[j];
+      transformInPlace(part, T_sensor_work);
+      const Aabb box = bounds(part);
+      const double n0 = double(host.result.cluster_size), n1 = double(part.size());
+      host.result.cluster_centroid = ((host.result.cluster_centroid.cast<double>() * n0 + centroid(part).cast<double>() * n1) / (n0 + n1)).cast<float>();
+      host.result.cluster_size += part.size();
+      host.result.cluster_box.min = host.result.cluster_box.min.cwiseMin(box.min);
+      host.result.cluster_box.max = host.result.cluster_box.max.cwiseMax(box.max);
+    }
+  }
+  std::vector<ClusterOutcome> kept;
+  for (std::size_t i = 0; i < outcomes.size(); ++i)
+    if (!absorbed[i]) kept.push_back(std::move(outcomes[i]));
+  outcomes.swap(kept);
 }
 
 }  // namespace
@@ -261,17 +315,24 @@ RecognitionOutput Recognizer::recognize(const PointCloud& cloud, const RequestOp
   out.timings.preprocess_ms = msSince(t);
   pipeline::checkDeadline(options.deadline, "cluster extraction");
 
-  // Section IV: recognition of each cluster.
+  // Section IV: recognition of each cluster. Coverage is judged against the whole scene, so that a model
+  // whose parts fell into separate clusters is credited with them.
+  const PointIndex scene_index(scene.points);
+  std::vector<ClusterOutcome> outcomes;
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     if (library->views().empty()) {
-      ClusterResult r;
-      r.cluster_size = clusters[c].size();
-      r.cluster_centroid = scene.T_sensor_work * centroid(clusters[c]);
-      r.reason = "the model database holds no views";
-      out.clusters.push_back(std::move(r));
+      ClusterOutcome o;
+      o.result.cluster_size = clusters[c].size();
+      o.result.cluster_centroid = scene.T_sensor_work * centroid(clusters[c]);
+      o.result.reason = "the model database holds no views";
+      outcomes.push_back(std::move(o));
       continue;
     }
-    ClusterResult r = recognizeCluster(clusters[c], c, scene, *library, params, allowed, options.deadline);
+    outcomes.push_back(recognizeCluster(clusters[c], c, scene, scene_index, *library, params, allowed, options.deadline));
+  }
+  groupExplainedClusters(outcomes, clusters, scene.T_sensor_work, params.scoring.inlier_distance, out.merged_clusters);
+  for (ClusterOutcome& o : outcomes) {
+    ClusterResult& r = o.result;
     r.timings.preprocess_ms = out.timings.preprocess_ms / double(clusters.size());
     r.timings.total_ms = r.timings.preprocess_ms + r.timings.features_ms + r.timings.shortlist_ms + r.timings.ransac_ms +
                          r.timings.icp_ms + r.timings.verify_ms;

@@ -54,12 +54,24 @@ ClusterFeatures describeCluster(const Points3f& points, const Eigen::Vector3f& s
   const Points3f filtered = voxelFilter(points, features.voxel_size);
   const Points3f normals = estimateNormals(filtered, features.normal_radius, sensor_origin);
   c.cloud = dropInvalidNormals(filtered, normals);
-  const auto keypoints = selectKeypoints(c.cloud.points, features.keypoint_spacing);
-  c.fpfh = computeFpfh(c.cloud, keypoints, features.fpfh_radii);
+  // RANSAC needs a few hundred good correspondences, not one per keypoint_spacing: keypoints are evenly thinned
+  // to twice the budget, and the more distinctive half is kept.
+  const std::size_t budget = std::size_t(std::max(features.max_cluster_keypoints, 3));
+  std::vector<std::uint32_t> keypoints = selectKeypoints(c.cloud.points, features.keypoint_spacing);
+  if (keypoints.size() > 2 * budget) {
+    std::vector<std::uint32_t> thinned;
+    for (std::uint32_t i : evenSubset(keypoints.size(), 2 * budget)) thinned.push_back(keypoints[i]);
+    keypoints.swap(thinned);
+  }
+  c.fpfh = computeFpfh(c.cloud, keypoints, features.fpfh_radii, features.fpfh_max_neighbours);
+  for (FpfhSet& set : c.fpfh) set = mostDistinctive(set, budget);
   c.global = globalDescriptor(c.cloud, c.fpfh);
   c.centroid = centroid(c.cloud.points);
   c.extent = principalExtents(c.cloud.points);
   c.score_points = evenSubset(c.cloud.size(), std::size_t(std::max(ransac.score_points, 1)));
+  // A fixed shuffle, so that any prefix (RANSAC's preliminary test) is spread over the whole cluster.
+  std::mt19937 shuffle_rng(12345u);
+  std::shuffle(c.score_points.begin(), c.score_points.end(), shuffle_rng);
   return c;
 }
 
@@ -90,19 +102,24 @@ std::vector<const ModelView*> shortlistViews(const ClusterFeatures& cluster, con
     return out;
   }
 
+  // Views in increasing descriptor distance; an object enters with its nearest view, until max_objects are in.
   const FeatureIndex& index = *library.globalIndex()->descriptors;
   if (index.size() == 0 || cluster.global.size() != std::size_t(index.dim())) return out;
-  // Ask for more neighbours than needed: the size check and the per-object cap thin them out.
-  const int k = int(std::min<std::size_t>(index.size(), std::size_t(std::max(params.max_views * 8, 64))));
+  const int k = int(index.size());
   std::vector<std::uint32_t> idx(static_cast<std::size_t>(k));
   std::vector<float> d2(static_cast<std::size_t>(k));
   const int found = index.knn(cluster.global.data(), k, idx.data(), d2.data());
   std::map<const ObjectModel*, int> per_object;
-  for (int n = 0; n < found && int(out.size()) < params.max_views; ++n) {
+  for (int n = 0; n < found; ++n) {
     const ObjectModel& o = *object_of[idx[std::size_t(n)]];
     if (!permitted(o) || !fits(o)) continue;
-    if (per_object[&o] >= params.max_per_object) continue;
-    ++per_object[&o];
+    auto it = per_object.find(&o);
+    if (it == per_object.end()) {
+      if (int(per_object.size()) >= params.max_objects) continue;
+      it = per_object.emplace(&o, 0).first;
+    }
+    if (it->second >= params.views_per_object) continue;
+    ++it->second;
     out.push_back(library.views()[idx[std::size_t(n)]].get());
   }
   return out;
@@ -116,31 +133,41 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
   const FpfhSet& mf = *vi.fpfh_sets[radius_index];
   const FeatureIndex& feature_tree = *vi.fpfh[radius_index];
   best.radius = cf.radius;
-  if (cf.size() < 3 || mf.size() < 3) return best;
+  if (cf.size() < 3 || mf.size() < 3 || cluster.score_points.empty()) return best;
 
   // Correspondences: each cluster keypoint to its k nearest model keypoints in FPFH space.
   const int k = std::max(1, std::min<int>(params.feature_neighbours, int(mf.size())));
   const std::size_t n = cf.size();
-  Points3f q(n);
-  std::vector<Eigen::Vector3f> p(n * std::size_t(k));
+  Points3f q(n), qn(n);
+  std::vector<Eigen::Vector3f> p(n * std::size_t(k)), pn(n * std::size_t(k));
   std::vector<std::uint32_t> nn(static_cast<std::size_t>(k));
   std::vector<float> nd(static_cast<std::size_t>(k));
   for (std::size_t i = 0; i < n; ++i) {
     q[i] = cluster.cloud.points[cf.keypoints[i]];
+    qn[i] = cluster.cloud.normals[cf.keypoints[i]];
     const int got = feature_tree.knn(cf.row(i), k, nn.data(), nd.data());
-    for (int a = 0; a < k; ++a) p[i * k + a] = view.data.cloud.points[mf.keypoints[nn[std::size_t(std::min(a, got - 1))]]];
+    for (int a = 0; a < k; ++a) {
+      const std::uint32_t m = mf.keypoints[nn[std::size_t(std::min(a, got - 1))]];
+      p[i * k + a] = view.data.cloud.points[m];
+      pn[i * k + a] = view.data.cloud.normals[m];
+    }
   }
 
-  const float d2_max = params.inlier_distance * params.inlier_distance;
-  const auto consensus = [&](const Eigen::Isometry3f& T, int stop_below_best) {
+  // A hypothesis is scored geometrically: the share of the cluster's score points that land near the view
+  // (an O(1) grid lookup each). The first points act as a cheap preliminary test.
+  const ProximityGrid& near = vi.near;
+  const Points3f& cp = cluster.cloud.points;
+  const Points3f& cn = cluster.cloud.normals;
+  const std::vector<std::uint32_t>& sp = cluster.score_points;
+  const std::size_t preview = std::min<std::size_t>(sp.size(), 24);
+  const auto score = [&](const Eigen::Isometry3f& T, int best_so_far) {
+    const Eigen::Matrix3f R = T.linear();
+    const auto hit = [&](std::uint32_t i) { return near.near(T * cp[i], R * cn[i]) ? 1 : 0; };
     int count = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const Eigen::Vector3f t = T * q[i];
-      for (int a = 0; a < k; ++a)
-        if ((t - p[i * k + a]).squaredNorm() < d2_max) { ++count; break; }
-      // Give up once even all remaining points could not beat the best.
-      if (count + int(n - i - 1) <= stop_below_best) return -1;
-    }
+    for (std::size_t i = 0; i < preview; ++i) count += hit(sp[i]);
+    // Preliminary test: continue only if the preview promises at least half the best fraction.
+    if (double(count) / double(preview) < 0.5 * double(best_so_far) / double(sp.size())) return 0;
+    for (std::size_t i = preview; i < sp.size(); ++i) count += hit(sp[i]);
     return count;
   };
 
@@ -148,45 +175,66 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
   std::uniform_int_distribution<std::size_t> pick(0, n - 1);
   std::uniform_int_distribution<int> pick_match(0, k - 1);
   const float min_edge = 2.f * params.inlier_distance;
-  int best_count = 2;
+  int best_count = 0;
   Eigen::Isometry3f best_T = Eigen::Isometry3f::Identity();
-  const int stop_count = int(std::ceil(params.stop_inlier_fraction * float(n)));
-  int needed = params.max_iterations;
+  const int stop_count = int(std::ceil(params.stop_inlier_fraction * float(sp.size())));
   int it = 0;
   Points3f src(3), dst(3);
-  for (; it < std::min(params.max_iterations, needed); ++it) {
-    std::size_t s[3] = {pick(rng), pick(rng), pick(rng)};
-    if (s[0] == s[1] || s[0] == s[2] || s[1] == s[2]) continue;
-    for (int j = 0; j < 3; ++j) {
-      src[j] = q[s[j]];
-      dst[j] = p[s[j] * k + pick_match(rng)];
+  const float cos_tolerance = std::cos(params.normal_tolerance_deg * float(M_PI) / 180.f);
+  Points3f src4(4), dst4(4);
+  for (; it < params.max_iterations; ++it) {
+    Eigen::Isometry3f T;
+    if (params.sample_with_normals) {
+      // Two oriented correspondences fix a pose. Pre-rejection: a rigid motion keeps the pair's distance and
+      // the three angles between the normals and the connecting line (a point-pair feature).
+      const std::size_t i = pick(rng), j = pick(rng);
+      if (i == j) continue;
+      const std::size_t a = i * k + std::size_t(pick_match(rng)), b = j * k + std::size_t(pick_match(rng));
+      Eigen::Vector3f ds = q[j] - q[i], dd = p[b] - p[a];
+      const float ls = ds.norm(), ld = dd.norm();
+      if (ls < min_edge || ld < min_edge || std::min(ls, ld) < params.edge_similarity * std::max(ls, ld)) continue;
+      ds /= ls;
+      dd /= ld;
+      const auto agree = [&](float x, float y) { return std::acos(std::clamp(x, -1.f, 1.f)) - std::acos(std::clamp(y, -1.f, 1.f)); };
+      const float tol = std::acos(cos_tolerance);
+      if (std::fabs(agree(qn[i].dot(ds), pn[a].dot(dd))) > tol || std::fabs(agree(qn[j].dot(ds), pn[b].dot(dd))) > tol ||
+          std::fabs(agree(qn[i].dot(qn[j]), pn[a].dot(pn[b]))) > tol)
+        continue;
+      const float arm = 0.5f * ls;  // normals as points at a lever of half the pair's length
+      src4 = {q[i], q[j], q[i] + arm * qn[i], q[j] + arm * qn[j]};
+      dst4 = {p[a], p[b], p[a] + arm * pn[a], p[b] + arm * pn[b]};
+      T = rigidFromPairs(src4, dst4);
+    } else {
+      // Paper 003 / PCL: three correspondences with the polygonal edge-length pre-rejection.
+      std::size_t s[3] = {pick(rng), pick(rng), pick(rng)};
+      if (s[0] == s[1] || s[0] == s[2] || s[1] == s[2]) continue;
+      for (int j = 0; j < 3; ++j) {
+        src[j] = q[s[j]];
+        dst[j] = p[s[j] * k + std::size_t(pick_match(rng))];
+      }
+      bool similar = true;
+      for (int a = 0; a < 3 && similar; ++a) {
+        const int b = (a + 1) % 3;
+        const float ls = (src[a] - src[b]).norm(), ld = (dst[a] - dst[b]).norm();
+        if (ls < min_edge || ld < min_edge || std::min(ls, ld) < params.edge_similarity * std::max(ls, ld)) similar = false;
+      }
+      if (!similar) continue;
+      T = rigidFromPairs(src, dst);
     }
-    // Pre-rejection (polygonal edge-length test): a rigid motion preserves distances.
-    bool similar = true;
-    for (int a = 0; a < 3 && similar; ++a) {
-      const int b = (a + 1) % 3;
-      const float ls = (src[a] - src[b]).norm(), ld = (dst[a] - dst[b]).norm();
-      if (ls < min_edge || ld < min_edge || std::min(ls, ld) < params.edge_similarity * std::max(ls, ld)) similar = false;
-    }
-    if (!similar) continue;
-    const Eigen::Isometry3f T = rigidFromPairs(src, dst);
-    const int count = consensus(T, best_count);
+    const int count = score(T, best_count);
     if (count > best_count) {
       best_count = count;
       best_T = T;
       if (count >= stop_count) { ++it; break; }
-      // Adaptive stopping: iterations for 99 % confidence of drawing one all-inlier triple.
-      const double w = double(count) / double(n);
-      const double denom = std::log(std::max(1e-12, 1.0 - w * w * w));
-      needed = int(std::min<double>(params.max_iterations, std::ceil(std::log(0.01) / denom)));
     }
   }
   best.iterations = it;
-  if (best_count <= 2) return best;
+  if (best_count == 0) return best;
 
-  // Refit on the consensus set (closest of the k matches of each inlier).
+  // Refit on the correspondences that agree with the best hypothesis; keep it if it scores no worse.
   src.clear();
   dst.clear();
+  const float d2_max = params.inlier_distance * params.inlier_distance;
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3f t = best_T * q[i];
     int best_a = -1;
@@ -197,20 +245,23 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
     }
     if (best_a >= 0) { src.push_back(q[i]); dst.push_back(p[i * k + best_a]); }
   }
-  if (src.size() >= 3) best_T = rigidFromPairs(src, dst);
+  if (src.size() >= 6) {
+    const Eigen::Isometry3f refit = rigidFromPairs(src, dst);
+    if (score(refit, 0) >= best_count) best_T = refit;
+  }
 
   // Fitness against this view (eq. 1 on the cluster's score points) decides between radii and views.
   int inliers = 0;
   const float fd2 = fitness_distance * fitness_distance;
-  for (std::uint32_t i : cluster.score_points) {
+  for (std::uint32_t i : sp) {
     std::uint32_t m;
     float d2;
-    if (vi.points->nearest(best_T * cluster.cloud.points[i], m, d2) && d2 <= fd2) ++inliers;
+    if (vi.points->nearest(best_T * cp[i], m, d2) && d2 <= fd2) ++inliers;
   }
   best.valid = true;
   best.T_object_work = best_T;
   best.inliers = inliers;
-  best.fitness = cluster.score_points.empty() ? 0.f : float(inliers) / float(cluster.score_points.size());
+  best.fitness = float(inliers) / float(sp.size());
   return best;
 }
 
@@ -235,6 +286,8 @@ Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, c
       float d2;
       if (!model.nearest(x.cast<float>(), m, d2) || d2 > max_d2) continue;
       const Eigen::Vector3d nm = model_normals[m].cast<double>();
+      // Pairs whose normals disagree are the far side of a thin part, or a wrong pose: not evidence.
+      if (nm.dot(T.linear() * cluster.cloud.normals[i].cast<double>()) < 0.5) continue;
       const double r = nm.dot(x - model_points[m].cast<double>());
       Eigen::Matrix<double, 6, 1> J;
       J << x.cross(nm), nm;  // left perturbation: d r / d(omega, t)

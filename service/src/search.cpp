@@ -2,6 +2,8 @@
 
 #include <nanoflann.hpp>
 
+#include <cmath>
+
 namespace objrec {
 
 namespace {
@@ -74,6 +76,65 @@ int FeatureIndex::dim() const { return impl_->data.dim; }
 int FeatureIndex::knn(const float* query, int k, std::uint32_t* indices, float* squared_distances) const {
   if (size() == 0 || k <= 0) return 0;
   return int(impl_->tree.knnSearch(query, std::size_t(k), indices, squared_distances));
+}
+
+}  // namespace objrec
+
+namespace objrec {
+
+const std::vector<Eigen::Vector3f>& ProximityGrid::directions() {
+  // 128 directions on a Fibonacci sphere: neighbours are ~18 degrees apart.
+  static const std::vector<Eigen::Vector3f> dirs = [] {
+    std::vector<Eigen::Vector3f> d;
+    const int n = 128;
+    const double golden = M_PI * (3.0 - std::sqrt(5.0));
+    for (int i = 0; i < n; ++i) {
+      const double z = 1.0 - (i + 0.5) * 2.0 / n;
+      const double r = std::sqrt(1.0 - z * z);
+      d.emplace_back(float(r * std::cos(golden * i)), float(r * std::sin(golden * i)), float(z));
+    }
+    return d;
+  }();
+  return dirs;
+}
+
+ProximityGrid::ProximityGrid(const Points3f& points, const Points3f& normals, float distance) : distance_(distance) {
+  const Aabb box = bounds(points);
+  if (!box.valid() || !(distance > 0) || normals.size() != points.size()) return;
+  const float cell = 0.75f * distance;
+  inv_cell_ = 1.f / cell;
+  origin_ = box.min - Eigen::Vector3f::Constant(distance + cell);
+  const Eigen::Vector3f extent = box.max - origin_ + Eigen::Vector3f::Constant(distance + cell);
+  nx_ = std::size_t(std::ceil(extent.x() * inv_cell_)) + 1;
+  ny_ = std::size_t(std::ceil(extent.y() * inv_cell_)) + 1;
+  nz_ = std::size_t(std::ceil(extent.z() * inv_cell_)) + 1;
+  cells_.assign(nx_ * ny_ * nz_, 0);
+  std::vector<float> nearest(cells_.size(), std::numeric_limits<float>::infinity());
+  const auto& dirs = directions();
+  const int reach = int(std::ceil(distance * inv_cell_)) + 1;
+  const float limit2 = distance * distance;
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const Eigen::Vector3f& p = points[k];
+    if (!p.allFinite() || !normals[k].allFinite()) continue;
+    std::uint8_t code = 1;
+    float best = -2.f;
+    for (std::size_t d = 0; d < dirs.size(); ++d) {
+      const float c = dirs[d].dot(normals[k]);
+      if (c > best) { best = c; code = std::uint8_t(d + 1); }
+    }
+    const Eigen::Vector3f g = (p - origin_) * inv_cell_;
+    const int cx = int(g.x()), cy = int(g.y()), cz = int(g.z());
+    for (int z = std::max(0, cz - reach); z <= std::min(int(nz_) - 1, cz + reach); ++z)
+      for (int y = std::max(0, cy - reach); y <= std::min(int(ny_) - 1, cy + reach); ++y)
+        for (int x = std::max(0, cx - reach); x <= std::min(int(nx_) - 1, cx + reach); ++x) {
+          const Eigen::Vector3f centre = origin_ + (Eigen::Vector3f(float(x), float(y), float(z)) + Eigen::Vector3f::Constant(0.5f)) * cell;
+          const float d2 = (centre - p).squaredNorm();
+          const std::size_t i = (std::size_t(z) * ny_ + std::size_t(y)) * nx_ + std::size_t(x);
+          if (d2 > limit2 || d2 >= nearest[i]) continue;
+          nearest[i] = d2;
+          cells_[i] = code;
+        }
+  }
 }
 
 }  // namespace objrec

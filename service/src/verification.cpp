@@ -16,7 +16,7 @@ bool DepthBuffer::locate(const Eigen::Vector3f& p_work, std::int64_t& cell, floa
   if (p.z() <= 1e-4f) return false;
   const auto iu = std::int64_t(std::floor(p.x() / p.z() * inv_cell_));
   const auto iv = std::int64_t(std::floor(p.y() / p.z() * inv_cell_));
-  cell = (iu << 32) ^ (iv & 0xffffffff);
+  cell = key(iu, iv);
   range = p.norm();
   return true;
 }
@@ -36,7 +36,7 @@ float DepthBuffer::depth(std::int64_t cell) const {
   return it == cells_.end() ? std::numeric_limits<float>::infinity() : it->second;
 }
 
-Verification verify(const ClusterFeatures& cluster, const PointIndex& cluster_index, const ObjectModel& object,
+Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_index, const ObjectModel& object,
                     const Eigen::Isometry3f& T_object_work, const DepthBuffer& scene_depth, const ScoringParams& params,
                     float voxel_size) {
   Verification v;
@@ -71,17 +71,22 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& cluster_in
     facing.push_back(i);
     model_depth.insert(p);
   }
-  int explained = 0;
+  // Each visible point counts with the cosine of its viewing angle: a sensor samples a surface in proportion
+  // to it, and drops grazing surfaces first, so a missing grazing patch is weak evidence against the model.
+  double explained = 0, seen = 0;
   for (std::uint32_t i : facing) {
     std::int64_t c;
     float r;
     if (!model_depth.locate(model_work[i], c, r)) continue;
     if (r > model_depth.depth(c) + tolerance) continue;  // behind the model's own front surface
     if (scene_depth.depth(c) < r - tolerance) continue;  // something in the scene is in front of it
+    const Eigen::Vector3f ray = (model_work[i] - cluster.sensor_origin) / r;
+    const double w = std::max(0.f, -(R * object.fused.normals[i]).dot(ray));
     ++v.visible;
-    if (cluster_index.anyWithin(model_work[i], delta)) ++explained;
+    seen += w;
+    if (scene_index.anyWithin(model_work[i], delta)) explained += w;
   }
-  v.coverage = v.visible ? double(explained) / double(v.visible) : 0.0;
+  v.coverage = seen > 0 ? explained / seen : 0.0;
   return v;
 }
 

@@ -70,7 +70,7 @@ class ModelLibrary {
   /// Builds a library from stored views. Views whose descriptors are missing for a configured radius get them
   /// computed here (and `missingDescriptors()` says how many, so the caller can warn or re-index).
   /// Reuses the objects of `previous` whose views are unchanged, so a live enrolment rebuilds only what changed.
-  static std::shared_ptr<const ModelLibrary> build(std::vector<ModelViewData> views, const FeatureParams& params,
+  static std::shared_ptr<const ModelLibrary> build(std::vector<ModelViewData> views, const RecognitionParams& params,
                                                    std::uint64_t catalogue_version,
                                                    const std::shared_ptr<const ModelLibrary>& previous = nullptr);
 
@@ -81,6 +81,8 @@ class ModelLibrary {
   std::uint64_t catalogueVersion() const { return catalogue_version_; }
   std::size_t missingDescriptors() const { return missing_descriptors_; }
   const FeatureParams& featureParams() const { return params_; }
+  /// Distance the views' proximity grids answer for (RANSAC's inlier distance).
+  float proximityDistance() const { return proximity_distance_; }
 
   struct GlobalIndex;  // FLANN index over the views' global descriptors
   const GlobalIndex* globalIndex() const { return global_index_.get(); }
@@ -94,6 +96,7 @@ class ModelLibrary {
   std::uint64_t catalogue_version_ = 0;
   std::size_t missing_descriptors_ = 0;
   FeatureParams params_;
+  float proximity_distance_ = 0.f;
 };
 
 }  // namespace objrec

@@ -41,14 +41,16 @@ struct FeatureParams {
   float voxel_size = 0.003f;         ///< [m] resolution of model views and of clusters, (0.0005, 0.05]
   float normal_radius = 0.01f;       ///< [m] normal estimation radius, >= 2 * voxel_size
   float keypoint_spacing = 0.006f;   ///< [m] FPFH is computed at keypoints this far apart (>= voxel_size)
+  int max_cluster_keypoints = 300;   ///< a cluster keeps this many keypoints, the most distinctive of twice as many
+  int fpfh_max_neighbours = 48;      ///< neighbours per SPFH at most (dense neighbourhoods are thinned evenly)
   std::vector<float> fpfh_radii{0.015f, 0.025f};  ///< [m] FPFH radius set; paper 003 test05 uses 5 and 15 mm
 };
 
 /// Candidate selection before RANSAC: a global descriptor per view, searched with FLANN, plus size checks.
 struct ShortlistParams {
-  bool enabled = true;     ///< false: every view is a candidate (the seed's exhaustive Algorithm 2 loop)
-  int max_views = 8;       ///< views passed on to RANSAC
-  int max_per_object = 3;  ///< at most this many views of one object, so that several objects compete
+  bool enabled = true;      ///< false: every view is a candidate (the seed's exhaustive Algorithm 2 loop)
+  int max_objects = 5;      ///< objects whose views go on to RANSAC (nearest by their best view)
+  int views_per_object = 2; ///< nearest views of each of those objects
   float size_margin = 0.25f;  ///< a cluster may exceed an object's extent by this share before it is ruled out
 };
 
@@ -56,7 +58,9 @@ struct ShortlistParams {
 struct RansacParams {
   int max_iterations = 3000;     ///< hypotheses per (view, radius)
   int feature_neighbours = 3;    ///< each cluster feature is matched to this many nearest model features
-  float edge_similarity = 0.9f;  ///< pre-rejection: sampled triangles must have edge ratios above this
+  bool sample_with_normals = true;  ///< 2 oriented correspondences per sample (else 3 points, as PCL/paper 003)
+  float normal_tolerance_deg = 15.f;  ///< pre-rejection: pair angles must agree within this
+  float edge_similarity = 0.9f;  ///< pre-rejection: sampled distances must have ratios above this
   float inlier_distance = 0.008f;  ///< [m] a transformed cluster point within this of the model is an inlier
   float stop_inlier_fraction = 0.8f;  ///< stop early once this share of scored cluster points are inliers
   int score_points = 200;        ///< cluster points used to score a hypothesis (the full cluster for ICP)

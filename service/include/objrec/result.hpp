@@ -53,7 +53,7 @@ struct ClusterResult {
   int inliers = 0;             ///< cluster points explained by the model (the numerator of fitness)
   double rmse = 0;             ///< [m] RMS distance of the inliers
   float radius = 0;            ///< [m] FPFH radius of the winning RANSAC alignment
-  std::size_t cluster_size = 0;  ///< points in the (voxel-filtered) cluster
+  std::size_t cluster_size = 0;  ///< points in the (voxel-filtered) cluster, including merged parts
   Eigen::Vector3f cluster_centroid = Eigen::Vector3f::Zero();  ///< sensor frame [m]
   Aabb cluster_box;            ///< sensor frame [m]
   int shortlist_size = 0;      ///< candidate views that went to RANSAC
@@ -67,6 +67,7 @@ struct RecognitionOutput {
   std::size_t input_points = 0;         ///< points in the input (including invalid ones)
   std::size_t finite_points = 0;        ///< of which finite
   std::size_t dropped_clusters = 0;     ///< clusters beyond max_clusters
+  std::size_t merged_clusters = 0;      ///< clusters merged into a detection whose model explains them
   std::uint64_t catalogue_version = 0;  ///< catalogue the answer was computed against
   StageTimings timings;                 ///< whole request
   std::string frame_id;                 ///< frame of the poses (the input's sensor frame)

@@ -54,3 +54,38 @@ class FeatureIndex {
 };
 
 }  // namespace objrec
+
+namespace objrec {
+
+/// Dense grid answering "is there a point within about `distance` of q whose normal agrees with n?" in O(1):
+/// RANSAC scores thousands of hypotheses per view with it, where a k-d tree query per point would dominate.
+/// Each cell keeps the quantised normal of its nearest point, so that a model placed inside-out (its back
+/// surface on the observed points) does not score as well as the right pose.
+class ProximityGrid {
+ public:
+  ProximityGrid() = default;
+  /// Cells are 0.75 * `distance` wide; a cell is marked when a point lies within `distance` of its centre.
+  ProximityGrid(const Points3f& points, const Points3f& normals, float distance);
+  /// True when q falls in a marked cell whose normal is within ~60 degrees of `n`.
+  bool near(const Eigen::Vector3f& q, const Eigen::Vector3f& n) const {
+    const Eigen::Vector3f g = (q - origin_) * inv_cell_;
+    if (!(g.x() >= 0 && g.y() >= 0 && g.z() >= 0)) return false;
+    const auto x = std::size_t(g.x()), y = std::size_t(g.y()), z = std::size_t(g.z());
+    if (x >= nx_ || y >= ny_ || z >= nz_) return false;
+    const std::uint8_t c = cells_[(z * ny_ + y) * nx_ + x];
+    return c != 0 && n.dot(directions()[c - 1]) > 0.5f;
+  }
+  float distance() const { return distance_; }
+  std::size_t bytes() const { return cells_.size(); }
+  /// The unit directions normals are quantised to.
+  static const std::vector<Eigen::Vector3f>& directions();
+
+ private:
+  Eigen::Vector3f origin_ = Eigen::Vector3f::Zero();
+  float inv_cell_ = 1.f;
+  float distance_ = 0.f;
+  std::size_t nx_ = 0, ny_ = 0, nz_ = 0;
+  std::vector<std::uint8_t> cells_;  // 0 = empty, else 1 + index into directions()
+};
+
+}  // namespace objrec
