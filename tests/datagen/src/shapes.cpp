@@ -159,11 +159,11 @@ Mesh extrudeXZ(const std::vector<V2>& outline, float thickness) {
 
 Mesh hammer(Dims& d) {
   const float L = d(0.28f), rh = d(0.014f);
-  Mesh m = makeCylinder(rh, L, 32);  // handle along z, centred at 0
+  Mesh m = makeCylinder(rh, L, 48);  // handle along z, centred at 0
   const float top = L / 2, bx = d(0.032f), by = d(0.026f), bz = d(0.034f);
   appendMesh(m, makeBox(bx, by, bz), at(0, 0, top));
   const float face_len = d(0.045f), face_r = d(0.015f);
-  appendMesh(m, makeCylinder(face_r, face_len, 32), atRot(-bx / 2 - face_len / 2 + 0.002f, 0, top, V3::UnitY(), kPi / 2));
+  appendMesh(m, makeCylinder(face_r, face_len, 48), atRot(-bx / 2 - face_len / 2 + 0.002f, 0, top, V3::UnitY(), kPi / 2));
   // Claw: a tapered, downward-curving wedge in the xz plane, extruded along y.
   const float cl = d(0.07f);
   std::vector<V2> claw{{0, bz / 2}, {cl * 0.6f, bz * 0.2f}, {cl, -bz * 0.5f}, {cl * 0.95f, -bz * 0.65f},
@@ -198,7 +198,7 @@ Mesh sprayBottle(Dims& d) {
   const float bx = d(0.09f), by = d(0.055f), bh = d(0.165f);
   Mesh m = makeExtrusion(roundedRectangle(bx, by, by * 0.45f), 0, bh);
   const float rn = d(0.015f), nh = d(0.025f);
-  appendMesh(m, makeCylinder(rn, nh, 32), at(0, 0, bh + nh / 2));
+  appendMesh(m, makeCylinder(rn, nh, 48), at(0, 0, bh + nh / 2));
   // Trigger head: a block overhanging towards +x, a nozzle at its front, a trigger hanging below it.
   const float hx = d(0.075f), hy = d(0.032f), hz = d(0.045f);
   const float hz0 = bh + nh;
@@ -215,7 +215,7 @@ Mesh detergentBottle(Dims& d) {
   const float R = bx * 0.22f, rt = d(0.011f);
   appendMesh(m, makeTorus(R, rt, 48, 16, 0.0f, kPi), atRot(-bx * 0.22f, 0, bh - 0.004f, V3::UnitX(), kPi / 2));
   const float rc = d(0.019f), hc = d(0.03f);
-  appendMesh(m, makeCylinder(rc, hc, 32), at(bx * 0.28f, 0, bh + hc / 2 - 0.002f));
+  appendMesh(m, makeCylinder(rc, hc, 48), at(bx * 0.28f, 0, bh + hc / 2 - 0.002f));
   return m;
 }
 
@@ -244,7 +244,7 @@ Mesh drill(Dims& d) {
   transformMesh(m, Eigen::Affine3f(Eigen::AngleAxisf(kPi / 2, V3::UnitY())));  // motor body along x
   const float lc = d(0.045f);
   appendMesh(m, makeLathe({{0, 0}, {rb * 0.7f, 0}, {rb * 0.5f, lc * 0.4f}, {rb * 0.45f, lc}, {0.004f, lc},
-                           {0.004f, lc + 0.04f}, {0, lc + 0.04f}}, 32),
+                           {0.004f, lc + 0.04f}, {0, lc + 0.04f}}, 48),
              atRot(lb / 2, 0, 0, V3::UnitY(), kPi / 2));  // chuck and bit towards +x
   const float hx = d(0.042f), hy = d(0.036f), hl = d(0.12f);
   appendMesh(m, makeBox(hx, hy, hl), atRot(-lb * 0.18f, 0, -hl / 2 - rb * 0.6f, V3::UnitY(), 0.28f));
@@ -254,7 +254,7 @@ Mesh drill(Dims& d) {
 
 Mesh mallet(Dims& d) {
   const float L = d(0.25f), rh = d(0.012f);
-  Mesh m = makeCylinder(rh, L, 32);
+  Mesh m = makeCylinder(rh, L, 48);
   const float rr = d(0.035f), hl = d(0.11f);
   appendMesh(m, makeCylinder(rr, hl, 48), atRot(0, 0, L / 2, V3::UnitY(), kPi / 2));
   return m;
@@ -265,7 +265,7 @@ Mesh screwdriver(Dims& d) {
   std::vector<V2> p{{0, 0}, {rh * 0.7f, 0}, {rh, 0.01f}};
   for (int i = 1; i <= 8; ++i) p.emplace_back(rh * (i % 2 ? 0.92f : 1.f), 0.01f + (lh - 0.025f) * i / 8.f);  // grip rings
   p.insert(p.end(), {{rh * 0.8f, lh - 0.008f}, {rh * 0.45f, lh}, {rs, lh}, {rs, lh + ls}, {0, lh + ls}});
-  Mesh m = makeLathe(p, 32);
+  Mesh m = makeLathe(p, 48);
   appendMesh(m, makeBox(0.0015f, rs * 2.2f, 0.012f), at(0, 0, lh + ls + 0.004f));  // flat tip
   return m;
 }
