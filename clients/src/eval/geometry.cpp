@@ -393,8 +393,14 @@ SymmetryGroup detectSymmetry(const KdTree3& tree, const Points3f& test, const Ve
     tried.push_back(S0);
     // Refinement corrects the axis and its position (estimated from noisy moments, or sampled); the angle stays
     // the candidate's exact 2 pi / n.
-    std::optional<Isometry3d> found = withAngleOf(search.refine(S0), S0, center);
-    if (!found || !search.accepts(*found)) found = search.accepts(S0) ? std::optional<Isometry3d>(S0) : std::nullopt;
+    // The candidate itself unless its refinement lowers the residual on all test points by more than the
+    // sampling noise of that mean (~3 % of tol): a principal axis of a uniformly sampled symmetric object is
+    // exact, and a refinement on coarse samples would only tilt it.
+    std::optional<Isometry3d> found;
+    const double r0 = search.accepts(S0) ? search.residual(S0, loose) : std::numeric_limits<double>::infinity();
+    if (std::isfinite(r0)) found = S0;
+    const auto refined = withAngleOf(search.refine(S0), S0, center);
+    if (refined && search.accepts(*refined) && search.residual(*refined, loose) < r0 - 0.03 * tol) found = refined;
     if (!found || contains(elements, *found)) continue;
     const Isometry3d& S = *found;
     if (all_equal) {

@@ -218,7 +218,8 @@ LevelMetrics computeLevelMetrics(const std::string& level, const std::vector<con
       auc += (curve[i].fpr - curve[i - 1].fpr) * (curve[i].tpr + curve[i - 1].tpr) / 2;
       ap += (curve[i].tpr - curve[i - 1].tpr) * curve[i].precision.value_or(0);
     }
-    m.roc_auc = auc;
+    m.roc_auc_swept = auc;
+    m.roc_auc = auc + (1.0 - curve.back().fpr) * curve.back().tpr;
     m.average_precision = ap;
   }
   m.curve = thin(curve, options.max_curve_points);

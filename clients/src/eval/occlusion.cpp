@@ -114,8 +114,11 @@ OcclusionResult occlude(const PointCloud& cloud, const OcclusionRange& range, st
   k = std::min(k, n);
   // "Every point within the radius": the radius must separate the k-th and (k+1)-th distances. With ties
   // (duplicate points), move k to the nearest admissible value where they differ.
+  // (A relative gap, not just a different float: the radius must fall strictly between the two distances.)
   auto separable = [&](std::size_t kk) {
-    return kk == 0 || kk == n || by_distance[kk - 1].first < by_distance[kk].first;
+    if (kk == 0 || kk == n) return true;
+    const float a = by_distance[kk - 1].first, b = by_distance[kk].first;
+    return b > a * (1.0f + 1e-5f) + 1e-9f;
   };
   if (!separable(k)) {
     const std::size_t lo = k_min <= k_max ? k_min : 0, hi = k_min <= k_max ? k_max : n;

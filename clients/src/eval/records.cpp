@@ -38,7 +38,7 @@ const char* toString(Outcome outcome) {
 }
 
 QueryMatch matchQuery(const QueryRecord& record, const std::map<std::string, ObjectGeometry>& geometry,
-                      double add_threshold_share) {
+                      double add_threshold_share, double gate_m) {
   const std::size_t rows = record.truth.size();
   const std::size_t dets = record.detections.size();
   std::vector<int> row_to_det(rows, -1);
@@ -67,12 +67,20 @@ QueryMatch matchQuery(const QueryRecord& record, const std::map<std::string, Obj
       det_to_row[d] = static_cast<int>(r);
     }
   };
-  // 1. accepted, same object; 2. accepted, any row; 3. rejected, any row.
+  // In a scene, a detection farther than the gate from a row is not about that row.
+  auto withinGate = [&](std::size_t r, std::size_t d) {
+    if (rows == 1) return true;
+    double gate = gate_m;
+    auto g = geometry.find(record.truth[r].object);
+    if (g != geometry.end()) gate = std::max(gate, g->second.diameter);
+    return distance(r, d) <= gate;
+  };
+  // 1. accepted, same object; 2. anything left.
   pass([&](std::size_t r, std::size_t d) {
-    return record.detections[d].accepted() && record.detections[d].object == record.truth[r].object;
+    return record.detections[d].accepted() && record.detections[d].object == record.truth[r].object &&
+           withinGate(r, d);
   });
-  pass([&](std::size_t, std::size_t d) { return record.detections[d].accepted(); });
-  pass([&](std::size_t, std::size_t d) { return !record.detections[d].accepted(); });
+  pass(withinGate);
 
   QueryMatch match;
   for (std::size_t r = 0; r < rows; ++r) {

@@ -161,7 +161,8 @@ ojson definitionsJson() {
   d["roc"] =
       "Threshold sweep: at threshold tau every matched detection is accepted as its best candidate when its score "
       ">= tau; points from tau = +inf (null, nothing accepted) down to the lowest score. The curve ends where every "
-      "candidate is accepted, not necessarily at (1, 1); auc is the trapezoid area under the swept part.";
+      "candidate is accepted, not necessarily at (1, 1); auc extends it horizontally from there to FPR = 1 (what no "
+      "threshold reaches stays unreached), auc_swept is the trapezoid area under the swept part alone.";
   d["precision_recall"] =
       "Same sweep; precision is undefined (null) while nothing is accepted; average_precision = sum of "
       "(recall_i - recall_(i-1)) * precision_i.";
@@ -243,6 +244,7 @@ ojson levelJson(const LevelMetrics& m, std::optional<double> thr) {
 
   ojson roc, pr;
   roc["auc"] = rate(m.roc_auc);
+  roc["auc_swept"] = rate(m.roc_auc_swept);
   pr["average_precision"] = rate(m.average_precision);
   ojson rp = ojson::array(), pp = ojson::array();
   for (const auto& p : m.curve) {

@@ -38,20 +38,20 @@ double addS(const Points3f& pts, const Isometry3d& T_est, const Isometry3d& T_gt
   return sum / pts.size();
 }
 
-TEST(Diameter, ExactOnKnownPoints) {
+TEST(eval_diameter, ExactOnKnownPoints) {
   const Points3f pts{{0, 0, 0}, {1, 0, 0}, {0, 2, 0}, {0, 0, 0.5f}};
   EXPECT_NEAR(diameterOf(pts), std::sqrt(5.0), 1e-6);
   EXPECT_EQ(diameterOf({}), 0.0);
 }
 
-TEST(Diameter, OfABoxIsItsSpaceDiagonal) {
+TEST(eval_diameter, OfABoxIsItsSpaceDiagonal) {
   const ObjectGeometry g = buildObjectGeometry("box", boxSurface(0.04, 0.06, 0.10, 0.003));
   EXPECT_NEAR(g.diameter, std::sqrt(0.04 * 0.04 + 0.06 * 0.06 + 0.10 * 0.10), 0.004);
   EXPECT_GT(g.spacing, 0.0005);
   EXPECT_LT(g.spacing, 0.004);
 }
 
-TEST(PoseError, AddOfAKnownOffsetIsTheOffset) {
+TEST(eval_pose_error, AddOfAKnownOffsetIsTheOffset) {
   const Points3f pts = boxSurface(0.05, 0.05, 0.05, 0.01);
   const Isometry3d T_gt = pose(20, {1, 2, 3}, {0.1, -0.2, 0.8});
   Isometry3d T_est = T_gt;
@@ -59,7 +59,7 @@ TEST(PoseError, AddOfAKnownOffsetIsTheOffset) {
   EXPECT_NEAR(addDistance(pts, T_est, T_gt), 0.005, 1e-9);
 }
 
-TEST(PoseError, RreAndRteOfAKnownRotationAndShift) {
+TEST(eval_pose_error, RreAndRteOfAKnownRotationAndShift) {
   // An asymmetric object, so that no symmetry hides the error.
   const ObjectGeometry g = buildObjectGeometry("L", lShape(0.10, 0.06, 0.02, 0.01, 0.004));
   ASSERT_EQ(g.symmetry.kind, SymmetryGroup::Kind::None);
@@ -79,7 +79,7 @@ TEST(PoseError, RreAndRteOfAKnownRotationAndShift) {
   EXPECT_TRUE(exact.correct);
 }
 
-TEST(Symmetry, SquareSectionedBoxHasFourRotationsAboutItsAxisAndFourFlips) {
+TEST(eval_symmetry, SquareSectionedBoxHasFourRotationsAboutItsAxisAndFourFlips) {
   const ObjectGeometry g = buildObjectGeometry("box", boxSurface(0.06, 0.06, 0.12, 0.003));
   EXPECT_EQ(g.symmetry.kind, SymmetryGroup::Kind::Discrete) << g.symmetry.describe();
   EXPECT_EQ(g.symmetry.order(), 8u) << g.symmetry.describe();  // D4: 4 rotations about z + 4 flips
@@ -89,7 +89,7 @@ TEST(Symmetry, SquareSectionedBoxHasFourRotationsAboutItsAxisAndFourFlips) {
   EXPECT_EQ(g.symmetry.foldAbout(Vector3d(1, 0, 1)), 1);   // not an axis
 }
 
-TEST(Symmetry, RectangularBoxHasThreeFlips) {
+TEST(eval_symmetry, RectangularBoxHasThreeFlips) {
   const ObjectGeometry g = buildObjectGeometry("box", boxSurface(0.04, 0.07, 0.11, 0.003));
   EXPECT_EQ(g.symmetry.kind, SymmetryGroup::Kind::Discrete);
   EXPECT_EQ(g.symmetry.order(), 4u) << g.symmetry.describe();  // D2
@@ -97,7 +97,7 @@ TEST(Symmetry, RectangularBoxHasThreeFlips) {
     EXPECT_EQ(g.symmetry.foldAbout(Vector3d::Unit(i)), 2);
 }
 
-TEST(Symmetry, CubeHasTwentyFourRotations) {
+TEST(eval_symmetry, CubeHasTwentyFourRotations) {
   const ObjectGeometry g = buildObjectGeometry("cube", boxSurface(0.06, 0.06, 0.06, 0.004));
   EXPECT_EQ(g.symmetry.kind, SymmetryGroup::Kind::Discrete);
   EXPECT_EQ(g.symmetry.order(), 24u) << g.symmetry.describe();
@@ -105,7 +105,7 @@ TEST(Symmetry, CubeHasTwentyFourRotations) {
   EXPECT_EQ(g.symmetry.foldAbout(Vector3d(1, 1, 1)), 3);
 }
 
-TEST(Symmetry, CylinderIsContinuousAboutItsAxisWithAFlip) {
+TEST(eval_symmetry, CylinderIsContinuousAboutItsAxisWithAFlip) {
   const ObjectGeometry g = buildObjectGeometry("can", cylinderSurface(0.03, 0.12, 0.003));
   ASSERT_EQ(g.symmetry.kind, SymmetryGroup::Kind::Continuous) << g.symmetry.describe();
   EXPECT_GT(std::abs(g.symmetry.axis.dot(Vector3d::UnitZ())), 0.999);
@@ -113,18 +113,18 @@ TEST(Symmetry, CylinderIsContinuousAboutItsAxisWithAFlip) {
   EXPECT_EQ(g.symmetry.foldAbout(Vector3d::UnitZ()), 0);
 }
 
-TEST(Symmetry, AsymmetricLHasOnlyTheIdentity) {
+TEST(eval_symmetry, AsymmetricLHasOnlyTheIdentity) {
   const ObjectGeometry g = buildObjectGeometry("L", lShape(0.10, 0.06, 0.02, 0.01, 0.003));
   EXPECT_EQ(g.symmetry.kind, SymmetryGroup::Kind::None) << g.symmetry.describe();
   EXPECT_EQ(g.symmetry.order(), 1u);
 }
 
-TEST(Symmetry, EqualArmedLHasItsDiagonalFlip) {
+TEST(eval_symmetry, EqualArmedLHasItsDiagonalFlip) {
   const ObjectGeometry g = buildObjectGeometry("L", lShape(0.08, 0.08, 0.02, 0.01, 0.003));
   EXPECT_EQ(g.symmetry.order(), 2u) << g.symmetry.describe();
 }
 
-TEST(Symmetry, OffCentreObjectFrameWorks) {
+TEST(eval_symmetry, OffCentreObjectFrameWorks) {
   // The same square box with its frame at a corner and turned: the symmetries act about the box centre.
   const Isometry3d T = pose(35, {1, -2, 0.5}, {0.2, 0.1, -0.05});
   const ObjectGeometry g = buildObjectGeometry("box", test::transformed(boxSurface(0.06, 0.06, 0.12, 0.003), T));
@@ -132,7 +132,7 @@ TEST(Symmetry, OffCentreObjectFrameWorks) {
   EXPECT_EQ(g.symmetry.foldAbout(T.linear() * Vector3d::UnitZ()), 4);
 }
 
-TEST(PoseError, SymmetricBoxFlippedBy180DegreesIsCorrect) {
+TEST(eval_pose_error, SymmetricBoxFlippedBy180DegreesIsCorrect) {
   const ObjectGeometry g = buildObjectGeometry("box", boxSurface(0.04, 0.07, 0.11, 0.003));
   const Isometry3d T_gt = pose(40, {1, 1, 0}, {0.05, -0.02, 0.7});
   // The estimate is turned by 180 degrees about the box's x axis (one of its flip symmetries), plus a small error.
@@ -145,7 +145,7 @@ TEST(PoseError, SymmetricBoxFlippedBy180DegreesIsCorrect) {
   EXPECT_GT(e.add_raw_m, e.add_threshold_m);  // plain ADD would call it wrong
 }
 
-TEST(PoseError, SquareBoxQuarterTurnIsCorrectButNotForARectangularBox) {
+TEST(eval_pose_error, SquareBoxQuarterTurnIsCorrectButNotForARectangularBox) {
   const Isometry3d T_gt = pose(-25, {0, 1, 1}, {0, 0, 0.5});
   const Isometry3d T_est = T_gt * pose(90, {0, 0, 1}, {0, 0, 0});
   const ObjectGeometry square = buildObjectGeometry("sq", boxSurface(0.06, 0.06, 0.12, 0.003));
@@ -155,7 +155,7 @@ TEST(PoseError, SquareBoxQuarterTurnIsCorrectButNotForARectangularBox) {
   EXPECT_FALSE(poseError(rect, T_est, T_gt).correct);
 }
 
-TEST(PoseError, CylinderTurnedAboutItsAxisIsCorrect) {
+TEST(eval_pose_error, CylinderTurnedAboutItsAxisIsCorrect) {
   const ObjectGeometry g = buildObjectGeometry("can", cylinderSurface(0.03, 0.12, 0.003));
   const Isometry3d T_gt = pose(60, {1, 0, 0}, {0.1, 0, 0.6});
   const Isometry3d T_est = T_gt * pose(73, {0, 0, 1}, {0, 0, 0});
@@ -169,7 +169,7 @@ TEST(PoseError, CylinderTurnedAboutItsAxisIsCorrect) {
   EXPECT_NEAR(tilted.rre_deg, 40, 1.0);
 }
 
-TEST(PoseError, CompactObjectRotated150DegreesAboutItsCentreFailsAlthoughAddSWouldPass) {
+TEST(eval_pose_error, CompactObjectRotated150DegreesAboutItsCentreFailsAlthoughAddSWouldPass) {
   // A compact, asymmetric object: a 5 x 4 x 3 cm box with a 2 cm knob on one corner.
   Points3f pts = boxSurface(0.05, 0.04, 0.03, 0.003, 7);
   for (const auto& p : boxSurface(0.02, 0.02, 0.02, 0.003, 8)) pts.push_back(p + Eigen::Vector3f(0.025f, 0.02f, 0.015f));
@@ -190,7 +190,7 @@ TEST(PoseError, CompactObjectRotated150DegreesAboutItsCentreFailsAlthoughAddSWou
   EXPECT_LT(addS(sample, T_est, T_gt), e.add_threshold_m);
 }
 
-TEST(Geometry, TooFewPointsIsAnError) {
+TEST(eval_geometry, TooFewPointsIsAnError) {
   try {
     buildObjectGeometry("tiny", {{0, 0, 0}, {1, 0, 0}});
     FAIL() << "expected an error";

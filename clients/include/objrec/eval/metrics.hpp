@@ -89,7 +89,10 @@ struct LevelMetrics {
   std::optional<double> identity_accuracy, closed_set_fp_rate;
 
   std::vector<CurvePoint> curve;        ///< thresholds descending (ROC: fpr/tpr; PR: tpr/precision)
-  std::optional<double> roc_auc;        ///< trapezoids over the swept points (not extrapolated to (1, 1))
+  /// Area under the ROC, the curve extended horizontally from its last point (everything accepted) to FPR = 1:
+  /// what no threshold reaches stays unreached. 1 = perfect; a closed-set run without errors ends at (0, 1).
+  std::optional<double> roc_auc;
+  std::optional<double> roc_auc_swept;  ///< trapezoids over the swept points only
   std::optional<double> average_precision;  ///< sum of (recall_i - recall_{i-1}) * precision_i
 
   std::size_t pose_truth = 0;       ///< enrolled instances with a pose and known geometry

@@ -88,16 +88,20 @@ struct QueryMatch {
   std::vector<int> extra_detections;       ///< detections matched to no row (spurious or duplicates)
 };
 
-/// Matches detections to ground-truth rows, greedily, in three passes, each taking the pair with the smallest
-/// translation distance first (ties: higher score, then lower detection index, then lower row index):
+/// Matches detections to ground-truth rows, greedily, each pass taking the pair with the smallest translation
+/// distance first (ties: higher score, then lower detection index, then lower row index):
 ///   1. accepted detections to rows of the same object;
-///   2. remaining accepted detections to any remaining row (a wrong identity, or a false accept of "unknown");
-///   3. remaining rejected detections to remaining rows (a rejection; keeps their best candidate for sweeps).
+///   2. every remaining detection, accepted or rejected, to every remaining row: an accepted one gives a wrong
+///      identity (or a false accept of an "unknown" row), a rejected one a rejection that keeps its best
+///      candidate for the threshold sweeps.
+/// In a scene (more than one row) a pair is admissible in either pass only when the distance is at most
+/// max(gate_m, diameter of the row's object); a single-row query (the seed's protocol) has no gate: its clusters
+/// are views of that one object.
 /// Distance: |t_detection - t_row| where t_detection is the pose translation of an accepted detection and the
 /// cluster centroid of a rejected one; a row without a pose is at distance 0 from everything. Rows left over
 /// had no cluster (rejected, no candidate); detections left over are extra detections.
 /// Pose errors are computed for Correct rows with a pose when `geometry` has the object.
 QueryMatch matchQuery(const QueryRecord& record, const std::map<std::string, ObjectGeometry>& geometry,
-                      double add_threshold_share = 0.1);
+                      double add_threshold_share = 0.1, double gate_m = 0.15);
 
 }  // namespace objrec::eval

@@ -1,0 +1,268 @@
+// The driver end to end on a tiny dataset folder, with a deterministic recogniser built from the ground truth
+// with deliberate errors, so that every number of the report can be checked by hand.
+#include "objrec/eval/evaluate.hpp"
+
+#include "eval_test_util.hpp"
+#include "objrec/cloud_io.hpp"
+#include "objrec/error.hpp"
+#include "objrec/eval/report.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace objrec::eval {
+namespace {
+
+namespace fs = std::filesystem;
+using Eigen::Isometry3d;
+using Eigen::Vector3d;
+
+Isometry3d pose(double angle_deg, const Vector3d& axis, const Vector3d& t) {
+  Isometry3d T = Isometry3d::Identity();
+  T.translate(t);
+  T.rotate(Eigen::AngleAxisd(angle_deg * M_PI / 180, axis.normalized()));
+  return T;
+}
+
+std::string csvPose(const Isometry3d& T) {
+  const PoseTQ p = toPoseTQ(T);
+  std::ostringstream s;
+  s.precision(10);
+  s << p.t.x() << "," << p.t.y() << "," << p.t.z() << "," << p.q.x() << "," << p.q.y() << "," << p.q.z() << ","
+    << p.q.w();
+  return s.str();
+}
+
+/// models: box (rectangular, D2 symmetric) and ell (asymmetric L); queries:
+///   box_ok       box, answered right with the exact pose
+///   box_flip     box, answered right but turned by 180 degrees about its x axis (a symmetry: pose correct)
+///   box_off      box, answered right with a pose 3 cm off (pose wrong)
+///   ell_wrong    ell, answered "box" (wrong identity; the exhaustive run gets it right)
+///   ell_rej      ell, rejected with best candidate ell at score 0.3
+///   other_rej    unknown object, rejected (best candidate box at 0.2)
+///   other_fa     unknown object, accepted as ell (false accept)
+///   broken       box, the recogniser throws
+///   scene        box and ell in one cloud, both answered right
+struct Fixture {
+  test::TempDir dir{"evaluate"};
+  std::map<std::string, std::vector<std::pair<std::string, Isometry3d>>> truth;
+  Points3f box = test::boxSurface(0.04, 0.06, 0.10, 0.004);
+  Points3f ell = test::lShape(0.10, 0.06, 0.02, 0.01, 0.004);
+
+  Fixture() {
+    const fs::path root = dir.path();
+    fs::create_directories(root / "models/box");
+    fs::create_directories(root / "models/ell");
+    fs::create_directories(root / "queries");
+    saveCloud((root / "models/box/all.pcd").string(), box);
+    saveCloud((root / "models/ell/all.pcd").string(), ell);
+    const Isometry3d T = pose(30, {1, 2, 0}, {0.05, -0.02, 0.7});
+    truth["box_ok"] = {{"box", T}};
+    truth["box_flip"] = {{"box", T}};
+    truth["box_off"] = {{"box", T}};
+    truth["ell_wrong"] = {{"ell", T}};
+    truth["ell_rej"] = {{"ell", T}};
+    truth["other_rej"] = {{kUnknownObject, T}};
+    truth["other_fa"] = {{kUnknownObject, T}};
+    truth["broken"] = {{"box", T}};
+    truth["scene"] = {{"box", pose(0, {0, 0, 1}, {-0.2, 0, 0.8})}, {"ell", pose(90, {0, 0, 1}, {0.2, 0, 0.8})}};
+    std::ofstream csv(root / "queries.csv");
+    csv << "id,object,tx,ty,tz,qx,qy,qz,qw,generator_note\n";
+    for (const char* id : {"box_ok", "box_flip", "box_off", "ell_wrong", "ell_rej", "other_rej", "other_fa", "broken", "scene"}) {
+      Points3f cloud;
+      for (const auto& [object, Tq] : truth[id]) {
+        csv << id << "," << object << "," << csvPose(Tq) << ",x\n";
+        const Points3f& model = object == "ell" ? ell : box;  // the unknown object looks like a box here
+        for (const auto& p : test::transformed(model, Tq)) cloud.push_back(p);
+      }
+      saveCloud((root / "queries" / (std::string(id) + ".pcd")).string(), cloud);
+    }
+  }
+
+  static ClusterResult cluster(const std::string& object, bool valid, double score, const Isometry3d& T) {
+    ClusterResult c;
+    c.valid = valid;
+    c.object = valid ? object : kUnknownObject;
+    c.best_candidate = object;
+    c.score = score;
+    c.fitness = score;
+    c.T_sensor_object = T;
+    c.cluster_centroid = T.translation().cast<float>();
+    c.shortlist_size = 4;
+    return c;
+  }
+
+  /// The deterministic recogniser; `exhaustive` fixes ell_wrong. Records the cloud sizes it saw.
+  RecognizeFn recogniser(bool exhaustive, std::map<std::string, std::size_t>* sizes = nullptr) const {
+    return [this, exhaustive, sizes](const PointCloud& cloud, const std::string& query_id) {
+      if (sizes) (*sizes)[query_id] = cloud.size();
+      const std::string id = query_id.substr(0, query_id.find('@'));
+      const auto& rows = truth.at(id);
+      const Isometry3d T = rows.front().second;
+      RecognitionOutput out;
+      if (id == "box_ok") out.clusters = {cluster("box", true, 0.9, T)};
+      if (id == "box_flip") out.clusters = {cluster("box", true, 0.85, T * pose(180, {1, 0, 0}, {0, 0, 0}))};
+      if (id == "box_off") out.clusters = {cluster("box", true, 0.8, T * pose(0, {0, 0, 1}, {0.03, 0, 0}))};
+      if (id == "ell_wrong") out.clusters = {exhaustive ? cluster("ell", true, 0.75, T) : cluster("box", true, 0.7, T)};
+      if (id == "ell_rej") out.clusters = {cluster("ell", false, 0.3, T)};
+      if (id == "other_rej") out.clusters = {cluster("box", false, 0.2, T)};
+      if (id == "other_fa") out.clusters = {cluster("ell", true, 0.6, T)};
+      if (id == "broken") throw Error(ErrorCode::InvalidInput, "cloud too small");
+      if (id == "scene") out.clusters = {cluster("box", true, 0.95, rows[0].second), cluster("ell", true, 0.65, rows[1].second)};
+      return out;
+    };
+  }
+};
+
+TEST(eval_driver, WholeRunWithOcclusionExhaustiveComparisonAndDiagnostics) {
+  Fixture f;
+  const Dataset ds = loadDataset(f.dir.str());
+  std::map<std::string, std::size_t> sizes;
+  std::ostringstream progress;
+  EvalOptions opt;
+  opt.occlusion = parseOcclusionRanges("0.1:0.2,0.3:0.4");
+  opt.occlusion_seed = 5;
+  opt.accept_threshold = 0.5;
+  opt.progress = &progress;
+  opt.progress_every = 4;
+  opt.settings["db"] = "test.db";
+  const DiagnoseFn diagnose = [](const RecognitionOutput&, const QueryEntry& q) {
+    QueryDiagnostics d;
+    d.shortlist_hit = q.id != "ell_wrong";
+    d.shortlist_size = 4;
+    d.values["clusters"] = 1;
+    return d;
+  };
+  const EvalResult r = runEvaluation(ds, f.recogniser(false, &sizes), opt, f.recogniser(true), diagnose);
+
+  // Records: 9 queries x 3 levels, per query "none" first, ids with the occlusion suffix.
+  ASSERT_EQ(r.records.size(), 27u);
+  ASSERT_EQ(r.exhaustive_records.size(), 27u);
+  EXPECT_EQ(r.records[0].id, "box_ok");
+  EXPECT_EQ(r.records[1].id, "box_ok@occl0.10-0.20");
+  EXPECT_EQ(r.records[2].id, "box_ok@occl0.30-0.40");
+  EXPECT_EQ(r.records[2].level, "0.30-0.40");
+  EXPECT_GE(r.records[2].occlusion_share, 0.3);
+  EXPECT_LE(r.records[2].occlusion_share, 0.4);
+  EXPECT_LT(sizes.at("box_ok@occl0.30-0.40"), sizes.at("box_ok"));
+  EXPECT_NEAR(1.0 - double(sizes.at("box_ok@occl0.30-0.40")) / sizes.at("box_ok"), r.records[2].occlusion_share, 1e-9);
+  EXPECT_TRUE(r.records[21].error.has_value());  // broken
+  EXPECT_EQ(*r.records[21].error, "cloud too small");
+  EXPECT_NE(progress.str().find("objrec-eval: 4/9 queries"), std::string::npos) << progress.str();
+  EXPECT_NE(progress.str().find("objrec-eval: 9/9 queries"), std::string::npos);
+
+  // Geometry: the box is D2-symmetric, the L is not.
+  EXPECT_EQ(r.geometry.at("box").symmetry.order(), 4u);
+  EXPECT_EQ(r.geometry.at("ell").symmetry.order(), 1u);
+
+  // Level "none", counted by hand: enrolled instances box_ok box_flip box_off ell_wrong ell_rej broken + scene
+  // (2) = 8; unknown 2. Correct: box_ok box_flip box_off + 2 in the scene = 5; wrong: ell_wrong; rejected:
+  // ell_rej, broken; unknown: other_rej rejected, other_fa accepted.
+  ASSERT_EQ(r.metrics.levels.size(), 3u);
+  const LevelMetrics& m = r.metrics.levels[0];
+  EXPECT_EQ(m.instances, 10u);
+  EXPECT_EQ(m.enrolled, 8u);
+  EXPECT_EQ(m.correct, 5u);
+  EXPECT_EQ(m.wrong_identity, 1u);
+  EXPECT_EQ(m.false_reject, 2u);
+  EXPECT_EQ(m.true_reject, 1u);
+  EXPECT_EQ(m.false_accept, 1u);
+  EXPECT_EQ(m.errors, 1u);
+  EXPECT_DOUBLE_EQ(*m.tpr, 5.0 / 8);
+  EXPECT_DOUBLE_EQ(*m.fpr, 2.0 / 10);
+  EXPECT_DOUBLE_EQ(*m.precision, 5.0 / 7);
+  EXPECT_DOUBLE_EQ(*m.identity_accuracy, 6.0 / 8);  // + ell_rej's best candidate
+  EXPECT_DOUBLE_EQ(*m.unknown_rejection_rate, 0.5);
+  EXPECT_EQ(m.confusion.at("ell", "box"), 1u);
+  EXPECT_EQ(m.confusion.at(kUnknownObject, "ell"), 1u);
+  // Poses: 5 evaluated (box_ok, box_flip, box_off, scene x2); the flip is correct through the symmetry.
+  EXPECT_EQ(m.pose_evaluated, 5u);
+  EXPECT_EQ(m.pose_correct, 4u);
+  EXPECT_NEAR(m.rte_m.max, 0.03, 1e-4);
+  // The flip's RRE is measured against its symmetric equivalent (raw: 180 degrees); symmetry axes estimated
+  // from 1500 random samples are good to about half a degree.
+  EXPECT_LT(m.rre_deg.max, 2.0);
+  // 6 queries with an enrolled object and diagnostics ("broken" threw first), ell_wrong missed.
+  EXPECT_DOUBLE_EQ(*m.shortlist_recall, 5.0 / 6);
+  EXPECT_DOUBLE_EQ(m.diagnostics_mean.at("clusters"), 1.0);
+
+  // The exhaustive run fixes ell_wrong.
+  ASSERT_TRUE(r.exhaustive_metrics.has_value());
+  EXPECT_DOUBLE_EQ(*r.exhaustive_metrics->levels[0].identity_accuracy, 7.0 / 8);
+
+  // Report.
+  const auto& rep = r.report;
+  EXPECT_EQ(rep["dataset"]["queries"], 9);
+  EXPECT_EQ(rep["dataset"]["instances"], 10);
+  EXPECT_EQ(rep["settings"]["db"], "test.db");
+  EXPECT_EQ(rep["levels"].size(), 3u);
+  EXPECT_TRUE(rep.contains("all"));
+  EXPECT_EQ(rep["errors"]["count"], 6);  // "broken" at each level, in both runs
+  EXPECT_EQ(rep["compare_exhaustive"]["levels"][0]["shortlist_minus_exhaustive"]["identity_accuracy"], -0.125);
+  EXPECT_EQ(rep["occlusion_table"][2]["level"], "0.30-0.40");
+}
+
+TEST(eval_driver, WritesPredictionsReportAndPlots) {
+  Fixture f;
+  const Dataset ds = loadDataset(f.dir.str());
+  EvalOptions opt;
+  opt.occlusion = parseOcclusionRanges("0.3:0.4");
+  const EvalResult r = runEvaluation(ds, f.recogniser(false), opt);
+  OutputPaths out;
+  out.predictions_csv = (f.dir.path() / "out/pred.csv").string();
+  out.report_json = (f.dir.path() / "out/report.json").string();
+  out.plots_dir = (f.dir.path() / "out/plots").string();
+  const auto files = writeOutputs(r, out, 0.5);
+  EXPECT_EQ(files.size(), 2u + 4u);  // csv, json, roc, pr, two confusion matrices
+
+  std::ifstream csv(out.predictions_csv);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(csv, l);) lines.push_back(l);
+  // Per level: box_ok box_flip box_off ell_wrong other_fa (1 each), scene (2), and unknown rows for ell_rej,
+  // other_rej, broken: 10 rows, times two levels, plus the header.
+  ASSERT_EQ(lines.size(), 21u);
+  EXPECT_EQ(lines[0], kPredictionsHeader);
+  EXPECT_EQ(lines[1].rfind("box_ok,box,", 0), 0u);
+  EXPECT_EQ(lines[2].rfind("box_ok@occl0.30-0.40,box,", 0), 0u);
+  std::size_t unknown_rows = 0;
+  for (const auto& l : lines) unknown_rows += l.find(",unknown,,,,,,,,") != std::string::npos ? 1 : 0;
+  EXPECT_EQ(unknown_rows, 6u);
+
+  std::ifstream js(out.report_json);
+  const auto report = nlohmann::json::parse(js);
+  EXPECT_EQ(report["tool"], "objrec-eval");
+  EXPECT_EQ(report["levels"][1]["level"], "0.30-0.40");
+  EXPECT_TRUE(fs::exists(f.dir.path() / "out/plots/confusion_0.30-0.40.png"));
+}
+
+TEST(eval_driver, SameSeedSameOcclusionsOtherSeedOthers) {
+  Fixture f;
+  const Dataset ds = loadDataset(f.dir.str());
+  EvalOptions opt;
+  opt.occlusion = parseOcclusionRanges("0.2:0.3");
+  std::map<std::string, std::size_t> a, b, c;
+  runEvaluation(ds, f.recogniser(false, &a), opt);
+  runEvaluation(ds, f.recogniser(false, &b), opt);
+  opt.occlusion_seed = 99;
+  runEvaluation(ds, f.recogniser(false, &c), opt);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+}
+
+TEST(eval_driver, AnUnreadableQueryCloudStopsTheRunNamingTheFile) {
+  Fixture f;
+  // A header without points. (A file without any PCD header crashes PCL 1.13's PCDReader itself.)
+  std::ofstream(f.dir.path() / "queries/box_off.pcd") << "VERSION .7\nFIELDS x y z\n";
+  const Dataset ds = loadDataset(f.dir.str());
+  try {
+    runEvaluation(ds, f.recogniser(false));
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("box_off.pcd"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace objrec::eval

@@ -1,0 +1,258 @@
+// Writers: predictions CSV (columns, rows, the `unknown` row, occluded ids), report JSON (sections, key order,
+// rounding, nulls), and the PNG plots (written, legible size, not blank).
+#include "objrec/eval/plots.hpp"
+#include "objrec/eval/report.hpp"
+
+#include "eval_test_util.hpp"
+#include "objrec/error.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace objrec::eval {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+Detection det(const std::string& object, bool valid, double score, const Eigen::Isometry3d& T) {
+  Detection d;
+  d.object = valid ? object : kUnknownObject;
+  d.best_candidate = object;
+  d.valid = valid;
+  d.score = score;
+  d.fitness = score + 0.05;
+  d.T_sensor_object = T;
+  return d;
+}
+
+std::vector<QueryRecord> sampleRecords() {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translate(Eigen::Vector3d(0.1, -0.2, 0.75));
+  T.rotate(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+  GroundTruthRow box;
+  box.object = "box";
+  GroundTruthRow unknown;
+  unknown.object = kUnknownObject;
+
+  QueryRecord a;  // one accepted detection
+  a.id = a.base_id = "q1";
+  a.truth = {box};
+  a.detections = {det("box", true, 0.8123456, T)};
+  a.latency_ms = 12.34567;
+  QueryRecord b;  // only rejected clusters: one unknown row with the best rejected score
+  b.id = b.base_id = "q2";
+  b.truth = {unknown};
+  b.detections = {det("box", false, 0.21, T), det("can", false, 0.33, T)};
+  b.latency_ms = 8;
+  QueryRecord c;  // recogniser failed, occluded variant, id needing quotes
+  c.base_id = "q,3";
+  c.id = c.base_id + OcclusionRange{0.3, 0.4}.idSuffix();
+  c.level = "0.30-0.40";
+  c.truth = {box};
+  c.error = "cloud has 0 finite points";
+  c.latency_ms = 0.5;
+  QueryRecord d;  // a scene: two accepted detections and a rejected one
+  d.id = d.base_id = "scene";
+  d.truth = {box, box};
+  d.detections = {det("box", true, 0.9, T), det("can", false, 0.1, T), det("box", true, 0.7, T)};
+  d.latency_ms = 20;
+  return {a, b, c, d};
+}
+
+TEST(eval_predictions_csv, ColumnsRowsAndTheUnknownRow) {
+  const auto l = lines(predictionsCsv(sampleRecords()));
+  ASSERT_EQ(l.size(), 6u);
+  EXPECT_EQ(l[0], "id,object,tx,ty,tz,qx,qy,qz,qw,fitness,score,latency_ms");
+  EXPECT_EQ(l[0], kPredictionsHeader);
+  EXPECT_EQ(l[1], "q1,box,0.100000,-0.200000,0.750000,0.0000000,0.0000000,0.7071068,0.7071068,0.8623,0.8123,12.346");
+  EXPECT_EQ(l[2], "q2,unknown,,,,,,,,0.3800,0.3300,8.000");
+  EXPECT_EQ(l[3], "\"q,3@occl0.30-0.40\",unknown,,,,,,,,0.0000,0.0000,0.500");
+  EXPECT_EQ(l[4].rfind("scene,box,", 0), 0u);
+  EXPECT_NE(l[4].find(",0.9000,20.000"), std::string::npos);
+  EXPECT_NE(l[5].find(",0.7000,20.000"), std::string::npos);
+  for (std::size_t i = 1; i < l.size(); ++i) {
+    // 12 columns everywhere (the quoted id holds one comma).
+    const std::size_t commas = static_cast<std::size_t>(std::count(l[i].begin(), l[i].end(), ','));
+    EXPECT_EQ(commas, i == 3 ? 12u : 11u) << l[i];
+  }
+}
+
+TEST(eval_predictions_csv, WritesAFile) {
+  test::TempDir dir("csv");
+  const std::string path = (dir.path() / "sub" / "pred.csv").string();
+  writePredictionsCsv(path, sampleRecords());
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_EQ(ss.str(), predictionsCsv(sampleRecords()));
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+}
+
+ReportInputs inputsFor(const EvaluationMetrics& metrics, const std::map<std::string, ObjectGeometry>& geometry) {
+  ReportInputs in;
+  in.dataset_path = "/data/set";
+  in.dataset_queries = 3;
+  in.dataset_instances = 4;
+  in.objects = {"box", "can"};
+  in.geometry = &geometry;
+  in.accept_threshold = 0.5;
+  in.occlusion = {{0.3, 0.4}};
+  in.occlusion_seed = 7;
+  in.settings["db"] = "models.db";
+  in.metrics = &metrics;
+  in.errors = {{"q,3@occl0.30-0.40", "cloud has 0 finite points"}};
+  return in;
+}
+
+TEST(eval_report_json, SectionsInAStableOrderWithDefinitions) {
+  const auto records = sampleRecords();
+  std::map<std::string, ObjectGeometry> geometry{{"box", buildObjectGeometry("box", test::boxSurface(0.04, 0.06, 0.1, 0.004))}};
+  const EvaluationMetrics metrics = computeMetrics(records, geometry, {"box", "can"}, {{0.3, 0.4}});
+  const nlohmann::ordered_json r = buildReport(inputsFor(metrics, geometry));
+  std::vector<std::string> keys;
+  for (const auto& [k, v] : r.items()) keys.push_back(k);
+  EXPECT_EQ(keys, (std::vector<std::string>{"format_version", "tool", "dataset", "settings", "definitions", "objects",
+                                            "summary", "occlusion_table", "levels", "all", "errors"}));
+  for (const char* d : {"tpr", "fpr", "precision", "recall", "identity_accuracy", "unknown_rejection_rate",
+                        "false_rejection_rate", "pose", "symmetry", "occlusion"})
+    EXPECT_TRUE(r["definitions"].contains(d)) << d;
+  EXPECT_EQ(r["settings"]["db"], "models.db");
+  EXPECT_EQ(r["settings"]["occlusion"][0]["level"], "0.30-0.40");
+  EXPECT_EQ(r["objects"][0]["symmetry"]["kind"], "discrete");
+  EXPECT_EQ(r["objects"][0]["symmetry"]["order"], 4);
+  ASSERT_EQ(r["levels"].size(), 2u);
+  const auto& none = r["levels"][0];
+  EXPECT_EQ(none["level"], "none");
+  std::vector<std::string> level_keys;
+  for (const auto& [k, v] : none.items()) level_keys.push_back(k);
+  EXPECT_EQ(level_keys, (std::vector<std::string>{"level", "occlusion", "counts", "at_threshold", "no_threshold",
+                                                  "confusion_matrix", "roc", "precision_recall", "pose", "latency_ms",
+                                                  "shortlist", "diagnostics_mean", "per_object"}));
+  EXPECT_EQ(none["confusion_matrix"]["labels"], nlohmann::ordered_json({"box", "can", "unknown"}));
+  EXPECT_EQ(none["counts"]["instances"], 4);
+  EXPECT_EQ(none["at_threshold"]["threshold"], 0.5);
+  // q1 box right, q2 unknown rejected, scene: two boxes right (scene detections have no pose truth here).
+  EXPECT_EQ(none["at_threshold"]["tpr"], 1.0);
+  EXPECT_EQ(none["at_threshold"]["unknown_rejection_rate"], 1.0);
+  EXPECT_TRUE(none["roc"]["points"][0]["threshold"].is_null());  // +inf
+  EXPECT_TRUE(none["precision_recall"]["points"][0]["precision"].is_null());
+  for (const char* k : {"p50", "p90", "p95", "p99", "max", "mean"}) EXPECT_TRUE(none["latency_ms"].contains(k)) << k;
+  EXPECT_EQ(none["latency_ms"]["max"], 20.0);
+  EXPECT_EQ(none["latency_ms"]["p50"], 12.346);  // rounded to microseconds
+  const auto& occl = r["levels"][1];
+  EXPECT_EQ(occl["level"], "0.30-0.40");
+  EXPECT_EQ(occl["occlusion"]["range"], nlohmann::ordered_json({0.3, 0.4}));
+  EXPECT_EQ(occl["counts"]["errors"], 1);
+  EXPECT_TRUE(occl["at_threshold"]["unknown_rejection_rate"].is_null());  // no unknown instance there
+  EXPECT_EQ(r["occlusion_table"].size(), 2u);
+  EXPECT_EQ(r["errors"]["count"], 1);
+  EXPECT_EQ(r["summary"]["level"], "none");
+  // Rates are rounded to 4 decimals.
+  EXPECT_EQ(r["all"]["at_threshold"]["tpr"], 0.75);
+}
+
+TEST(eval_report_json, CompareExhaustiveSection) {
+  const auto records = sampleRecords();
+  auto worse = records;
+  worse[0].detections.clear();  // the shortlist lost q1
+  const EvaluationMetrics ex = computeMetrics(records, {}, {"box", "can"});
+  const EvaluationMetrics sl = computeMetrics(worse, {}, {"box", "can"});
+  ReportInputs in;
+  in.metrics = &sl;
+  in.exhaustive = &ex;
+  const auto r = buildReport(in);
+  ASSERT_TRUE(r.contains("compare_exhaustive"));
+  const auto& lvl = r["compare_exhaustive"]["levels"][0];
+  EXPECT_EQ(lvl["level"], "none");
+  EXPECT_EQ(lvl["exhaustive"]["identity_accuracy"], 1.0);
+  EXPECT_EQ(lvl["shortlist"]["identity_accuracy"], 0.6667);  // 2 of 3 enrolled instances
+  EXPECT_EQ(lvl["shortlist_minus_exhaustive"]["identity_accuracy"], -0.3333);
+}
+
+TEST(eval_report_json, WritesAFileWithATrailingNewline) {
+  test::TempDir dir("json");
+  const std::string path = (dir.path() / "r.json").string();
+  nlohmann::ordered_json j;
+  j["b"] = 1;
+  j["a"] = {1, 2};
+  writeJsonFile(path, j);
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_EQ(ss.str(), "{\n  \"b\": 1,\n  \"a\": [\n    1,\n    2\n  ]\n}\n");
+}
+
+/// A PNG that exists, is big enough to read, and is not blank (many colours, real contrast).
+void expectLegiblePng(const std::string& path, int min_w, int min_h) {
+  ASSERT_TRUE(fs::exists(path)) << path;
+  const cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
+  ASSERT_FALSE(img.empty()) << path;
+  EXPECT_GE(img.cols, min_w) << path;
+  EXPECT_GE(img.rows, min_h) << path;
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(img, mean, stddev);
+  EXPECT_GT(stddev[0] + stddev[1] + stddev[2], 30.0) << path;
+  std::set<int> colours;
+  for (int y = 0; y < img.rows; y += 2)
+    for (int x = 0; x < img.cols; x += 2) {
+      const cv::Vec3b p = img.at<cv::Vec3b>(y, x);
+      colours.insert(p[0] << 16 | p[1] << 8 | p[2]);
+    }
+  EXPECT_GT(colours.size(), 20u) << path;
+}
+
+TEST(eval_plots, RocPrAndConfusionPngsAreWrittenAndNotBlank) {
+  test::TempDir dir("plots");
+  // Ten queries over three objects, one level plus an occluded copy with lower scores.
+  std::vector<QueryRecord> records;
+  const char* objects[] = {"horse", "big_detergent", "chocolate"};
+  for (int i = 0; i < 30; ++i) {
+    QueryRecord q;
+    q.id = q.base_id = "q" + std::to_string(i);
+    GroundTruthRow row;
+    row.object = i % 10 == 9 ? kUnknownObject : objects[i % 3];
+    q.truth = {row};
+    const std::string guess = i % 7 == 3 ? objects[(i + 1) % 3] : objects[i % 3];
+    q.detections = {det(guess, (i % 5) != 4, 0.3 + 0.02 * i, Eigen::Isometry3d::Identity())};
+    q.latency_ms = 10 + i;
+    records.push_back(q);
+    q.level = "0.30-0.40";
+    q.id += "@occl0.30-0.40";
+    q.detections[0].score *= 0.8;
+    records.push_back(q);
+  }
+  const EvaluationMetrics m = computeMetrics(records, {}, {"horse", "big_detergent", "chocolate"}, {{0.3, 0.4}});
+  const auto files = writePlots((dir.path() / "plots").string(), m, 0.5);
+  ASSERT_EQ(files.size(), 4u);
+  expectLegiblePng((dir.path() / "plots/roc.png").string(), 600, 600);
+  expectLegiblePng((dir.path() / "plots/precision_recall.png").string(), 600, 600);
+  expectLegiblePng((dir.path() / "plots/confusion.png").string(), 400, 300);
+  expectLegiblePng((dir.path() / "plots/confusion_0.30-0.40.png").string(), 400, 300);
+}
+
+TEST(eval_plots, UnwritablePathIsAnIoError) {
+  LevelMetrics m;
+  m.confusion.labels = {"a", "unknown"};
+  m.confusion.counts = {{1, 0}, {0, 1}};
+  try {
+    drawConfusion("/nonexistent/dir/c.png", m, std::nullopt);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::Io);
+  }
+}
+
+}  // namespace
+}  // namespace objrec::eval
