@@ -4,6 +4,7 @@ add_library(objrec_model_db
   src/sqlite.cpp     # RAII wrapper over the SQLite C API
   src/schema.cpp     # schema SQL, versions, migrations, checks at open
   src/model_db.cpp   # the store: objects, views, descriptors
+  src/enrolment.cpp  # building, registering, importing and re-indexing views (include/objrec/enrolment.hpp)
 )
 target_include_directories(objrec_model_db
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
