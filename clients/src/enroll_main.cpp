@@ -1,0 +1,487 @@
+// objrec-enroll: the operator's tool for the model database.
+//
+//   objrec-enroll --db models.db add --object mug --view front [--viewpoint x,y,z] [--replace] f1.pcd f2.pcd ...
+//   objrec-enroll --db models.db import --dataset DIR [--replace] [--jobs N] [--stop-on-error]
+//   objrec-enroll --db models.db list | show OBJECT [VIEW] | remove OBJECT [VIEW] | export OBJECT VIEW OUT.pcd
+//   objrec-enroll --db models.db reindex | check
+//   objrec-enroll [--config FILE] print-config
+//
+// Results go to stdout (text, or JSON with --json), logs and progress to stderr. Only `add` and `import` create
+// a missing database file: for the other commands a missing file is an error (exit 3), so that a typo in the
+// path never silently creates an empty database.
+//
+// The target is chosen by --db (a local file). A later --service/--domain target (a running objrec-service over
+// DDS) is meant to sit beside --db as the other way of naming the target: each command below is one function
+// over the local database, and main() is where a DDS variant of a command would be chosen instead.
+#include "cli_common.hpp"
+
+#include "objrec/cloud_io.hpp"
+#include "objrec/config.hpp"
+#include "objrec/enrolment.hpp"
+#include "objrec/error.hpp"
+#include "objrec/model_db.hpp"
+#include "objrec/view_builder.hpp"
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+using objrec::Error;
+using objrec::ErrorCode;
+using ojson = nlohmann::ordered_json;
+
+struct GlobalOptions {
+  std::string db;
+  std::string config;
+  bool verbose = false;
+  bool json = false;
+};
+
+struct AddOptions {
+  std::string object, view, viewpoint;
+  bool replace = false;
+  bool register_view = false;
+  std::vector<std::string> frames;
+};
+
+struct ImportCliOptions {
+  std::string dataset;
+  bool replace = false;
+  bool stop_on_error = false;
+  int jobs = 0;
+};
+
+struct NameArgs {
+  std::string object, view, out;
+};
+
+std::string fixed(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+ojson vecJson(const Eigen::Vector3f& v) {
+  if (!v.allFinite()) return nullptr;
+  return ojson::array({double(v.x()), double(v.y()), double(v.z())});
+}
+
+std::string vecText(const Eigen::Vector3f& v) {
+  if (!v.allFinite()) return "unknown";
+  return "[" + fixed(v.x(), 4) + ", " + fixed(v.y(), 4) + ", " + fixed(v.z(), 4) + "]";
+}
+
+// Opens the database named by --db. `create`: only add and import may create the file.
+objrec::ModelDatabase openDatabase(const GlobalOptions& g, const std::string& command, objrec::OpenMode mode, bool create) {
+  if (g.db.empty()) throw Error(ErrorCode::InvalidInput, "'" + command + "' needs --db FILE (the model database)");
+  std::error_code ec;
+  if (!create && !fs::exists(g.db, ec))
+    throw Error(ErrorCode::NotFound, "model database " + g.db +
+                                         " does not exist (only 'add' and 'import' create one; check the path)");
+  return objrec::ModelDatabase::open(g.db, mode, create);
+}
+
+// For add and import, which may create the database: when this run created the file but stored nothing (the
+// view was refused, every file of the dataset failed), the new empty file is removed again, so that a failed
+// first enrolment does not leave an empty database behind that later commands would accept.
+class NewDatabaseGuard {
+ public:
+  explicit NewDatabaseGuard(const std::string& path) : path_(path) {
+    std::error_code ec;
+    created_ = !path.empty() && !fs::exists(path, ec);
+  }
+  /// Call with the database closed.
+  void cleanUpIfEmpty() {
+    if (!created_) return;
+    created_ = false;
+    try {
+      {
+        auto db = objrec::ModelDatabase::open(path_, objrec::OpenMode::ReadOnly);
+        if (db.catalogueVersion() != 0) return;
+      }
+      std::error_code ec;
+      for (const char* suffix : {"", "-wal", "-shm", "-journal"}) fs::remove(path_ + suffix, ec);
+      spdlog::debug("removed the new empty database {}", path_);
+    } catch (const std::exception&) {
+      // leave it: it is not ours to judge any more
+    }
+  }
+
+ private:
+  std::string path_;
+  bool created_ = false;
+};
+
+// ---- progress of long imports: count, rate, ETA on stderr --------------------------------------------------
+
+class ImportProgressPrinter {
+ public:
+  ImportProgressPrinter() : tty_(isatty(STDERR_FILENO) == 1) {}
+  ~ImportProgressPrinter() { finish(); }
+
+  void operator()(const objrec::ImportProgress& p) {
+    const bool last = p.done == p.total;
+    const double since = p.elapsed_s - last_print_s_;
+    // A terminal gets a line updated in place a few times a second; a log file one line every few seconds.
+    if (!last && since < (tty_ ? 0.2 : 5.0)) return;
+    last_print_s_ = p.elapsed_s;
+    const std::size_t built = p.imported + p.failed;
+    const double rate = p.elapsed_s > 0 ? double(built) / p.elapsed_s : 0.0;
+    std::string eta = "?";
+    if (rate > 0) eta = fixed(double(p.total - p.done) / rate, 0) + " s";
+    char line[512];
+    std::snprintf(line, sizeof line, "[%zu/%zu] %zu imported, %zu skipped, %zu failed, %.1f views/s, ETA %s  %s", p.done,
+                  p.total, p.imported, p.skipped, p.failed, rate, eta.c_str(),
+                  fs::path(p.file).parent_path().filename().string().append("/").append(fs::path(p.file).filename().string()).c_str());
+    if (tty_) {
+      std::fprintf(stderr, "\r\033[K%s", line);
+      open_line_ = true;
+    } else {
+      std::fprintf(stderr, "objrec-enroll: %s\n", line);
+    }
+    std::fflush(stderr);
+  }
+
+  void finish() {
+    if (open_line_) std::fprintf(stderr, "\n");
+    open_line_ = false;
+  }
+
+ private:
+  bool tty_;
+  bool open_line_ = false;
+  double last_print_s_ = -1e9;
+};
+
+// ---- commands ----------------------------------------------------------------------------------------------
+
+int cmdAdd(const GlobalOptions& g, objrec::Config config, const AddOptions& a) {
+  if (a.register_view) config.enrolment.register_to_object = true;
+  std::optional<Eigen::Vector3f> viewpoint;
+  if (!a.viewpoint.empty()) {
+    const auto v = objrec::cli::parseNumbers("--viewpoint", a.viewpoint, 3);
+    viewpoint = Eigen::Vector3f(float(v[0]), float(v[1]), float(v[2]));
+  }
+  // Read every frame before touching the database: a bad file must not leave a new empty database behind.
+  std::vector<objrec::PointCloud> frames;
+  std::string source;
+  for (const auto& f : a.frames) {
+    frames.push_back(objrec::loadCloudChecked(f, config.recognition.input));
+    std::error_code ec;
+    const fs::path abs = fs::absolute(f, ec);
+    source += (source.empty() ? "" : ";") + (ec ? f : abs.lexically_normal().string());
+    spdlog::debug("read {}: {} points", f, frames.back().size());
+  }
+  NewDatabaseGuard guard(g.db);
+  objrec::AddViewResult r;
+  try {
+    auto db = openDatabase(g, "add", objrec::OpenMode::ReadWrite, true);
+    objrec::Enroller enroller(db, config);
+    r = enroller.addView(a.object, a.view, frames, source, viewpoint,
+                         a.replace ? objrec::IfViewExists::Replace : objrec::IfViewExists::Fail);
+  } catch (...) {
+    guard.cleanUpIfEmpty();
+    throw;
+  }
+  if (g.json) {
+    ojson j;
+    j["object"] = a.object;
+    j["view"] = a.view;
+    j["view_id"] = r.view_id;
+    j["points"] = r.points;
+    j["frames"] = frames.size();
+    j["replaced"] = r.replaced;
+    ojson reg;
+    reg["performed"] = r.registration.performed;
+    if (r.registration.performed) {
+      const Eigen::Isometry3d& T = r.registration.T_object_input;
+      const Eigen::Quaterniond q(T.rotation());
+      reg["fitness"] = r.registration.fitness;
+      reg["coverage"] = r.registration.coverage;
+      reg["reference_views"] = r.registration.reference_views;
+      reg["T_object_input"] = {{"t", {T.translation().x(), T.translation().y(), T.translation().z()}},
+                               {"q", {q.x(), q.y(), q.z(), q.w()}}};
+    }
+    j["registration"] = std::move(reg);
+    std::cout << j.dump() << "\n";
+  } else {
+    std::cout << (r.replaced ? "replaced" : "stored") << " view " << a.object << "/" << a.view << " (id " << r.view_id
+              << ", " << r.points << " points from " << frames.size() << " frame(s))\n";
+    if (r.registration.performed) {
+      const Eigen::Isometry3d& T = r.registration.T_object_input;
+      const double angle = Eigen::AngleAxisd(T.rotation()).angle() * 180.0 / M_PI;
+      std::cout << "registered to " << r.registration.reference_views << " enrolled view(s): fitness "
+                << fixed(r.registration.fitness, 3) << ", coverage " << fixed(r.registration.coverage, 3)
+                << "; frames moved by " << fixed(T.translation().norm(), 4) << " m and " << fixed(angle, 2) << " deg\n";
+    }
+  }
+  return 0;
+}
+
+int cmdImport(const GlobalOptions& g, const objrec::Config& config, const ImportCliOptions& o) {
+  if (o.jobs < 0) throw Error(ErrorCode::InvalidInput, "--jobs must be >= 0 (0 = all cores)");
+  // Check the folder before creating a database for it.
+  std::error_code ec;
+  if (!fs::is_directory(fs::path(o.dataset) / "models", ec)) {
+    if (!fs::exists(o.dataset, ec)) throw Error(ErrorCode::NotFound, "dataset folder '" + o.dataset + "' does not exist");
+    throw Error(ErrorCode::NotFound, "dataset folder '" + o.dataset + "' has no models/ folder (see docs/dataset-format.md)");
+  }
+  objrec::ImportOptions options;
+  options.replace = o.replace;
+  options.stop_on_error = o.stop_on_error;
+  options.jobs = o.jobs;
+  NewDatabaseGuard guard(g.db);
+  objrec::ImportReport report;
+  try {
+    auto db = openDatabase(g, "import", objrec::OpenMode::ReadWrite, true);
+    objrec::Enroller enroller(db, config);
+    ImportProgressPrinter printer;
+    report = enroller.importDataset(o.dataset, options, [&](const objrec::ImportProgress& p) { printer(p); });
+  } catch (...) {
+    guard.cleanUpIfEmpty();
+    throw;
+  }
+  guard.cleanUpIfEmpty();
+  for (const auto& e : report.errors) spdlog::error("{}", e.message);
+  if (report.stopped) spdlog::error("import stopped at the first error (--stop-on-error)");
+  if (g.json) {
+    ojson j;
+    j["files"] = report.files;
+    j["imported"] = report.imported;
+    j["replaced"] = report.replaced;
+    j["skipped"] = report.skipped;
+    j["failed"] = report.errors.size();
+    j["stopped"] = report.stopped;
+    j["seconds"] = std::round(report.seconds * 100) / 100;
+    ojson errors = ojson::array();
+    for (const auto& e : report.errors)
+      errors.push_back({{"file", e.file}, {"error", e.message}, {"code", objrec::exitCodeFor(e.code)}});
+    j["errors"] = std::move(errors);
+    std::cout << j.dump() << "\n";
+  } else {
+    std::cout << "imported " << report.imported << " view(s) (" << report.replaced << " replaced), skipped "
+              << report.skipped << " already enrolled, " << report.errors.size() << " failed, of " << report.files
+              << " file(s) in " << fixed(report.seconds, 1) << " s\n";
+  }
+  return report.errors.empty() ? 0 : objrec::exitCodeFor(report.errors.front().code);
+}
+
+int cmdList(const GlobalOptions& g) {
+  auto db = openDatabase(g, "list", objrec::OpenMode::ReadOnly, false);
+  const auto objects = db.listObjects();
+  if (g.json) {
+    ojson arr = ojson::array();
+    for (const auto& o : objects)
+      arr.push_back({{"object", o.name}, {"views", o.view_count}, {"points", o.total_points}, {"created_at", o.created_at}});
+    std::cout << arr.dump() << "\n";
+    return 0;
+  }
+  std::printf("%-28s %6s %10s  %s\n", "OBJECT", "VIEWS", "POINTS", "CREATED");
+  for (const auto& o : objects)
+    std::printf("%-28s %6zu %10zu  %s\n", o.name.c_str(), o.view_count, o.total_points, o.created_at.c_str());
+  std::printf("%zu object(s), catalogue version %llu\n", objects.size(), (unsigned long long)db.catalogueVersion());
+  return 0;
+}
+
+std::string descriptorsText(const objrec::ViewInfo& v) {
+  std::string s;
+  for (const auto& d : v.descriptors) {
+    if (!s.empty()) s += " ";
+    s += d.kind == "fpfh" ? "fpfh@" + fixed(d.radius * 1000, 1) + "mm:" + std::to_string(d.count) : d.kind;
+  }
+  return s.empty() ? "none" : s;
+}
+
+int cmdShow(const GlobalOptions& g, const NameArgs& n) {
+  auto db = openDatabase(g, "show", objrec::OpenMode::ReadOnly, false);
+  const auto views = db.listViews(n.object);  // NotFound names the known objects
+  auto viewJson = [](const objrec::ViewInfo& v) {
+    ojson j;
+    j["id"] = v.id;
+    j["object"] = v.object;
+    j["view"] = v.name;
+    j["points"] = v.points;
+    j["has_normals"] = v.has_normals;
+    j["frames"] = v.frames;
+    j["voxel_size"] = v.voxel_size;
+    j["viewpoint"] = vecJson(v.viewpoint);
+    j["source"] = v.source;
+    j["added_at"] = v.added_at;
+    ojson d = ojson::array();
+    for (const auto& x : v.descriptors) d.push_back({{"kind", x.kind}, {"radius", x.radius}, {"dim", x.dim}, {"count", x.count}});
+    j["descriptors"] = std::move(d);
+    return j;
+  };
+  if (n.view.empty()) {
+    if (g.json) {
+      ojson arr = ojson::array();
+      for (const auto& v : views) arr.push_back(viewJson(v));
+      std::cout << arr.dump() << "\n";
+      return 0;
+    }
+    std::printf("%6s  %-24s %7s %6s %8s  %-20s  %s\n", "ID", "VIEW", "POINTS", "FRAMES", "VOXEL", "ADDED", "DESCRIPTORS");
+    for (const auto& v : views)
+      std::printf("%6lld  %-24s %7zu %6d %7.1fmm  %-20s  %s\n", (long long)v.id, v.name.c_str(), v.points, v.frames,
+                  v.voxel_size * 1000.0, v.added_at.c_str(), descriptorsText(v).c_str());
+    std::printf("object %s: %zu view(s)\n", n.object.c_str(), views.size());
+    return 0;
+  }
+  for (const auto& v : views) {
+    if (v.name != n.view) continue;
+    if (g.json) {
+      std::cout << viewJson(v).dump() << "\n";
+      return 0;
+    }
+    std::cout << "object:      " << v.object << "\nview:        " << v.name << "\nid:          " << v.id
+              << "\npoints:      " << v.points << (v.has_normals ? " (with normals)" : " (no normals)")
+              << "\nframes:      " << v.frames << "\nvoxel size:  " << fixed(v.voxel_size * 1000.0, 2) << " mm"
+              << "\nviewpoint:   " << vecText(v.viewpoint) << "\nsource:      " << v.source
+              << "\nadded at:    " << v.added_at << "\ndescriptors: " << descriptorsText(v) << "\n";
+    return 0;
+  }
+  db.getView(n.object, n.view);  // throws NotFound naming the views the object has
+  return 0;
+}
+
+int cmdRemove(const GlobalOptions& g, const NameArgs& n) {
+  auto db = openDatabase(g, "remove", objrec::OpenMode::ReadWrite, false);
+  if (n.view.empty()) {
+    const std::size_t count = db.listViews(n.object).size();
+    db.removeObject(n.object);
+    std::cout << "removed object " << n.object << " with " << count << " view(s)\n";
+  } else {
+    db.removeView(n.object, n.view);
+    std::cout << "removed view " << n.object << "/" << n.view << "\n";
+  }
+  return 0;
+}
+
+int cmdExport(const GlobalOptions& g, const objrec::Config& config, const NameArgs& n) {
+  auto db = openDatabase(g, "export", objrec::OpenMode::ReadOnly, false);
+  objrec::Enroller enroller(db, config);
+  enroller.exportView(n.object, n.view, n.out);
+  std::cout << "wrote view " << n.object << "/" << n.view << " to " << n.out << "\n";
+  return 0;
+}
+
+int cmdReindex(const GlobalOptions& g, const objrec::Config& config, int jobs) {
+  if (jobs < 0) throw Error(ErrorCode::InvalidInput, "--jobs must be >= 0 (0 = all cores)");
+  auto db = openDatabase(g, "reindex", objrec::OpenMode::ReadWrite, false);
+  objrec::Enroller enroller(db, config);
+  const auto report = enroller.reindex(jobs, [](std::size_t done, std::size_t total) {
+    if (done % 50 == 0 || done == total) spdlog::info("re-described {}/{} views", done, total);
+  });
+  for (const auto& w : report.warnings) spdlog::warn("{}", w);
+  std::cout << "re-described " << report.views << " view(s), " << report.changed << " changed, in "
+            << fixed(report.seconds, 1) << " s\n";
+  return 0;
+}
+
+int cmdCheck(const GlobalOptions& g, const objrec::Config& config) {
+  auto db = openDatabase(g, "check", objrec::OpenMode::ReadOnly, false);
+  objrec::Enroller enroller(db, config);
+  const auto report = enroller.check();
+  if (g.json) {
+    ojson j;
+    j["ok"] = report.ok();
+    j["problems"] = report.problems;
+    j["warnings"] = report.warnings;
+    std::cout << j.dump() << "\n";
+  } else {
+    for (const auto& p : report.problems) std::cout << "problem: " << p << "\n";
+    for (const auto& w : report.warnings) std::cout << "warning: " << w << "\n";
+    std::cout << (report.ok() ? "ok" : std::to_string(report.problems.size()) + " problem(s)") << " ("
+              << report.warnings.size() << " warning(s)): " << g.db << "\n";
+  }
+  return report.ok() ? 0 : objrec::exitCodeFor(ErrorCode::Database);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  objrec::cli::setupLogging("objrec-enroll");
+  CLI::App app{"objrec-enroll: add, import, inspect and maintain the objects of an objrec model database"};
+  app.footer(objrec::cli::exitCodeHelp());
+  app.require_subcommand(1);
+  app.fallthrough();  // global options may also follow the command
+
+  GlobalOptions g;
+  app.add_option("--db", g.db, "model database file (SQLite); created by 'add' and 'import' only");
+  app.add_option("--config", g.config, "YAML config (see print-config); default: the documented defaults");
+  app.add_flag("-v,--verbose", g.verbose, "debug logging on stderr");
+  app.add_flag("--json", g.json, "print results as JSON instead of text");
+
+  AddOptions add;
+  auto* add_cmd = app.add_subcommand("add", "build one view from frames of one viewpoint and store it");
+  add_cmd->add_option("--object", add.object, "object name")->required();
+  add_cmd->add_option("--view", add.view, "view name, unique within the object")->required();
+  add_cmd->add_option("--viewpoint", add.viewpoint, "sensor origin x,y,z [m] in the frames' frame (default: the PCD VIEWPOINT)");
+  add_cmd->add_flag("--replace", add.replace, "replace an existing view of that name");
+  add_cmd->add_flag("--register", add.register_view,
+                    "register the view to the object's enrolled views first (enrolment.register_to_object)");
+  add_cmd->add_option("frames", add.frames, "frame files (.pcd/.ply) of one viewpoint, in the object frame")->required();
+
+  ImportCliOptions imp;
+  auto* import_cmd = app.add_subcommand("import", "import every models/<object>/<view>.pcd|.ply of a dataset folder");
+  import_cmd->add_option("--dataset", imp.dataset, "dataset folder (docs/dataset-format.md)")->required();
+  import_cmd->add_flag("--replace", imp.replace, "rebuild and replace views that exist (default: skip them)");
+  import_cmd->add_flag("--stop-on-error", imp.stop_on_error, "stop at the first bad file (default: report it, go on)");
+  import_cmd->add_option("--jobs", imp.jobs, "threads building views; 0 = all cores (default)");
+
+  auto* list_cmd = app.add_subcommand("list", "list the objects with their view counts");
+
+  NameArgs show;
+  auto* show_cmd = app.add_subcommand("show", "show an object's views, or one view");
+  show_cmd->add_option("object", show.object, "object name")->required();
+  show_cmd->add_option("view", show.view, "view name");
+
+  NameArgs rm;
+  auto* remove_cmd = app.add_subcommand("remove", "remove a view, or an object with all its views");
+  remove_cmd->add_option("object", rm.object, "object name")->required();
+  remove_cmd->add_option("view", rm.view, "view name (omit to remove the whole object)");
+
+  NameArgs ex;
+  auto* export_cmd = app.add_subcommand("export", "write a view's points and normals (object frame) as PCD or PLY");
+  export_cmd->add_option("object", ex.object, "object name")->required();
+  export_cmd->add_option("view", ex.view, "view name")->required();
+  export_cmd->add_option("out", ex.out, "output file, .pcd or .ply")->required();
+
+  int reindex_jobs = 0;
+  auto* reindex_cmd = app.add_subcommand("reindex", "recompute every view's descriptors for the current config");
+  reindex_cmd->add_option("--jobs", reindex_jobs, "threads; 0 = all cores (default)");
+
+  auto* check_cmd = app.add_subcommand("check", "check the file's integrity and the descriptors against the config");
+  auto* print_cmd = app.add_subcommand("print-config", "print the effective config, every key documented");
+
+  return objrec::cli::run(app, argc, argv, [&]() -> int {
+    objrec::cli::setVerbose(g.verbose);
+    const objrec::Config config = objrec::cli::loadConfigOrDefaults(g.config);
+    objrec::validateConfig(config);
+    if (*print_cmd) {
+      std::cout << objrec::configToYaml(config, true);
+      return 0;
+    }
+    if (*add_cmd) return cmdAdd(g, config, add);
+    if (*import_cmd) return cmdImport(g, config, imp);
+    if (*list_cmd) return cmdList(g);
+    if (*show_cmd) return cmdShow(g, show);
+    if (*remove_cmd) return cmdRemove(g, rm);
+    if (*export_cmd) return cmdExport(g, config, ex);
+    if (*reindex_cmd) return cmdReindex(g, config, reindex_jobs);
+    if (*check_cmd) return cmdCheck(g, config);
+    throw Error(ErrorCode::Internal, "no command handled");
+  });
+}

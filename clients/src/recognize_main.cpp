@@ -1,0 +1,271 @@
+// objrec-recognize: offline recognition of cloud files, with the same library calls the service makes
+// (ModelDatabase::open read-only -> loadAllViews -> ModelLibrary::build -> Recognizer::recognize per file).
+//
+//   objrec-recognize --db models.db [--config FILE] [--threads N] [--crop xmin,ymin,zmin,xmax,ymax,zmax]
+//                    [--world-transform tx,ty,tz,qx,qy,qz,qw] [--objects a,b] [--threshold T] [--remove-plane]
+//                    [--csv OUT.csv] FILE...
+//   objrec-recognize [--config FILE] --print-config
+//
+// Output: JSON Lines on stdout, one compact JSON document per input file, in the order given:
+//   {"file": ..., "id": <file name without extension>, "latency_ms": ..., <result_json.hpp's document>}
+// or, for a file that could not be recognised (missing, unreadable, not a cloud, all-NaN, too small...):
+//   {"file": ..., "id": ..., "error": <message>, "code": <exit code of that error>, "kind": <error class>}
+// The other files are still processed; the exit status is then the code of the first failed file's error.
+// Errors of the whole run (bad option, missing or corrupt database, unknown --objects name) stop before any
+// file, with their exit code (see --help).
+//
+// --csv writes objrec-eval's predictions format (clients/include/objrec/eval/report.hpp):
+//   id,object,tx,ty,tz,qx,qy,qz,qw,fitness,score,latency_ms -- one row per valid detection, else one `unknown`
+//   row with empty pose columns and the best rejected cluster's fitness and score (0 for a failed file).
+//
+// --crop, --world-transform, --objects, --threshold and --remove-plane are per-request options (RequestOptions),
+// the same fields a DDS request carries; --print-config shows the config file's values, which they override.
+// A DDS mode (no --db, asking a running service) will be a second function beside runOffline().
+#include "cli_common.hpp"
+
+#include "objrec/cloud_io.hpp"
+#include "objrec/config.hpp"
+#include "objrec/enrolment.hpp"
+#include "objrec/error.hpp"
+#include "objrec/model.hpp"
+#include "objrec/model_db.hpp"
+#include "objrec/pose.hpp"
+#include "objrec/recognizer.hpp"
+#include "objrec/result_json.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+using objrec::Error;
+using objrec::ErrorCode;
+using ojson = nlohmann::ordered_json;
+
+struct Options {
+  std::string db;
+  std::string config;
+  bool verbose = false;
+  bool print_config = false;
+  std::optional<int> threads;
+  std::string crop;
+  std::string world_transform;
+  std::string objects;
+  std::optional<float> threshold;
+  bool remove_plane = false;
+  std::string csv;
+  std::vector<std::string> files;
+};
+
+// ---- request options from the command line -----------------------------------------------------------------
+
+objrec::RequestOptions requestOptions(const Options& o) {
+  objrec::RequestOptions r;
+  if (!o.crop.empty()) {
+    const auto v = objrec::cli::parseNumbers("--crop", o.crop, 6);
+    objrec::Aabb box;
+    box.min = Eigen::Vector3f(float(v[0]), float(v[1]), float(v[2]));
+    box.max = Eigen::Vector3f(float(v[3]), float(v[4]), float(v[5]));
+    if (!box.valid())
+      throw Error(ErrorCode::InvalidInput, "--crop '" + o.crop + "': each min must be <= its max (xmin,ymin,zmin,xmax,ymax,zmax)");
+    r.crop_box = box;
+  }
+  if (!o.world_transform.empty()) {
+    try {
+      r.T_world_sensor = objrec::parseTransform(o.world_transform);
+    } catch (const Error& e) {
+      throw Error(ErrorCode::InvalidInput, std::string("--world-transform: ") + e.what());
+    }
+  }
+  if (!o.objects.empty()) {
+    r.candidate_objects = objrec::cli::splitList(o.objects);
+    if (r.candidate_objects.empty()) throw Error(ErrorCode::InvalidInput, "--objects '" + o.objects + "' names no object");
+  }
+  if (o.threshold) {
+    if (!(*o.threshold >= 0.f && *o.threshold <= 1.f))
+      throw Error(ErrorCode::InvalidInput, "--threshold must be in [0, 1], got " + std::to_string(*o.threshold));
+    r.accept_threshold = *o.threshold;
+  }
+  if (o.remove_plane) r.remove_plane = true;
+  return r;
+}
+
+// ---- predictions CSV (objrec-eval's format) ------------------------------------------------------------------
+
+std::string fixed(double v, int decimals) {
+  const double r = objrec::roundTo(v, decimals);
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, r);
+  return buf;
+}
+
+std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+class PredictionsCsv {
+ public:
+  explicit PredictionsCsv(std::string path) : path_(std::move(path)), tmp_(path_ + ".tmp") {
+    out_.open(tmp_, std::ios::binary | std::ios::trunc);
+    if (!out_) throw Error(ErrorCode::Io, "cannot write the CSV file '" + tmp_ + "'");
+    out_ << "id,object,tx,ty,tz,qx,qy,qz,qw,fitness,score,latency_ms\n";
+  }
+  ~PredictionsCsv() {
+    if (!committed_) {
+      out_.close();
+      std::error_code ec;
+      fs::remove(tmp_, ec);
+    }
+  }
+
+  void add(const std::string& id, const objrec::RecognitionOutput* output, double latency_ms) {
+    const std::string latency = fixed(latency_ms, 3);
+    bool any = false;
+    const objrec::ClusterResult* best = nullptr;
+    if (output)
+      for (const auto& c : output->clusters) {
+        if (!best || c.score > best->score) best = &c;
+        if (!c.valid || c.object == objrec::kUnknownObject) continue;
+        any = true;
+        const objrec::PoseTQ p = objrec::toPoseTQ(c.T_sensor_object);
+        out_ << csvField(id) << "," << csvField(c.object) << "," << fixed(p.t.x(), 6) << "," << fixed(p.t.y(), 6) << ","
+             << fixed(p.t.z(), 6) << "," << fixed(p.q.x(), 7) << "," << fixed(p.q.y(), 7) << "," << fixed(p.q.z(), 7)
+             << "," << fixed(p.q.w(), 7) << "," << fixed(c.fitness, 4) << "," << fixed(c.score, 4) << "," << latency << "\n";
+      }
+    if (!any)
+      out_ << csvField(id) << "," << objrec::kUnknownObject << ",,,,,,,," << fixed(best ? best->fitness : 0.0, 4) << ","
+           << fixed(best ? best->score : 0.0, 4) << "," << latency << "\n";
+  }
+
+  void commit() {
+    out_.flush();
+    if (!out_) throw Error(ErrorCode::Io, "writing '" + tmp_ + "' failed");
+    out_.close();
+    std::error_code ec;
+    fs::rename(tmp_, path_, ec);
+    if (ec) throw Error(ErrorCode::Io, "cannot move '" + tmp_ + "' to '" + path_ + "': " + ec.message());
+    committed_ = true;
+  }
+
+ private:
+  std::string path_, tmp_;
+  std::ofstream out_;
+  bool committed_ = false;
+};
+
+// ---- the offline path: database file -> library -> recogniser -> one answer per file ----------------------
+
+int runOffline(const Options& o, const objrec::Config& config) {
+  // Everything about the command line is checked before the (possibly slow) library build.
+  const objrec::RequestOptions request = requestOptions(o);
+  if (o.files.empty()) throw Error(ErrorCode::InvalidInput, "no cloud files given (objrec-recognize --db FILE CLOUD...)");
+  if (o.db.empty()) throw Error(ErrorCode::InvalidInput, "--db FILE (the model database) is required");
+  std::error_code ec;
+  if (!fs::exists(o.db, ec)) throw Error(ErrorCode::NotFound, "model database " + o.db + " does not exist");
+  std::optional<PredictionsCsv> csv;
+  if (!o.csv.empty()) csv.emplace(o.csv);
+
+  // The catalogue, as the service loads it.
+  const auto t_load = std::chrono::steady_clock::now();
+  std::uint64_t version = 0;
+  std::vector<objrec::ModelViewData> views;
+  {
+    auto db = objrec::ModelDatabase::open(o.db, objrec::OpenMode::ReadOnly);
+    views = db.loadAllViews(&version);
+  }
+  const std::size_t view_count = views.size();
+  auto library = objrec::ModelLibrary::build(std::move(views), config.recognition, version);
+  spdlog::debug("loaded {} objects, {} views (catalogue version {}) in {:.0f} ms", library->objects().size(), view_count,
+                version, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_load).count());
+  if (library->views().empty()) spdlog::warn("model database {} holds no views: every cluster will be unknown", o.db);
+  if (library->missingDescriptors() > 0)
+    spdlog::warn("{} view(s) lack descriptors for the configured FPFH radii and were described at load; run "
+                 "`objrec-enroll --db {} reindex` to store them",
+                 library->missingDescriptors(), o.db);
+  for (const auto& name : request.candidate_objects)
+    if (!library->findObject(name)) {
+      std::string known;
+      for (const auto& obj : library->objects()) known += (known.empty() ? "" : ", ") + obj->name;
+      throw Error(ErrorCode::NotFound,
+                  "--objects: unknown object '" + name + "'; enrolled objects: " + (known.empty() ? "(none)" : known));
+    }
+  const objrec::Recognizer recognizer(config.recognition, library);
+
+  std::optional<ErrorCode> first_failure;
+  for (const std::string& file : o.files) {
+    const std::string id = fs::path(file).stem().string();
+    ojson doc;
+    doc["file"] = file;
+    doc["id"] = id;
+    try {
+      const objrec::PointCloud cloud = objrec::loadCloudChecked(file, config.recognition.input);
+      const auto t0 = std::chrono::steady_clock::now();
+      const objrec::RecognitionOutput out = recognizer.recognize(cloud, request);
+      const double latency = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      doc["latency_ms"] = objrec::roundTo(latency, 2);
+      const ojson result = objrec::toJson(out);
+      for (auto it = result.begin(); it != result.end(); ++it) doc[it.key()] = it.value();
+      if (csv) csv->add(id, &out, latency);
+    } catch (const Error& e) {
+      spdlog::error("{}: {}", file, e.what());
+      doc["error"] = e.what();
+      doc["code"] = objrec::exitCodeFor(e.code());
+      doc["kind"] = objrec::toString(e.code());
+      if (!first_failure) first_failure = e.code();
+      if (csv) csv->add(id, nullptr, 0.0);
+    }
+    std::cout << doc.dump() << std::endl;  // one line per file, flushed: a consumer sees each as it comes
+  }
+  if (csv) csv->commit();
+  return first_failure ? objrec::exitCodeFor(*first_failure) : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  objrec::cli::setupLogging("objrec-recognize");
+  CLI::App app{"objrec-recognize: recognise the objects in cloud files (.pcd/.ply) against a model database"};
+  app.footer("Prints one JSON document per file on stdout (JSON Lines). " + objrec::cli::exitCodeHelp() +
+             " With some files failed, the exit code is that of the first failure.");
+  Options o;
+  app.add_option("--db", o.db, "model database file (opened read-only; never created)");
+  app.add_option("--config", o.config, "YAML config (see --print-config); default: the documented defaults");
+  app.add_flag("-v,--verbose", o.verbose, "debug logging on stderr");
+  app.add_flag("--print-config", o.print_config, "print the effective config, every key documented, and exit");
+  app.add_option("--threads", o.threads, "worker threads per request (recognition.threads); 0 = all cores");
+  app.add_option("--crop", o.crop, "crop box xmin,ymin,zmin,xmax,ymax,zmax [m] (world frame with --world-transform)");
+  app.add_option("--world-transform", o.world_transform, "T_world_sensor as tx,ty,tz,qx,qy,qz,qw (or 16 numbers, row-major)");
+  app.add_option("--objects", o.objects, "restrict the search to these objects, comma-separated");
+  app.add_option("--threshold", o.threshold, "acceptance threshold in [0, 1] (scoring.accept_threshold)");
+  app.add_flag("--remove-plane", o.remove_plane, "remove the dominant plane (a table) before clustering");
+  app.add_option("--csv", o.csv, "also write predictions as CSV (objrec-eval's columns)");
+  app.add_option("files", o.files, "cloud files (.pcd/.ply), sensor frame, metres");
+
+  return objrec::cli::run(app, argc, argv, [&]() -> int {
+    objrec::cli::setVerbose(o.verbose);
+    objrec::Config config = objrec::cli::loadConfigOrDefaults(o.config);
+    if (o.threads) {
+      if (*o.threads < 0) throw Error(ErrorCode::InvalidInput, "--threads must be >= 0 (0 = all cores)");
+      config.recognition.threads = *o.threads;
+    }
+    objrec::validateConfig(config);
+    if (o.print_config) {
+      std::cout << objrec::configToYaml(config, true);
+      return 0;
+    }
+    return runOffline(o, config);
+  });
+}
