@@ -1,0 +1,346 @@
+// Process-level tests of objrec-enroll and objrec-recognize: the built executables are run with std::system on
+// real files, and their exit codes, stdout and stderr are checked -- the good paths and every bad-input path
+// (missing or corrupt database, missing / text / all-NaN cloud files, unknown object, bad option strings).
+#include "enrolment_test_support.hpp"
+
+#include "objrec/error.hpp"
+#include "objrec/model_db.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+namespace objrec {
+namespace {
+
+using test::q;
+using test::TempDir;
+namespace fs = std::filesystem;
+
+const std::string kEnroll = OBJREC_ENROLL_EXE;
+const std::string kRecognize = OBJREC_RECOGNIZE_EXE;
+
+const int kInvalid = exitCodeFor(ErrorCode::InvalidInput);
+const int kNotFound = exitCodeFor(ErrorCode::NotFound);
+const int kDatabase = exitCodeFor(ErrorCode::Database);
+const int kIo = exitCodeFor(ErrorCode::Io);
+const int kConfig = exitCodeFor(ErrorCode::Config);
+
+test::ProcessResult enroll(const TempDir& tmp, const std::string& args) { return test::runProcess(q(kEnroll) + " " + args, tmp.path()); }
+test::ProcessResult recognize(const TempDir& tmp, const std::string& args) {
+  return test::runProcess(q(kRecognize) + " " + args, tmp.path());
+}
+
+// A dataset of two objects with two views each and a few isolated queries, imported with the CLI.
+struct Enrolled {
+  explicit Enrolled(const TempDir& tmp, int queries = 0) {
+    data = test::makeDataset(test::smallSpec({"mug", "hammer"}, 2, 1, queries), tmp / "data");
+    db = tmp / "models.db";
+    const auto r = enroll(tmp, "--db " + q(db) + " import --dataset " + q(data) + " --jobs 2");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+  }
+  std::string data, db;
+};
+
+// ---- objrec-enroll -----------------------------------------------------------------------------------------
+
+TEST(EnrollCli, ImportListShowExportRemoveReindexCheck) {
+  TempDir tmp("enroll");
+  const std::string data = test::makeDataset(test::smallSpec({"mug", "hammer"}, 2), tmp / "data");
+  const std::string db = tmp / "models.db";
+
+  auto r = enroll(tmp, "--db " + q(db) + " --json import --dataset " + q(data) + " --jobs 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["imported"], 4);
+  EXPECT_EQ(j["failed"], 0);
+  EXPECT_NE(r.err.find("[4/4]"), std::string::npos) << r.err;  // progress on stderr
+  EXPECT_NE(r.err.find("views/s"), std::string::npos) << r.err;
+
+  // Import again: skipped. Global options may also follow the command.
+  r = enroll(tmp, "import --dataset " + q(data) + " --db " + q(db));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("skipped 4"), std::string::npos) << r.out;
+
+  r = enroll(tmp, "--db " + q(db) + " list");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("hammer"), std::string::npos);
+  EXPECT_NE(r.out.find("mug"), std::string::npos);
+  r = enroll(tmp, "--db " + q(db) + " --json list");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j.size(), 2u);
+  EXPECT_EQ(j[0]["object"], "hammer");
+  EXPECT_EQ(j[0]["views"], 2);
+
+  r = enroll(tmp, "--db " + q(db) + " show mug");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("view_01"), std::string::npos) << r.out;
+  r = enroll(tmp, "--db " + q(db) + " --json show mug view_01");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["view"], "view_01");
+  EXPECT_GT(j["points"].get<int>(), 100);
+  EXPECT_EQ(enroll(tmp, "--db " + q(db) + " show teapot").exit_code, kNotFound);
+  r = enroll(tmp, "--db " + q(db) + " show mug nope");
+  EXPECT_EQ(r.exit_code, kNotFound);
+  EXPECT_NE(r.err.find("view_00"), std::string::npos) << r.err;  // names the views that exist
+
+  r = enroll(tmp, "--db " + q(db) + " export mug view_00 " + q(tmp / "mug.ply"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(tmp / "mug.ply"));
+  EXPECT_EQ(enroll(tmp, "--db " + q(db) + " export mug view_00 " + q(tmp / "mug.txt")).exit_code, kInvalid);
+  EXPECT_EQ(enroll(tmp, "--db " + q(db) + " export mug nope " + q(tmp / "x.pcd")).exit_code, kNotFound);
+
+  // add: frames from files (here the exported view), then --replace.
+  r = enroll(tmp, "--db " + q(db) + " --json add --object mug --view extra --viewpoint 0,0,1 " + q(tmp / "mug.ply"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_GT(j["view_id"].get<int>(), 0);
+  EXPECT_EQ(j["frames"], 1);
+  EXPECT_EQ(enroll(tmp, "--db " + q(db) + " add --object mug --view extra " + q(tmp / "mug.ply")).exit_code, kInvalid);
+  r = enroll(tmp, "--db " + q(db) + " add --object mug --view extra --replace " + q(tmp / "mug.ply") + " " + q(tmp / "mug.ply"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("replaced"), std::string::npos) << r.out;
+  // --register: the exported view lies in the object frame already, so registration finds ~ the identity.
+  r = enroll(tmp, "--db " + q(db) + " --json add --register --object mug --view registered " + q(tmp / "mug.ply"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["registration"]["performed"].get<bool>());
+  EXPECT_GT(j["registration"]["fitness"].get<double>(), 0.9);
+
+  r = enroll(tmp, "--db " + q(db) + " remove mug extra");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(enroll(tmp, "--db " + q(db) + " show mug extra").exit_code, kNotFound);
+  EXPECT_EQ(enroll(tmp, "--db " + q(db) + " remove mug extra").exit_code, kNotFound);
+  r = enroll(tmp, "--db " + q(db) + " remove hammer");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(enroll(tmp, "--db " + q(db) + " show hammer").exit_code, kNotFound);
+
+  r = enroll(tmp, "--db " + q(db) + " reindex");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("re-described 3 view(s), 0 changed"), std::string::npos) << r.out;
+  r = enroll(tmp, "--db " + q(db) + " check");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("ok"), std::string::npos) << r.out;
+
+  // A config with other radii: check warns, reindex fixes it.
+  test::writeFile(tmp.path() / "radii.yaml", "recognition:\n  features:\n    fpfh_radii: [0.02, 0.03]\n");
+  r = enroll(tmp, "--db " + q(db) + " --config " + q(tmp / "radii.yaml") + " --json check");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["warnings"].size(), 3u);
+  r = enroll(tmp, "--db " + q(db) + " --config " + q(tmp / "radii.yaml") + " reindex --jobs 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("3 changed"), std::string::npos) << r.out;
+
+  r = enroll(tmp, "print-config");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("recognition:"), std::string::npos);
+  EXPECT_NE(r.out.find("enrolment:"), std::string::npos);
+  r = enroll(tmp, "--config " + q(tmp / "radii.yaml") + " print-config");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("0.03"), std::string::npos);
+}
+
+TEST(EnrollCli, BadInputsFailWithTheirExitCodesAndCreateNothing) {
+  TempDir tmp("enroll-bad");
+  const std::string missing = tmp / "missing.db";
+  for (const std::string cmd : {"list", "show mug", "remove mug", "export mug v out.pcd", "reindex", "check"}) {
+    const auto r = enroll(tmp, "--db " + q(missing) + " " + cmd);
+    EXPECT_EQ(r.exit_code, kNotFound) << cmd << ": " << r.err;
+    EXPECT_NE(r.err.find("does not exist"), std::string::npos) << cmd << ": " << r.err;
+    EXPECT_FALSE(fs::exists(missing)) << cmd << " created the database";
+  }
+
+  // No --db at all.
+  EXPECT_EQ(enroll(tmp, "list").exit_code, kInvalid);
+
+  // A file that is not a database.
+  test::writeFile(tmp.path() / "corrupt.db", std::string(4096, 'x'));
+  for (const std::string cmd : {"list", "reindex"}) {
+    const auto r = enroll(tmp, "--db " + q(tmp / "corrupt.db") + " " + cmd);
+    EXPECT_EQ(r.exit_code, kDatabase) << cmd << ": " << r.err;
+    EXPECT_NE(r.err.find("corrupt.db"), std::string::npos) << cmd << ": " << r.err;
+  }
+
+  // add: missing, text and all-NaN frame files; none of them creates the database.
+  const std::string fresh = tmp / "fresh.db";
+  test::writeFile(tmp.path() / "text.pcd", "not a cloud\n");
+  test::writeNanPly(tmp.path() / "nan.ply", 300);
+  auto r = enroll(tmp, "--db " + q(fresh) + " add --object a --view b " + q(tmp / "none.pcd"));
+  EXPECT_EQ(r.exit_code, kNotFound) << r.err;
+  EXPECT_NE(r.err.find("none.pcd"), std::string::npos) << r.err;
+  r = enroll(tmp, "--db " + q(fresh) + " add --object a --view b " + q(tmp / "text.pcd"));
+  EXPECT_EQ(r.exit_code, kInvalid) << r.err;
+  EXPECT_NE(r.err.find("text.pcd"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(fresh));
+  r = enroll(tmp, "--db " + q(fresh) + " add --object a --view b " + q(tmp / "nan.ply"));
+  EXPECT_EQ(r.exit_code, kInvalid) << r.err;
+  EXPECT_NE(r.err.find("no finite points"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(fresh));  // created for the view, removed again when the view was refused
+  EXPECT_EQ(enroll(tmp, "--db " + q(fresh) + " add --object a --view b --viewpoint 1,2 " + q(tmp / "nan.ply")).exit_code, kInvalid);
+  EXPECT_EQ(enroll(tmp, "--db " + q(fresh) + " add --view b " + q(tmp / "nan.ply")).exit_code, kInvalid);  // no --object
+
+  // import: a folder that is not a dataset does not create the database either.
+  r = enroll(tmp, "--db " + q(fresh) + " import --dataset " + q(tmp / "no_such_dir"));
+  EXPECT_EQ(r.exit_code, kNotFound) << r.err;
+  r = enroll(tmp, "--db " + q(fresh) + " import --dataset " + q(tmp.path().string()));
+  EXPECT_EQ(r.exit_code, kNotFound) << r.err;
+  EXPECT_FALSE(fs::exists(fresh));
+  // ... nor does a dataset whose every file fails.
+  fs::create_directories(tmp.path() / "allbad" / "models" / "x");
+  test::writeFile(tmp.path() / "allbad" / "models" / "x" / "v.pcd", "");
+  r = enroll(tmp, "--db " + q(fresh) + " import --dataset " + q(tmp / "allbad"));
+  EXPECT_EQ(r.exit_code, kInvalid) << r.err;
+  EXPECT_FALSE(fs::exists(fresh));
+
+  // import with bad files: the good ones are stored, each bad one is named, the exit code is the first's.
+  const std::string data = test::makeDataset(test::smallSpec({"mug"}, 1), tmp / "data");
+  fs::create_directories(fs::path(data) / "models" / "broken");
+  test::writeFile(fs::path(data) / "models" / "broken" / "v.pcd", "garbage");
+  r = enroll(tmp, "--db " + q(fresh) + " --json import --dataset " + q(data));
+  EXPECT_EQ(r.exit_code, kInvalid) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["imported"], 1);
+  ASSERT_EQ(j["errors"].size(), 1u);
+  EXPECT_NE(j["errors"][0]["file"].get<std::string>().find("broken/v.pcd"), std::string::npos);
+  EXPECT_NE(r.err.find("broken/v.pcd"), std::string::npos) << r.err;
+
+  // Bad config file, unknown command and option.
+  test::writeFile(tmp.path() / "bad.yaml", "recognition:\n  no_such_key: 1\n");
+  r = enroll(tmp, "--db " + q(fresh) + " --config " + q(tmp / "bad.yaml") + " list");
+  EXPECT_EQ(r.exit_code, kConfig) << r.err;
+  EXPECT_NE(r.err.find("no_such_key"), std::string::npos) << r.err;
+  EXPECT_EQ(enroll(tmp, "--db " + q(fresh) + " --config " + q(tmp / "none.yaml") + " list").exit_code, kNotFound);
+  EXPECT_EQ(enroll(tmp, "--db " + q(fresh) + " list --bogus").exit_code, kInvalid);
+  EXPECT_EQ(enroll(tmp, "").exit_code, kInvalid);  // no command
+  EXPECT_EQ(enroll(tmp, "--help").exit_code, 0);
+}
+
+// ---- objrec-recognize --------------------------------------------------------------------------------------
+
+TEST(RecognizeCli, PrintsOneJsonDocumentPerFileAndTheCsv) {
+  TempDir tmp("recognize");
+  const Enrolled e(tmp, 3);
+  std::string files;
+  std::vector<std::string> ids;
+  for (const auto& row : test::readCsv(fs::path(e.data) / "queries.csv")) {
+    if (row[0] == "id") continue;
+    files += " " + q(e.data + "/queries/" + row[0] + ".pcd");
+    ids.push_back(row[0]);
+  }
+  ASSERT_EQ(ids.size(), 3u);
+  const std::string csv = tmp / "out.csv";
+  const auto r = recognize(tmp, "--db " + q(e.db) + " --threads 2 --csv " + q(csv) + files);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto docs = test::lines(r.out);
+  ASSERT_EQ(docs.size(), 3u) << r.out;
+  int recognised = 0;
+  for (std::size_t i = 0; i < docs.size(); ++i) {
+    const auto j = nlohmann::ordered_json::parse(docs[i]);
+    EXPECT_EQ(j["id"], ids[i]);
+    ASSERT_TRUE(j.contains("clusters")) << docs[i];
+    EXPECT_EQ(j.begin().key(), "file");  // stable key order
+    EXPECT_GT(j["input_points"].get<int>(), 0);
+    ASSERT_FALSE(j["clusters"].empty());
+    const auto& c = j["clusters"][0];
+    EXPECT_EQ(c["pose"]["q"].size(), 4u);
+    EXPECT_TRUE(c.contains("timings"));
+    EXPECT_TRUE(c["timings"].contains("ransac_ms"));
+    if (c["valid"].get<bool>()) ++recognised;
+  }
+  EXPECT_GE(recognised, 1);
+
+  const auto rows = test::readCsv(csv);
+  ASSERT_GE(rows.size(), 4u);
+  EXPECT_EQ(rows[0], (std::vector<std::string>{"id", "object", "tx", "ty", "tz", "qx", "qy", "qz", "qw", "fitness",
+                                                "score", "latency_ms"}));
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    ASSERT_EQ(rows[i].size(), 12u);
+    if (rows[i][1] == "unknown") EXPECT_EQ(rows[i][2], "");
+    else EXPECT_NE(rows[i][2], "");
+  }
+  EXPECT_FALSE(fs::exists(csv + ".tmp"));
+
+  // Per-request options are accepted.
+  const auto opts = recognize(tmp, "--db " + q(e.db) + " --objects mug,hammer --threshold 0.3 --remove-plane "
+                                   "--crop=-1,-1,0,1,1,3 --world-transform 0,0,0,0,0,0,1 " + q(e.data + "/queries/" + ids[0] + ".pcd"));
+  EXPECT_EQ(opts.exit_code, 0) << opts.err;
+  EXPECT_EQ(test::lines(opts.out).size(), 1u);
+}
+
+TEST(RecognizeCli, BadFilesAreReportedPerFileAndTheRunGoesOn) {
+  TempDir tmp("recognize-bad");
+  const Enrolled e(tmp, 1);
+  std::string good;
+  for (const auto& row : test::readCsv(fs::path(e.data) / "queries.csv"))
+    if (row[0] != "id") good = e.data + "/queries/" + row[0] + ".pcd";
+  test::writeFile(tmp.path() / "text.pcd", "just some text\nand more\n");
+  test::writeNanPly(tmp.path() / "nan.ply", 200);
+  const std::string csv = tmp / "p.csv";
+  const auto r = recognize(tmp, "--db " + q(e.db) + " --csv " + q(csv) + " " + q(tmp / "missing.pcd") + " " + q(tmp / "text.pcd") +
+                                    " " + q(tmp / "nan.ply") + " " + q(good));
+  EXPECT_EQ(r.exit_code, kNotFound) << r.err;  // the first failure's code
+  const auto docs = test::lines(r.out);
+  ASSERT_EQ(docs.size(), 4u) << r.out;
+  const int expected[] = {kNotFound, kInvalid, kInvalid};
+  for (int i = 0; i < 3; ++i) {
+    const auto j = nlohmann::json::parse(docs[std::size_t(i)]);
+    EXPECT_EQ(j["code"], expected[i]) << docs[std::size_t(i)];
+    EXPECT_TRUE(j.contains("file"));
+    EXPECT_FALSE(j["error"].get<std::string>().empty());
+  }
+  EXPECT_TRUE(nlohmann::json::parse(docs[3]).contains("clusters")) << docs[3];
+  EXPECT_NE(r.err.find("missing.pcd"), std::string::npos) << r.err;
+  const auto rows = test::readCsv(csv);
+  ASSERT_EQ(rows.size(), 5u);  // header + one row per file
+  EXPECT_EQ(rows[1][0], "missing");
+  EXPECT_EQ(rows[1][1], "unknown");
+}
+
+TEST(RecognizeCli, RunLevelErrorsStopBeforeAnyFile) {
+  TempDir tmp("recognize-run");
+  const Enrolled e(tmp);
+  const std::string cloud = tmp / "c.ply";
+  test::writeNanPly(cloud, 10);
+
+  // Missing database: refused, not created.
+  auto r = recognize(tmp, "--db " + q(tmp / "none.db") + " " + q(cloud));
+  EXPECT_EQ(r.exit_code, kNotFound) << r.err;
+  EXPECT_FALSE(fs::exists(tmp / "none.db"));
+  EXPECT_TRUE(r.out.empty());
+  // Corrupt database.
+  test::writeFile(tmp.path() / "corrupt.db", "SQLite format 3" + std::string(5000, '\0'));
+  r = recognize(tmp, "--db " + q(tmp / "corrupt.db") + " " + q(cloud));
+  EXPECT_EQ(r.exit_code, kDatabase) << r.err;
+  test::writeFile(tmp.path() / "text.db", "hello\n");
+  EXPECT_EQ(recognize(tmp, "--db " + q(tmp / "text.db") + " " + q(cloud)).exit_code, kDatabase);
+  // Unknown object in --objects: NotFound, naming the enrolled ones.
+  r = recognize(tmp, "--db " + q(e.db) + " --objects mug,teapot " + q(cloud));
+  EXPECT_EQ(r.exit_code, kNotFound) << r.err;
+  EXPECT_NE(r.err.find("teapot"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("hammer"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty());
+  // Bad option strings.
+  for (const std::string opt : {"--crop 1,2,3", "--crop 0,0,0,1,1,x", "--crop 1,1,1,0,0,0", "--world-transform 1,2,3",
+                                "--world-transform 0,0,0,0,0,0,0", "--threshold 1.5", "--threshold abc", "--threads -1",
+                                "--objects ,", "--bogus"}) {
+    r = recognize(tmp, "--db " + q(e.db) + " " + opt + " " + q(cloud));
+    EXPECT_EQ(r.exit_code, kInvalid) << opt << ": " << r.err;
+    EXPECT_TRUE(r.out.empty()) << opt;
+  }
+  EXPECT_EQ(recognize(tmp, "--db " + q(e.db)).exit_code, kInvalid);  // no files
+  EXPECT_EQ(recognize(tmp, q(cloud)).exit_code, kInvalid);           // no --db
+  // A CSV path that cannot be written.
+  EXPECT_EQ(recognize(tmp, "--db " + q(e.db) + " --csv " + q(tmp / "no/dir/x.csv") + " " + q(cloud)).exit_code, kIo);
+
+  r = recognize(tmp, "--print-config");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("accept_threshold"), std::string::npos);
+  r = recognize(tmp, "--threads 3 --print-config");
+  EXPECT_NE(r.out.find("threads: 3"), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace objrec
