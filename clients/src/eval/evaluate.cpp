@@ -18,10 +18,24 @@ double msSince(Clock::time_point t0) {
 
 }  // namespace
 
-std::map<std::string, ObjectGeometry> loadGeometries(const Dataset& dataset, const SymmetryParams& params) {
+std::map<std::string, ObjectGeometry> loadGeometries(const Dataset& dataset, const SymmetryParams& params,
+                                                     bool use_symmetry_hints) {
   std::map<std::string, ObjectGeometry> out;
-  for (const auto& [name, views] : dataset.models)
-    out.emplace(name, buildObjectGeometry(name, loadModelPoints(dataset, name), params));
+  for (const auto& [name, views] : dataset.models) {
+    ObjectGeometry g = buildObjectGeometry(name, loadModelPoints(dataset, name), params);
+    const auto& objects = dataset.hints.contains("objects") ? dataset.hints["objects"] : nlohmann::json();
+    if (objects.is_object() && objects.contains(name) && objects[name].is_object() &&
+        objects[name].contains("symmetry") && objects[name]["symmetry"].is_string()) {
+      g.symmetry_hint = objects[name]["symmetry"].get<std::string>();
+      if (auto hinted = symmetryFromName(g.symmetry_hint); hinted && use_symmetry_hints) {
+        hinted->tolerance = g.detected.tolerance;
+        hinted->baseline = g.detected.baseline;
+        g.symmetry = *hinted;
+        g.symmetry_source = "dataset.json";
+      }
+    }
+    out.emplace(name, std::move(g));
+  }
   return out;
 }
 
@@ -41,11 +55,16 @@ EvalResult runEvaluation(const Dataset& dataset, const RecognizeFn& recognize, c
   const auto t_start = Clock::now();
 
   // 1. Object geometry (diameter, symmetries) for the pose errors.
-  result.geometry = options.geometry.empty() ? loadGeometries(dataset, options.symmetry) : options.geometry;
+  result.geometry = options.geometry.empty()
+                        ? loadGeometries(dataset, options.symmetry, options.use_symmetry_hints)
+                        : options.geometry;
   if (log) {
-    for (const auto& [name, g] : result.geometry)
+    for (const auto& [name, g] : result.geometry) {
       *log << "objrec-eval: object " << name << ": " << g.input_points << " model points, diameter "
-           << g.diameter << " m, symmetry " << g.symmetry.describe() << "\n";
+           << g.diameter << " m, symmetry " << g.symmetry.describe() << " (" << g.symmetry_source << ")";
+      if (g.symmetry_source != "detected") *log << ", detected: " << g.detected.describe();
+      *log << "\n";
+    }
     *log << "objrec-eval: " << dataset.queries.size() << " queries x " << (1 + options.occlusion.size())
          << " level(s)" << (exhaustive ? ", with an exhaustive comparison run" : "") << "\n";
   }

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <map>
 #include <numeric>
 #include <sstream>
@@ -93,8 +94,15 @@ Vector3d perpendicular(const Vector3d& a) {
 /// The search machinery over one object's points.
 class SymmetrySearch {
  public:
+  /// `far_share`: the share of test points allowed farther than 2 tol beyond those that already are under the
+  /// identity (isolated points left in the model are far from the other half whatever S is).
   SymmetrySearch(const KdTree3& tree, const Points3f& test, const Vector3d& center, double tol, double far_share)
-      : tree_(tree), test_(test), center_(center), tol_(tol), far_share_(far_share) {}
+      : tree_(tree), test_(test), center_(center), tol_(tol) {
+    const float far2 = static_cast<float>(4 * tol_ * tol_);
+    std::size_t far_identity = 0;
+    for (const auto& p : test_) far_identity += tree_.nearest(p).second > far2 ? 1 : 0;
+    max_far_ = far_identity + static_cast<std::size_t>(far_share * static_cast<double>(test_.size()));
+  }
 
   /// Mean distance from S*test (the first `max_points`, 0 = all) to the reference points; +inf as soon as the
   /// running sum proves it above `limit`.
@@ -112,14 +120,14 @@ class SymmetrySearch {
     return n ? sum / static_cast<double>(n) : 0.0;
   }
 
-  /// The acceptance test: mean distance <= tol, and at most far_share of the points farther than 2 tol (so that a
-  /// distinctive feature on a small part of the surface, a handle or a knob, breaks the symmetry).
+  /// The acceptance test: mean distance <= tol, and at most far_share more of the points farther than 2 tol than
+  /// under the identity (a distinctive feature on a small part of the surface, a handle or a knob, breaks the
+  /// symmetry even when the mean is small).
   bool accepts(const Isometry3d& S) const {
     const std::size_t n = test_.size();
     const Matrix3d R = S.linear();
     const Vector3d t = S.translation();
     const double budget = tol_ * static_cast<double>(n);
-    const auto max_far = static_cast<std::size_t>(far_share_ * static_cast<double>(n));
     const float far2 = static_cast<float>(4 * tol_ * tol_);
     double sum = 0;
     std::size_t far = 0;
@@ -127,7 +135,7 @@ class SymmetrySearch {
       const float d2 = tree_.nearest((R * test_[i].cast<double>() + t).cast<float>()).second;
       sum += std::sqrt(static_cast<double>(d2));
       if (d2 > far2) ++far;
-      if (sum > budget || far > max_far) return false;
+      if (sum > budget || far > max_far_) return false;
     }
     return true;
   }
@@ -181,7 +189,7 @@ class SymmetrySearch {
   const Points3f& test_;
   Vector3d center_;
   double tol_;
-  double far_share_;
+  std::size_t max_far_ = 0;
 };
 
 /// Two symmetry elements are the same when their rotations differ by less than this: distinct elements of a
@@ -263,24 +271,34 @@ bool contains(const std::vector<Isometry3d>& set, const Isometry3d& S, double an
   return false;
 }
 
-/// Closes `group` under composition (each new product snapped to a finite order and verified), up to `cap`
-/// elements.
-void closeGroup(std::vector<Isometry3d>& group, const SymmetrySearch& search, int max_order, std::size_t cap) {
-  bool changed = true;
-  while (changed && group.size() < cap) {
+/// Adds `S` and its powers to `group` and closes it under composition, every new product snapped to a finite
+/// order and verified. Returns false, leaving `group` unchanged, when a product is not a symmetry or the group
+/// would exceed `cap` elements: the elements found are then not consistent (an axis slightly off, or a near-
+/// symmetry), and S is not taken.
+bool tryExtendGroup(std::vector<Isometry3d>& group, const Isometry3d& S, const SymmetrySearch& search, int max_order,
+                    std::size_t cap) {
+  std::vector<Isometry3d> g = group;
+  g.push_back(S);
+  for (const auto& P : cyclicPowers(S, search.center(), max_order))
+    if (!contains(g, P)) g.push_back(P);
+  for (bool changed = true; changed;) {
     changed = false;
-    const std::size_t n = group.size();
-    for (std::size_t i = 1; i < n && group.size() < cap; ++i)
-      for (std::size_t j = 1; j < n && group.size() < cap; ++j) {
-        const Isometry3d P0 = group[i] * group[j];
-        if (contains(group, P0)) continue;
+    const std::size_t n = g.size();
+    for (std::size_t i = 1; i < n; ++i)
+      for (std::size_t j = 1; j < n; ++j) {
+        const Isometry3d P0 = g[i] * g[j];
+        if (contains(g, P0)) continue;
         const std::optional<Isometry3d> P = snapToFiniteOrder(P0, search.center(), max_order, 2.5);
-        if (P && !contains(group, *P) && search.accepts(*P)) {
-          group.push_back(*P);
-          changed = true;
-        }
+        if (!P || !search.accepts(*P) || g.size() >= cap) return false;
+        if (contains(g, *P)) continue;
+        g.push_back(*P);
+        changed = true;
       }
   }
+  for (std::size_t i = 1; i < g.size(); ++i)
+    if (i >= group.size() && !search.accepts(g[i])) return false;  // the powers, too
+  group = std::move(g);
+  return true;
 }
 
 /// Unit vectors spanning the plane perpendicular to `a`, every `step_deg` over 180 degrees.
@@ -309,14 +327,14 @@ SymmetryGroup detectSymmetry(const KdTree3& tree, const Points3f& test, const Ve
   };
   const bool all_equal = equalMoments(0, 1) && equalMoments(1, 2) && equalMoments(0, 2);
 
-  // Continuous symmetry about an axis: a refined 60-degree rotation corrects an axis estimated from noisy
-  // moments (and its point), then every step of the fine discretisation must pass.
+  // Continuous symmetry about an axis: first a cheap screen (a 60-degree turn about the axis through the
+  // centroid), then the axis is located by refining a 180-degree turn (the turn most sensitive to where the axis
+  // is: the centroid of partial views is off the axis), and every step of the fine discretisation must pass.
   auto continuousAxis = [&](const Vector3d& axis0) -> std::optional<std::pair<Vector3d, Vector3d>> {
-    const Isometry3d S0 = rotationAbout(axis0, 60 * kDeg, center);
-    if (search.residual(S0, loose) > loose) return std::nullopt;
+    if (search.residual(rotationAbout(axis0, 60 * kDeg, center), loose, kScreen) > loose) return std::nullopt;
     Vector3d axis = axis0, point = center;
-    const Isometry3d S = search.refine(S0);
-    if (rotationAngleDeg(S.linear()) > 10.0) std::tie(axis, point) = axisOf(S, center);
+    const Isometry3d S0 = rotationAbout(axis0, kPi, center);
+    if (const auto S = withAngleOf(search.refine(S0), S0, center)) std::tie(axis, point) = axisOf(*S, center);
     if (axis.dot(axis0) < 0) axis = -axis;
     if (!search.continuousAbout(axis, point, params.continuous_step_deg)) return std::nullopt;
     return std::make_pair(axis, point);
@@ -351,6 +369,15 @@ SymmetryGroup detectSymmetry(const KdTree3& tree, const Points3f& test, const Ve
   for (int i = 0; i < 3; ++i)
     if (auto c = continuousAxis(eigenvectors.col(i))) continuous.push_back(*c);
   if (continuous.size() >= 2) {
+    // The centre: the point closest to the first two axes (they meet there).
+    const auto& [a1, p1] = continuous[0];
+    const auto& [a2, p2] = continuous[1];
+    const Vector3d w = p1 - p2;
+    const double b = a1.dot(a2), d = a1.dot(w), e = a2.dot(w), den = 1 - b * b;
+    if (den > 1e-6) {
+      const double s1 = (b * e - d) / den, s2 = (e - b * d) / den;
+      group.center = 0.5 * ((p1 + s1 * a1) + (p2 + s2 * a2));
+    }
     group.kind = SymmetryGroup::Kind::Spherical;
     return group;
   }
@@ -408,11 +435,8 @@ SymmetryGroup detectSymmetry(const KdTree3& tree, const Points3f& test, const Ve
       // sqrt(3) radius): continuous after all.
       if (auto c = continuousAxis(axisOf(S, center).first)) return continuousGroup(*c);
     }
-    // The element's powers are symmetries too; away from the all-equal case the candidates enumerate every
-    // possible element, so no products are formed (products of slightly-off elements would drift).
-    for (const auto& P : cyclicPowers(S, center, params.max_order))
-      if (!contains(elements, P) && search.accepts(P)) elements.push_back(P);
-    if (all_equal) closeGroup(elements, search, params.max_order, 120);
+    // The element joins only if, with its powers and all products, the set stays a group of symmetries.
+    tryExtendGroup(elements, S, search, params.max_order, 48);
   }
   // Identity first, then by rotation angle (stable output).
   std::stable_sort(elements.begin() + 1, elements.end(), [](const Isometry3d& a, const Isometry3d& b) {
@@ -456,6 +480,58 @@ double goldenMin(F f, double a, double b, int iterations) {
 }
 
 }  // namespace
+
+std::optional<SymmetryGroup> symmetryFromName(const std::string& name, const Vector3d& center) {
+  SymmetryGroup g;
+  g.center = center;
+  const Vector3d z = Vector3d::UnitZ();
+  auto cyclic = [&](int n) {
+    for (int k = 1; k < n; ++k) g.elements.push_back(rotationAbout(z, 2 * kPi * k / n, center));
+  };
+  int n = 0;
+  if (name == "none") {
+    g.kind = SymmetryGroup::Kind::None;
+  } else if (name == "sphere") {
+    g.kind = SymmetryGroup::Kind::Spherical;
+  } else if (name == "revolution_z" || name == "revolution_z+flip") {
+    g.kind = SymmetryGroup::Kind::Continuous;
+    g.axis = z;
+    if (name == "revolution_z+flip") g.elements.push_back(rotationAbout(Vector3d::UnitX(), kPi, center));
+  } else if (name == "octahedral") {
+    // The 24 rotation matrices with entries in {-1, 0, 1}.
+    g.kind = SymmetryGroup::Kind::Discrete;
+    g.elements.clear();
+    g.elements.push_back(Isometry3d::Identity());
+    const int perm[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+    for (const auto& p : perm)
+      for (int signs = 0; signs < 8; ++signs) {
+        Matrix3d R = Matrix3d::Zero();
+        for (int r = 0; r < 3; ++r) R(r, p[r]) = (signs >> r) & 1 ? -1.0 : 1.0;
+        if (R.determinant() < 0 || R.isIdentity()) continue;
+        Isometry3d S = Isometry3d::Identity();
+        S.linear() = R;
+        S.translation() = center - R * center;
+        g.elements.push_back(S);
+      }
+  } else if (name.size() == 4 && name[0] == 'c' && name.substr(2) == "_z" && (n = name[1] - '0') >= 2 && n <= 9) {
+    g.kind = SymmetryGroup::Kind::Discrete;
+    cyclic(n);
+  } else if (name.size() == 5 && name[0] == 'c' && name.substr(3) == "_z" && (n = std::atoi(name.substr(1, 2).c_str())) >= 10 && n <= 12) {
+    g.kind = SymmetryGroup::Kind::Discrete;
+    cyclic(n);
+  } else if (name.size() >= 2 && name[0] == 'd' && (n = std::atoi(name.c_str() + 1)) >= 2 && n <= 12 &&
+             name == "d" + std::to_string(n)) {
+    g.kind = SymmetryGroup::Kind::Discrete;
+    cyclic(n);
+    for (int k = 0; k < n; ++k) {
+      const double phi = kPi * k / n;
+      g.elements.push_back(rotationAbout(Vector3d(std::cos(phi), std::sin(phi), 0), kPi, center));
+    }
+  } else {
+    return std::nullopt;
+  }
+  return g;
+}
 
 int SymmetryGroup::foldAbout(const Eigen::Vector3d& axis, double tol_deg) const {
   const Vector3d a = axis.normalized();
@@ -538,6 +614,25 @@ ObjectGeometry buildObjectGeometry(const std::string& name, const Points3f& mode
   while (g.points.size() > static_cast<std::size_t>(params.max_fine_points)) {
     voxel *= 1.25;
     g.points = voxelFilter(finite, box.min, voxel);
+  }
+  // Outliers (sensor artefacts kept in the views) would set the diameter and, being isolated, win a voxel of
+  // their own in every spread subset: drop points whose mean distance to their 8 nearest neighbours exceeds
+  // three times the median of that distance (statistical outlier removal with a robust reference; regions seen
+  // by one view only are sparser than overlaps, but not three times).
+  {
+    const KdTree3 raw(g.points);
+    std::vector<double> mean_knn(g.points.size());
+    for (std::size_t i = 0; i < g.points.size(); ++i) mean_knn[i] = raw.meanKnnDistance(g.points[i], 8, static_cast<int>(i));
+    std::vector<double> sorted = mean_knn;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double limit = 3 * sorted[sorted.size() / 2];
+    Points3f kept;
+    for (std::size_t i = 0; i < g.points.size(); ++i)
+      if (mean_knn[i] <= limit) kept.push_back(g.points[i]);
+    if (kept.size() >= 10 && kept.size() >= g.points.size() / 2) {
+      g.outliers_removed = g.points.size() - kept.size();
+      g.points = std::move(kept);
+    }
   }
   const KdTree3 tree(g.points);
   std::uint64_t state = 0x5EED0BEC7ull;
@@ -622,6 +717,7 @@ ObjectGeometry buildObjectGeometry(const std::string& name, const Points3f& mode
   g.symmetry = detectSymmetry(tree_b, test, g.centroid, eig.eigenvalues(), eig.eigenvectors(), baseline + excess,
                               g.diameter, params);
   g.symmetry.baseline = baseline;
+  g.detected = g.symmetry;
   return g;
 }
 

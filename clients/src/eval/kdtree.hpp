@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <numeric>
@@ -21,6 +22,25 @@ class KdTree3 {
 
   std::size_t size() const { return points_.size(); }
   const Eigen::Vector3f& point(std::size_t i) const { return points_[i]; }
+
+  /// Mean distance from `q` to its k nearest points other than index `skip` (k <= 16; fewer when the tree is
+  /// smaller).
+  double meanKnnDistance(const Eigen::Vector3f& q, int k, int skip = -1) const {
+    Knn knn;
+    knn.k = std::min(k, 16);
+    knn.skip = skip;
+    if (!nodes_.empty()) knnSearch(0, q, knn);
+    double sum = 0;
+    for (int i = 0; i < knn.n; ++i) sum += std::sqrt(static_cast<double>(knn.d2[i]));
+    return knn.n ? sum / knn.n : 0.0;
+  }
+
+  /// Number of points within distance `r` of `q` (q itself included when it is one of the points).
+  std::size_t countWithin(const Eigen::Vector3f& q, float r) const {
+    std::size_t n = 0;
+    if (!nodes_.empty()) count(0, q, r * r, n);
+    return n;
+  }
 
   /// Nearest point to `q` other than index `skip`: returns {index, squared distance}; {-1, inf} when empty.
   std::pair<int, float> nearest(const Eigen::Vector3f& q, int skip = -1) const {
@@ -68,6 +88,41 @@ class KdTree3 {
     n.left = left;
     n.right = right;
     return id;
+  }
+
+  struct Knn {
+    int k = 8, n = 0, skip = -1;
+    float d2[16];  // sorted ascending, n entries
+    float worst() const { return n < k ? std::numeric_limits<float>::infinity() : d2[n - 1]; }
+    void add(float v) {
+      if (v >= worst()) return;
+      int i = n < k ? n++ : n - 1;
+      for (; i > 0 && d2[i - 1] > v; --i) d2[i] = d2[i - 1];
+      d2[i] = v;
+    }
+  };
+
+  void knnSearch(int id, const Eigen::Vector3f& q, Knn& knn) const {
+    const Node& nd = nodes_[id];
+    if (nd.left < 0) {
+      for (std::uint32_t i = nd.begin; i < nd.end; ++i)
+        if (static_cast<int>(index_[i]) != knn.skip) knn.add((points_[index_[i]] - q).squaredNorm());
+      return;
+    }
+    const float diff = q[nd.dim] - nd.split;
+    knnSearch(diff < 0 ? nd.left : nd.right, q, knn);
+    if (diff * diff < knn.worst()) knnSearch(diff < 0 ? nd.right : nd.left, q, knn);
+  }
+
+  void count(int id, const Eigen::Vector3f& q, float r2, std::size_t& n) const {
+    const Node& nd = nodes_[id];
+    if (nd.left < 0) {
+      for (std::uint32_t i = nd.begin; i < nd.end; ++i) n += (points_[index_[i]] - q).squaredNorm() <= r2 ? 1 : 0;
+      return;
+    }
+    const float diff = q[nd.dim] - nd.split;
+    count(diff < 0 ? nd.left : nd.right, q, r2, n);
+    if (diff * diff <= r2) count(diff < 0 ? nd.right : nd.left, q, r2, n);
   }
 
   void search(int id, const Eigen::Vector3f& q, Best& best) const {

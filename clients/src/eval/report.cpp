@@ -178,8 +178,10 @@ ojson definitionsJson() {
       "moments; any axis when all three moments are equal; continuous when every 5-degree step passes), axis "
       "refined, angle kept exact. The points are split into two random halves A and B; S is accepted when the mean "
       "distance from S*A to B is at most tolerance_m = baseline_m (the identity's value, i.e. what the sampling "
-      "alone gives) + min(max(0.25 * point spacing, 0.5 % diameter), 2 % diameter), and at most 5 % of the points "
-      "are farther than 2 * tolerance_m (so that a handle or a knob breaks the symmetry).";
+      "alone gives) + min(max(0.25 * point spacing, 0.5 % diameter), 2 % diameter), and at most 2 % of the points "
+      "are farther than 2 * tolerance_m (so that a handle or a knob breaks the symmetry); the elements must form a "
+      "group. When dataset.json names an object's symmetry class (objects.<name>.symmetry, as tests/datagen writes "
+      "it), that class is used (source 'dataset.json') and the detected group is reported beside it.";
   d["latency_ms"] = "Wall time of one recogniser call per query; percentiles interpolate linearly between ranks.";
   d["shortlist_recall"] =
       "Share of queries with an enrolled object (and shortlist diagnostics) whose true object(s) were among the "
@@ -299,22 +301,35 @@ ojson objectJson(const ObjectGeometry& g, double add_threshold_share) {
   j["diameter_m"] = num(g.diameter, 6);
   j["point_spacing_m"] = num(g.spacing, 6);
   j["add_threshold_m"] = num(add_threshold_share * g.diameter, 6);
-  ojson s;
+  j["outliers_removed"] = g.outliers_removed;
   const char* kinds[] = {"none", "discrete", "continuous", "spherical"};
-  s["kind"] = kinds[static_cast<int>(g.symmetry.kind)];
-  s["order"] = g.symmetry.order();
-  s["description"] = g.symmetry.describe();
-  s["tolerance_m"] = num(g.symmetry.tolerance, 6);
-  s["baseline_m"] = num(g.symmetry.baseline, 6);
-  if (g.symmetry.kind == SymmetryGroup::Kind::Continuous)
-    s["axis"] = {num(g.symmetry.axis.x(), 4), num(g.symmetry.axis.y(), 4), num(g.symmetry.axis.z(), 4)};
-  ojson el = ojson::array();
-  for (const auto& S : g.symmetry.elements) {
-    const Eigen::AngleAxisd aa(S.linear());
-    el.push_back({{"angle_deg", num(aa.angle() * 180.0 / M_PI, 2)},
-                  {"axis", {num(aa.axis().x(), 4), num(aa.axis().y(), 4), num(aa.axis().z(), 4)}}});
+  auto group = [&](const SymmetryGroup& sg, bool elements) {
+    ojson s;
+    s["kind"] = kinds[static_cast<int>(sg.kind)];
+    s["order"] = sg.order();
+    s["description"] = sg.describe();
+    if (sg.kind == SymmetryGroup::Kind::Continuous)
+      s["axis"] = {num(sg.axis.x(), 4), num(sg.axis.y(), 4), num(sg.axis.z(), 4)};
+    if (elements) {
+      ojson el = ojson::array();
+      for (const auto& S : sg.elements) {
+        const Eigen::AngleAxisd aa(S.linear());
+        el.push_back({{"angle_deg", num(aa.angle() * 180.0 / M_PI, 2)},
+                      {"axis", {num(aa.axis().x(), 4), num(aa.axis().y(), 4), num(aa.axis().z(), 4)}}});
+      }
+      s["elements"] = el;
+    }
+    return s;
+  };
+  ojson s = group(g.symmetry, true);
+  s["source"] = g.symmetry_source;
+  if (!g.symmetry_hint.empty()) s["hint"] = g.symmetry_hint;
+  s["tolerance_m"] = num(g.detected.tolerance, 6);
+  s["baseline_m"] = num(g.detected.baseline, 6);
+  if (g.symmetry_source != "detected") {
+    s["detected"] = group(g.detected, false);
+    s["detected_agrees"] = g.detected.kind == g.symmetry.kind && g.detected.order() == g.symmetry.order();
   }
-  s["elements"] = el;
   j["symmetry"] = s;
   return j;
 }

@@ -251,6 +251,29 @@ TEST(eval_driver, SameSeedSameOcclusionsOtherSeedOthers) {
   EXPECT_NE(a, c);
 }
 
+TEST(eval_driver, DatasetSymmetryHintsOverrideDetection) {
+  Fixture f;
+  // Claim the (D2-symmetric) box has no symmetry: its flipped answer then counts as a wrong pose.
+  std::ofstream(f.dir.path() / "dataset.json") << R"({"objects": {"box": {"symmetry": "none"}, "ell": {"symmetry": "unknown"}}})";
+  const Dataset ds = loadDataset(f.dir.str());
+  const EvalResult r = runEvaluation(ds, f.recogniser(false));
+  const ObjectGeometry& box = r.geometry.at("box");
+  EXPECT_EQ(box.symmetry_source, "dataset.json");
+  EXPECT_EQ(box.symmetry_hint, "none");
+  EXPECT_EQ(box.symmetry.order(), 1u);
+  EXPECT_EQ(box.detected.order(), 4u);
+  EXPECT_EQ(r.geometry.at("ell").symmetry_source, "detected");  // "unknown" is no class: detection stands
+  EXPECT_EQ(r.metrics.levels[0].pose_correct, 3u);              // box_flip is now wrong
+  const auto& obj = r.report["objects"][0];
+  EXPECT_EQ(obj["name"], "box");
+  EXPECT_EQ(obj["symmetry"]["source"], "dataset.json");
+  EXPECT_EQ(obj["symmetry"]["detected"]["order"], 4);
+  EXPECT_EQ(obj["symmetry"]["detected_agrees"], false);
+  EvalOptions opt;
+  opt.use_symmetry_hints = false;
+  EXPECT_EQ(runEvaluation(ds, f.recogniser(false), opt).metrics.levels[0].pose_correct, 4u);
+}
+
 TEST(eval_driver, AnUnreadableQueryCloudStopsTheRunNamingTheFile) {
   Fixture f;
   // A header without points. (A file without any PCD header crashes PCL 1.13's PCDReader itself.)

@@ -190,6 +190,35 @@ TEST(eval_pose_error, CompactObjectRotated150DegreesAboutItsCentreFailsAlthoughA
   EXPECT_LT(addS(sample, T_est, T_gt), e.add_threshold_m);
 }
 
+TEST(eval_symmetry, ClassNamesAsTheDataGeneratorWritesThem) {
+  EXPECT_EQ(symmetryFromName("none")->order(), 1u);
+  const auto d2 = symmetryFromName("d2");
+  ASSERT_TRUE(d2);
+  EXPECT_EQ(d2->order(), 4u);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(d2->foldAbout(Vector3d::Unit(i)), 2);
+  EXPECT_EQ(symmetryFromName("c4_z")->foldAbout(Vector3d::UnitZ()), 4);
+  EXPECT_EQ(symmetryFromName("c12_z")->order(), 12u);
+  EXPECT_EQ(symmetryFromName("d6")->order(), 12u);
+  const auto cube = symmetryFromName("octahedral");
+  EXPECT_EQ(cube->order(), 24u);
+  EXPECT_EQ(cube->foldAbout(Vector3d(1, 1, 1)), 3);
+  const auto torus = symmetryFromName("revolution_z+flip");
+  EXPECT_EQ(torus->kind, SymmetryGroup::Kind::Continuous);
+  EXPECT_EQ(torus->order(), 2u);
+  EXPECT_EQ(symmetryFromName("revolution_z")->order(), 1u);
+  EXPECT_EQ(symmetryFromName("sphere")->kind, SymmetryGroup::Kind::Spherical);
+  for (const char* bad : {"unknown", "c13_z", "c1_z", "d", "D2", "revolution_x", ""}) EXPECT_FALSE(symmetryFromName(bad)) << bad;
+}
+
+TEST(eval_symmetry, OutliersDoNotSetTheDiameterOrHideTheSymmetry) {
+  Points3f pts = cylinderSurface(0.03, 0.12, 0.002);
+  for (int i = 0; i < 40; ++i) pts.emplace_back(0.1f + 0.003f * i, 0.05f, 0.02f * (i % 5));  // stray points, 1 %
+  const ObjectGeometry g = buildObjectGeometry("can", pts);
+  EXPECT_GE(g.outliers_removed, 30u);
+  EXPECT_NEAR(g.diameter, std::sqrt(0.06 * 0.06 + 0.12 * 0.12), 0.005);
+  EXPECT_EQ(g.symmetry.kind, SymmetryGroup::Kind::Continuous) << g.symmetry.describe();
+}
+
 TEST(eval_geometry, TooFewPointsIsAnError) {
   try {
     buildObjectGeometry("tiny", {{0, 0, 0}, {1, 0, 0}});

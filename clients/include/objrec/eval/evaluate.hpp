@@ -39,6 +39,7 @@ struct EvalOptions {
   std::optional<double> accept_threshold;  ///< the recogniser's configured threshold (reported, marked on plots)
   MetricsOptions metrics;
   SymmetryParams symmetry;
+  bool use_symmetry_hints = true;          ///< dataset.json's per-object symmetry class wins over detection
   InputLimits limits;                      ///< passed to loadCloud
   /// Object geometry for pose errors. Empty: built from the dataset's model views (loadGeometries).
   std::map<std::string, ObjectGeometry> geometry;
@@ -57,7 +58,11 @@ struct EvalResult {
 };
 
 /// Builds the geometry (points, diameter, symmetries) of every object of the dataset from its model views.
-std::map<std::string, ObjectGeometry> loadGeometries(const Dataset& dataset, const SymmetryParams& params = {});
+/// With `use_symmetry_hints`, an object whose dataset.json entry names its symmetry class
+/// ({"objects": {"<name>": {"symmetry": "d2"}}}, as tests/datagen writes it; see symmetryFromName) gets that
+/// group for its pose errors; the detected one is kept beside it (ObjectGeometry::detected) for the report.
+std::map<std::string, ObjectGeometry> loadGeometries(const Dataset& dataset, const SymmetryParams& params = {},
+                                                     bool use_symmetry_hints = true);
 
 /// Runs the evaluation:
 ///   1. geometry of every model object (unless given in options);

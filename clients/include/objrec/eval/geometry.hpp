@@ -36,13 +36,15 @@ struct SymmetryParams {
   ///   residual(S) <= tol = baseline + min(max(excess_spacing_factor * spacing, excess_diameter_share * diameter),
   ///                                       max_excess_diameter_share * diameter)
   /// and at most `far_share` of the points are farther than 2 tol (a distinctive feature on a small part of the
-  /// surface, a handle or a knob, breaks the symmetry even when the mean is small). Pose correctness is judged
-  /// at 10 % of the diameter, so the few-percent near-symmetries this tolerates do not change a verdict.
+  /// surface, a handle, a knob, a hammer's claw, breaks the symmetry even when the mean is small). The elements
+  /// accepted must form a group (powers and products verified too); the rest are dropped. Partially observed
+  /// concave objects (a cup seen from a few sides) may lose a symmetry this way: erring on that side counts a
+  /// flipped pose as wrong, never a wrong pose as right.
   double excess_spacing_factor = 0.25;
   double excess_diameter_share = 0.005;
   double max_excess_diameter_share = 0.02;
   double loose_diameter_share = 0.03;  ///< candidates within tol + this share of the diameter get refined
-  double far_share = 0.05;
+  double far_share = 0.02;
 };
 
 /// The symmetry group found for an object. Transforms act on the object frame (p -> S p).
@@ -75,8 +77,20 @@ struct ObjectGeometry {
   double diameter = 0;      ///< [m] largest distance between two model points (exact on the reference points)
   double spacing = 0;       ///< [m] median nearest-neighbour distance of the reference points
   std::size_t input_points = 0;  ///< finite points before filtering
-  SymmetryGroup symmetry;
+  std::size_t outliers_removed = 0;  ///< reference points dropped as isolated (sensor outliers, flying pixels)
+  SymmetryGroup symmetry;   ///< what pose errors use: `detected`, or the dataset's hint when it gives one
+  SymmetryGroup detected;   ///< found from the model points
+  std::string symmetry_source = "detected";  ///< "detected" or "dataset.json"
+  std::string symmetry_hint;                 ///< the dataset's class name, when it gives one
 };
+
+/// A symmetry group from a class name, as tests/datagen writes them in dataset.json
+/// ({"objects": {"<name>": {"symmetry": "<class>"}}}), about `center` (datagen: the bounding-box centre, i.e. the
+/// object frame's origin, z up): "none", "cN_z" (N-fold about z, N <= 12), "dN" (N-fold about z and N flips about
+/// horizontal axes; "d2" = the three flips of a box), "revolution_z", "revolution_z+flip", "octahedral" (the 24
+/// rotations of a cube), "sphere". nullopt for anything else ("unknown" for real meshes).
+std::optional<SymmetryGroup> symmetryFromName(const std::string& name,
+                                              const Eigen::Vector3d& center = Eigen::Vector3d::Zero());
 
 /// Builds an object's geometry from its model points (object frame): filters, measures and detects symmetries.
 /// Throws Error(InvalidInput) when fewer than 10 finite points remain.
