@@ -8,6 +8,7 @@ add_library(objrec_eval
   geometry.cpp
   metrics.cpp
   occlusion.cpp
+  outputs.cpp
   plots.cpp
   records.cpp
   report.cpp
@@ -17,3 +18,10 @@ target_link_libraries(objrec_eval
   PUBLIC objrec_core Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE ${OpenCV_LIBS})
 target_include_directories(objrec_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+# objrec-eval: the command-line tool (database -> library -> Recognizer -> runEvaluation). Needs the model
+# database and the tools' common code from clients/CMakeLists.txt.
+if(TARGET objrec_model_db AND TARGET objrec_cli_common)
+  add_executable(objrec-eval eval_main.cpp)
+  target_link_libraries(objrec-eval PRIVATE objrec_eval objrec_model_db objrec_cli_common spdlog::spdlog)
+endif()

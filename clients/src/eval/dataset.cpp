@@ -266,13 +266,14 @@ Dataset loadDataset(const std::string& dir, const DatasetOptions& options) {
   return ds;
 }
 
-Points3f loadModelPoints(const Dataset& dataset, const std::string& object) {
+Points3f loadModelPoints(const Dataset& dataset, const std::string& object,
+                         const std::function<PointCloud(const std::string&, const InputLimits&)>& load) {
   auto it = dataset.models.find(object);
   if (it == dataset.models.end() || it->second.empty())
     throw Error(ErrorCode::NotFound, "dataset '" + dataset.root + "' has no model views for object '" + object + "'");
   Points3f all;
   for (const auto& view : it->second) {
-    const PointCloud cloud = loadCloud(view.path);
+    const PointCloud cloud = load ? load(view.path, InputLimits{}) : loadCloud(view.path);
     for (const auto& p : cloud.points)
       if (p.allFinite()) all.push_back(p);
   }

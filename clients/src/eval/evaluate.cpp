@@ -1,6 +1,5 @@
 #include "objrec/eval/evaluate.hpp"
 
-#include "objrec/eval/plots.hpp"
 #include "objrec/eval/report.hpp"
 
 #include <chrono>
@@ -19,10 +18,10 @@ double msSince(Clock::time_point t0) {
 }  // namespace
 
 std::map<std::string, ObjectGeometry> loadGeometries(const Dataset& dataset, const SymmetryParams& params,
-                                                     bool use_symmetry_hints) {
+                                                     bool use_symmetry_hints, const CloudLoader& load) {
   std::map<std::string, ObjectGeometry> out;
   for (const auto& [name, views] : dataset.models) {
-    ObjectGeometry g = buildObjectGeometry(name, loadModelPoints(dataset, name), params);
+    ObjectGeometry g = buildObjectGeometry(name, loadModelPoints(dataset, name, load), params);
     const auto& objects = dataset.hints.contains("objects") ? dataset.hints["objects"] : nlohmann::json();
     if (objects.is_object() && objects.contains(name) && objects[name].is_object() &&
         objects[name].contains("symmetry") && objects[name]["symmetry"].is_string()) {
@@ -56,7 +55,7 @@ EvalResult runEvaluation(const Dataset& dataset, const RecognizeFn& recognize, c
 
   // 1. Object geometry (diameter, symmetries) for the pose errors.
   result.geometry = options.geometry.empty()
-                        ? loadGeometries(dataset, options.symmetry, options.use_symmetry_hints)
+                        ? loadGeometries(dataset, options.symmetry, options.use_symmetry_hints, options.load_cloud)
                         : options.geometry;
   if (log) {
     for (const auto& [name, g] : result.geometry) {
@@ -74,7 +73,8 @@ EvalResult runEvaluation(const Dataset& dataset, const RecognizeFn& recognize, c
   const std::size_t total = dataset.queries.size();
   for (std::size_t qi = 0; qi < total; ++qi) {
     const QueryEntry& query = dataset.queries[qi];
-    const PointCloud cloud = loadCloud(query.cloud_path, options.limits);
+    const PointCloud cloud =
+        options.load_cloud ? options.load_cloud(query.cloud_path, options.limits) : loadCloud(query.cloud_path, options.limits);
     for (std::size_t li = 0; li <= options.occlusion.size(); ++li) {
       PointCloud occluded;
       const PointCloud* input = &cloud;
@@ -147,22 +147,6 @@ EvalResult runEvaluation(const Dataset& dataset, const RecognizeFn& recognize, c
     if (r.error) in.errors.emplace_back(r.id + " (exhaustive)", *r.error);
   result.report = buildReport(in);
   return result;
-}
-
-std::vector<std::string> writeOutputs(const EvalResult& result, const OutputPaths& paths,
-                                      std::optional<double> accept_threshold) {
-  std::vector<std::string> written;
-  if (!paths.predictions_csv.empty()) {
-    writePredictionsCsv(paths.predictions_csv, result.records);
-    written.push_back(paths.predictions_csv);
-  }
-  if (!paths.report_json.empty()) {
-    writeJsonFile(paths.report_json, result.report);
-    written.push_back(paths.report_json);
-  }
-  if (!paths.plots_dir.empty())
-    for (auto& p : writePlots(paths.plots_dir, result.metrics, accept_threshold)) written.push_back(p);
-  return written;
 }
 
 }  // namespace objrec::eval

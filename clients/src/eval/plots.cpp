@@ -229,13 +229,13 @@ void drawConfusion(const std::string& path, const LevelMetrics& level, std::opti
   const int grid = cell * n;
   const int totals_w = 70, bar_w = 110;
   const int bottom = name_w + 70;
-  const int width = std::max(left + grid + totals_w + bar_w + 20, 560);
-  cv::Mat img(top + grid + bottom, width, CV_8UC3, kWhite);
-
-  std::string title = "Confusion matrix, " + levelName(level);
-  text(img, title, width / 2, 28, 0.75, kBlack, 2, Align::Center);
+  const std::string title = "Confusion matrix, " + levelName(level);
   std::string sub = "rows: true object, columns: predicted; colour = share of the row";
   if (threshold) sub += fmt(", threshold %.2f", *threshold);
+  const int width = std::max({left + grid + totals_w + bar_w + 20, 560, textSize(title, 0.75, 2).width + 40,
+                              textSize(sub, 0.5, 1).width + 40});
+  cv::Mat img(top + grid + bottom, width, CV_8UC3, kWhite);
+  text(img, title, width / 2, 28, 0.75, kBlack, 2, Align::Center);
   text(img, sub, width / 2, 58, 0.5, kAxis, 1, Align::Center);
 
   for (int r = 0; r < n; ++r) {

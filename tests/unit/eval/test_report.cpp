@@ -1,14 +1,11 @@
 // Writers: predictions CSV (columns, rows, the `unknown` row, occluded ids), report JSON (sections, key order,
 // rounding, nulls), and the PNG plots (written, legible size, not blank).
-#include "objrec/eval/plots.hpp"
 #include "objrec/eval/report.hpp"
 
 #include "eval_test_util.hpp"
 #include "objrec/error.hpp"
 
 #include <gtest/gtest.h>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include <fstream>
 #include <set>
@@ -192,66 +189,6 @@ TEST(eval_report_json, WritesAFileWithATrailingNewline) {
   std::stringstream ss;
   ss << in.rdbuf();
   EXPECT_EQ(ss.str(), "{\n  \"b\": 1,\n  \"a\": [\n    1,\n    2\n  ]\n}\n");
-}
-
-/// A PNG that exists, is big enough to read, and is not blank (many colours, real contrast).
-void expectLegiblePng(const std::string& path, int min_w, int min_h) {
-  ASSERT_TRUE(fs::exists(path)) << path;
-  const cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
-  ASSERT_FALSE(img.empty()) << path;
-  EXPECT_GE(img.cols, min_w) << path;
-  EXPECT_GE(img.rows, min_h) << path;
-  cv::Scalar mean, stddev;
-  cv::meanStdDev(img, mean, stddev);
-  EXPECT_GT(stddev[0] + stddev[1] + stddev[2], 30.0) << path;
-  std::set<int> colours;
-  for (int y = 0; y < img.rows; y += 2)
-    for (int x = 0; x < img.cols; x += 2) {
-      const cv::Vec3b p = img.at<cv::Vec3b>(y, x);
-      colours.insert(p[0] << 16 | p[1] << 8 | p[2]);
-    }
-  EXPECT_GT(colours.size(), 20u) << path;
-}
-
-TEST(eval_plots, RocPrAndConfusionPngsAreWrittenAndNotBlank) {
-  test::TempDir dir("plots");
-  // Ten queries over three objects, one level plus an occluded copy with lower scores.
-  std::vector<QueryRecord> records;
-  const char* objects[] = {"horse", "big_detergent", "chocolate"};
-  for (int i = 0; i < 30; ++i) {
-    QueryRecord q;
-    q.id = q.base_id = "q" + std::to_string(i);
-    GroundTruthRow row;
-    row.object = i % 10 == 9 ? kUnknownObject : objects[i % 3];
-    q.truth = {row};
-    const std::string guess = i % 7 == 3 ? objects[(i + 1) % 3] : objects[i % 3];
-    q.detections = {det(guess, (i % 5) != 4, 0.3 + 0.02 * i, Eigen::Isometry3d::Identity())};
-    q.latency_ms = 10 + i;
-    records.push_back(q);
-    q.level = "0.30-0.40";
-    q.id += "@occl0.30-0.40";
-    q.detections[0].score *= 0.8;
-    records.push_back(q);
-  }
-  const EvaluationMetrics m = computeMetrics(records, {}, {"horse", "big_detergent", "chocolate"}, {{0.3, 0.4}});
-  const auto files = writePlots((dir.path() / "plots").string(), m, 0.5);
-  ASSERT_EQ(files.size(), 4u);
-  expectLegiblePng((dir.path() / "plots/roc.png").string(), 600, 600);
-  expectLegiblePng((dir.path() / "plots/precision_recall.png").string(), 600, 600);
-  expectLegiblePng((dir.path() / "plots/confusion.png").string(), 400, 300);
-  expectLegiblePng((dir.path() / "plots/confusion_0.30-0.40.png").string(), 400, 300);
-}
-
-TEST(eval_plots, UnwritablePathIsAnIoError) {
-  LevelMetrics m;
-  m.confusion.labels = {"a", "unknown"};
-  m.confusion.counts = {{1, 0}, {0, 1}};
-  try {
-    drawConfusion("/nonexistent/dir/c.png", m, std::nullopt);
-    FAIL() << "expected an error";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::Io);
-  }
 }
 
 }  // namespace

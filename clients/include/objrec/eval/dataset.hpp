@@ -10,10 +10,12 @@
 #pragma once
 
 #include "objrec/cloud.hpp"
+#include "objrec/cloud_io.hpp"
 #include "objrec/pose.hpp"
 
 #include <nlohmann/json.hpp>
 
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -78,8 +80,9 @@ std::vector<QueryEntry> parseQueriesCsv(const std::string& text, const std::stri
 /// Splits one CSV line into fields (RFC 4180 quoting: "a,b" and "" inside quotes). Trailing CR is dropped.
 std::vector<std::string> splitCsvLine(const std::string& line);
 
-/// Loads every view of `object` and returns the union of their finite points (object frame).
-/// Throws Error(NotFound) for an object without model views.
-Points3f loadModelPoints(const Dataset& dataset, const std::string& object);
+/// Loads every view of `object` and returns the union of their finite points (object frame), with `load`
+/// (default objrec::loadCloud). Throws Error(NotFound) for an object without model views.
+Points3f loadModelPoints(const Dataset& dataset, const std::string& object,
+                         const std::function<PointCloud(const std::string&, const InputLimits&)>& load = {});
 
 }  // namespace objrec::eval

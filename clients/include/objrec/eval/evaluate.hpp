@@ -28,6 +28,10 @@ namespace objrec::eval {
 /// (which then counts as "nothing recognised") and the evaluation goes on.
 using RecognizeFn = std::function<RecognitionOutput(const PointCloud& cloud, const std::string& query_id)>;
 
+/// Loads a cloud file (default objrec::loadCloud; the tool passes objrec::loadCloudChecked, which refuses the PCD
+/// files that PCL 1.13's reader crashes on).
+using CloudLoader = std::function<PointCloud(const std::string& path, const InputLimits& limits)>;
+
 /// Optional: extra diagnostics of one answer, e.g. whether the true object was shortlisted. Gets the answer and
 /// the query's ground truth; not timed.
 using DiagnoseFn = std::function<QueryDiagnostics(const RecognitionOutput& output, const QueryEntry& query)>;
@@ -40,7 +44,8 @@ struct EvalOptions {
   MetricsOptions metrics;
   SymmetryParams symmetry;
   bool use_symmetry_hints = true;          ///< dataset.json's per-object symmetry class wins over detection
-  InputLimits limits;                      ///< passed to loadCloud
+  InputLimits limits;                      ///< passed to the cloud loader
+  CloudLoader load_cloud;                  ///< empty: objrec::loadCloud
   /// Object geometry for pose errors. Empty: built from the dataset's model views (loadGeometries).
   std::map<std::string, ObjectGeometry> geometry;
   int progress_every = 25;                 ///< progress line every this many queries; 0 = never
@@ -62,11 +67,11 @@ struct EvalResult {
 /// ({"objects": {"<name>": {"symmetry": "d2"}}}, as tests/datagen writes it; see symmetryFromName) gets that
 /// group for its pose errors; the detected one is kept beside it (ObjectGeometry::detected) for the report.
 std::map<std::string, ObjectGeometry> loadGeometries(const Dataset& dataset, const SymmetryParams& params = {},
-                                                     bool use_symmetry_hints = true);
+                                                     bool use_symmetry_hints = true, const CloudLoader& load = {});
 
 /// Runs the evaluation:
 ///   1. geometry of every model object (unless given in options);
-///   2. per query: load the cloud (objrec::loadCloud; a load failure throws, naming the file), then for the
+///   2. per query: load the cloud (options.load_cloud; a load failure throws, naming the file), then for the
 ///      unoccluded cloud and each occlusion range: occlude, call `recognize` and time it, convert the answer,
 ///      call `diagnose`, and (when `exhaustive` is set) the same for the exhaustive callable;
 ///   3. metrics per level, and the report.
