@@ -4,7 +4,7 @@
 //
 //   objrec-eval --db FILE --dataset DIR --predictions OUT.csv --report OUT.json [--plots DIR]
 //               [--occlude LO:HI[,LO:HI...]] [--seed N] [--config FILE] [--threads N] [--compare-exhaustive]
-//               [--no-crop] [-v]
+//               [--no-crop] [--remove-plane] [-v]
 //   objrec-eval [--config FILE] --print-config
 //
 // Outputs (formats in clients/include/objrec/eval/report.hpp):
@@ -14,7 +14,9 @@
 //             (symmetry-aware RRE, RTE, ADD), latency percentiles, all per occlusion level, with definitions.
 //   DIR       roc.png, precision_recall.png, confusion.png, confusion_<level>.png.
 //
-// The dataset's crop_box hint (dataset.json) is passed as the request's crop box unless --no-crop. A query the
+// The dataset's crop_box hint (dataset.json) is passed as the request's crop box unless --no-crop; --remove-plane
+// asks for table-plane removal on every query (what table-top scenes need; an isolated box may lose a face to it,
+// so it is not switched on per query from the number of ground-truth rows, which would use the answer). A query the
 // recogniser fails on (an error such as a cloud that is too small after occlusion) counts as "nothing
 // recognised" and is listed in the report's errors; the exit code stays 0. Errors of the whole run (bad option,
 // missing dataset file, database problem) stop it with their exit code (see --help).
@@ -32,6 +34,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -50,6 +53,7 @@ struct Options {
   std::uint64_t seed = 1;
   bool compare_exhaustive = false;
   bool no_crop = false;
+  bool remove_plane = false;
   bool verbose = false;
   bool print_config = false;
 };
@@ -127,6 +131,7 @@ int run(const Options& o, const objrec::Config& config) {
 
   objrec::RequestOptions request;
   if (dataset.crop_box && !o.no_crop) request.crop_box = dataset.crop_box;
+  if (o.remove_plane) request.remove_plane = true;
   const objrec::Recognizer recognizer(config.recognition, library);
   std::optional<objrec::Recognizer> exhaustive;
   if (o.compare_exhaustive) {
@@ -151,11 +156,13 @@ int run(const Options& o, const objrec::Config& config) {
   options.settings["threads"] = config.recognition.threads;
   options.settings["shortlist_enabled"] = config.recognition.shortlist.enabled;
   options.settings["score"] = objrec::toString(config.recognition.scoring.decide_by);
+  auto mm = [](float v) { return std::round(double(v) * 1e6) / 1e6; };
   options.settings["crop_box"] = request.crop_box
-                                     ? nlohmann::ordered_json({request.crop_box->min.x(), request.crop_box->min.y(),
-                                                               request.crop_box->min.z(), request.crop_box->max.x(),
-                                                               request.crop_box->max.y(), request.crop_box->max.z()})
+                                     ? nlohmann::ordered_json({mm(request.crop_box->min.x()), mm(request.crop_box->min.y()),
+                                                               mm(request.crop_box->min.z()), mm(request.crop_box->max.x()),
+                                                               mm(request.crop_box->max.y()), mm(request.crop_box->max.z())})
                                      : nlohmann::ordered_json(nullptr);
+  options.settings["remove_plane"] = request.remove_plane.value_or(config.recognition.preprocess.remove_plane);
   options.settings["compare_exhaustive"] = o.compare_exhaustive;
 
   const objrec::eval::RecognizeFn recognize = [&](const objrec::PointCloud& cloud, const std::string&) {
@@ -218,6 +225,8 @@ int main(int argc, char** argv) {
   app.add_flag("--compare-exhaustive", o.compare_exhaustive,
                "run every query a second time with the shortlist disabled and report what the shortlist costs");
   app.add_flag("--no-crop", o.no_crop, "do not pass dataset.json's crop_box to the recogniser");
+  app.add_flag("--remove-plane", o.remove_plane,
+               "remove the dominant plane (a table) before clustering, on every query (for table-top scenes)");
   app.add_flag("-v,--verbose", o.verbose, "debug logging on stderr");
   app.add_flag("--print-config", o.print_config, "print the effective config, every key documented, and exit");
 

@@ -272,7 +272,7 @@ ojson levelJson(const LevelMetrics& m, std::optional<double> thr) {
   j["latency_ms"] = latencyJson(m.latency_ms);
   j["shortlist"] = {{"queries", m.shortlist_known}, {"hits", m.shortlist_hits}, {"recall", rate(m.shortlist_recall)}};
   ojson dg = ojson::object();
-  for (const auto& [k, v] : m.diagnostics_mean) dg[k] = num(v, 6);
+  for (const auto& [k, v] : m.diagnostics_mean) dg[k] = num(v, 4);
   j["diagnostics_mean"] = dg;
 
   ojson po = ojson::array();
