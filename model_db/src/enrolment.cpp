@@ -534,7 +534,7 @@ ReindexReport Enroller::reindex(int jobs, const std::function<void(std::size_t, 
     return !(sameDescriptors(old_fpfh, v.fpfh) && old_global == v.global_descriptor);
   };
   auto consume = [&](std::size_t i, bool changed) {
-    db_.replaceDescriptors(views[i].id, views[i].fpfh, views[i].global_descriptor);
+    db_.replaceDescriptors(views[i].id, views[i].fpfh, views[i].global_descriptor, views[i].descriptor_signature);
     ++report.views;
     if (changed) ++report.changed;
     views[i] = ModelViewData{};  // free it

@@ -123,7 +123,7 @@ void validateView(const std::string& path, const ModelViewData& view) {
 // Columns of a view row, in this order, for every query that decodes views.
 #define OBJREC_VIEW_COLUMNS                                                                               \
   "v.id, o.name, v.name, v.source, v.voxel_size, v.frames, v.added_at, v.point_count, v.points, v.normals, " \
-  "v.viewpoint_x, v.viewpoint_y, v.viewpoint_z"
+  "v.viewpoint_x, v.viewpoint_y, v.viewpoint_z, v.descriptor_signature"
 // Columns of a descriptor row.
 #define OBJREC_DESCRIPTOR_COLUMNS \
   "d.view_id, d.kind, d.radius, d.dim, d.count, d.keypoints, d.feature_values"
@@ -171,6 +171,7 @@ ModelViewData decodeView(const Query& q, const std::string& path) {
     view.viewpoint = Eigen::Vector3f(static_cast<float>(q.real(10)), static_cast<float>(q.real(11)),
                                      static_cast<float>(q.real(12)));
   }
+  view.descriptor_signature = q.text(13);
   return view;
 }
 
@@ -414,7 +415,7 @@ std::int64_t ModelDatabase::addView(const ModelViewData& view, IfViewExists if_e
     const LittleEndianBytes normals(view.cloud.normals.data(), 3 * view.cloud.normals.size());
     auto q = db.use(
         "INSERT INTO views (object_id, name, source, voxel_size, frames, added_at, point_count, points, normals, "
-        "viewpoint_x, viewpoint_y, viewpoint_z) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+        "viewpoint_x, viewpoint_y, viewpoint_z, descriptor_signature) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
     q.bind(1, *object_id)
         .bind(2, view.name)
         .bind(3, view.source)
@@ -429,6 +430,7 @@ std::int64_t ModelDatabase::addView(const ModelViewData& view, IfViewExists if_e
       if (view.viewpoint.allFinite()) q.bind(10 + axis, double{view.viewpoint[axis]});
       else q.bindNull(10 + axis);
     }
+    q.bind(13, view.descriptor_signature);
     q.run();
     const std::int64_t view_id = sqlite3_last_insert_rowid(db.handle());
     impl_->insertDescriptors(view_id, view.fpfh, view.global_descriptor);
@@ -437,7 +439,7 @@ std::int64_t ModelDatabase::addView(const ModelViewData& view, IfViewExists if_e
 }
 
 void ModelDatabase::replaceDescriptors(std::int64_t view_id, const std::vector<FpfhSet>& fpfh,
-                                       const std::vector<float>& global_descriptor) {
+                                       const std::vector<float>& global_descriptor, const std::string& signature) {
   impl_->change("replace the descriptors of view id " + std::to_string(view_id), [&] {
     auto& db = impl_->db;
     std::size_t point_count = 0;
@@ -456,6 +458,7 @@ void ModelDatabase::replaceDescriptors(std::int64_t view_id, const std::vector<F
     validateDescriptors(path(), label, fpfh, point_count);
     db.use("DELETE FROM descriptors WHERE view_id = ?").bind(1, view_id).run();
     impl_->insertDescriptors(view_id, fpfh, global_descriptor);
+    db.use("UPDATE views SET descriptor_signature = ? WHERE id = ?").bind(1, signature).bind(2, view_id).run();
   });
 }
 

@@ -80,6 +80,8 @@ struct Migration {
 const std::vector<Migration>& migrations() {
   static const std::vector<Migration> all = {
       {1, "objects, views and descriptors", kSchemaV1Sql},
+      {2, "views remember the feature parameters of their descriptors",
+       "ALTER TABLE views ADD COLUMN descriptor_signature TEXT NOT NULL DEFAULT ''"},
   };
   return all;
 }

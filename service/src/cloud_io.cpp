@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 
 namespace objrec {
@@ -98,6 +99,141 @@ struct QuietPcl {
   QuietPcl() { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); }
   ~QuietPcl() { pcl::console::setVerbosityLevel(saved); }
 };
+
+std::size_t fileSize(const std::string& path) {
+  std::error_code ec;
+  const auto n = std::filesystem::file_size(path, ec);
+  return ec ? 0 : std::size_t(n);
+}
+
+// PCL's readers trust their input (a text file named .pcd crashed PCDReader here), so the header is checked
+// first: every keyword present and consistent, and binary payloads as long as the header says.
+void checkPcdHeader(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorCode::Io, "cannot open '" + path + "'");
+  std::vector<std::string> fields, sizes, types, counts;
+  long long width = -1, height = -1, points = -1;
+  std::string data;
+  std::string line;
+  std::size_t header_bytes = 0;
+  while (header_bytes < 65536 && std::getline(in, line)) {
+    header_bytes += line.size() + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ss(line);
+    std::string key;
+    ss >> key;
+    std::vector<std::string> values;
+    for (std::string v; ss >> v;) values.push_back(v);
+    const auto number = [&](const char* what) {
+      try {
+        if (values.size() != 1) throw std::invalid_argument(what);
+        std::size_t used = 0;
+        const long long v = std::stoll(values[0], &used);
+        if (used != values[0].size() || v < 0) throw std::invalid_argument(what);
+        return v;
+      } catch (const std::exception&) {
+        throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': bad " + what + " line '" + line + "'");
+      }
+    };
+    if (key == "VERSION" || key == "VIEWPOINT") continue;
+    if (key == "FIELDS") fields = values;
+    else if (key == "SIZE") sizes = values;
+    else if (key == "TYPE") types = values;
+    else if (key == "COUNT") counts = values;
+    else if (key == "WIDTH") width = number("WIDTH");
+    else if (key == "HEIGHT") height = number("HEIGHT");
+    else if (key == "POINTS") points = number("POINTS");
+    else if (key == "DATA") { data = values.empty() ? "" : values[0]; break; }
+    else throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': unexpected header line '" + line.substr(0, 60) + "': not a PCD file");
+  }
+  if (data.empty()) throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "' has no DATA line: not a PCD file");
+  if (fields.empty() || sizes.size() != fields.size() || types.size() != fields.size() ||
+      (!counts.empty() && counts.size() != fields.size()))
+    throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': FIELDS, SIZE, TYPE and COUNT do not match");
+  if (width < 0 || height < 0) throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': WIDTH or HEIGHT missing");
+  if (points < 0) points = width * height;
+  if (points != width * height)
+    throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': POINTS " + std::to_string(points) + " is not WIDTH x HEIGHT");
+  std::size_t point_bytes = 0;
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    const std::string& sz = sizes[i];
+    const std::string& ty = types[i];
+    if (!(sz == "1" || sz == "2" || sz == "4" || sz == "8") || !(ty == "F" || ty == "I" || ty == "U"))
+      throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': field '" + fields[i] + "' has SIZE " + sz + " TYPE " + ty);
+    long long count = 1;
+    if (!counts.empty()) {
+      try { count = std::stoll(counts[i]); } catch (const std::exception&) { count = -1; }
+    }
+    if (count < 1 || count > 4096) throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': bad COUNT for '" + fields[i] + "'");
+    point_bytes += std::size_t(std::stoi(sz)) * std::size_t(count);
+  }
+  const std::size_t total = fileSize(path);
+  const std::size_t payload = total > header_bytes ? total - header_bytes : 0;
+  if (data == "binary") {
+    if (payload < std::size_t(points) * point_bytes)
+      throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "' is truncated: " + std::to_string(payload) + " bytes of data, " +
+                                               std::to_string(std::size_t(points) * point_bytes) + " expected");
+  } else if (data == "binary_compressed") {
+    std::uint32_t sizes_le[2] = {0, 0};
+    if (payload < 8 || !in.read(reinterpret_cast<char*>(sizes_le), 8))
+      throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "' is truncated (no compressed block)");
+    if (sizes_le[1] != std::size_t(points) * point_bytes || sizes_le[0] > payload - 8)
+      throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': compressed block sizes do not match the header");
+  } else if (data != "ascii") {
+    throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': unknown DATA '" + data + "'");
+  }
+}
+
+void checkPlyHeader(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorCode::Io, "cannot open '" + path + "'");
+  std::string line;
+  std::getline(in, line);
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (line != "ply") throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' does not start with 'ply': not a PLY file");
+  std::string format;
+  long long vertices = -1;
+  bool in_vertex = false, has_list = false, ended = false;
+  std::size_t vertex_bytes = 0, header_bytes = line.size() + 1;
+  const auto scalar = [](const std::string& t) -> std::size_t {
+    if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+    if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+    if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
+    if (t == "double" || t == "float64") return 8;
+    return 0;
+  };
+  while (header_bytes < 65536 && std::getline(in, line)) {
+    header_bytes += line.size() + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream ss(line);
+    std::string key;
+    ss >> key;
+    if (key == "format") ss >> format;
+    else if (key == "element") {
+      std::string name;
+      long long n = -1;
+      ss >> name >> n;
+      in_vertex = name == "vertex";
+      if (in_vertex) vertices = n;
+    } else if (key == "property" && in_vertex) {
+      std::string type;
+      ss >> type;
+      if (type == "list") has_list = true;
+      else if (!scalar(type)) throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "': unknown property type '" + type + "'");
+      else vertex_bytes += scalar(type);
+    } else if (key == "end_header") { ended = true; break; }
+  }
+  if (!ended) throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' has no end_header");
+  if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
+    throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "': unknown format '" + format + "'");
+  if (vertices < 0) throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' has no vertex element");
+  if (format != "ascii" && !has_list) {
+    const std::size_t total = fileSize(path);
+    if (total < header_bytes + std::size_t(vertices) * vertex_bytes)
+      throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' is truncated");
+  }
+}
 
 }  // namespace
 
@@ -232,10 +368,12 @@ PointCloud loadCloud(const std::string& path, const InputLimits& limits) {
     QuietPcl quiet;
     try {
       if (ext == ".pcd") {
+        checkPcdHeader(path);
         pcl::PCDReader reader;
         int version = 0;
         rc = reader.read(path, blob, origin, orientation, version);
       } else if (ext == ".ply") {
+        checkPlyHeader(path);
         pcl::PLYReader reader;
         int version = 0;
         rc = reader.read(path, blob, origin, orientation, version);

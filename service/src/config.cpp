@@ -55,6 +55,7 @@ void visitConfig(Config& c, V& v) {
   v.field("voxel_size", f.voxel_size, "m", Range{0.0005, 0.05}, "resolution of model views and clusters");
   v.field("normal_radius", f.normal_radius, "m", Range{0.001, 0.2}, "normal estimation radius, >= 2 * voxel_size");
   v.field("keypoint_spacing", f.keypoint_spacing, "m", Range{0.0005, 0.1}, "FPFH is computed at keypoints this far apart");
+  v.field("fpfh_surface_voxel", f.fpfh_surface_voxel, "m", Range{0.0005, 0.1}, "FPFH runs on the surface voxel-filtered to this (>= voxel_size)");
   v.field("max_cluster_keypoints", f.max_cluster_keypoints, "", Range{3, 1e6}, "cluster keypoints kept: the most distinctive of twice as many");
   v.field("fpfh_max_neighbours", f.fpfh_max_neighbours, "", Range{4, 1e6}, "neighbours per SPFH at most (denser neighbourhoods are thinned)");
   v.floats("fpfh_radii", f.fpfh_radii, "m", Range{0.001, 0.5}, "FPFH radius set (paper 003 Table III; test05 used 5 and 15 mm)");
@@ -83,12 +84,15 @@ void visitConfig(Config& c, V& v) {
 
   v.begin("icp", "ICP refinement (paper 003 Algorithm 1, line 12), point-to-plane on the object's fused model.");
   auto& i = r.icp;
-  v.field("max_iterations", i.max_iterations, "", Range{0, 1000}, "ICP iterations");
+  v.field("max_iterations", i.max_iterations, "", Range{0, 1000}, "iterations of the final ICP");
   v.field("max_correspondence_distance", i.max_correspondence_distance, "m", Range{0.0005, 0.5}, "pairs farther apart are ignored");
   v.field("convergence_translation", i.convergence_translation, "m", Range{0, 1}, "stop when an update moves less than this");
   v.field("convergence_rotation_deg", i.convergence_rotation_deg, "deg", Range{0, 90}, "... and rotates less than this");
-  v.field("max_points", i.max_points, "", Range{10, 1e7}, "cluster points used (evenly subsampled)");
-  v.field("refine_candidates", i.refine_candidates, "", Range{1, 1000}, "best objects (by RANSAC fitness) refined and verified");
+  v.field("max_points", i.max_points, "", Range{10, 1e7}, "cluster points refining the winning hypothesis (evenly subsampled)");
+  v.field("screening_points", i.screening_points, "", Range{10, 1e7}, "cluster points of the ICP that screens every hypothesis");
+  v.field("screening_iterations", i.screening_iterations, "", Range{0, 1000}, "iterations of the screening ICP");
+  v.field("refine_candidates", i.refine_candidates, "", Range{1, 1000}, "best objects (by RANSAC score) refined and verified");
+  v.field("hypotheses_per_object", i.hypotheses_per_object, "", Range{1, 100}, "distinct RANSAC poses refined per object");
   v.end();
 
   v.begin("scoring", "Fitness (paper 003 eq. 1), coverage, and the decision.");

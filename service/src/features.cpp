@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <sstream>
 
 namespace objrec {
 
@@ -127,6 +128,30 @@ Points3f estimateNormals(const Points3f& points, float radius, const Eigen::Vect
     if (n.dot(towards) < 0) n = -n;
     out[i] = n;
   }
+  return out;
+}
+
+Points3f removeStatisticalOutliers(const Points3f& points, int mean_k, float stddev) {
+  if (mean_k <= 0 || points.size() <= std::size_t(mean_k)) return points;
+  const PointIndex index(points);
+  std::vector<double> mean_distance(points.size());
+  std::vector<std::uint32_t> nn(std::size_t(mean_k) + 1);
+  std::vector<float> d2(std::size_t(mean_k) + 1);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const int found = index.knn(points[i], mean_k + 1, nn.data(), d2.data());
+    double sum = 0;
+    for (int k = 1; k < found; ++k) sum += std::sqrt(double(d2[std::size_t(k)]));  // the first is the point itself
+    mean_distance[i] = found > 1 ? sum / double(found - 1) : 0.0;
+  }
+  double mean = 0, sq = 0;
+  for (double d : mean_distance) { mean += d; sq += d * d; }
+  mean /= double(points.size());
+  const double variance = (sq - double(points.size()) * mean * mean) / double(points.size() - 1);
+  const double limit = mean + double(stddev) * std::sqrt(std::max(variance, 0.0));
+  Points3f out;
+  out.reserve(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (mean_distance[i] <= limit) out.push_back(points[i]);
   return out;
 }
 
@@ -325,12 +350,54 @@ std::vector<float> globalDescriptor(const OrientedPoints& cloud, const std::vect
   return g;
 }
 
+std::vector<FpfhSet> describeSurface(const OrientedPoints& cloud, const FeatureParams& params, std::size_t keypoint_budget) {
+  const bool coarser = params.fpfh_surface_voxel > params.voxel_size * 1.01f;
+  const OrientedPoints coarse =
+      coarser ? [&] {
+        const OrientedPoints v = voxelFilter(cloud.points, cloud.normals, params.fpfh_surface_voxel);
+        return dropInvalidNormals(v.points, v.normals);
+      }()
+              : OrientedPoints{};
+  const OrientedPoints& surface = coarser ? coarse : cloud;
+  std::vector<std::uint32_t> keypoints = selectKeypoints(surface.points, params.keypoint_spacing);
+  if (keypoint_budget > 0 && keypoints.size() > 2 * keypoint_budget) {
+    std::vector<std::uint32_t> thinned;
+    const double step = double(keypoints.size()) / double(2 * keypoint_budget);
+    for (std::size_t i = 0; i < 2 * keypoint_budget; ++i) thinned.push_back(keypoints[std::size_t(double(i) * step)]);
+    keypoints.swap(thinned);
+  }
+  std::vector<FpfhSet> sets = computeFpfh(surface, keypoints, params.fpfh_radii, params.fpfh_max_neighbours);
+  if (keypoint_budget > 0)
+    for (FpfhSet& set : sets) set = mostDistinctive(set, keypoint_budget);
+  if (coarser) {
+    // Keypoints become the nearest real points of the fine cloud, which carry its position and normal.
+    const PointIndex fine(cloud.points);
+    for (FpfhSet& set : sets)
+      for (std::uint32_t& k : set.keypoints) {
+        std::uint32_t nearest = 0;
+        float d2 = 0;
+        fine.nearest(surface.points[k], nearest, d2);
+        k = nearest;
+      }
+  }
+  return sets;
+}
+
+std::string descriptorSignature(const FeatureParams& p) {
+  std::ostringstream s;
+  s << "fpfh-v1 voxel=" << p.voxel_size << " normal=" << p.normal_radius << " surface=" << p.fpfh_surface_voxel
+    << " spacing=" << p.keypoint_spacing << " neighbours=" << p.fpfh_max_neighbours << " radii=";
+  for (std::size_t i = 0; i < p.fpfh_radii.size(); ++i) s << (i ? "," : "") << p.fpfh_radii[i];
+  s << " global=" << globalDescriptorSize(p.fpfh_radii.size());
+  return s.str();
+}
+
 void computeViewDescriptors(ModelViewData& view, const FeatureParams& params) {
   if (view.cloud.normals.size() != view.cloud.points.size())
     throw Error(ErrorCode::Internal, "view '" + view.object + "/" + view.name + "' has no normals");
-  const auto keypoints = selectKeypoints(view.cloud.points, params.keypoint_spacing);
-  view.fpfh = computeFpfh(view.cloud, keypoints, params.fpfh_radii, params.fpfh_max_neighbours);
+  view.fpfh = describeSurface(view.cloud, params, 0);
   view.global_descriptor = globalDescriptor(view.cloud, view.fpfh);
+  view.descriptor_signature = descriptorSignature(params);
 }
 
 Eigen::Vector3f principalExtents(const Points3f& points) {

@@ -21,22 +21,23 @@ const FpfhSet* findRadius(const ModelViewData& view, float radius) {
   return nullptr;
 }
 
-// Fills in descriptors the stored view lacks for the configured radii. Returns whether anything was computed.
+// Recomputes the descriptors of a view stored under other feature parameters (or without some radius).
+// Returns whether anything was computed.
 bool completeDescriptors(ModelViewData& view, const FeatureParams& params) {
-  bool complete = view.global_descriptor.size() == std::size_t(globalDescriptorSize(params.fpfh_radii.size()));
+  bool complete = view.global_descriptor.size() == std::size_t(globalDescriptorSize(params.fpfh_radii.size())) &&
+                  view.descriptor_signature == descriptorSignature(params);
   for (float r : params.fpfh_radii) complete = complete && findRadius(view, r) != nullptr;
   if (complete) return false;
   computeViewDescriptors(view, params);
   return true;
 }
 
-std::shared_ptr<const ModelView> makeView(ModelViewData data, const FeatureParams& params, float proximity_distance) {
+std::shared_ptr<const ModelView> makeView(ModelViewData data, const FeatureParams& params) {
   auto view = std::make_shared<ModelView>();
   view->data = std::move(data);
   view->centroid = centroid(view->data.cloud.points);
   auto index = std::make_shared<ViewIndex>();
   index->points = std::make_unique<PointIndex>(view->data.cloud.points);
-  index->near = ProximityGrid(view->data.cloud.points, view->data.cloud.normals, proximity_distance);
   for (float r : params.fpfh_radii) {
     const FpfhSet* set = findRadius(view->data, r);
     index->fpfh_sets.push_back(set);
@@ -56,7 +57,7 @@ float diameterOf(const Points3f& points) {
 }
 
 std::shared_ptr<const ObjectModel> makeObject(const std::string& name, std::vector<std::shared_ptr<const ModelView>> views,
-                                              const FeatureParams& params) {
+                                              const FeatureParams& params, float proximity_distance) {
   auto object = std::make_shared<ObjectModel>();
   object->name = name;
   object->views = std::move(views);
@@ -71,6 +72,9 @@ std::shared_ptr<const ObjectModel> makeObject(const std::string& name, std::vect
   object->diameter = diameterOf(object->fused.points);
   auto index = std::make_shared<ObjectIndex>();
   index->fused = std::make_unique<PointIndex>(object->fused.points);
+  index->near = ProximityGrid(object->fused.points, object->fused.normals, proximity_distance);
+  const std::size_t stride = std::max<std::size_t>(1, object->fused.size() / 400);
+  for (std::size_t i = 0; i < object->fused.size(); i += stride) index->samples.push_back(std::uint32_t(i));
   object->index = std::move(index);
   return object;
 }
@@ -115,9 +119,8 @@ std::shared_ptr<const ModelLibrary> ModelLibrary::build(std::vector<ModelViewDat
     if (previous) {
       const ObjectModel* old = previous->findObject(names[o]);
       // Ids are assigned by the database and never reused, so an equal id set means unchanged views.
-      if (old && !ids.count(0) && viewIds(*old) == ids && previous->params_.fpfh_radii == params.fpfh_radii &&
-          previous->params_.voxel_size == params.voxel_size && previous->params_.normal_radius == params.normal_radius &&
-          previous->params_.keypoint_spacing == params.keypoint_spacing && previous->proximity_distance_ == proximity) {
+      if (old && !ids.count(0) && viewIds(*old) == ids &&
+          descriptorSignature(previous->params_) == descriptorSignature(params) && previous->proximity_distance_ == proximity) {
         objects[o] = previous->objects_[previous->object_by_name_.at(names[o])];
         return;
       }
@@ -125,9 +128,9 @@ std::shared_ptr<const ModelLibrary> ModelLibrary::build(std::vector<ModelViewDat
     std::vector<std::shared_ptr<const ModelView>> object_views;
     for (std::size_t i : members[o]) {
       recomputed[i] = completeDescriptors(views[i], params) ? 1 : 0;
-      object_views.push_back(makeView(std::move(views[i]), params, proximity));
+      object_views.push_back(makeView(std::move(views[i]), params));
     }
-    objects[o] = makeObject(names[o], std::move(object_views), params);
+    objects[o] = makeObject(names[o], std::move(object_views), params, proximity);
   });
 
   for (std::size_t o = 0; o < objects.size(); ++o) {

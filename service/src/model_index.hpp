@@ -11,13 +11,14 @@ namespace objrec {
 
 struct ViewIndex {
   std::unique_ptr<PointIndex> points;                 ///< view points, object frame
-  ProximityGrid near;                                 ///< "a view point within RANSAC's inlier distance"
   std::vector<std::unique_ptr<FeatureIndex>> fpfh;    ///< per configured radius, in FeatureParams order
   std::vector<const FpfhSet*> fpfh_sets;              ///< the matching descriptor sets of the view
 };
 
 struct ObjectIndex {
   std::unique_ptr<PointIndex> fused;  ///< fused model points, object frame
+  ProximityGrid near;                 ///< "a fused model point within RANSAC's inlier distance, same facing"
+  std::vector<std::uint32_t> samples; ///< evenly spread fused points that score RANSAC's model side
 };
 
 struct ModelLibrary::GlobalIndex {

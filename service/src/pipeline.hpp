@@ -23,8 +23,10 @@ void checkDeadline(const Deadline& deadline, const char* stage);
 /// The filtered scene in the work frame.
 struct Scene {
   Points3f points;                   ///< voxel-filtered, outliers removed (the plane, if removed, is not here)
+  Points3f normals;                  ///< of `points`, towards the sensor (NaN where undefined); see addSceneNormals
   Points3f occluders;                ///< every filtered point incl. the plane: what can hide a model's surface
   Eigen::Isometry3f T_sensor_work = Eigen::Isometry3f::Identity();
+  float voxel_size = 0;              ///< [m] of `points`
   std::size_t input_points = 0;
   std::size_t finite_points = 0;
 };
@@ -33,8 +35,15 @@ struct Scene {
 /// (paper 003 section III). Throws Error(InvalidInput) for an empty, all-NaN or too small cloud.
 Scene prepareScene(const PointCloud& cloud, const PreprocessParams& params, const InputLimits& limits);
 
-/// Euclidean clusters of the scene, largest first (ties broken by position, so the order is deterministic).
-std::vector<Points3f> extractClusters(const Scene& scene, const PreprocessParams& params, std::size_t* dropped);
+/// Normals of the scene's points, oriented towards the sensor: computed once per request for every cluster.
+void addSceneNormals(Scene& scene, const FeatureParams& features);
+
+/// A cluster: indices into Scene::points.
+using ClusterIndices = std::vector<std::uint32_t>;
+
+/// Euclidean clusters of the scene (points closer than cluster_tolerance are connected), largest first (ties
+/// broken by position, so the order is deterministic).
+std::vector<ClusterIndices> extractClusters(const Scene& scene, const PreprocessParams& params, std::size_t* dropped);
 
 /// A cluster ready for matching: work-frame points, normals towards the sensor, FPFH and global descriptor.
 struct ClusterFeatures {
@@ -45,10 +54,14 @@ struct ClusterFeatures {
   Eigen::Vector3f extent = Eigen::Vector3f::Zero();  ///< sorted principal extents [m]
   Eigen::Vector3f sensor_origin = Eigen::Vector3f::Zero();  ///< work frame
   std::vector<std::uint32_t> score_points;  ///< evenly spread subset used to score RANSAC hypotheses
+  ProximityGrid near;                       ///< "a scene point near here, same facing" (RANSAC's model side)
+  OrientedPoints context;                   ///< scene points around the cluster (itself included), for ICP
 };
 
-ClusterFeatures describeCluster(const Points3f& points, const Eigen::Vector3f& sensor_origin, const FeatureParams& features,
-                                const RansacParams& ransac);
+/// `scene` gives the sensor origin and the points near the cluster (within `context` metres of its box) that
+/// RANSAC's model side may count as explained: a model's parts that fell into another cluster.
+ClusterFeatures describeCluster(const ClusterIndices& cluster, const Scene& scene, const FeatureParams& features,
+                                const RansacParams& ransac, float context);
 
 /// Candidate views for a cluster: FLANN search over the views' global descriptors, then size checks.
 /// `allowed` (may be empty = all) restricts the objects. Returned in increasing descriptor distance.
@@ -59,20 +72,23 @@ std::vector<const ModelView*> shortlistViews(const ClusterFeatures& cluster, con
 struct Alignment {
   bool valid = false;
   Eigen::Isometry3f T_object_work = Eigen::Isometry3f::Identity();
-  float fitness = 0;      ///< share of the cluster's score points with a model point within the inlier distance
+  float fitness = 0;      ///< share of the cluster's score points with a fused-model point within delta_th
+  float score = 0;        ///< RANSAC's two-sided score (geometric mean of both directions' inlier shares)
   int inliers = 0;
   float radius = 0;       ///< FPFH radius that produced it
   int iterations = 0;
 };
 
-/// RANSAC initial alignment of the cluster to one view from FPFH correspondences at one radius (with
-/// pre-rejection of sampled triangles whose edge lengths disagree). `seed` fixes the random stream.
+/// RANSAC initial alignment of the cluster to one view of `object` from FPFH correspondences at one radius.
+/// Hypotheses are scored against the object's fused model (all views), so that scores compare across views.
+/// `seed` fixes the random stream.
 Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, const ModelView& view,
-                      const RansacParams& params, float fitness_distance, std::uint64_t seed);
+                      const ObjectModel& object, const RansacParams& params, float fitness_distance, std::uint64_t seed);
 
-/// Point-to-plane ICP of the cluster against the object's fused model, starting from `initial`.
+/// Point-to-plane ICP of the cluster (`max_points` of it, evenly spread) against the object's fused model,
+/// starting from `initial`, for at most `max_iterations`.
 Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, const Alignment& initial,
-                    const IcpParams& params, float fitness_distance);
+                    const IcpParams& params, int max_points, int max_iterations, float fitness_distance);
 
 class DepthBuffer;
 

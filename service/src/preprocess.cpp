@@ -2,15 +2,16 @@
 // removal, optional dominant-plane removal, Euclidean clustering.
 #include "objrec/error.hpp"
 #include "objrec/features.hpp"
+#include "objrec/search.hpp"
 #include "pipeline.hpp"
 
-#include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/point_types.h>
-#include <pcl/search/kdtree.h>
-#include <pcl/segmentation/extract_clusters.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include <algorithm>
+#include <cmath>
+#include <map>
+#include <unordered_map>
 
 namespace objrec::pipeline {
 
@@ -22,20 +23,6 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr toPcl(const Points3f& points) {
   for (std::size_t i = 0; i < points.size(); ++i) (*pc)[i].getVector3fMap() = points[i];
   pc->is_dense = true;
   return pc;
-}
-
-Points3f removeOutliers(const Points3f& points, int mean_k, float stddev) {
-  if (mean_k <= 0 || points.size() <= std::size_t(mean_k)) return points;
-  pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor;
-  sor.setInputCloud(toPcl(points));
-  sor.setMeanK(mean_k);
-  sor.setStddevMulThresh(stddev);
-  pcl::Indices kept;
-  sor.filter(kept);
-  Points3f out;
-  out.reserve(kept.size());
-  for (auto i : kept) out.push_back(points[std::size_t(i)]);
-  return out;
 }
 
 // Removes the largest plane when it holds enough of the scene (a table under the objects).
@@ -103,50 +90,98 @@ Scene prepareScene(const PointCloud& cloud, const PreprocessParams& params, cons
 
   // Uniform density first, so that outlier removal and clustering cost the same whatever the sensor resolution.
   points = voxelFilter(points, params.voxel_size);
-  points = removeOutliers(points, params.outlier_mean_k, params.outlier_stddev);
+  scene.voxel_size = params.voxel_size;
+  points = removeStatisticalOutliers(points, params.outlier_mean_k, params.outlier_stddev);
   scene.occluders = points;
   if (params.remove_plane) points = removeDominantPlane(points, params.plane_distance, params.plane_min_share);
   scene.points = std::move(points);
   return scene;
 }
 
-std::vector<Points3f> extractClusters(const Scene& scene, const PreprocessParams& params, std::size_t* dropped) {
-  std::vector<Points3f> clusters;
+void addSceneNormals(Scene& scene, const FeatureParams& features) {
+  scene.normals = estimateNormals(scene.points, features.normal_radius, scene.T_sensor_work.inverse().translation());
+}
+
+namespace {
+
+// Union-find with path halving; the smaller index is the root, so the result never depends on visit order.
+struct DisjointSets {
+  std::vector<std::uint32_t> parent;
+  explicit DisjointSets(std::size_t n) : parent(n) {
+    for (std::size_t i = 0; i < n; ++i) parent[i] = std::uint32_t(i);
+  }
+  std::uint32_t find(std::uint32_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+}  // namespace
+
+std::vector<ClusterIndices> extractClusters(const Scene& scene, const PreprocessParams& params, std::size_t* dropped) {
   if (dropped) *dropped = 0;
-  if (scene.points.size() < std::size_t(params.cluster_min_points)) return clusters;
-  auto pc = toPcl(scene.points);
-  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
-  tree->setInputCloud(pc);
-  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
-  ec.setClusterTolerance(params.cluster_tolerance);
-  ec.setMinClusterSize(params.cluster_min_points);
-  ec.setMaxClusterSize(params.cluster_max_points);
-  ec.setSearchMethod(tree);
-  ec.setInputCloud(pc);
-  std::vector<pcl::PointIndices> found;
-  ec.extract(found);
-  for (const auto& indices : found) {
-    Points3f c;
-    c.reserve(indices.indices.size());
-    for (auto i : indices.indices) c.push_back(scene.points[std::size_t(i)]);
-    clusters.push_back(std::move(c));
+  const Points3f& pts = scene.points;
+  if (pts.size() < std::size_t(params.cluster_min_points)) return {};
+  // Connected components on a grid of cells one tolerance wide: two points can only be connected when their
+  // cells touch, so each cell is compared with itself and its 13 "forward" neighbours.
+  const float tol = params.cluster_tolerance, tol2 = tol * tol;
+  const float inv = 1.f / tol;
+  const auto cellOf = [&](const Eigen::Vector3f& p) {
+    return Eigen::Vector3i(int(std::floor(p.x() * inv)), int(std::floor(p.y() * inv)), int(std::floor(p.z() * inv)));
+  };
+  const auto key = [](const Eigen::Vector3i& c) {
+    return (std::uint64_t(std::uint32_t(c.x() + (1 << 20)) & 0x1fffff) << 42) |
+           (std::uint64_t(std::uint32_t(c.y() + (1 << 20)) & 0x1fffff) << 21) | (std::uint32_t(c.z() + (1 << 20)) & 0x1fffff);
+  };
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(pts.size());
+  for (std::uint32_t i = 0; i < pts.size(); ++i) keyed[i] = {key(cellOf(pts[i])), i};
+  std::sort(keyed.begin(), keyed.end());
+  std::unordered_map<std::uint64_t, std::pair<std::size_t, std::size_t>> cells;  // key -> [begin, end) in keyed
+  for (std::size_t a = 0; a < keyed.size();) {
+    std::size_t b = a;
+    while (b < keyed.size() && keyed[b].first == keyed[a].first) ++b;
+    cells.emplace(keyed[a].first, std::make_pair(a, b));
+    a = b;
   }
-  // Largest first; equal sizes ordered by centroid so that the order never depends on the search structure.
-  std::vector<Eigen::Vector3f> centres;
-  for (const auto& c : clusters) centres.push_back(centroid(c));
-  std::vector<std::size_t> order(clusters.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    if (clusters[a].size() != clusters[b].size()) return clusters[a].size() > clusters[b].size();
-    return std::lexicographical_compare(centres[a].data(), centres[a].data() + 3, centres[b].data(), centres[b].data() + 3);
+  DisjointSets sets(pts.size());
+  static const int kForward[14][3] = {{0, 0, 0},  {1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},
+                                      {-1, -1, 1}, {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},
+                                      {1, 0, 1},  {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
+  for (const auto& [k, range] : cells) {
+    const Eigen::Vector3i c = cellOf(pts[keyed[range.first].second]);
+    for (const auto& d : kForward) {
+      const auto it = cells.find(key(c + Eigen::Vector3i(d[0], d[1], d[2])));
+      if (it == cells.end()) continue;
+      const bool same = d[0] == 0 && d[1] == 0 && d[2] == 0;
+      for (std::size_t a = range.first; a < range.second; ++a) {
+        const std::uint32_t i = keyed[a].second;
+        for (std::size_t b = same ? a + 1 : it->second.first; b < it->second.second; ++b) {
+          const std::uint32_t j = keyed[b].second;
+          if ((pts[i] - pts[j]).squaredNorm() <= tol2) sets.unite(i, j);
+        }
+      }
+    }
+  }
+  std::map<std::uint32_t, ClusterIndices> by_root;
+  for (std::uint32_t i = 0; i < pts.size(); ++i) by_root[sets.find(i)].push_back(i);
+  std::vector<ClusterIndices> clusters;
+  for (auto& [root, members] : by_root)
+    if (members.size() >= std::size_t(params.cluster_min_points) && members.size() <= std::size_t(params.cluster_max_points))
+      clusters.push_back(std::move(members));
+  // Largest first; equal sizes by their first point (clusters are disjoint, so this is a total order).
+  std::sort(clusters.begin(), clusters.end(), [](const ClusterIndices& a, const ClusterIndices& b) {
+    return a.size() != b.size() ? a.size() > b.size() : a.front() < b.front();
   });
-  std::vector<Points3f> sorted;
-  for (std::size_t i : order) sorted.push_back(std::move(clusters[i]));
-  if (sorted.size() > std::size_t(params.max_clusters)) {
-    if (dropped) *dropped = sorted.size() - std::size_t(params.max_clusters);
-    sorted.resize(std::size_t(params.max_clusters));
+  if (clusters.size() > std::size_t(params.max_clusters)) {
+    if (dropped) *dropped = clusters.size() - std::size_t(params.max_clusters);
+    clusters.resize(std::size_t(params.max_clusters));
   }
-  return sorted;
+  return clusters;
 }
 
 }  // namespace objrec::pipeline

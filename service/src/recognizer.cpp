@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstdio>
 #include <map>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -76,20 +77,21 @@ struct ClusterOutcome {
   Eigen::Isometry3f T_object_work = Eigen::Isometry3f::Identity();
 };
 
-ClusterOutcome recognizeCluster(const Points3f& points, std::size_t cluster_index, const pipeline::Scene& scene,
+ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::size_t cluster_index, const pipeline::Scene& scene,
                                 const PointIndex& scene_index, const ModelLibrary& library,
                                 const RecognitionParams& params, const std::vector<const ObjectModel*>& allowed,
                                 const pipeline::Deadline& deadline) {
   ClusterOutcome outcome;
   ClusterResult& result = outcome.result;
-  const Eigen::Vector3f sensor_origin = scene.T_sensor_work.inverse().translation();
   const Eigen::Isometry3f T_sensor_work = scene.T_sensor_work;
 
   // Cluster features (Algorithm 1, line 5): voxel grid, normals towards the sensor, FPFH at each radius.
   // The seed's centroid shift (lines 1-2) is implicit: the rigid fits below centre both point sets.
   auto t = Clock::now();
+  float context = 0;
+  for (const auto& o : library.objects()) context = std::max(context, o->diameter);
   const pipeline::ClusterFeatures cluster =
-      pipeline::describeCluster(points, sensor_origin, params.features, params.ransac);
+      pipeline::describeCluster(points, scene, params.features, params.ransac, std::min(context, 0.5f));
   result.timings.features_ms = msSince(t);
   result.cluster_size = cluster.cloud.size();
   result.cluster_centroid = T_sensor_work * cluster.centroid;
@@ -114,8 +116,9 @@ ClusterOutcome recognizeCluster(const Points3f& points, std::size_t cluster_inde
     return outcome;
   }
 
-  // Algorithm 1, lines 4-11: for each candidate view and radius, RANSAC initial alignment; keep the radius
-  // whose alignment has the best fitness.
+  // Algorithm 1, lines 4-11: for each candidate view and radius, a RANSAC initial alignment. (The seed keeps
+  // the radius with the best one-sided fitness per view; here every alignment competes below on its two-sided
+  // score, which picks poses better.)
   t = Clock::now();
   const std::size_t radii = params.features.fpfh_radii.size();
   std::vector<pipeline::Alignment> per_task(candidates.size() * radii);
@@ -124,33 +127,51 @@ ClusterOutcome recognizeCluster(const Points3f& points, std::size_t cluster_inde
     const ModelView& view = *candidates[task / radii];
     const std::size_t r = task % radii;
     const std::uint64_t seed = mix(params.ransac.seed ^ mix(cluster_index * 1000003ull + std::uint64_t(view.data.id)) ^ mix(r));
-    per_task[task] = pipeline::ransacAlign(cluster, r, view, params.ransac, params.scoring.inlier_distance, seed);
+    per_task[task] = pipeline::ransacAlign(cluster, r, view, *library.findObject(view.data.object), params.ransac,
+                                           params.scoring.inlier_distance, seed);
   });
-  std::vector<pipeline::Alignment> per_view(candidates.size());
-  for (std::size_t v = 0; v < candidates.size(); ++v)
-    for (std::size_t r = 0; r < radii; ++r) {
-      const auto& a = per_task[v * radii + r];
-      if (a.valid && (!per_view[v].valid || a.fitness > per_view[v].fitness)) per_view[v] = a;
-    }
   result.timings.ransac_ms = msSince(t);
   pipeline::checkDeadline(deadline, "RANSAC alignment");
 
-  // Algorithm 2: the best view of each object competes; the best few objects are refined by ICP (Algorithm 1,
-  // line 12) against the object's fused model and verified in both directions.
-  std::map<const ObjectModel*, std::size_t> best_of_object;
-  for (std::size_t v = 0; v < candidates.size(); ++v) {
-    if (!per_view[v].valid) continue;
-    const ObjectModel* o = library.findObject(candidates[v]->data.object);
-    auto it = best_of_object.find(o);
-    if (it == best_of_object.end() || per_view[v].fitness > per_view[it->second].fitness) best_of_object[o] = v;
+  // Algorithm 2: objects compete with their best alignments. The best few objects are refined by ICP
+  // (Algorithm 1, line 12) against the object's fused model and verified in both directions, each with up to
+  // `hypotheses_per_object` distinct poses: a flipped twin of the right pose often scores as well in RANSAC.
+  struct Seedling {
+    const ModelView* view;
+    pipeline::Alignment alignment;
+  };
+  std::map<const ObjectModel*, std::vector<Seedling>> by_object;
+  for (std::size_t task = 0; task < per_task.size(); ++task)
+    if (per_task[task].valid) {
+      const ModelView* view = candidates[task / radii];
+      by_object[library.findObject(view->data.object)].push_back({view, per_task[task]});
+    }
+  const auto stronger = [](const Seedling& a, const Seedling& b) {
+    if (a.alignment.score != b.alignment.score) return a.alignment.score > b.alignment.score;
+    if (a.view->data.id != b.view->data.id) return a.view->data.id < b.view->data.id;
+    return a.alignment.radius < b.alignment.radius;
+  };
+  std::vector<std::vector<Seedling>> objects_ranked;
+  for (auto& [object, seeds] : by_object) {
+    std::sort(seeds.begin(), seeds.end(), stronger);
+    std::vector<Seedling> distinct;
+    for (const Seedling& s : seeds) {
+      bool same = false;
+      for (const Seedling& d : distinct) {
+        const Eigen::Isometry3f delta = s.alignment.T_object_work * d.alignment.T_object_work.inverse();
+        same = same || (Eigen::AngleAxisf(delta.linear()).angle() < 0.17f && delta.translation().norm() < 0.01f);
+      }
+      if (!same) distinct.push_back(s);
+      if (int(distinct.size()) >= std::max(1, params.icp.hypotheses_per_object)) break;
+    }
+    objects_ranked.push_back(std::move(distinct));
   }
-  std::vector<std::size_t> ranked;
-  for (const auto& [o, v] : best_of_object) ranked.push_back(v);
-  std::sort(ranked.begin(), ranked.end(), [&](std::size_t a, std::size_t b) {
-    if (per_view[a].fitness != per_view[b].fitness) return per_view[a].fitness > per_view[b].fitness;
-    return candidates[a]->data.id < candidates[b]->data.id;
-  });
-  if (ranked.size() > std::size_t(std::max(1, params.icp.refine_candidates))) ranked.resize(std::size_t(params.icp.refine_candidates));
+  std::sort(objects_ranked.begin(), objects_ranked.end(),
+            [&](const auto& a, const auto& b) { return stronger(a.front(), b.front()); });
+  if (objects_ranked.size() > std::size_t(std::max(1, params.icp.refine_candidates)))
+    objects_ranked.resize(std::size_t(params.icp.refine_candidates));
+  std::vector<Seedling> ranked;
+  for (const auto& seeds : objects_ranked) ranked.insert(ranked.end(), seeds.begin(), seeds.end());
   if (ranked.empty()) {
     result.reason = "RANSAC found no alignment with any candidate view";
     return outcome;
@@ -163,10 +184,11 @@ ClusterOutcome recognizeCluster(const Points3f& points, std::size_t cluster_inde
   parallelFor(ranked.size(), params.threads, [&](std::size_t h) {
     pipeline::checkDeadline(deadline, "ICP refinement");
     Hypothesis& hyp = hypotheses[h];
-    hyp.view = candidates[ranked[h]];
+    hyp.view = ranked[h].view;
     hyp.object = library.findObject(hyp.view->data.object);
     auto t_icp = Clock::now();
-    hyp.alignment = pipeline::icpRefine(cluster, *hyp.object, per_view[ranked[h]], params.icp, params.scoring.inlier_distance);
+    hyp.alignment = pipeline::icpRefine(cluster, *hyp.object, ranked[h].alignment, params.icp, params.icp.screening_points,
+                                        params.icp.screening_iterations, params.scoring.inlier_distance);
     icp_ms[h] = msSince(t_icp);
     auto t_verify = Clock::now();
     hyp.verification = pipeline::verify(cluster, scene_index, *hyp.object, hyp.alignment.T_object_work, scene_depth,
@@ -179,9 +201,25 @@ ClusterOutcome recognizeCluster(const Points3f& points, std::size_t cluster_inde
     result.timings.verify_ms += verify_ms[h];
   }
   std::sort(hypotheses.begin(), hypotheses.end(), better);
+  {
+    // The winner of the screening gets the full ICP and is verified again.
+    Hypothesis& best = hypotheses.front();
+    auto t_icp = Clock::now();
+    best.alignment = pipeline::icpRefine(cluster, *best.object, best.alignment, params.icp, params.icp.max_points,
+                                         params.icp.max_iterations, params.scoring.inlier_distance);
+    result.timings.icp_ms += msSince(t_icp);
+    auto t_verify = Clock::now();
+    best.verification = pipeline::verify(cluster, scene_index, *best.object, best.alignment.T_object_work, scene_depth,
+                                         params.scoring, params.features.voxel_size);
+    best.score = pipeline::decisionScore(best.verification, params.scoring.decide_by);
+    result.timings.verify_ms += msSince(t_verify);
+    std::sort(hypotheses.begin(), hypotheses.end(), better);
+  }
 
   // Decision: the best hypothesis, if its score clears the threshold; else the cluster is unknown.
+  std::set<const ObjectModel*> listed;
   for (const Hypothesis& h : hypotheses) {
+    if (!listed.insert(h.object).second) continue;  // one candidate per object: its best pose
     CandidateScore c;
     c.object = h.object->name;
     c.view_id = h.view->data.id;
@@ -308,10 +346,16 @@ RecognitionOutput Recognizer::recognize(const PointCloud& cloud, const RequestOp
 
   // Section III: object cluster extraction.
   auto t = Clock::now();
-  const pipeline::Scene scene = pipeline::prepareScene(cloud, params.preprocess, params.input);
+  pipeline::Scene scene = pipeline::prepareScene(cloud, params.preprocess, params.input);
   out.input_points = scene.input_points;
   out.finite_points = scene.finite_points;
-  const std::vector<Points3f> clusters = pipeline::extractClusters(scene, params.preprocess, &out.dropped_clusters);
+  const std::vector<pipeline::ClusterIndices> clusters = pipeline::extractClusters(scene, params.preprocess, &out.dropped_clusters);
+  std::vector<Points3f> cluster_points;
+  for (const auto& c : clusters) {
+    cluster_points.emplace_back();
+    for (std::uint32_t i : c) cluster_points.back().push_back(scene.points[i]);
+  }
+  if (!clusters.empty()) pipeline::addSceneNormals(scene, params.features);  // once for all clusters
   out.timings.preprocess_ms = msSince(t);
   pipeline::checkDeadline(options.deadline, "cluster extraction");
 
@@ -323,14 +367,14 @@ RecognitionOutput Recognizer::recognize(const PointCloud& cloud, const RequestOp
     if (library->views().empty()) {
       ClusterOutcome o;
       o.result.cluster_size = clusters[c].size();
-      o.result.cluster_centroid = scene.T_sensor_work * centroid(clusters[c]);
+      o.result.cluster_centroid = scene.T_sensor_work * centroid(cluster_points[c]);
       o.result.reason = "the model database holds no views";
       outcomes.push_back(std::move(o));
       continue;
     }
     outcomes.push_back(recognizeCluster(clusters[c], c, scene, scene_index, *library, params, allowed, options.deadline));
   }
-  groupExplainedClusters(outcomes, clusters, scene.T_sensor_work, params.scoring.inlier_distance, out.merged_clusters);
+  groupExplainedClusters(outcomes, cluster_points, scene.T_sensor_work, params.scoring.inlier_distance, out.merged_clusters);
   for (ClusterOutcome& o : outcomes) {
     ClusterResult& r = o.result;
     r.timings.preprocess_ms = out.timings.preprocess_ms / double(clusters.size());

@@ -47,27 +47,42 @@ Eigen::Isometry3f rigidFromPairs(const Points3f& src, const Points3f& dst) {
   return T.cast<float>();
 }
 
-ClusterFeatures describeCluster(const Points3f& points, const Eigen::Vector3f& sensor_origin, const FeatureParams& features,
-                                const RansacParams& ransac) {
+ClusterFeatures describeCluster(const ClusterIndices& indices, const Scene& scene, const FeatureParams& features,
+                                const RansacParams& ransac, float context) {
   ClusterFeatures c;
-  c.sensor_origin = sensor_origin;
-  const Points3f filtered = voxelFilter(points, features.voxel_size);
-  const Points3f normals = estimateNormals(filtered, features.normal_radius, sensor_origin);
-  c.cloud = dropInvalidNormals(filtered, normals);
-  // RANSAC needs a few hundred good correspondences, not one per keypoint_spacing: keypoints are evenly thinned
-  // to twice the budget, and the more distinctive half is kept.
-  const std::size_t budget = std::size_t(std::max(features.max_cluster_keypoints, 3));
-  std::vector<std::uint32_t> keypoints = selectKeypoints(c.cloud.points, features.keypoint_spacing);
-  if (keypoints.size() > 2 * budget) {
-    std::vector<std::uint32_t> thinned;
-    for (std::uint32_t i : evenSubset(keypoints.size(), 2 * budget)) thinned.push_back(keypoints[i]);
-    keypoints.swap(thinned);
+  c.sensor_origin = scene.T_sensor_work.inverse().translation();
+  // The cluster's points with the scene's normals (re-filtered when features use coarser voxels than the scene).
+  Points3f points, normals;
+  for (std::uint32_t i : indices) {
+    points.push_back(scene.points[i]);
+    normals.push_back(scene.normals[i]);
   }
-  c.fpfh = computeFpfh(c.cloud, keypoints, features.fpfh_radii, features.fpfh_max_neighbours);
-  for (FpfhSet& set : c.fpfh) set = mostDistinctive(set, budget);
+  if (features.voxel_size > 1.01f * scene.voxel_size) {
+    OrientedPoints v = voxelFilter(points, normals, features.voxel_size);
+    points.swap(v.points);
+    normals.swap(v.normals);
+  }
+  c.cloud = dropInvalidNormals(points, normals);
+  c.fpfh = describeSurface(c.cloud, features, std::size_t(std::max(features.max_cluster_keypoints, 3)));
   c.global = globalDescriptor(c.cloud, c.fpfh);
   c.centroid = centroid(c.cloud.points);
   c.extent = principalExtents(c.cloud.points);
+  {
+    // Scene points around the cluster, with normals, for RANSAC's model side.
+    Aabb box = bounds(c.cloud.points);
+    box.min -= Eigen::Vector3f::Constant(context);
+    box.max += Eigen::Vector3f::Constant(context);
+    Points3f around, around_normals;
+    for (std::size_t i = 0; i < scene.points.size(); ++i) {
+      const Eigen::Vector3f& p = scene.points[i];
+      if ((p.array() >= box.min.array()).all() && (p.array() <= box.max.array()).all() && scene.normals[i].allFinite()) {
+        around.push_back(p);
+        around_normals.push_back(scene.normals[i]);
+      }
+    }
+    c.near = ProximityGrid(around, around_normals, ransac.inlier_distance);
+    c.context = OrientedPoints{std::move(around), std::move(around_normals)};
+  }
   c.score_points = evenSubset(c.cloud.size(), std::size_t(std::max(ransac.score_points, 1)));
   // A fixed shuffle, so that any prefix (RANSAC's preliminary test) is spread over the whole cluster.
   std::mt19937 shuffle_rng(12345u);
@@ -126,7 +141,7 @@ std::vector<const ModelView*> shortlistViews(const ClusterFeatures& cluster, con
 }
 
 Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, const ModelView& view,
-                      const RansacParams& params, float fitness_distance, std::uint64_t seed) {
+                      const ObjectModel& object, const RansacParams& params, float fitness_distance, std::uint64_t seed) {
   Alignment best;
   const FpfhSet& cf = cluster.fpfh[radius_index];
   const ViewIndex& vi = *view.index;
@@ -153,31 +168,55 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
     }
   }
 
-  // A hypothesis is scored geometrically: the share of the cluster's score points that land near the view
-  // (an O(1) grid lookup each). The first points act as a cheap preliminary test.
-  const ProximityGrid& near = vi.near;
+  // A hypothesis is scored in both directions, each an O(1) grid lookup per point: the share of the cluster's
+  // score points that land on the object's surface with the same facing, and the share of the object's sample
+  // points facing the sensor that land on the cluster. One-sided, a partial cluster fits anywhere along a
+  // cylinder or inside a bigger box; the product of the two is what picks the pose. The cluster side comes
+  // first and acts as a preliminary test.
+  const ProximityGrid& near_model = object.index->near;
+  const ProximityGrid& near_cluster = cluster.near;
   const Points3f& cp = cluster.cloud.points;
   const Points3f& cn = cluster.cloud.normals;
   const std::vector<std::uint32_t>& sp = cluster.score_points;
+  const std::vector<std::uint32_t>& mp = object.index->samples;
+  const Points3f& mpts = object.fused.points;
+  const Points3f& mnrm = object.fused.normals;
   const std::size_t preview = std::min<std::size_t>(sp.size(), 24);
-  const auto score = [&](const Eigen::Isometry3f& T, int best_so_far) {
-    const Eigen::Matrix3f R = T.linear();
-    const auto hit = [&](std::uint32_t i) { return near.near(T * cp[i], R * cn[i]) ? 1 : 0; };
+  struct Score {
+    double cluster_side = 0, model_side = 0;
+    double value() const { return std::sqrt(cluster_side * model_side); }
+  };
+  const auto score = [&](const Eigen::Isometry3f& T_object_work, double best_so_far) {
+    Score sc;
+    const Eigen::Matrix3f R = T_object_work.linear();
+    const auto on_model = [&](std::uint32_t i) { return near_model.near(T_object_work * cp[i], R * cn[i]) ? 1 : 0; };
     int count = 0;
-    for (std::size_t i = 0; i < preview; ++i) count += hit(sp[i]);
-    // Preliminary test: continue only if the preview promises at least half the best fraction.
-    if (double(count) / double(preview) < 0.5 * double(best_so_far) / double(sp.size())) return 0;
-    for (std::size_t i = preview; i < sp.size(); ++i) count += hit(sp[i]);
-    return count;
+    for (std::size_t i = 0; i < preview; ++i) count += on_model(sp[i]);
+    // The two-sided score cannot exceed the cluster side: skip hypotheses that cannot beat half the best.
+    if (double(count) / double(preview) < 0.5 * best_so_far) return sc;
+    for (std::size_t i = preview; i < sp.size(); ++i) count += on_model(sp[i]);
+    sc.cluster_side = double(count) / double(sp.size());
+    if (sc.cluster_side < best_so_far) return sc;
+    const Eigen::Isometry3f T_work_object = T_object_work.inverse();
+    const Eigen::Matrix3f Ri = T_work_object.linear();
+    int visible = 0, hit = 0;
+    for (std::uint32_t m : mp) {
+      const Eigen::Vector3f x = T_work_object * mpts[m];
+      const Eigen::Vector3f n = Ri * mnrm[m];
+      if (n.dot(x - cluster.sensor_origin) >= 0) continue;  // faces away from the sensor
+      ++visible;
+      hit += near_cluster.near(x, n) ? 1 : 0;
+    }
+    sc.model_side = visible ? double(hit) / double(visible) : 0.0;
+    return sc;
   };
 
   std::mt19937_64 rng(seed);
   std::uniform_int_distribution<std::size_t> pick(0, n - 1);
   std::uniform_int_distribution<int> pick_match(0, k - 1);
   const float min_edge = 2.f * params.inlier_distance;
-  int best_count = 0;
+  Score best_score;
   Eigen::Isometry3f best_T = Eigen::Isometry3f::Identity();
-  const int stop_count = int(std::ceil(params.stop_inlier_fraction * float(sp.size())));
   int it = 0;
   Points3f src(3), dst(3);
   const float cos_tolerance = std::cos(params.normal_tolerance_deg * float(M_PI) / 180.f);
@@ -221,15 +260,15 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
       if (!similar) continue;
       T = rigidFromPairs(src, dst);
     }
-    const int count = score(T, best_count);
-    if (count > best_count) {
-      best_count = count;
+    const Score sc = score(T, best_score.value());
+    if (sc.value() > best_score.value()) {
+      best_score = sc;
       best_T = T;
-      if (count >= stop_count) { ++it; break; }
+      if (sc.value() >= params.stop_inlier_fraction) { ++it; break; }
     }
   }
   best.iterations = it;
-  if (best_count == 0) return best;
+  if (best_score.value() <= 0) return best;
 
   // Refit on the correspondences that agree with the best hypothesis; keep it if it scores no worse.
   src.clear();
@@ -247,47 +286,56 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
   }
   if (src.size() >= 6) {
     const Eigen::Isometry3f refit = rigidFromPairs(src, dst);
-    if (score(refit, 0) >= best_count) best_T = refit;
+    const Score sc = score(refit, 0);
+    if (sc.value() >= best_score.value()) {
+      best_T = refit;
+      best_score = sc;
+    }
   }
 
-  // Fitness against this view (eq. 1 on the cluster's score points) decides between radii and views.
+  // Fitness (eq. 1 on the cluster's score points, against the fused model) decides between radii and views.
   int inliers = 0;
   const float fd2 = fitness_distance * fitness_distance;
   for (std::uint32_t i : sp) {
     std::uint32_t m;
     float d2;
-    if (vi.points->nearest(best_T * cp[i], m, d2) && d2 <= fd2) ++inliers;
+    if (object.index->fused->nearest(best_T * cp[i], m, d2) && d2 <= fd2) ++inliers;
   }
   best.valid = true;
   best.T_object_work = best_T;
   best.inliers = inliers;
   best.fitness = float(inliers) / float(sp.size());
+  best.score = float(best_score.value());
   return best;
 }
 
 Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, const Alignment& initial,
-                    const IcpParams& params, float fitness_distance) {
+                    const IcpParams& params, int max_points, int max_iterations, float fitness_distance) {
   Alignment out = initial;
   const PointIndex& model = *object.index->fused;
   const Points3f& model_points = object.fused.points;
   const Points3f& model_normals = object.fused.normals;
-  const auto src = evenSubset(cluster.cloud.size(), std::size_t(std::max(params.max_points, 1)));
+  // Sources are the scene points around the cluster, not only the cluster: where Euclidean clustering split an
+  // object (a drill's grip behind its body), the other part still pins the pose. Points far from the model are
+  // gated out by the correspondence distance.
+  const OrientedPoints& source = cluster.context.empty() ? cluster.cloud : cluster.context;
+  const auto src = evenSubset(source.size(), std::size_t(std::max(max_points, 1)));
   Eigen::Isometry3d T = initial.T_object_work.cast<double>();
   const float max_d2 = params.max_correspondence_distance * params.max_correspondence_distance;
   const double conv_rot = params.convergence_rotation_deg * M_PI / 180.0;
   int it = 0;
-  for (; it < params.max_iterations; ++it) {
+  for (; it < max_iterations; ++it) {
     Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
     int pairs = 0;
     for (std::uint32_t i : src) {
-      const Eigen::Vector3d x = T * cluster.cloud.points[i].cast<double>();
+      const Eigen::Vector3d x = T * source.points[i].cast<double>();
       std::uint32_t m;
       float d2;
       if (!model.nearest(x.cast<float>(), m, d2) || d2 > max_d2) continue;
       const Eigen::Vector3d nm = model_normals[m].cast<double>();
       // Pairs whose normals disagree are the far side of a thin part, or a wrong pose: not evidence.
-      if (nm.dot(T.linear() * cluster.cloud.normals[i].cast<double>()) < 0.5) continue;
+      if (nm.dot(T.linear() * source.normals[i].cast<double>()) < 0.5) continue;
       const double r = nm.dot(x - model_points[m].cast<double>());
       Eigen::Matrix<double, 6, 1> J;
       J << x.cross(nm), nm;  // left perturbation: d r / d(omega, t)
@@ -313,7 +361,7 @@ Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, c
   for (std::uint32_t i : src) {
     std::uint32_t m;
     float d2;
-    if (model.nearest(out.T_object_work * cluster.cloud.points[i], m, d2) && d2 <= fd2) ++inliers;
+    if (model.nearest(out.T_object_work * source.points[i], m, d2) && d2 <= fd2) ++inliers;
   }
   out.inliers = inliers;
   out.fitness = src.empty() ? 0.f : float(inliers) / float(src.size());

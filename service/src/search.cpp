@@ -48,6 +48,11 @@ bool PointIndex::nearest(const Eigen::Vector3f& q, std::uint32_t& index, float& 
   return impl_->tree.findNeighbors(result, q.data(), nanoflann::SearchParams());
 }
 
+int PointIndex::knn(const Eigen::Vector3f& q, int k, std::uint32_t* indices, float* squared_distances) const {
+  if (impl_->data.pts.empty() || k <= 0) return 0;
+  return int(impl_->tree.knnSearch(q.data(), std::size_t(k), indices, squared_distances));
+}
+
 bool PointIndex::anyWithin(const Eigen::Vector3f& q, float radius) const {
   std::uint32_t i;
   float d2;

@@ -3,31 +3,9 @@
 #include "objrec/error.hpp"
 #include "objrec/features.hpp"
 
-#include <pcl/filters/statistical_outlier_removal.h>
-#include <pcl/point_types.h>
 
 namespace objrec {
 
-namespace {
-
-Points3f removeOutliers(const Points3f& points, int mean_k, float stddev) {
-  if (mean_k <= 0 || points.size() <= std::size_t(mean_k)) return points;
-  pcl::PointCloud<pcl::PointXYZ>::Ptr pc(new pcl::PointCloud<pcl::PointXYZ>);
-  pc->resize(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) (*pc)[i].getVector3fMap() = points[i];
-  pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor;
-  sor.setInputCloud(pc);
-  sor.setMeanK(mean_k);
-  sor.setStddevMulThresh(stddev);
-  pcl::Indices kept;
-  sor.filter(kept);
-  Points3f out;
-  out.reserve(kept.size());
-  for (auto i : kept) out.push_back(points[std::size_t(i)]);
-  return out;
-}
-
-}  // namespace
 
 Eigen::Vector3f viewpointOf(const PointCloud& frame) {
   const Eigen::Vector3f unknown = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
@@ -50,7 +28,7 @@ ModelViewData buildView(const std::vector<PointCloud>& frames, const Eigen::Vect
 
   // Uniform sampling, then outlier removal on the uniform cloud.
   Points3f points = voxelFilter(accumulated, enrolment.voxel_size);
-  points = removeOutliers(points, enrolment.outlier_mean_k, enrolment.outlier_stddev);
+  points = removeStatisticalOutliers(points, enrolment.outlier_mean_k, enrolment.outlier_stddev);
   ModelViewData view;
   view.voxel_size = enrolment.voxel_size;
   view.frames = int(frames.size());

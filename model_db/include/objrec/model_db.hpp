@@ -124,9 +124,10 @@ class ModelDatabase {
   std::int64_t addView(const ModelViewData& view, IfViewExists if_exists = IfViewExists::Fail);
 
   /// Replaces all descriptors of view `view_id` by `fpfh` and `global_descriptor` (empty = none), e.g. after
-  /// re-indexing with other radii. Same validation as addView; NotFound if the id does not exist.
+  /// re-indexing with other radii, and records the feature parameters they were computed with (`signature`,
+  /// see features.hpp). Same validation as addView; NotFound if the id does not exist.
   void replaceDescriptors(std::int64_t view_id, const std::vector<FpfhSet>& fpfh,
-                          const std::vector<float>& global_descriptor);
+                          const std::vector<float>& global_descriptor, const std::string& signature = "");
 
   /// Removes one view and its descriptors. The object stays, possibly with no views (remove it with
   /// removeObject). NotFound if the object or view does not exist.

@@ -21,6 +21,11 @@ Points3f voxelFilter(const Points3f& points, float voxel);
 /// has NaN coordinates they are oriented away from the centroid. Points with fewer than 3 neighbours get NaN.
 Points3f estimateNormals(const Points3f& points, float radius, const Eigen::Vector3f& viewpoint);
 
+/// Statistical outlier removal as pcl::StatisticalOutlierRemoval defines it: a point goes when its mean distance
+/// to its `mean_k` nearest neighbours exceeds the mean of that over all points by `stddev` standard deviations.
+/// mean_k <= 0 keeps everything.
+Points3f removeStatisticalOutliers(const Points3f& points, int mean_k, float stddev);
+
 /// Drops points whose normal is not finite.
 OrientedPoints dropInvalidNormals(const Points3f& points, const Points3f& normals);
 
@@ -47,9 +52,19 @@ int globalDescriptorSize(std::size_t radii);
 /// nearest objects from 87 % (mean FPFH alone) to 98 %.
 std::vector<float> globalDescriptor(const OrientedPoints& cloud, const std::vector<FpfhSet>& fpfh);
 
-/// Everything recognition needs of a view: voxel filter, normals (towards `viewpoint`), keypoints, FPFH at
-/// every configured radius and the global descriptor. Used at enrolment, and by the library for views stored
-/// without descriptors for a configured radius.
+/// FPFH of a cloud with normals, as views and clusters both get them: on a copy of the surface voxel-filtered
+/// to fpfh_surface_voxel (SPFH cost grows with the square of the points per neighbourhood; the fine cloud is
+/// kept for ICP and scoring), at keypoints keypoint_spacing apart, for every radius. With a `keypoint_budget`,
+/// keypoints are evenly thinned to twice the budget and the more distinctive half is kept (clusters: RANSAC
+/// needs a few hundred good correspondences); 0 keeps all (views). Keypoint indices refer to `cloud`.
+std::vector<FpfhSet> describeSurface(const OrientedPoints& cloud, const FeatureParams& params, std::size_t keypoint_budget);
+
+/// The feature parameters descriptors depend on, as text: stored with each view, so that descriptors computed
+/// under other parameters are recognised as stale and recomputed.
+std::string descriptorSignature(const FeatureParams& params);
+
+/// Everything recognition needs of a view with normals: FPFH at every configured radius (describeSurface) and
+/// the global descriptor. Used at enrolment, and by the library for views whose descriptors are stale.
 void computeViewDescriptors(ModelViewData& view, const FeatureParams& params);
 
 /// Principal extents of a point set [m], largest first (the box of the points in their PCA frame).

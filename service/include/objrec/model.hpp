@@ -41,7 +41,8 @@ struct ModelViewData {
   Eigen::Vector3f viewpoint = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
                                 ///< sensor origin in the object frame (NaN when unknown)
   std::vector<FpfhSet> fpfh;    ///< one per radius
-  std::vector<float> global_descriptor;  ///< shortlist descriptor (see descriptors.hpp)
+  std::vector<float> global_descriptor;  ///< shortlist descriptor (see features.hpp)
+  std::string descriptor_signature;      ///< the feature parameters the descriptors were computed with
 };
 
 struct ViewIndex;    // search structures of a view (k-d trees over points and features), defined in the .cpp

@@ -24,13 +24,13 @@ struct PreprocessParams {
   bool crop_enabled = false;  ///< keep only points inside [crop_min, crop_max] (world frame when transformed)
   Eigen::Vector3f crop_min{-10.f, -10.f, -10.f};  ///< [m]
   Eigen::Vector3f crop_max{10.f, 10.f, 10.f};     ///< [m]
-  float voxel_size = 0.003f;    ///< [m] scene downsampling before outlier removal, (0.0005, 0.05]
+  float voxel_size = 0.004f;    ///< [m] scene downsampling before outlier removal, (0.0005, 0.05]
   int outlier_mean_k = 20;      ///< neighbours of statistical outlier removal; 0 disables it
   float outlier_stddev = 2.0f;  ///< SOR: drop points whose mean neighbour distance exceeds mean + k*stddev
   bool remove_plane = false;    ///< remove the dominant plane (a table) before clustering
   float plane_distance = 0.01f;       ///< [m] plane inlier distance
   float plane_min_share = 0.15f;      ///< the plane is removed only if it holds at least this share of points
-  float cluster_tolerance = 0.012f;   ///< [m] Euclidean clustering distance, > voxel_size
+  float cluster_tolerance = 0.02f;    ///< [m] Euclidean clustering distance, > voxel_size
   int cluster_min_points = 60;        ///< smaller clusters are noise
   int cluster_max_points = 500000;
   int max_clusters = 16;              ///< largest clusters kept, the rest are reported as dropped
@@ -38,19 +38,23 @@ struct PreprocessParams {
 
 /// Local features of clusters and model views (paper 003 Algorithm 1, lines 5-6).
 struct FeatureParams {
-  float voxel_size = 0.003f;         ///< [m] resolution of model views and of clusters, (0.0005, 0.05]
-  float normal_radius = 0.01f;       ///< [m] normal estimation radius, >= 2 * voxel_size
-  float keypoint_spacing = 0.006f;   ///< [m] FPFH is computed at keypoints this far apart (>= voxel_size)
-  int max_cluster_keypoints = 300;   ///< a cluster keeps this many keypoints, the most distinctive of twice as many
+  float voxel_size = 0.004f;         ///< [m] resolution of model views and of clusters, (0.0005, 0.05]
+  float normal_radius = 0.012f;      ///< [m] normal estimation radius, >= 2 * voxel_size
+  float keypoint_spacing = 0.008f;   ///< [m] FPFH is computed at keypoints this far apart (>= voxel_size)
+  float fpfh_surface_voxel = 0.008f; ///< [m] FPFH runs on the surface voxel-filtered to this (>= voxel_size)
+  int max_cluster_keypoints = 200;   ///< a cluster keeps this many keypoints, the most distinctive of twice as many
   int fpfh_max_neighbours = 48;      ///< neighbours per SPFH at most (dense neighbourhoods are thinned evenly)
-  std::vector<float> fpfh_radii{0.015f, 0.025f};  ///< [m] FPFH radius set; paper 003 test05 uses 5 and 15 mm
+  /// [m] FPFH radius set (paper 003 Table III; its test05 used 5 and 15 mm at a finer resolution). On the
+  /// benchmark one radius of 20 mm with 4 views per object beat {15, 25} mm with 2 views per object at half the
+  /// RANSAC cost (README, "Tuning").
+  std::vector<float> fpfh_radii{0.02f};
 };
 
 /// Candidate selection before RANSAC: a global descriptor per view, searched with FLANN, plus size checks.
 struct ShortlistParams {
   bool enabled = true;      ///< false: every view is a candidate (the seed's exhaustive Algorithm 2 loop)
   int max_objects = 5;      ///< objects whose views go on to RANSAC (nearest by their best view)
-  int views_per_object = 2; ///< nearest views of each of those objects
+  int views_per_object = 4; ///< nearest views of each of those objects
   float size_margin = 0.25f;  ///< a cluster may exceed an object's extent by this share before it is ruled out
 };
 
@@ -69,12 +73,15 @@ struct RansacParams {
 
 /// ICP refinement (paper 003 Algorithm 1 line 12), point-to-plane against the object's fused model.
 struct IcpParams {
-  int max_iterations = 30;
+  int max_iterations = 30;     ///< iterations of the final ICP
   float max_correspondence_distance = 0.01f;  ///< [m] pairs farther apart are ignored
   float convergence_translation = 1e-5f;       ///< [m] stop when an update moves less than this...
   float convergence_rotation_deg = 0.01f;     ///< ...and rotates less than this
-  int max_points = 1500;       ///< cluster points used (evenly subsampled)
-  int refine_candidates = 3;   ///< best RANSAC hypotheses (over views) that are refined and scored
+  int max_points = 600;        ///< cluster points used (evenly subsampled) to refine the winning hypothesis
+  int screening_points = 250;  ///< ... and to screen all hypotheses before the decision
+  int screening_iterations = 12;  ///< iterations of the screening ICP
+  int refine_candidates = 3;   ///< objects (best by RANSAC score) whose hypotheses are refined and verified
+  int hypotheses_per_object = 2;  ///< distinct RANSAC poses refined per object (a flipped twin often ties)
 };
 
 /// Which number decides between objects and against the threshold.
@@ -85,7 +92,7 @@ struct ScoringParams {
   float inlier_distance = 0.005f;  ///< [m] delta_th of eq. 1: a cluster point is explained within this distance
   float visibility_cell_voxels = 1.5f;  ///< z-buffer cell for "model surface seen from the sensor", in voxels at the cluster's range
   ScoreKind decide_by = ScoreKind::Combined;
-  float accept_threshold = 0.5f;   ///< below this the cluster is "unknown", [0, 1]
+  float accept_threshold = 0.8f;   ///< below this the cluster is "unknown", [0, 1]
 };
 
 /// The whole recognition pipeline.
@@ -102,7 +109,7 @@ struct RecognitionParams {
 
 /// Building a model view from frames (enrolment).
 struct EnrolmentParams {
-  float voxel_size = 0.003f;      ///< [m] must match features.voxel_size of recognition
+  float voxel_size = 0.004f;      ///< [m] must match features.voxel_size of recognition
   int outlier_mean_k = 20;        ///< statistical outlier removal on the accumulated frames; 0 disables
   float outlier_stddev = 2.0f;
   bool register_to_object = false;  ///< align a new view to the object's enrolled views before storing it

@@ -25,6 +25,8 @@ class PointIndex {
 
   /// Nearest point to `q`: its index and squared distance. Returns false when the index is empty.
   bool nearest(const Eigen::Vector3f& q, std::uint32_t& index, float& squared_distance) const;
+  /// The k nearest points (nearest first); returns how many were found.
+  int knn(const Eigen::Vector3f& q, int k, std::uint32_t* indices, float* squared_distances) const;
   /// Whether any point lies within `radius` of `q`.
   bool anyWithin(const Eigen::Vector3f& q, float radius) const;
   /// All points within `radius` of `q` as (index, squared distance), in no particular (but deterministic) order.

@@ -1,1 +1,16 @@
-# (tests of this component are added here)
+# Unit tests of the recognition core (objrec_core). Internal pipeline stages are tested through service/src.
+set(CORE_INTERNAL ${PROJECT_SOURCE_DIR}/service/src)
+
+objrec_add_test(core_cloud_io_test SOURCES test_cloud_io.cpp LIBS objrec_core)
+objrec_add_test(core_config_test SOURCES test_config.cpp LIBS objrec_core)
+
+# The FPFH/normal oracle compares against PCL's own classes, so this one test includes PCL headers.
+objrec_add_test(core_features_test SOURCES test_features.cpp LIBS objrec_core ${PCL_LIBRARIES})
+target_include_directories(core_features_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(core_features_test PRIVATE ${PCL_DEFINITIONS})
+
+objrec_add_test(core_registration_test SOURCES test_registration.cpp LIBS objrec_core objrec_datagen)
+target_include_directories(core_registration_test PRIVATE ${CORE_INTERNAL})
+
+objrec_add_test(core_recognizer_test SOURCES test_recognizer.cpp LIBS objrec_core objrec_datagen)
+objrec_add_test(core_real_data_test SOURCES test_real_data.cpp LIBS objrec_core)

@@ -1,0 +1,216 @@
+// PointCloud2-layout parsing, PCD/PLY files, and the error for every malformed input.
+#include "objrec/cloud_io.hpp"
+#include "objrec/error.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+namespace objrec {
+namespace {
+
+PointCloud makeCloud(std::size_t n, bool rgb) {
+  PointCloud c;
+  for (std::size_t i = 0; i < n; ++i) {
+    c.points.emplace_back(float(i) * 0.01f, -float(i) * 0.02f, 0.5f + float(i) * 0.001f);
+    if (rgb) c.rgb.push_back({std::uint8_t(i), std::uint8_t(2 * i), std::uint8_t(255 - i)});
+  }
+  c.width = std::uint32_t(n);
+  c.height = 1;
+  c.frame_id = "camera";
+  return c;
+}
+
+std::string tempPath(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("objrec_cloud_io_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return (dir / name).string();
+}
+
+// The message of the InvalidInput error `fn` throws (fails the test when it does not throw one).
+template <class Fn>
+std::string invalidInputMessage(Fn fn) {
+  try {
+    fn();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::InvalidInput) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << "no error thrown";
+  return "";
+}
+
+TEST(CloudIo, PointCloud2RoundTripKeepsPointsColourAndOrganization) {
+  PointCloud c = makeCloud(12, true);
+  c.width = 4;
+  c.height = 3;
+  c.points[5] = Eigen::Vector3f::Constant(std::nanf(""));
+  const PointCloud2Buffer buf = toPointCloud2(c);
+  EXPECT_EQ(buf.point_step, 16u);
+  EXPECT_FALSE(buf.is_dense);
+  const PointCloud back = fromPointCloud2(buf.view());
+  ASSERT_EQ(back.size(), 12u);
+  EXPECT_EQ(back.width, 4u);
+  EXPECT_EQ(back.height, 3u);
+  EXPECT_TRUE(back.organized());
+  EXPECT_TRUE(std::isnan(back.points[5].x()));
+  EXPECT_EQ(back.points[7], c.points[7]);
+  EXPECT_EQ(back.rgb[7], c.rgb[7]);
+}
+
+TEST(CloudIo, ReadsFloat64CoordinatesBigEndianAndIntensity) {
+  // x, y, z float64 big-endian, intensity uint16, with padding: point_step 32.
+  PointCloud2View v;
+  v.width = 2;
+  v.height = 1;
+  v.point_step = 32;
+  v.row_step = 64;
+  v.is_bigendian = true;
+  v.fields = {{"x", 0, 8, 1}, {"y", 8, 8, 1}, {"z", 16, 8, 1}, {"intensity", 24, 4, 1}};
+  std::vector<std::uint8_t> data(64, 0);
+  const auto put = [&](std::size_t off, double value) {
+    std::uint8_t b[8];
+    std::memcpy(b, &value, 8);
+    for (int i = 0; i < 8; ++i) data[off + std::size_t(i)] = b[7 - i];
+  };
+  put(0, 1.5); put(8, -2.0); put(16, 3.25);
+  put(32, 0.5); put(40, 0.25); put(48, 1.0);
+  data[24] = 0x01; data[25] = 0x02;  // 258 big-endian
+  v.data = data.data();
+  v.data_size = data.size();
+  const PointCloud c = fromPointCloud2(v);
+  EXPECT_FLOAT_EQ(c.points[0].x(), 1.5f);
+  EXPECT_FLOAT_EQ(c.points[0].y(), -2.0f);
+  EXPECT_FLOAT_EQ(c.points[1].z(), 1.0f);
+  ASSERT_TRUE(c.hasIntensity());
+  EXPECT_FLOAT_EQ(c.intensity[0], 258.f);
+}
+
+TEST(CloudIo, EveryMalformedLayoutIsRefusedWithItsReason) {
+  const PointCloud2Buffer good = toPointCloud2(makeCloud(10, false));
+
+  auto short_data = good;
+  short_data.data.resize(good.data.size() - 5);
+  EXPECT_NE(invalidInputMessage([&] { fromPointCloud2(short_data.view()); }).find("data holds"), std::string::npos);
+
+  auto bad_step = good;
+  bad_step.point_step = 8;  // z at offset 8 no longer fits
+  EXPECT_NE(invalidInputMessage([&] { fromPointCloud2(bad_step.view()); }).find("does not fit in point_step"), std::string::npos);
+
+  auto zero_step = good;
+  zero_step.point_step = 0;
+  EXPECT_NE(invalidInputMessage([&] { fromPointCloud2(zero_step.view()); }).find("point_step is 0"), std::string::npos);
+
+  auto row = good;
+  row.row_step = 4;
+  EXPECT_NE(invalidInputMessage([&] { fromPointCloud2(row.view()); }).find("row_step"), std::string::npos);
+
+  auto no_z = good;
+  no_z.fields.pop_back();
+  EXPECT_NE(invalidInputMessage([&] { fromPointCloud2(no_z.view()); }).find("no x, y and z fields"), std::string::npos);
+
+  auto int_coords = good;
+  int_coords.fields[0].datatype = 5;
+  EXPECT_NE(invalidInputMessage([&] { fromPointCloud2(int_coords.view()); }).find("coordinates must be float32"), std::string::npos);
+
+  auto unknown_type = good;
+  unknown_type.fields[1].datatype = 42;
+  EXPECT_NE(invalidInputMessage([&] { fromPointCloud2(unknown_type.view()); }).find("unknown datatype 42"), std::string::npos);
+
+  auto empty = good;
+  empty.width = 0;
+  EXPECT_NE(invalidInputMessage([&] { fromPointCloud2(empty.view()); }).find("empty"), std::string::npos);
+
+  auto absurd = good;
+  absurd.width = 4'000'000'000u;
+  absurd.height = 4'000'000'000u;
+  EXPECT_NE(invalidInputMessage([&] { fromPointCloud2(absurd.view()); }).find("more than the limit"), std::string::npos);
+}
+
+TEST(CloudIo, AbsurdCoordinatesBecomeInvalidPoints) {
+  PointCloud c = makeCloud(3, false);
+  c.points[1] = {1e30f, 0.f, 0.f};
+  const PointCloud back = fromPointCloud2(toPointCloud2(c).view());
+  EXPECT_TRUE(std::isnan(back.points[1].x()));
+  EXPECT_FLOAT_EQ(back.points[2].z(), c.points[2].z());
+}
+
+TEST(CloudIo, PcdAndPlyFilesRoundTrip) {
+  const PointCloud c = makeCloud(50, true);
+  for (const char* name : {"c.pcd", "c.ply"}) {
+    const std::string path = tempPath(name);
+    saveCloud(path, c);
+    const PointCloud back = loadCloud(path);
+    ASSERT_EQ(back.size(), c.size()) << name;
+    EXPECT_NEAR((back.points[10] - c.points[10]).norm(), 0.f, 1e-6f) << name;
+    ASSERT_TRUE(back.hasRgb()) << name;
+    EXPECT_EQ(back.rgb[10], c.rgb[10]) << name;
+  }
+  // Points with normals.
+  const std::string path = tempPath("n.pcd");
+  saveCloud(path, c.points, Points3f(c.size(), Eigen::Vector3f::UnitZ()));
+  EXPECT_EQ(loadCloud(path).size(), c.size());
+}
+
+TEST(CloudIo, UnreadableFilesGetClearErrors) {
+  try {
+    loadCloud("/nonexistent/cloud.pcd");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::NotFound);
+    EXPECT_NE(std::string(e.what()).find("does not exist"), std::string::npos);
+  }
+  const std::string text = tempPath("text.pcd");
+  std::ofstream(text) << "this is not a point cloud\n";
+  const std::string msg = invalidInputMessage([&] { loadCloud(text); });
+  EXPECT_NE(msg.find(text), std::string::npos);
+  EXPECT_NE(msg.find("not a PCD file"), std::string::npos) << msg;
+  const std::string text_ply = tempPath("text.ply");
+  std::ofstream(text_ply) << "solid cube\n";
+  EXPECT_NE(invalidInputMessage([&] { loadCloud(text_ply); }).find("not a PLY file"), std::string::npos);
+  const std::string other = tempPath("cloud.xyz");
+  std::ofstream(other) << "1 2 3\n";
+  EXPECT_NE(invalidInputMessage([&] { loadCloud(other); }).find("unknown extension"), std::string::npos);
+}
+
+// Damaged files (truncated anywhere, bytes flipped in the header) give an error or a cloud, never a crash.
+TEST(CloudIo, DamagedFilesNeverCrashTheReader) {
+  const PointCloud c = makeCloud(400, true);
+  int errors = 0, loaded = 0;
+  for (const char* name : {"d.pcd", "d.ply"}) {
+    const std::string good = tempPath(std::string("good_") + name);
+    saveCloud(good, c);
+    std::ifstream in(good, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::vector<std::string> variants;
+    for (std::size_t cut : {std::size_t(0), std::size_t(5), std::size_t(40), std::size_t(120), bytes.size() / 2, bytes.size() - 3})
+      variants.push_back(bytes.substr(0, cut));
+    std::mt19937 rng(9);
+    for (int k = 0; k < 40; ++k) {
+      std::string damaged = bytes;
+      const std::size_t header = std::min<std::size_t>(bytes.size(), 260);
+      for (int flips = 0; flips < 3; ++flips) damaged[rng() % header] = char(rng() % 256);
+      variants.push_back(damaged);
+    }
+    for (std::size_t v = 0; v < variants.size(); ++v) {
+      const std::string path = tempPath(std::string("bad_") + std::to_string(v) + "_" + name);
+      std::ofstream(path, std::ios::binary) << variants[v];
+      try {
+        const PointCloud back = loadCloud(path);
+        ++loaded;
+        EXPECT_LE(back.size(), 10'000'000u);
+      } catch (const Error&) {
+        ++errors;
+      }
+    }
+  }
+  EXPECT_GT(errors, 10);
+  EXPECT_GT(errors + loaded, 80);
+}
+
+}  // namespace
+}  // namespace objrec

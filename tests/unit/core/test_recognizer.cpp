@@ -1,0 +1,214 @@
+// The whole recogniser on rendered objects: identities and poses, scenes with several objects, determinism
+// across thread counts, the library swap of live enrolment, and every bad input.
+#include "objrec/error.hpp"
+#include "objrec/pose.hpp"
+#include "objrec/recognizer.hpp"
+#include "synthetic.hpp"
+
+#include <gtest/gtest.h>
+
+namespace objrec {
+namespace {
+
+using testing::cameraAt;
+using testing::renderQuery;
+using testing::renderViews;
+
+const std::vector<std::string> kShapes{"drill", "mug", "cereal_box", "hammer"};
+
+std::vector<ModelViewData> allViews(const Config& config) {
+  std::vector<ModelViewData> views;
+  for (const auto& shape : kShapes) {
+    auto v = renderViews(shape, 8, config.recognition, config.enrolment, std::int64_t(views.size()) + 1);
+    views.insert(views.end(), v.begin(), v.end());
+  }
+  return views;
+}
+
+const std::shared_ptr<const ModelLibrary>& library() {
+  static const std::shared_ptr<const ModelLibrary> lib = [] {
+    Config c;
+    return ModelLibrary::build(allViews(c), c.recognition, 3);
+  }();
+  return lib;
+}
+
+
+ErrorCode codeOf(const std::function<void()>& fn, std::string* message = nullptr) {
+  try {
+    fn();
+  } catch (const Error& e) {
+    if (message) *message = e.what();
+    return e.code();
+  }
+  ADD_FAILURE() << "no error";
+  return ErrorCode::Internal;
+}
+
+TEST(Recognizer, RecognisesRenderedObjectsAtTheirPoses) {
+  Config c;
+  const Recognizer rec(c.recognition, library());
+  int correct = 0, total = 0;
+  for (const auto& shape : kShapes)
+    for (float az : {30.f, 200.f}) {
+      const Eigen::Isometry3f T_true = cameraAt(az, 30.f, 0.75f);
+      const RecognitionOutput out = rec.recognize(renderQuery(shape, T_true));
+      ASSERT_EQ(out.clusters.size(), 1u) << shape;
+      const ClusterResult& r = out.clusters[0];
+      EXPECT_EQ(out.catalogue_version, 3u);
+      ++total;
+      if (r.valid && r.object == shape) ++correct;
+      EXPECT_GT(r.timings.total_ms, 0.0);
+      EXPECT_GT(r.cluster_size, 100u);
+      // The box's symmetries keep its origin (the box centre) in place, so its translation is checked too; a mug
+      // turned about its axis moves its origin (the centre of its bounding box, handle included), so for the mug
+      // only the fit is checked.
+      if (r.object == shape && shape != "mug") {
+        EXPECT_LT(translationError(r.T_sensor_object.translation(), T_true.cast<double>().translation()), 0.01) << shape;
+      }
+      if (r.object == shape) {
+        EXPECT_GT(r.fitness, 0.9) << shape;
+      }
+      if (r.object == shape && (shape == "drill" || shape == "hammer")) {
+        EXPECT_LT(rotationErrorDeg(r.T_sensor_object.rotation(), T_true.cast<double>().rotation()), 3.0) << shape;
+      }
+    }
+  EXPECT_GE(correct, total - 1) << correct << " of " << total;
+}
+
+TEST(Recognizer, ObjectsThatAreNotEnrolledAreUnknown) {
+  Config c;
+  const Recognizer rec(c.recognition, library());
+  for (const char* shape : {"torus", "ball"}) {
+    const auto out = rec.recognize(renderQuery(shape, cameraAt(45.f, 30.f)));
+    ASSERT_FALSE(out.clusters.empty());
+    EXPECT_FALSE(out.clusters[0].valid) << shape << " taken for " << out.clusters[0].object;
+    EXPECT_EQ(out.clusters[0].object, kUnknownObject);
+    EXPECT_NE(out.clusters[0].reason.find("below the acceptance threshold"), std::string::npos) << out.clusters[0].reason;
+  }
+}
+
+TEST(Recognizer, SceneWithSeveralObjectsGivesOneResultPerObject) {
+  Config c;
+  const Recognizer rec(c.recognition, library());
+  PointCloud scene;
+  const Eigen::Isometry3f base = cameraAt(30.f, 35.f, 0.8f);
+  const std::vector<std::pair<std::string, Eigen::Vector3f>> placed{{"drill", {-0.18f, 0.f, 0.f}}, {"mug", {0.15f, 0.05f, 0.f}}};
+  for (const auto& [shape, offset] : placed) {
+    Eigen::Isometry3f T = base;
+    T.translation() += base.linear() * offset;
+    const PointCloud part = renderQuery(shape, T, "stereo", 3);
+    scene.points.insert(scene.points.end(), part.points.begin(), part.points.end());
+  }
+  scene.width = std::uint32_t(scene.points.size());
+  const auto out = rec.recognize(scene);
+  std::vector<std::string> found;
+  for (const auto& r : out.clusters)
+    if (r.valid) found.push_back(r.object);
+  std::sort(found.begin(), found.end());
+  EXPECT_EQ(found, (std::vector<std::string>{"drill", "mug"}));
+}
+
+TEST(Recognizer, SameAnswerWhateverTheThreadCount) {
+  Config one, two;
+  one.recognition.threads = 1;
+  two.recognition.threads = 2;
+  const Recognizer a(one.recognition, library()), b(two.recognition, library());
+  for (const auto& shape : kShapes) {
+    const PointCloud q = renderQuery(shape, cameraAt(120.f, 25.f));
+    const auto ra = a.recognize(q), rb = b.recognize(q), ra2 = a.recognize(q);
+    ASSERT_EQ(ra.clusters.size(), rb.clusters.size());
+    for (std::size_t i = 0; i < ra.clusters.size(); ++i) {
+      EXPECT_EQ(ra.clusters[i].object, rb.clusters[i].object);
+      EXPECT_EQ(ra.clusters[i].view_id, rb.clusters[i].view_id);
+      EXPECT_EQ(ra.clusters[i].score, rb.clusters[i].score);
+      EXPECT_EQ(ra.clusters[i].fitness, ra2.clusters[i].fitness);
+      EXPECT_TRUE(ra.clusters[i].T_sensor_object.isApprox(rb.clusters[i].T_sensor_object, 0.0)) << shape;
+    }
+  }
+}
+
+TEST(Recognizer, ASwappedLibraryIsUsedByTheNextRequest) {
+  Config c;
+  Recognizer rec(c.recognition, library());
+  const PointCloud q = renderQuery("hammer", cameraAt(70.f, 30.f));
+  ASSERT_EQ(rec.recognize(q).clusters.at(0).object, "hammer");
+  std::vector<ModelViewData> without_hammer;
+  for (const auto& v : library()->views())
+    if (v->data.object != "hammer") without_hammer.push_back(v->data);
+  const auto smaller = ModelLibrary::build(without_hammer, c.recognition, 4, library());
+  EXPECT_EQ(smaller->objects().size(), kShapes.size() - 1);
+  // Unchanged objects are shared with the previous library, not rebuilt.
+  EXPECT_EQ(smaller->findObject("mug"), library()->findObject("mug"));
+  rec.setLibrary(smaller);
+  const auto out = rec.recognize(q);
+  EXPECT_EQ(out.catalogue_version, 4u);
+  EXPECT_NE(out.clusters.at(0).object, "hammer");
+}
+
+TEST(Recognizer, RequestOptionsRestrictAndCrop) {
+  Config c;
+  const Recognizer rec(c.recognition, library());
+  const Eigen::Isometry3f T = cameraAt(10.f, 30.f);
+  const PointCloud q = renderQuery("drill", T);
+  RequestOptions only_mug;
+  only_mug.candidate_objects = {"mug"};
+  const auto r = rec.recognize(q, only_mug);
+  ASSERT_FALSE(r.clusters.empty());
+  EXPECT_NE(r.clusters[0].object, "drill");
+  // A crop box away from the object leaves nothing to recognise: an answer with no clusters, not an error.
+  RequestOptions crop;
+  crop.crop_box = Aabb{Eigen::Vector3f(5, 5, 5), Eigen::Vector3f(6, 6, 6)};
+  EXPECT_TRUE(rec.recognize(q, crop).clusters.empty());
+}
+
+TEST(Recognizer, BadInputGetsANamedError) {
+  Config c;
+  c.recognition.input.max_points = 100000;
+  const Recognizer rec(c.recognition, library());
+  std::string msg;
+  EXPECT_EQ(codeOf([&] { rec.recognize(PointCloud{}); }, &msg), ErrorCode::InvalidInput);
+  EXPECT_NE(msg.find("empty"), std::string::npos) << msg;
+
+  PointCloud nans;
+  nans.points.assign(5000, Eigen::Vector3f::Constant(std::nanf("")));
+  EXPECT_EQ(codeOf([&] { rec.recognize(nans); }, &msg), ErrorCode::InvalidInput);
+  EXPECT_NE(msg.find("no finite points"), std::string::npos) << msg;
+
+  PointCloud tiny;
+  tiny.points.assign(10, Eigen::Vector3f(0.f, 0.f, 1.f));
+  EXPECT_EQ(codeOf([&] { rec.recognize(tiny); }, &msg), ErrorCode::InvalidInput);
+  EXPECT_NE(msg.find("only 10 finite points"), std::string::npos) << msg;
+
+  PointCloud huge;
+  huge.points.assign(100001, Eigen::Vector3f(0.f, 0.f, 1.f));
+  EXPECT_EQ(codeOf([&] { rec.recognize(huge); }, &msg), ErrorCode::InvalidInput);
+  EXPECT_NE(msg.find("more than the limit"), std::string::npos) << msg;
+
+  const PointCloud q = renderQuery("mug", cameraAt(0.f, 30.f));
+  RequestOptions unknown;
+  unknown.candidate_objects = {"teapot"};
+  EXPECT_EQ(codeOf([&] { rec.recognize(q, unknown); }, &msg), ErrorCode::NotFound);
+  EXPECT_NE(msg.find("teapot"), std::string::npos);
+  EXPECT_NE(msg.find("mug"), std::string::npos) << "the message lists what is enrolled: " << msg;
+
+  RequestOptions late;
+  late.deadline = std::chrono::steady_clock::now() - std::chrono::milliseconds(1);
+  EXPECT_EQ(codeOf([&] { rec.recognize(q, late); }, &msg), ErrorCode::Timeout);
+
+  RequestOptions bad_box;
+  bad_box.crop_box = Aabb{Eigen::Vector3f(1, 1, 1), Eigen::Vector3f(0, 0, 0)};
+  EXPECT_EQ(codeOf([&] { rec.recognize(q, bad_box); }), ErrorCode::InvalidInput);
+}
+
+TEST(Recognizer, AnEmptyLibraryAnswersWithAReason) {
+  Config c;
+  const Recognizer rec(c.recognition, ModelLibrary::build({}, c.recognition, 0));
+  const auto out = rec.recognize(renderQuery("mug", cameraAt(0.f, 30.f)));
+  ASSERT_EQ(out.clusters.size(), 1u);
+  EXPECT_FALSE(out.clusters[0].valid);
+  EXPECT_NE(out.clusters[0].reason.find("no views"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace objrec

@@ -1,0 +1,199 @@
+// Registration stages on rendered objects with known poses: Kabsch, RANSAC + ICP from scratch and ICP from
+// perturbed starts (a grid of variants, as small_gicp tests its registration), and the verification scores.
+#include "model_index.hpp"
+#include "objrec/pose.hpp"
+#include "pipeline.hpp"
+#include "synthetic.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <memory>
+#include <random>
+
+namespace objrec {
+namespace {
+
+using testing::cameraAt;
+using testing::renderQuery;
+using testing::renderViews;
+
+struct Fixture {
+  Config config;
+  std::shared_ptr<const ModelLibrary> library;
+  Fixture() {
+    std::vector<ModelViewData> views;
+    for (const char* shape : {"drill", "hammer", "mug"}) {
+      auto v = renderViews(shape, 6, config.recognition, config.enrolment, std::int64_t(views.size()) + 1);
+      views.insert(views.end(), v.begin(), v.end());
+    }
+    library = ModelLibrary::build(std::move(views), config.recognition, 1);
+  }
+};
+
+const Fixture& fixture() {
+  static const Fixture f;
+  return f;
+}
+
+// A rendered query through the first pipeline stages: its scene, scene index and depth buffer, first cluster.
+struct Described {
+  pipeline::Scene scene;
+  pipeline::ClusterFeatures cluster;
+  std::unique_ptr<PointIndex> scene_index;
+  std::unique_ptr<pipeline::DepthBuffer> depth;
+};
+
+Described describe(const PointCloud& q, const RecognitionParams& p) {
+  Described d;
+  d.scene = pipeline::prepareScene(q, p.preprocess, p.input);
+  pipeline::addSceneNormals(d.scene, p.features);
+  const auto clusters = pipeline::extractClusters(d.scene, p.preprocess, nullptr);
+  EXPECT_FALSE(clusters.empty());
+  d.cluster = pipeline::describeCluster(clusters.at(0), d.scene, p.features, p.ransac, 0.3f);
+  d.scene_index = std::make_unique<PointIndex>(d.scene.points);
+  d.depth = std::make_unique<pipeline::DepthBuffer>(pipeline::sceneDepthFor(d.scene, d.cluster, p.scoring, p.features.voxel_size));
+  return d;
+}
+
+TEST(Registration, KabschRecoversARigidTransform) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-1, 1);
+  Eigen::Isometry3f T = Eigen::Isometry3f::Identity();
+  T.linear() = Eigen::AngleAxisf(0.7f, Eigen::Vector3f(1, 2, 3).normalized()).toRotationMatrix();
+  T.translation() = Eigen::Vector3f(0.1f, -0.2f, 0.3f);
+  Points3f src, dst;
+  for (int i = 0; i < 10; ++i) {
+    src.emplace_back(u(rng), u(rng), u(rng));
+    dst.push_back(T * src.back());
+  }
+  const Eigen::Isometry3f found = pipeline::rigidFromPairs(src, dst);
+  EXPECT_LT((found.matrix() - T.matrix()).norm(), 1e-5f);
+  // Three points are enough, and a mirrored set must not produce a reflection.
+  Points3f s3(src.begin(), src.begin() + 3), d3(dst.begin(), dst.begin() + 3);
+  EXPECT_LT((pipeline::rigidFromPairs(s3, d3).matrix() - T.matrix()).norm(), 1e-4f);
+  EXPECT_GT(pipeline::rigidFromPairs(src, src).linear().determinant(), 0.f);
+}
+
+TEST(Registration, RansacAndIcpRecoverThePoseOfAsymmetricObjects) {
+  const Fixture& f = fixture();
+  const RecognitionParams& p = f.config.recognition;
+  int tried = 0;
+  for (const char* shape : {"drill", "hammer"}) {
+    for (float azimuth : {20.f, 140.f, 250.f}) {
+      const Eigen::Isometry3f T_true = cameraAt(azimuth, 35.f);
+      const Described d = describe(renderQuery(shape, T_true), p);
+      const auto& cluster = d.cluster;
+      const auto& scene_index = d.scene_index;
+      const auto& depth = d.depth;
+      const ObjectModel& object = *f.library->findObject(shape);
+      // As the recogniser does: RANSAC against every view, the two best alignments by RANSAC's two-sided score
+      // refined by ICP, the better after verification wins.
+      std::vector<pipeline::Alignment> found;
+      for (const auto& view : object.views)
+        for (std::size_t r = 0; r < p.features.fpfh_radii.size(); ++r) {
+          const auto a = pipeline::ransacAlign(cluster, r, *view, object, p.ransac, p.scoring.inlier_distance, 1000 + r);
+          if (a.valid) found.push_back(a);
+        }
+      ASSERT_GE(found.size(), 2u) << shape << " " << azimuth;
+      std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.score > b.score; });
+      pipeline::Alignment refined;
+      double best_score = -1;
+      for (std::size_t h = 0; h < 2; ++h) {
+        const auto a = pipeline::icpRefine(cluster, object, found[h], p.icp, p.icp.max_points, p.icp.max_iterations,
+                                           p.scoring.inlier_distance);
+        const double sc = pipeline::decisionScore(
+            pipeline::verify(cluster, *scene_index, object, a.T_object_work, *depth, p.scoring, p.features.voxel_size),
+            ScoreKind::Combined);
+        if (sc > best_score) { best_score = sc; refined = a; }
+      }
+      const Eigen::Isometry3d T_est = refined.T_object_work.inverse().cast<double>();
+      EXPECT_LT(rotationErrorDeg(T_est.rotation(), T_true.cast<double>().rotation()), 2.0) << shape << " at " << azimuth;
+      EXPECT_LT(translationError(T_est.translation(), T_true.cast<double>().translation()), 0.005) << shape << " at " << azimuth;
+      ++tried;
+    }
+  }
+  EXPECT_EQ(tried, 6);
+}
+
+TEST(Registration, IcpConvergesFromPerturbedStarts) {
+  const Fixture& f = fixture();
+  const RecognitionParams& p = f.config.recognition;
+  const Eigen::Isometry3f T_true = cameraAt(60.f, 30.f);
+  const Described d = describe(renderQuery("drill", T_true, "clean"), p);
+  const auto& cluster = d.cluster;
+  const ObjectModel& object = *f.library->findObject("drill");
+  for (float angle_deg : {-4.f, 2.f, 4.f})
+    for (int a = 0; a < 3; ++a)
+      for (float shift : {-0.004f, 0.004f}) {
+        const Eigen::Vector3f axis = Eigen::Vector3f::Unit(a);
+        pipeline::Alignment start;
+        start.valid = true;
+        Eigen::Isometry3f delta = Eigen::Isometry3f::Identity();
+        delta.linear() = Eigen::AngleAxisf(angle_deg * float(M_PI) / 180.f, axis).toRotationMatrix();
+        delta.translation() = axis * shift;
+        start.T_object_work = delta * T_true.inverse();
+        const auto refined = pipeline::icpRefine(cluster, object, start, p.icp, p.icp.max_points, p.icp.max_iterations, p.scoring.inlier_distance);
+        const Eigen::Isometry3d T_est = refined.T_object_work.inverse().cast<double>();
+        EXPECT_LT(rotationErrorDeg(T_est.rotation(), T_true.cast<double>().rotation()), 0.5) << angle_deg << " " << shift;
+        EXPECT_LT(translationError(T_est.translation(), T_true.cast<double>().translation()), 0.002) << angle_deg << " " << shift;
+      }
+}
+
+TEST(Registration, VerificationSeparatesTheTruePoseFromWrongOnes) {
+  const Fixture& f = fixture();
+  const RecognitionParams& p = f.config.recognition;
+  const Eigen::Isometry3f T_true = cameraAt(100.f, 40.f);
+  const Described d = describe(renderQuery("hammer", T_true), p);
+  const auto& cluster = d.cluster;
+  const PointIndex& scene_index = *d.scene_index;
+  const pipeline::DepthBuffer& depth = *d.depth;
+  const ObjectModel& hammer = *f.library->findObject("hammer");
+  const auto at = [&](const ObjectModel& o, const Eigen::Isometry3f& T_camera_object) {
+    return pipeline::verify(cluster, scene_index, o, T_camera_object.inverse(), depth, p.scoring, p.features.voxel_size);
+  };
+  const auto right = at(hammer, T_true);
+  EXPECT_GT(right.fitness, 0.95);
+  EXPECT_GT(right.coverage, 0.85);
+  // Shifted by 2 cm along the view ray: the seed's fitness drops, and so does coverage.
+  Eigen::Isometry3f shifted = T_true;
+  shifted.translation() += 0.02f * T_true.translation().normalized();
+  EXPECT_LT(at(hammer, shifted).fitness, 0.5);
+  // Turned half around about its own vertical axis: the head points the other way.
+  Eigen::Isometry3f turned = T_true * Eigen::Isometry3f(Eigen::AngleAxisf(float(M_PI / 2), Eigen::Vector3f::UnitZ()));
+  EXPECT_LT(pipeline::decisionScore(at(hammer, turned), ScoreKind::Combined), 0.5);
+  // Another object at the same place.
+  EXPECT_LT(pipeline::decisionScore(at(*f.library->findObject("mug"), T_true), ScoreKind::Combined), 0.5);
+}
+
+TEST(Registration, ProximityGridRespectsDistanceAndNormals) {
+  Points3f pts, normals;
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 20; ++j) {
+      pts.emplace_back(i * 0.003f, j * 0.003f, 0.f);
+      normals.emplace_back(0.f, 0.f, 1.f);
+    }
+  const ProximityGrid grid(pts, normals, 0.008f);
+  const Eigen::Vector3f up(0, 0, 1);
+  EXPECT_TRUE(grid.near({0.03f, 0.03f, 0.004f}, up));
+  EXPECT_FALSE(grid.near({0.03f, 0.03f, 0.004f}, -up));   // inside-out
+  EXPECT_FALSE(grid.near({0.03f, 0.03f, 0.03f}, up));     // too far
+  EXPECT_FALSE(grid.near({1.f, 1.f, 1.f}, up));           // outside the grid
+}
+
+TEST(Registration, DepthBufferKeepsTheNearestRange) {
+  pipeline::DepthBuffer buffer(Eigen::Isometry3f::Identity(), 0.01f);
+  buffer.insert({0.f, 0.f, 1.f});
+  buffer.insert({0.f, 0.f, 0.8f});
+  std::int64_t cell;
+  float range;
+  ASSERT_TRUE(buffer.locate({0.001f, 0.001f, 2.f}, cell, range));
+  EXPECT_NEAR(range, 2.f, 1e-5f);
+  EXPECT_NEAR(buffer.depth(cell), 0.8f, 1e-6f);
+  ASSERT_TRUE(buffer.locate({0.5f, 0.f, 1.f}, cell, range));
+  EXPECT_TRUE(std::isinf(buffer.depth(cell)));
+  EXPECT_FALSE(buffer.locate({0.f, 0.f, -1.f}, cell, range));  // behind the sensor
+}
+
+}  // namespace
+}  // namespace objrec
