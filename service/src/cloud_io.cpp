@@ -4,7 +4,7 @@
 #include "objrec/error.hpp"
 
 #include <pcl/PCLPointCloud2.h>
-#include <pcl/console/print.h>
+#include "pcl_quiet.hpp"
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/point_types.h>
@@ -93,12 +93,6 @@ std::string extensionOf(const std::string& path) {
   return ext;
 }
 
-// PCL prints its own diagnostics to stderr; objrec reports errors itself, once, with the file's name.
-struct QuietPcl {
-  pcl::console::VERBOSITY_LEVEL saved = pcl::console::getVerbosityLevel();
-  QuietPcl() { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); }
-  ~QuietPcl() { pcl::console::setVerbosityLevel(saved); }
-};
 
 std::size_t fileSize(const std::string& path) {
   std::error_code ec;
@@ -365,7 +359,7 @@ PointCloud loadCloud(const std::string& path, const InputLimits& limits) {
   Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();
   int rc = -1;
   {
-    QuietPcl quiet;
+    silencePcl();
     try {
       if (ext == ".pcd") {
         checkPcdHeader(path);
@@ -403,7 +397,7 @@ template <typename CloudT>
 void writeCloud(const std::string& path, const CloudT& pc) {
   const std::string ext = extensionOf(path);
   int rc = -1;
-  QuietPcl quiet;
+  silencePcl();
   if (ext == ".pcd") rc = pcl::io::savePCDFileBinary(path, pc);
   else if (ext == ".ply") rc = pcl::io::savePLYFileBinary(path, pc);
   else throw Error(ErrorCode::InvalidInput, "cannot write '" + path + "': unknown extension (use .pcd or .ply)");

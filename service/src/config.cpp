@@ -43,7 +43,8 @@ void visitConfig(Config& c, V& v) {
   v.field("outlier_stddev", p.outlier_stddev, "", Range{0.1, 10}, "drop points farther than mean + k * stddev from their neighbours");
   v.field("remove_plane", p.remove_plane, "", {}, "remove the dominant plane (a table) before clustering");
   v.field("plane_distance", p.plane_distance, "m", Range{0.001, 0.1}, "plane inlier distance");
-  v.field("plane_min_share", p.plane_min_share, "", Range{0, 1}, "remove the plane only if it holds this share of the points");
+  v.field("plane_min_share", p.plane_min_share, "", Range{0, 1}, "remove the plane only if it holds this share of the points...");
+  v.field("plane_min_extent", p.plane_min_extent, "m", Range{0, 100}, "...and spans this in both directions (a box face is no table)");
   v.field("cluster_tolerance", p.cluster_tolerance, "m", Range{0.001, 0.2}, "Euclidean clustering distance, > voxel_size");
   v.field("cluster_min_points", p.cluster_min_points, "", Range{3, 1e7}, "smaller clusters are noise");
   v.field("cluster_max_points", p.cluster_max_points, "", Range{3, 1e8}, "larger clusters are split off as background");

@@ -3,6 +3,7 @@
 #include "objrec/error.hpp"
 #include "objrec/features.hpp"
 #include "objrec/search.hpp"
+#include "pcl_quiet.hpp"
 #include "pipeline.hpp"
 
 #include <pcl/point_types.h>
@@ -25,9 +26,11 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr toPcl(const Points3f& points) {
   return pc;
 }
 
-// Removes the largest plane when it holds enough of the scene (a table under the objects).
-Points3f removeDominantPlane(const Points3f& points, float distance, float min_share) {
+// Removes the largest plane when it holds enough of the scene and is wide enough to be a table under the
+// objects rather than the face of one.
+Points3f removeDominantPlane(const Points3f& points, float distance, float min_share, float min_extent) {
   if (points.size() < 100) return points;
+  silencePcl();
   pcl::SACSegmentation<pcl::PointXYZ> seg;  // PCL seeds its RANSAC generator with a constant: deterministic
   seg.setOptimizeCoefficients(true);
   seg.setModelType(pcl::SACMODEL_PLANE);
@@ -39,6 +42,9 @@ Points3f removeDominantPlane(const Points3f& points, float distance, float min_s
   pcl::ModelCoefficients coefficients;
   seg.segment(inliers, coefficients);
   if (inliers.indices.size() < min_share * float(points.size())) return points;
+  Points3f plane;
+  for (auto i : inliers.indices) plane.push_back(points[std::size_t(i)]);
+  if (principalExtents(plane)[1] < min_extent) return points;
   std::vector<char> is_plane(points.size(), 0);
   for (auto i : inliers.indices) is_plane[std::size_t(i)] = 1;
   Points3f out;
@@ -93,7 +99,8 @@ Scene prepareScene(const PointCloud& cloud, const PreprocessParams& params, cons
   scene.voxel_size = params.voxel_size;
   points = removeStatisticalOutliers(points, params.outlier_mean_k, params.outlier_stddev);
   scene.occluders = points;
-  if (params.remove_plane) points = removeDominantPlane(points, params.plane_distance, params.plane_min_share);
+  if (params.remove_plane)
+    points = removeDominantPlane(points, params.plane_distance, params.plane_min_share, params.plane_min_extent);
   scene.points = std::move(points);
   return scene;
 }
