@@ -27,7 +27,9 @@ find_package(spdlog REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Threads REQUIRED)
+find_package(CycloneDDS 0.10 REQUIRED)  # C API + idlc; only idl/, service/dds and clients/dds use it
 
+add_subdirectory(idl)
 add_subdirectory(service)
 add_subdirectory(model_db)
 add_subdirectory(clients)
