@@ -1,0 +1,18 @@
+# service/dds: the DDS side of objrec. objrec_core (service/src) never links Cyclone; these targets do.
+#
+# objrec_dds: the RAII layer over the Cyclone C API, objrec's Cyclone configuration, the topic names and QoS, and
+# every conversion between objrec's types and the wire types. Shared by objrec-service and the client library.
+add_library(objrec_dds STATIC
+  src/dds.cpp
+  src/settings.cpp
+  src/topics.cpp
+  src/convert.cpp)
+target_include_directories(objrec_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(objrec_dds PUBLIC objrec_idl objrec_core PRIVATE spdlog::spdlog)
+
+# objrec-service: the recognition service (the one DDS adapter of the recogniser).
+add_executable(objrec-service
+  server/main.cpp
+  server/server.cpp
+  server/model_store.cpp)
+target_link_libraries(objrec-service PRIVATE objrec_dds objrec_model_db CLI11::CLI11 spdlog::spdlog Threads::Threads)

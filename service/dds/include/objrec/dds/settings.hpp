@@ -1,0 +1,75 @@
+// How objrec's programs configure Cyclone DDS: one XML fragment, built here, given to dds_create_domain before
+// the first participant of the domain exists.
+//
+// Multi-megabyte samples (docs/ros2-wire.md, measured on this kind of machine): with Cyclone's defaults a 4 MiB
+// cloud had a 209 ms 90th-percentile round trip (retransmit storms); with the settings below 2.0 ms.
+//   General/MaxMessageSize 65500B, General/FragmentSize 65000B   fewer, larger UDP datagrams
+//   Internal/SocketReceiveBufferSize, SocketSendBufferSize        min=<socket_buffer> when the kernel allows it
+//   Internal/Watermarks/WhcHigh <whc_high>                         a writer may have a whole cloud unacknowledged
+// Socket buffers: Linux caps SO_RCVBUF / SO_SNDBUF at net.core.rmem_max / wmem_max, and Cyclone refuses to
+// create the domain when a `min=` cannot be met. So the kernel limits are read first: where one is lower than
+// `socket_buffer_bytes` the buffer is requested with `max=` instead (take what the kernel gives) and a warning
+// says so and how to raise the limit; should the domain still fail, it is retried once with `max=`.
+//
+// Network: by default Cyclone picks an interface and discovers peers by multicast. `network_interface = "lo"`
+// (what the tests use) confines everything to loopback: multicast off, unicast discovery of the participants on
+// 127.0.0.1 (ParticipantIndex auto).
+//
+// CYCLONEDDS_URI, when set, is appended after objrec's fragment, so that a user's settings override these.
+#pragma once
+
+#include "objrec/dds/dds.hpp"
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace objrec::dds {
+
+struct DdsSettings {
+  int domain_id = 0;                            ///< DDS domain, 0..232
+  std::string network_interface;                ///< "" = Cyclone's choice; "lo" = loopback only; or a name / address
+  std::size_t socket_buffer_bytes = 4u << 20;   ///< requested socket send and receive buffer [bytes]
+  std::size_t whc_high_bytes = 16u << 20;       ///< writer history high watermark [bytes]
+  int max_participants_per_host = 40;           ///< loopback mode: participant indices probed by unicast discovery
+};
+
+/// Kernel socket buffer limits (net.core.rmem_max / wmem_max) [bytes]; 0 when unknown.
+struct KernelBufferLimits {
+  std::size_t rmem_max = 0;
+  std::size_t wmem_max = 0;
+};
+KernelBufferLimits readKernelBufferLimits();
+
+/// The XML fragment for `settings`. `use_min` chooses min= (must have) or max= (best effort) socket buffers.
+std::string cycloneConfigXml(const DdsSettings& settings, bool use_min_receive, bool use_min_send);
+
+/// One domain of this process, created with objrec's configuration. Shared by every participant of the
+/// process in that domain (Cyclone allows one configuration per domain per process).
+class Domain {
+ public:
+  /// The process's domain `settings.domain_id`, created on first use. Warnings about the configuration (kernel
+  /// limits, an existing domain created without objrec's settings) are logged once.
+  /// Throws DdsError when the domain cannot be created, or Error(InvalidInput) for a bad domain id.
+  static std::shared_ptr<Domain> acquire(const DdsSettings& settings);
+  ~Domain();
+  Domain(const Domain&) = delete;
+  Domain& operator=(const Domain&) = delete;
+
+  int id() const { return settings_.domain_id; }
+  const DdsSettings& settings() const { return settings_; }
+  /// The configuration given to Cyclone ("" when the domain existed already, created by other code).
+  const std::string& configXml() const { return config_; }
+  /// Problems with the configuration (kernel limits below the requested buffers, ...), also logged.
+  const std::vector<std::string>& warnings() const { return warnings_; }
+
+ private:
+  explicit Domain(const DdsSettings& settings);
+  DdsSettings settings_;
+  dds_entity_t handle_ = 0;  // 0 when the domain was created elsewhere
+  std::string config_;
+  std::vector<std::string> warnings_;
+};
+
+}  // namespace objrec::dds

@@ -1,0 +1,55 @@
+// The one place that names objrec's DDS topics and their QoS. See idl/objrec/objrec_msgs.idl for the types.
+//
+// Reply routing: a reply reaches only the client that asked because each client has its own reply topics,
+// objrec/result/<client_id> and objrec/enrolment/reply/<client_id>. A DDS writer sends only to readers of its own
+// topic, so no other client's participant ever receives those bytes (a content filter would not do: Cyclone 0.10
+// filters at the reader, after the bytes crossed the network). The service creates a reply writer per client id
+// as soon as it discovers the client's reply reader (the built-in DCPSSubscription topic) or, at the latest,
+// when the client's first request arrives.
+#pragma once
+
+#include "objrec/dds/dds.hpp"
+
+#include <string>
+
+namespace objrec::dds::topics {
+
+inline const std::string kRequest = "objrec/request";
+inline const std::string kResultPrefix = "objrec/result/";
+inline const std::string kEnrolmentRequest = "objrec/enrolment/request";
+inline const std::string kEnrolmentReplyPrefix = "objrec/enrolment/reply/";
+inline const std::string kCatalogue = "objrec/catalogue";
+inline const std::string kStatus = "objrec/status";
+/// ROS 2 topics /objrec/points and /objrec/detections (ROS prefixes topic names with "rt/" on the wire).
+inline const std::string kRosPoints = "rt/objrec/points";
+inline const std::string kRosDetections = "rt/objrec/detections";
+
+inline std::string resultTopic(const std::string& client_id) { return kResultPrefix + client_id; }
+inline std::string enrolmentReplyTopic(const std::string& client_id) { return kEnrolmentReplyPrefix + client_id; }
+
+/// A client id usable in a topic name: 1..64 characters of [A-Za-z0-9_-].
+bool validClientId(const std::string& id);
+
+// ---- QoS profiles ------------------------------------------------------------------------------------------
+
+/// Requests (recognition and enrolment), both ends: RELIABLE, VOLATILE, KEEP_ALL. The service's reader takes
+/// every sample at once into its bounded queue (or answers OVERLOADED), so its history stays short; a resource
+/// limit on the reader bounds memory even then: a full reader stops acknowledging and the writers wait.
+void requestWriterQos(Qos& q);
+void requestReaderQos(Qos& q);
+/// Replies: RELIABLE and TRANSIENT_LOCAL; the writer keeps its last 32 replies, the reader KEEP_ALL. A client
+/// sends its first request only once its reply reader has matched the service's writer (Client does), but a
+/// client that does not wait -- or a request that arrives before the service discovered the client's reader --
+/// still gets its reply: the reader receives it as history when it matches. Unacknowledged replies are kept
+/// regardless of the depth (reliable writer history), the depth only bounds what a late joiner may receive.
+void replyWriterQos(Qos& q);
+void replyReaderQos(Qos& q);
+/// Catalogue: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1 per object, no autodispose (the service disposes removed
+/// objects itself): a late joiner receives the current catalogue.
+void catalogueQos(Qos& q);
+/// Status: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1: a late joiner receives the latest status.
+void statusQos(Qos& q);
+/// ROS 2 default topic QoS: RELIABLE, VOLATILE, KEEP_LAST 10.
+void rosDefaultQos(Qos& q);
+
+}  // namespace objrec::dds::topics

@@ -1,0 +1,115 @@
+#include "model_store.hpp"
+
+#include "objrec/error.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+
+namespace objrec::service {
+
+namespace {
+
+ModelDatabase openReadOnly(const std::string& path, bool create) {
+  if (create) {
+    // Creates the file (and its schema) when missing; a file that exists is only checked.
+    ModelDatabase::open(path, OpenMode::ReadWrite, true);
+  }
+  return ModelDatabase::open(path, OpenMode::ReadOnly);
+}
+
+}  // namespace
+
+ModelStore::ModelStore(std::string path, Config config, bool create_if_missing)
+    : path_(std::move(path)), config_(std::move(config)), ro_(openReadOnly(path_, create_if_missing)) {}
+
+ModelStore::~ModelStore() = default;  // closes both connections (ModelDatabase never throws on close)
+
+void ModelStore::load() { rebuild(); }
+
+std::shared_ptr<const ModelLibrary> ModelStore::library() const {
+  std::lock_guard<std::mutex> lock(library_mutex_);
+  return library_;
+}
+
+void ModelStore::rebuild() {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::uint64_t version = 0;
+  std::vector<ModelViewData> views = ro_.loadAllViews(&version);  // one consistent snapshot, labelled
+  const std::size_t n_views = views.size();
+  auto next = ModelLibrary::build(std::move(views), config_.recognition, version, library());
+  if (next->missingDescriptors() > 0)
+    spdlog::warn("event=missing_descriptors views={} db={}: described at load; run `objrec-enroll --db {} reindex`",
+                 next->missingDescriptors(), path_, path_);
+  {
+    std::lock_guard<std::mutex> lock(library_mutex_);
+    library_ = next;
+  }
+  spdlog::info("event=library_built catalogue_version={} objects={} views={} ms={:.0f}", version, next->objects().size(),
+               n_views, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+}
+
+EnrolmentOutcome ModelStore::apply(const EnrolmentChange& c) {
+  if (!rw_) rw_.emplace(ModelDatabase::open(path_, OpenMode::ReadWrite));  // Database error when read-only
+  Config config = config_;
+  if (c.register_view) config.enrolment.register_to_object = true;
+  Enroller enroller(*rw_, config);
+  EnrolmentOutcome out;
+  const std::uint64_t before = ro_.catalogueVersion();
+  try {
+    switch (c.op) {
+      case EnrolmentChange::Op::AddView:
+        out.added = enroller.addView(c.object, c.view, c.frames, c.source, c.viewpoint,
+                                     c.replace ? IfViewExists::Replace : IfViewExists::Fail);
+        break;
+      case EnrolmentChange::Op::RemoveView:
+        rw_->removeView(c.object, c.view);
+        out.removed_views = 1;
+        break;
+      case EnrolmentChange::Op::RemoveObject:
+        out.removed_views = rw_->listViews(c.object).size();
+        rw_->removeObject(c.object);
+        break;
+      case EnrolmentChange::Op::ImportDataset: {
+        ImportOptions options;
+        options.replace = c.replace;
+        options.stop_on_error = c.stop_on_error;
+        options.jobs = c.jobs;
+        out.imported = enroller.importDataset(c.dataset_dir, options, [](const ImportProgress& p) {
+          if (p.done % 25 == 0 || p.done == p.total)
+            spdlog::info("event=import_progress done={} total={} imported={} skipped={} failed={}", p.done, p.total,
+                         p.imported, p.skipped, p.failed);
+        });
+        break;
+      }
+    }
+  } catch (...) {
+    // A refused change leaves the file as it was; an import stopped half-way keeps the views it committed.
+    if (ro_.catalogueVersion() != before) rebuild();
+    throw;
+  }
+  if (ro_.catalogueVersion() != before) rebuild();
+  out.catalogue_version = library()->catalogueVersion();
+  return out;
+}
+
+bool ModelStore::refreshIfChanged() {
+  const auto lib = library();
+  if (lib && ro_.catalogueVersion() == lib->catalogueVersion()) return false;
+  spdlog::info("event=external_change db={} catalogue_version={}: rebuilding the library", path_, ro_.catalogueVersion());
+  rebuild();
+  return true;
+}
+
+std::vector<CatalogueObject> ModelStore::catalogue() {
+  std::vector<CatalogueObject> out;
+  for (auto& o : ro_.listObjects()) {
+    CatalogueObject c;
+    c.views = ro_.listViews(o.name);
+    c.info = std::move(o);
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+}  // namespace objrec::service

@@ -1,0 +1,767 @@
+#include "server.hpp"
+
+#include "latency_stats.hpp"
+#include "model_store.hpp"
+#include "reply_router.hpp"
+#include "work_queue.hpp"
+
+#include "objrec/cloud_io.hpp"
+#include "objrec/dds/convert.hpp"
+#include "objrec/dds/dds.hpp"
+#include "objrec/dds/topics.hpp"
+#include "objrec/dds/types.hpp"
+#include "objrec/error.hpp"
+#include "objrec/recognizer.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <mutex>
+#include <new>
+#include <optional>
+#include <thread>
+
+namespace objrec::service {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using dds::WireStatus;
+
+double msBetween(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
+std::string hostName() {
+  char buf[256] = {0};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "host";
+  return buf;
+}
+
+// Waitset tags.
+enum Tag : dds_attach_t { kStopTag = 1, kRequestTag, kEnrolmentTag, kRosTag, kSubscriptionTag };
+
+/// A recognition to run: a request from objrec's topic or a cloud from the ROS 2 points topic.
+struct Job {
+  std::optional<dds::Sample<dds::RecognitionRequestMsg>> request;
+  std::optional<dds::Sample<dds::PointCloud2Msg>> ros_cloud;
+  Clock::time_point received;
+};
+
+struct EnrolmentJob {
+  dds::Sample<dds::EnrolmentRequestMsg> request;
+  Clock::time_point received;
+};
+
+const char* opName(std::uint8_t op) {
+  switch (op) {
+    case objrec_msg_dds__EnrolmentOp_Constants_ADD_VIEW: return "add_view";
+    case objrec_msg_dds__EnrolmentOp_Constants_REMOVE_VIEW: return "remove_view";
+    case objrec_msg_dds__EnrolmentOp_Constants_REMOVE_OBJECT: return "remove_object";
+    case objrec_msg_dds__EnrolmentOp_Constants_IMPORT_DATASET: return "import_dataset";
+  }
+  return "unknown";
+}
+
+std::string detectionsSummary(const RecognitionOutput& out) {
+  std::string s;
+  for (const auto& c : out.clusters) {
+    if (!c.valid || c.object == kUnknownObject) continue;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%s%s(%.3f)", s.empty() ? "" : ",", c.object.c_str(), c.score);
+    s += buf;
+  }
+  return s.empty() ? "-" : s;
+}
+
+}  // namespace
+
+struct Server::Impl {
+  // ---- state, in the order it is created (and destroyed in reverse) ----------------------------------------
+  ServerOptions options;
+  RecognitionParams params;               // the recogniser's, with threads = threads_per_request
+  ModelStore store;                       // the database: opened first, closed last
+  std::unique_ptr<Recognizer> recognizer; // shared by every worker
+  Clock::time_point started = Clock::now();
+
+  // DDS entities. Lifecycle: domain -> participant -> topics -> readers / writers -> conditions -> waitset;
+  // all of them are deleted by dds_delete(participant) at the end of run() (participant.reset()).
+  std::shared_ptr<dds::Domain> domain;
+  dds::Participant participant;
+  dds::Topic<dds::RecognitionRequestMsg> request_topic;
+  dds::Topic<dds::EnrolmentRequestMsg> enrolment_topic;
+  dds::Topic<dds::CatalogueMsg> catalogue_topic;
+  dds::Topic<dds::ServiceStatusMsg> status_topic;
+  dds::Topic<dds::PointCloud2Msg> ros_points_topic;
+  dds::Topic<dds::Detection3DArrayMsg> ros_detections_topic;
+  dds::Reader<dds::RecognitionRequestMsg> request_reader;
+  dds::Reader<dds::EnrolmentRequestMsg> enrolment_reader;
+  dds::Reader<dds::PointCloud2Msg> ros_reader;
+  dds::Entity subscription_reader;  // built-in DCPSSubscription: discovers the clients' reply readers
+  dds::Writer<dds::CatalogueMsg> catalogue_writer;
+  dds::Writer<dds::ServiceStatusMsg> status_writer;
+  dds::Writer<dds::Detection3DArrayMsg> ros_writer;
+  ReplyWriters<dds::RecognitionResultMsg> results;
+  ReplyWriters<dds::EnrolmentReplyMsg> enrolment_replies;
+  std::mutex stop_mutex;  // guards stop_condition between requestStop() and its deletion at shutdown
+  dds::GuardCondition stop_condition;
+  dds::ReadCondition request_condition, enrolment_condition, ros_condition, subscription_condition;
+  dds::WaitSet waitset;
+
+  // ---- work ------------------------------------------------------------------------------------------------
+  WorkQueue<Job> jobs;
+  WorkQueue<EnrolmentJob> enrolment_jobs{8};
+  std::vector<std::thread> workers;
+  std::thread enrolment_thread;
+  std::map<std::string, std::string> published_catalogue;  // object -> signature of what was published
+
+  // ---- figures for the status topic ------------------------------------------------------------------------
+  std::atomic<std::uint64_t> served{0}, failed{0}, overloaded{0}, deadline_exceeded{0}, invalid_input{0}, ros_clouds{0};
+  std::atomic<std::uint32_t> in_flight{0};
+  LatencyStats latency;
+
+  explicit Impl(ServerOptions o)
+      : options(std::move(o)),
+        params(options.config.recognition),
+        store(options.db_path, options.config, options.create_db),
+        results(participant, dds::topics::kResultPrefix, options.max_clients),
+        enrolment_replies(participant, dds::topics::kEnrolmentReplyPrefix, options.max_clients),
+        jobs(options.queue_capacity) {}
+
+  // The participant is created in start() (after the library is built), so the reply writer caches refer to
+  // it by reference and only use it from then on.
+  void start();
+  void run();
+  void shutdown();
+
+  // dispatcher
+  void onRequests();
+  void onEnrolmentRequests();
+  void onRosClouds();
+  void onSubscriptions();
+  void publishStatus();
+  // workers
+  void workerLoop();
+  void process(Job& job);
+  void processRequest(const dds::RecognitionRequestMsg& req, Clock::time_point received);
+  void processRosCloud(const dds::PointCloud2Msg& cloud);
+  void reply(const dds::RecognitionRequestMsg& req, WireStatus status, const std::string& message,
+             const RecognitionOutput* output, Clock::time_point received, double queue_ms);
+  void publishDetections(const dds::HeaderMsg& header, const RecognitionOutput* output);
+  // enrolment
+  void enrolmentLoop();
+  void processEnrolment(const dds::EnrolmentRequestMsg& req, Clock::time_point received);
+  void enrolmentReply(const dds::EnrolmentRequestMsg& req, WireStatus status, const std::string& message,
+                      const EnrolmentOutcome* outcome, Clock::time_point received);
+  void publishCatalogue();
+};
+
+// =============================================================================================================
+// Start-up: library first (so that a discovered service is a ready one), then the DDS entities in lifecycle order.
+// =============================================================================================================
+
+void Server::Impl::start() {
+  if (options.threads_per_request < 0) throw Error(ErrorCode::InvalidInput, "--threads-per-request must be >= 0");
+  params.threads = options.threads_per_request;
+  if (options.workers <= 0) options.workers = int(std::max(1u, std::thread::hardware_concurrency()));
+  if (options.queue_capacity == 0) throw Error(ErrorCode::InvalidInput, "--queue must be >= 1");
+  if (options.service_id.empty()) options.service_id = hostName() + ":" + std::to_string(getpid());
+
+  // 1. The model library from the database.
+  store.load();
+  recognizer = std::make_unique<Recognizer>(params, store.library());
+
+  // 2. Domain (objrec's Cyclone configuration) and participant.
+  domain = dds::Domain::acquire(options.dds);
+  participant = dds::Participant(domain);
+
+  // 3. Topics.
+  request_topic = dds::Topic<dds::RecognitionRequestMsg>(participant, dds::topics::kRequest);
+  enrolment_topic = dds::Topic<dds::EnrolmentRequestMsg>(participant, dds::topics::kEnrolmentRequest);
+  catalogue_topic = dds::Topic<dds::CatalogueMsg>(participant, dds::topics::kCatalogue);
+  status_topic = dds::Topic<dds::ServiceStatusMsg>(participant, dds::topics::kStatus);
+
+  // 4. Writers before readers: the catalogue is published before the first request can arrive.
+  {
+    dds::Qos q;
+    dds::topics::catalogueQos(q);
+    catalogue_writer = dds::Writer<dds::CatalogueMsg>(participant, catalogue_topic, q);
+  }
+  {
+    dds::Qos q;
+    dds::topics::statusQos(q);
+    status_writer = dds::Writer<dds::ServiceStatusMsg>(participant, status_topic, q);
+  }
+  publishCatalogue();
+  {
+    dds::Qos q;
+    dds::topics::requestReaderQos(q);
+    request_reader = dds::Reader<dds::RecognitionRequestMsg>(participant, request_topic, q);
+    enrolment_reader = dds::Reader<dds::EnrolmentRequestMsg>(participant, enrolment_topic, q);
+  }
+  if (options.ros) {
+    ros_points_topic = dds::Topic<dds::PointCloud2Msg>(participant, dds::topics::kRosPoints);
+    ros_detections_topic = dds::Topic<dds::Detection3DArrayMsg>(participant, dds::topics::kRosDetections);
+    dds::Qos q;
+    dds::topics::rosDefaultQos(q);
+    ros_writer = dds::Writer<dds::Detection3DArrayMsg>(participant, ros_detections_topic, q);
+    ros_reader = dds::Reader<dds::PointCloud2Msg>(participant, ros_points_topic, q);
+  }
+  {
+    dds::Qos q;
+    q.reliable().transientLocal().keepLast(1);  // the built-in topics' own QoS
+    subscription_reader = dds::Entity(dds::check(dds_create_reader(participant.get(), DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION,
+                                                                   q.get(), nullptr),
+                                                 "dds_create_reader", "DCPSSubscription"),
+                                      "DCPSSubscription reader");
+  }
+
+  // 5. Conditions and the waitset the dispatcher loop waits on.
+  stop_condition = dds::GuardCondition(participant);
+  request_condition = dds::ReadCondition(request_reader.get(), dds::topics::kRequest);
+  enrolment_condition = dds::ReadCondition(enrolment_reader.get(), dds::topics::kEnrolmentRequest);
+  subscription_condition = dds::ReadCondition(subscription_reader.get(), "DCPSSubscription");
+  waitset = dds::WaitSet(participant);
+  waitset.attach(stop_condition.get(), kStopTag, "stop guard condition");
+  waitset.attach(request_condition.get(), kRequestTag, dds::topics::kRequest);
+  waitset.attach(enrolment_condition.get(), kEnrolmentTag, dds::topics::kEnrolmentRequest);
+  waitset.attach(subscription_condition.get(), kSubscriptionTag, "DCPSSubscription");
+  if (options.ros) {
+    ros_condition = dds::ReadCondition(ros_reader.get(), dds::topics::kRosPoints);
+    waitset.attach(ros_condition.get(), kRosTag, dds::topics::kRosPoints);
+  }
+
+  // 6. Threads.
+  for (int i = 0; i < options.workers; ++i) workers.emplace_back([this] { workerLoop(); });
+  enrolment_thread = std::thread([this] { enrolmentLoop(); });
+
+  spdlog::info("event=ready service_id={} domain={} db={} catalogue_version={} objects={} workers={} queue={} "
+               "threads_per_request={} ros={}",
+               options.service_id, options.dds.domain_id, options.db_path, store.library()->catalogueVersion(),
+               store.library()->objects().size(), options.workers, options.queue_capacity, params.threads,
+               options.ros ? "rt/objrec/points->rt/objrec/detections" : "off");
+}
+
+// =============================================================================================================
+// The dispatcher loop: takes every sample as it arrives, queues work or answers OVERLOADED, publishes status.
+// =============================================================================================================
+
+void Server::Impl::run() {
+  auto next_status = Clock::now();
+  for (;;) {
+    const auto now = Clock::now();
+    if (now >= next_status) {
+      publishStatus();
+      results.sweep(options.client_idle);
+      enrolment_replies.sweep(options.client_idle);
+      next_status = now + options.status_period;
+    }
+    const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(next_status - Clock::now());
+    bool stop = false;
+    for (dds_attach_t tag : waitset.wait(std::max(wait, std::chrono::milliseconds(0)))) {
+      try {
+        switch (tag) {
+          case kStopTag:
+            stop_condition.take();
+            stop = true;
+            break;
+          case kRequestTag: onRequests(); break;
+          case kEnrolmentTag: onEnrolmentRequests(); break;
+          case kRosTag: onRosClouds(); break;
+          case kSubscriptionTag: onSubscriptions(); break;
+          default: break;
+        }
+      } catch (const std::exception& e) {
+        // A failed take or write must not stop the service; the next trigger tries again.
+        spdlog::error("event=dispatch_error what=\"{}\"", e.what());
+      }
+    }
+    if (stop) break;
+  }
+  shutdown();
+}
+
+void Server::Impl::onRequests() {
+  for (;;) {
+    Job job;
+    job.request.emplace();
+    if (!request_reader.takeValid(*job.request)) return;
+    job.received = Clock::now();
+    const auto& req = **job.request;
+    spdlog::debug("event=request request_id={} client_id={} width={} height={} bytes={} deadline_ms={}",
+                  dds::str(req.request_id), dds::str(req.client_id), req.cloud.width, req.cloud.height,
+                  req.cloud.data._length, req.options.deadline_ms);
+    results.ensure(dds::str(req.client_id));  // so the reply writer exists before the worker needs it
+    if (!jobs.tryPush(job)) {
+      const auto& r = **job.request;
+      reply(r, WireStatus::Overloaded,
+            "objrec-service is overloaded: " + std::to_string(jobs.capacity()) + " requests already wait for " +
+                std::to_string(options.workers) + " workers; retry later",
+            nullptr, job.received, 0.0);
+    }
+  }
+}
+
+void Server::Impl::onEnrolmentRequests() {
+  for (;;) {
+    EnrolmentJob job;
+    if (!enrolment_reader.takeValid(job.request)) return;
+    job.received = Clock::now();
+    enrolment_replies.ensure(dds::str(job.request->client_id));
+    if (!enrolment_jobs.tryPush(job))
+      enrolmentReply(*job.request, WireStatus::Overloaded,
+                     "objrec-service has " + std::to_string(enrolment_jobs.capacity()) +
+                         " enrolment requests waiting already; retry later",
+                     nullptr, job.received);
+  }
+}
+
+void Server::Impl::onRosClouds() {
+  for (;;) {
+    Job job;
+    job.ros_cloud.emplace();
+    if (!ros_reader.takeValid(*job.ros_cloud)) return;
+    job.received = Clock::now();
+    if (!jobs.tryPush(job)) {
+      spdlog::warn("event=ros_overloaded frame_id={}: queue full, answering with no detections",
+                   dds::str((*job.ros_cloud)->header.frame_id));
+      publishDetections((*job.ros_cloud)->header, nullptr);
+    }
+  }
+}
+
+void Server::Impl::onSubscriptions() {
+  // Loaned samples of the built-in topic: the readers other participants created, with their topic names.
+  constexpr int kMax = 32;
+  for (;;) {
+    void* buf[kMax] = {nullptr};
+    dds_sample_info_t info[kMax];
+    const dds_return_t n = dds::check(dds_take(subscription_reader.get(), buf, info, kMax, kMax), "dds_take", "DCPSSubscription");
+    if (n <= 0) return;
+    for (int i = 0; i < n; ++i) {
+      if (!info[i].valid_data || info[i].instance_state != DDS_IST_ALIVE) continue;
+      const auto* ep = static_cast<const dds_builtintopic_endpoint_t*>(buf[i]);
+      const std::string topic = dds::str(ep->topic_name);
+      if (topic.rfind(dds::topics::kResultPrefix, 0) == 0) results.ensure(topic.substr(dds::topics::kResultPrefix.size()));
+      else if (topic.rfind(dds::topics::kEnrolmentReplyPrefix, 0) == 0)
+        enrolment_replies.ensure(topic.substr(dds::topics::kEnrolmentReplyPrefix.size()));
+    }
+    dds::check(dds_return_loan(subscription_reader.get(), buf, n), "dds_return_loan", "DCPSSubscription");
+  }
+}
+
+void Server::Impl::publishStatus() {
+  dds::Arena arena;
+  dds::ServiceStatusMsg s{};
+  s.service_id = arena.str(options.service_id);
+  const auto now = std::chrono::system_clock::now().time_since_epoch();
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(now).count();
+  s.stamp.sec = std::int32_t(ns / 1000000000);
+  s.stamp.nanosec = std::uint32_t(ns % 1000000000);
+  s.workers = std::uint32_t(options.workers);
+  s.queue_capacity = std::uint32_t(jobs.capacity());
+  s.queue_depth = std::uint32_t(jobs.size());
+  s.in_flight = in_flight.load();
+  s.served = served.load();
+  s.failed = failed.load();
+  s.overloaded = overloaded.load();
+  s.deadline_exceeded = deadline_exceeded.load();
+  s.invalid_input = invalid_input.load();
+  s.ros_clouds = ros_clouds.load();
+  const auto p = latency.percentiles();
+  s.latency_p50_ms = p.p50;
+  s.latency_p95_ms = p.p95;
+  s.latency_p99_ms = p.p99;
+  const auto lib = store.library();
+  s.catalogue_version = lib->catalogueVersion();
+  s.objects = std::uint32_t(lib->objects().size());
+  s.views = std::uint32_t(lib->views().size());
+  s.clients = std::uint32_t(results.size());
+  s.uptime_s = msBetween(started, Clock::now()) / 1000.0;
+  status_writer.write(s);
+}
+
+// =============================================================================================================
+// Workers: one job at a time each, all on the one Recognizer.
+// =============================================================================================================
+
+void Server::Impl::workerLoop() {
+  while (auto job = jobs.pop()) {
+    ++in_flight;
+    process(*job);
+    --in_flight;
+  }
+}
+
+void Server::Impl::process(Job& job) {
+  try {
+    if (job.request) processRequest(**job.request, job.received);
+    else if (job.ros_cloud) processRosCloud(**job.ros_cloud);
+  } catch (const std::exception& e) {
+    // Only a failed reply write gets here (processRequest answers every error itself): log it and go on.
+    spdlog::error("event=reply_failed what=\"{}\"", e.what());
+  }
+}
+
+void Server::Impl::processRequest(const dds::RecognitionRequestMsg& req, Clock::time_point received) {
+  const auto started_at = Clock::now();
+  const double queue_ms = msBetween(received, started_at);
+  WireStatus status = WireStatus::InternalError;
+  std::string message;
+  std::optional<RecognitionOutput> output;
+  try {
+    const RequestOptions options = dds::fromWire(req.options, received);
+    // Honour the deadline: a request that waited too long is not started.
+    if (options.deadline && started_at >= *options.deadline)
+      throw Error(ErrorCode::Timeout, "deadline of " + std::to_string(req.options.deadline_ms) +
+                                          " ms passed before a worker was free (queued " + std::to_string(int(queue_ms)) + " ms)");
+    if (req.input_kind != objrec_msg_dds__InputKind_Constants_POINT_CLOUD)
+      throw Error(ErrorCode::InvalidInput, "input_kind " + std::to_string(req.input_kind) +
+                                               " is not served by this objrec-service (only POINT_CLOUD = 0)");
+    const PointCloud cloud = fromPointCloud2(dds::viewOf(req.cloud), params.input);
+    output = recognizer->recognize(cloud, options);
+    // A result that comes too late is not sent: the deadline's answer is DEADLINE_EXCEEDED.
+    if (options.deadline && Clock::now() > *options.deadline)
+      throw Error(ErrorCode::Timeout, "recognition finished " +
+                                          std::to_string(int(msBetween(*options.deadline, Clock::now()))) +
+                                          " ms after the deadline of " + std::to_string(req.options.deadline_ms) + " ms");
+    status = dds::statusOf(*output);
+  } catch (const Error& e) {
+    status = dds::recognitionStatusFor(e.code());
+    message = e.what();
+    output.reset();
+  } catch (const std::bad_alloc&) {
+    status = WireStatus::InternalError;
+    message = "out of memory while processing the request";
+    output.reset();
+  } catch (const std::exception& e) {
+    status = WireStatus::InternalError;
+    message = std::string("unexpected error: ") + e.what();
+    output.reset();
+  }
+  reply(req, status, message, output ? &*output : nullptr, received, queue_ms);
+}
+
+void Server::Impl::reply(const dds::RecognitionRequestMsg& req, WireStatus status, const std::string& message,
+                         const RecognitionOutput* output, Clock::time_point received, double queue_ms) {
+  dds::Arena arena;
+  dds::RecognitionResultMsg r{};
+  r.request_id = arena.str(dds::str(req.request_id));
+  r.client_id = arena.str(dds::str(req.client_id));
+  r.header = dds::copyHeader(req.header, arena);
+  r.status = std::uint8_t(status);
+  r.message = arena.str(message);
+  if (output) dds::fillResult(r, *output, arena);
+  else r.catalogue_version = store.library()->catalogueVersion();
+  r.queue_ms = queue_ms;
+  r.service_ms = msBetween(received, Clock::now());
+
+  const std::string client = dds::str(req.client_id);
+  const bool sent = results.send(client, r);
+
+  const bool ok = status == WireStatus::Ok || status == WireStatus::NoMatch;
+  (ok && sent ? served : failed)++;
+  if (status == WireStatus::Overloaded) ++overloaded;
+  if (status == WireStatus::DeadlineExceeded) ++deadline_exceeded;
+  if (status == WireStatus::InvalidInput) ++invalid_input;
+  if (ok) latency.add(r.service_ms);
+
+  if (!sent) {
+    spdlog::error("event=unanswerable request_id={} client_id='{}' status={}: no reply topic for this client id",
+                  dds::str(req.request_id), client, dds::toString(status));
+  } else if (ok) {
+    spdlog::info("event=reply request_id={} client_id={} status={} detections={} clusters={} catalogue_version={} "
+                 "queue_ms={:.1f} service_ms={:.1f}",
+                 dds::str(req.request_id), client, dds::toString(status), detectionsSummary(*output),
+                 output->clusters.size(), output->catalogue_version, queue_ms, r.service_ms);
+  } else {
+    spdlog::warn("event=reply request_id={} client_id={} status={} message=\"{}\" queue_ms={:.1f} service_ms={:.1f}",
+                 dds::str(req.request_id), client, dds::toString(status), message, queue_ms, r.service_ms);
+  }
+}
+
+void Server::Impl::processRosCloud(const dds::PointCloud2Msg& msg) {
+  ++ros_clouds;
+  std::optional<RecognitionOutput> output;
+  try {
+    const PointCloud cloud = fromPointCloud2(dds::viewOf(msg), params.input);
+    output = recognizer->recognize(cloud);
+    spdlog::info("event=ros_detections frame_id={} stamp={}.{:09d} detections={}", dds::str(msg.header.frame_id),
+                 msg.header.stamp.sec, msg.header.stamp.nanosec, detectionsSummary(*output));
+  } catch (const std::exception& e) {
+    // A cloud the service cannot use gets an empty Detection3DArray; the service goes on.
+    spdlog::warn("event=ros_bad_cloud frame_id={} stamp={}.{:09d} message=\"{}\"", dds::str(msg.header.frame_id),
+                 msg.header.stamp.sec, msg.header.stamp.nanosec, e.what());
+    output.reset();
+  }
+  publishDetections(msg.header, output ? &*output : nullptr);
+}
+
+void Server::Impl::publishDetections(const dds::HeaderMsg& header, const RecognitionOutput* output) {
+  dds::Arena arena;
+  dds::Detection3DArrayMsg d{};
+  dds::fillDetections(d, header, output, arena);
+  ros_writer.write(d);
+}
+
+// =============================================================================================================
+// Enrolment: one change at a time, on its own thread (the database's one-thread rule), then the library swap.
+// =============================================================================================================
+
+void Server::Impl::enrolmentLoop() {
+  auto next_poll = Clock::now() + options.db_poll_period;
+  for (;;) {
+    auto job = enrolment_jobs.popFor(options.db_poll_period);
+    if (enrolment_jobs.closed()) return;
+    try {
+      if (job) processEnrolment(*job->request, job->received);
+      if (Clock::now() >= next_poll) {
+        next_poll = Clock::now() + options.db_poll_period;
+        if (store.refreshIfChanged()) {
+          recognizer->setLibrary(store.library());
+          publishCatalogue();
+        }
+      }
+    } catch (const std::exception& e) {
+      spdlog::error("event=enrolment_thread_error what=\"{}\"", e.what());
+    }
+  }
+}
+
+void Server::Impl::processEnrolment(const dds::EnrolmentRequestMsg& req, Clock::time_point received) {
+  WireStatus status = WireStatus::Ok;
+  std::string message;
+  std::optional<EnrolmentOutcome> outcome;
+  spdlog::info("event=enrolment request_id={} client_id={} op={} object={} view={} frames={} dataset_dir={}",
+               dds::str(req.request_id), dds::str(req.client_id), opName(req.operation), dds::str(req.object),
+               dds::str(req.view), req.frames._length, dds::str(req.dataset_dir));
+  try {
+    EnrolmentChange c;
+    c.object = dds::str(req.object);
+    c.view = dds::str(req.view);
+    c.replace = req.replace;
+    switch (req.operation) {
+      case objrec_msg_dds__EnrolmentOp_Constants_ADD_VIEW: {
+        c.op = EnrolmentChange::Op::AddView;
+        if (req.frames._length == 0) throw Error(ErrorCode::InvalidInput, "add_view needs at least one frame");
+        for (std::uint32_t i = 0; i < req.frames._length; ++i) {
+          try {
+            c.frames.push_back(fromPointCloud2(dds::viewOf(req.frames._buffer[i]), params.input));
+          } catch (const Error& e) {
+            throw Error(e.code(), "frame " + std::to_string(i) + ": " + e.what());
+          }
+        }
+        if (req.has_viewpoint) {
+          const Eigen::Vector3f v = Eigen::Vector3d(req.viewpoint.x, req.viewpoint.y, req.viewpoint.z).cast<float>();
+          if (!v.allFinite()) throw Error(ErrorCode::InvalidInput, "viewpoint has non-finite numbers");
+          c.viewpoint = v;
+        }
+        c.register_view = req.register_view;
+        c.source = dds::str(req.source);
+        if (c.source.empty()) c.source = "dds:" + dds::str(req.client_id);
+        break;
+      }
+      case objrec_msg_dds__EnrolmentOp_Constants_REMOVE_VIEW:
+        c.op = EnrolmentChange::Op::RemoveView;
+        if (c.object.empty() || c.view.empty()) throw Error(ErrorCode::InvalidInput, "remove_view needs an object and a view");
+        break;
+      case objrec_msg_dds__EnrolmentOp_Constants_REMOVE_OBJECT:
+        c.op = EnrolmentChange::Op::RemoveObject;
+        if (c.object.empty()) throw Error(ErrorCode::InvalidInput, "remove_object needs an object");
+        break;
+      case objrec_msg_dds__EnrolmentOp_Constants_IMPORT_DATASET:
+        c.op = EnrolmentChange::Op::ImportDataset;
+        c.dataset_dir = dds::str(req.dataset_dir);
+        if (c.dataset_dir.empty()) throw Error(ErrorCode::InvalidInput, "import_dataset needs dataset_dir");
+        if (req.jobs < 0) throw Error(ErrorCode::InvalidInput, "jobs must be >= 0 (0 = all cores)");
+        c.jobs = req.jobs;
+        c.stop_on_error = req.stop_on_error;
+        break;
+      default:
+        throw Error(ErrorCode::InvalidInput, "unknown enrolment operation " + std::to_string(req.operation));
+    }
+    outcome = store.apply(c);
+    // The new library serves every recognition that starts from now on -- before the reply goes out.
+    recognizer->setLibrary(store.library());
+    if (!outcome->imported.errors.empty()) {
+      status = dds::enrolmentStatusFor(outcome->imported.errors.front().code);
+      message = std::to_string(outcome->imported.errors.size()) + " file(s) failed; first: " +
+                outcome->imported.errors.front().message;
+    }
+  } catch (const Error& e) {
+    status = dds::enrolmentStatusFor(e.code());
+    message = e.what();
+    recognizer->setLibrary(store.library());  // an import stopped half-way may have changed it
+  } catch (const std::exception& e) {
+    status = WireStatus::InternalError;
+    message = std::string("unexpected error: ") + e.what();
+  }
+  publishCatalogue();
+  enrolmentReply(req, status, message, outcome ? &*outcome : nullptr, received);
+}
+
+void Server::Impl::enrolmentReply(const dds::EnrolmentRequestMsg& req, WireStatus status, const std::string& message,
+                                  const EnrolmentOutcome* outcome, Clock::time_point received) {
+  dds::Arena arena;
+  dds::EnrolmentReplyMsg r{};
+  r.request_id = arena.str(dds::str(req.request_id));
+  r.client_id = arena.str(dds::str(req.client_id));
+  r.status = std::uint8_t(status);
+  r.message = arena.str(message);
+  r.catalogue_version = store.library()->catalogueVersion();
+  r.T_object_input = dds::toPose(Eigen::Isometry3d::Identity());
+  if (outcome) {
+    r.view_id = outcome->added.view_id;
+    r.points = outcome->added.points;
+    r.replaced = outcome->added.replaced;
+    r.registered = outcome->added.registration.performed;
+    r.registration_fitness = outcome->added.registration.fitness;
+    r.registration_coverage = outcome->added.registration.coverage;
+    r.T_object_input = dds::toPose(outcome->added.registration.T_object_input);
+    r.files = outcome->imported.files;
+    r.imported = outcome->imported.imported;
+    r.skipped = outcome->imported.skipped;
+    r.failed = outcome->imported.errors.size();
+    char** errors = arena.array<char*>(outcome->imported.errors.size());
+    for (std::size_t i = 0; i < outcome->imported.errors.size(); ++i) errors[i] = arena.str(outcome->imported.errors[i].message);
+    dds::setSequence(r.errors, errors, outcome->imported.errors.size());
+  }
+  r.seconds = msBetween(received, Clock::now()) / 1000.0;
+  const bool sent = enrolment_replies.send(dds::str(req.client_id), r);
+  spdlog::log(status == WireStatus::Ok ? spdlog::level::info : spdlog::level::warn,
+              "event=enrolment_reply request_id={} client_id={} op={} status={} catalogue_version={} seconds={:.2f}{}{}",
+              dds::str(req.request_id), dds::str(req.client_id), opName(req.operation), dds::toString(status),
+              r.catalogue_version, r.seconds, message.empty() ? "" : " message=\"" + message + "\"",
+              sent ? "" : " (not sent: bad client id)");
+}
+
+void Server::Impl::publishCatalogue() {
+  const auto objects = store.catalogue();
+  const std::uint64_t version = store.library()->catalogueVersion();
+  std::map<std::string, std::string> now;
+  for (const auto& o : objects) {
+    std::string sig;
+    for (const auto& v : o.views) sig += std::to_string(v.id) + ":" + v.name + ":" + std::to_string(v.points) + ";";
+    now[o.info.name] = sig;
+    if (auto it = published_catalogue.find(o.info.name); it != published_catalogue.end() && it->second == sig) continue;
+    dds::Arena arena;
+    dds::CatalogueMsg m{};
+    m.object = arena.str(o.info.name);
+    m.catalogue_version = version;
+    m.total_points = o.info.total_points;
+    m.created_at = arena.str(o.info.created_at);
+    auto* views = arena.array<dds::CatalogueViewMsg>(o.views.size());
+    for (std::size_t i = 0; i < o.views.size(); ++i) {
+      views[i].id = o.views[i].id;
+      views[i].name = arena.str(o.views[i].name);
+      views[i].points = o.views[i].points;
+      views[i].frames = o.views[i].frames;
+      views[i].added_at = arena.str(o.views[i].added_at);
+    }
+    dds::setSequence(m.views, views, o.views.size());
+    catalogue_writer.write(m);
+  }
+  for (const auto& [name, sig] : published_catalogue) {
+    if (now.count(name)) continue;
+    dds::Arena arena;
+    dds::CatalogueMsg m{};
+    m.object = arena.str(name);
+    catalogue_writer.dispose(m);  // the object was removed: its instance goes NOT_ALIVE_DISPOSED
+  }
+  published_catalogue = std::move(now);
+}
+
+// =============================================================================================================
+// Shutdown: finish what runs, answer what waits, make sure the answers arrived, then delete the participant.
+// =============================================================================================================
+
+void Server::Impl::shutdown() {
+  spdlog::info("event=shutting_down in_flight={} queued={}", in_flight.load(), jobs.size());
+  // 1. No new work; running requests finish (and are answered) on their workers.
+  jobs.close();
+  enrolment_jobs.close();
+  for (auto& t : workers) t.join();
+  workers.clear();
+  if (enrolment_thread.joinable()) enrolment_thread.join();
+
+  // 2. Whatever still waits -- in the queues or in the readers -- is answered: nobody will process it.
+  const std::string bye = "objrec-service is shutting down; the request was not processed";
+  auto answerLeftovers = [&] {
+    for (auto& job : jobs.drain()) {
+      if (job.request) reply(**job.request, WireStatus::Overloaded, bye, nullptr, job.received, 0.0);
+      if (job.ros_cloud) publishDetections((*job.ros_cloud)->header, nullptr);
+    }
+    for (auto& job : enrolment_jobs.drain()) enrolmentReply(*job.request, WireStatus::Overloaded, bye, nullptr, job.received);
+    dds::Sample<dds::RecognitionRequestMsg> req;
+    while (request_reader.takeValid(req)) reply(*req, WireStatus::Overloaded, bye, nullptr, Clock::now(), 0.0);
+    dds::Sample<dds::EnrolmentRequestMsg> enr;
+    while (enrolment_reader.takeValid(enr)) enrolmentReply(*enr, WireStatus::Overloaded, bye, nullptr, Clock::now());
+  };
+  try {
+    answerLeftovers();
+    publishStatus();
+    // 3. Replies are only delivered once acknowledged; deleting the writers earlier could lose them.
+    results.waitForAcks(std::chrono::milliseconds(2000));
+    enrolment_replies.waitForAcks(std::chrono::milliseconds(1000));
+    if (ros_writer) ros_writer.waitForAcks(std::chrono::milliseconds(500));
+  } catch (const std::exception& e) {
+    spdlog::error("event=shutdown_error what=\"{}\"", e.what());
+  }
+
+  // 4. Entities in reverse order of creation -- waitset, conditions, writers, readers, topics -- and last
+  //    dds_delete(participant), which would delete whatever was left under it.
+  waitset = dds::WaitSet();
+  {
+    std::lock_guard<std::mutex> lock(stop_mutex);
+    stop_condition = dds::GuardCondition();
+  }
+  request_condition = dds::ReadCondition();
+  enrolment_condition = dds::ReadCondition();
+  ros_condition = dds::ReadCondition();
+  subscription_condition = dds::ReadCondition();
+  results.clear();
+  enrolment_replies.clear();
+  ros_writer = {};
+  status_writer = {};
+  catalogue_writer = {};
+  subscription_reader.reset();
+  ros_reader = {};
+  enrolment_reader = {};
+  request_reader = {};
+  ros_detections_topic = {};
+  ros_points_topic = {};
+  status_topic = {};
+  catalogue_topic = {};
+  enrolment_topic = {};
+  request_topic = {};
+  participant.reset();
+  spdlog::info("event=stopped served={} failed={} overloaded={} deadline_exceeded={} invalid_input={} ros_clouds={}",
+               served.load(), failed.load(), overloaded.load(), deadline_exceeded.load(), invalid_input.load(),
+               ros_clouds.load());
+  // 5. The database is closed when the Server is destroyed (ModelStore, the first member created).
+}
+
+// =============================================================================================================
+
+Server::Server(ServerOptions options) : impl_(std::make_unique<Impl>(std::move(options))) { impl_->start(); }
+
+Server::~Server() {
+  // run() normally joined everything; if it was never called (or threw), stop the threads here.
+  if (!impl_) return;
+  impl_->jobs.close();
+  impl_->enrolment_jobs.close();
+  for (auto& t : impl_->workers)
+    if (t.joinable()) t.join();
+  if (impl_->enrolment_thread.joinable()) impl_->enrolment_thread.join();
+}
+
+void Server::run() { impl_->run(); }
+
+void Server::requestStop() {
+  std::lock_guard<std::mutex> lock(impl_->stop_mutex);
+  if (impl_->stop_condition.get() > 0) impl_->stop_condition.set();  // after shutdown there is nothing to stop
+}
+
+}  // namespace objrec::service

@@ -1,0 +1,68 @@
+// objrec-service's DDS adapter: requests in -> bounded queue -> worker pool (one shared Recognizer) -> replies out,
+// plus live enrolment, the catalogue and status topics, and the ROS 2 points -> detections path.
+//
+// Topics (objrec/dds/topics.hpp, types in idl/objrec/objrec_msgs.idl):
+//   in   objrec/request                 RecognitionRequest_   -> reply on objrec/result/<client_id>
+//   in   objrec/enrolment/request       EnrolmentRequest_     -> reply on objrec/enrolment/reply/<client_id>
+//   in   rt/objrec/points               sensor_msgs PointCloud2 (ROS 2 /objrec/points)
+//   out  rt/objrec/detections           vision_msgs Detection3DArray (ROS 2 /objrec/detections), one per cloud
+//   out  objrec/catalogue               Catalogue_ per object (TRANSIENT_LOCAL)
+//   out  objrec/status                  ServiceStatus_ every status_period (TRANSIENT_LOCAL, depth 1)
+//
+// Guarantees:
+//  - Every request is answered exactly once: OK / NO_MATCH with the detections, INVALID_INPUT with the core's
+//    message, OVERLOADED at once when the queue is full (or the service is shutting down), DEADLINE_EXCEEDED
+//    instead of a late answer, INTERNAL_ERROR for anything unexpected. A request whose client_id cannot name a
+//    topic cannot be answered; it is logged and counted as failed.
+//  - Memory is bounded: `queue_capacity` requests wait at most, the DDS reader holds at most 64 more.
+//  - requestStop() (e.g. from SIGINT/SIGTERM) ends run() gracefully: running requests finish and are answered,
+//    waiting ones get OVERLOADED ("shutting down"), replies are acknowledged, then the participant and the
+//    database are closed.
+#pragma once
+
+#include "objrec/dds/settings.hpp"
+#include "objrec/params.hpp"
+
+#include <chrono>
+#include <cstddef>
+#include <memory>
+#include <string>
+
+namespace objrec::service {
+
+struct ServerOptions {
+  std::string db_path;             ///< model database (SQLite)
+  bool create_db = false;          ///< create an empty database when the file does not exist
+  Config config;                   ///< recognition and enrolment parameters (config.hpp)
+  dds::DdsSettings dds;            ///< domain, network interface, Cyclone buffers
+  int workers = 0;                 ///< recognition threads; 0 = one per hardware thread
+  std::size_t queue_capacity = 16; ///< requests waiting for a worker, at most
+  int threads_per_request = 1;     ///< recognition.threads of each request (1: requests run side by side)
+  bool ros = true;                 ///< serve rt/objrec/points -> rt/objrec/detections
+  std::string service_id;          ///< in the status topic; "" = host:pid
+  std::chrono::milliseconds status_period{1000};
+  std::chrono::milliseconds db_poll_period{2000};  ///< how often the file is checked for outside changes
+  std::size_t max_clients = 256;   ///< reply writers per kind, at most
+  std::chrono::seconds client_idle{60};  ///< a client's reply writer is deleted after this long unmatched
+};
+
+class Server {
+ public:
+  /// Opens the database, builds the library, creates every DDS entity. Throws objrec::Error (database,
+  /// config) or dds::DdsError.
+  explicit Server(ServerOptions options);
+  ~Server();
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  /// Serves until requestStop(), then shuts down gracefully and returns.
+  void run();
+  /// Thread-safe; wakes run() through a guard condition.
+  void requestStop();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace objrec::service
