@@ -13,9 +13,11 @@ namespace {
 const std::vector<std::string> kEnrolledMeshes{"bull", "bunny00", "armadillo", "elk", "mushroom", "femur",
                                                "knot1", "turbine", "pig", "head", "cheese", "bones"};
 const std::vector<std::string> kUnknownMeshes{"diplodocus", "blobby"};
-/// Catalogue shapes kept out of the benchmarks' databases; each is a near-confuser of an enrolled one
-/// (cup ~ mug/can, mallet ~ hammer, detergent_bottle ~ spray_bottle, l_bracket ~ boxes).
-const std::vector<std::string> kUnknownShapes{"cup", "mallet", "detergent_bottle", "l_bracket"};
+/// Catalogue shapes kept out of the benchmarks' databases, each resembling an enrolled one (mallet ~ hammer,
+/// detergent_bottle ~ spray_bottle, l_bracket ~ boxes, cone ~ bottle). The cup is held out too, but it is not a
+/// benchmark unknown: within the sensor's noise it is a copy of the can or the mug from many viewpoints, so it
+/// has its own preset (near-confusers) and its own line in the README.
+const std::vector<std::string> kUnknownShapes{"mallet", "detergent_bottle", "l_bracket", "cone", "cup"};
 
 std::vector<std::string> existingMeshes(const std::string& dir, const std::vector<std::string>& names) {
   std::vector<std::string> out;
@@ -31,17 +33,22 @@ bool isUnknownShape(const std::string& n) {
   return false;
 }
 
-/// 4 unknown objects: real meshes first when available, then catalogue near-confusers.
+/// 4 unknown objects: two look-alikes of enrolled objects, then real meshes when available, then catalogue shapes.
 std::vector<std::string> benchmarkUnknown(const std::string& meshes_dir) {
-  std::vector<std::string> u{"cup", "mallet"};
+  std::vector<std::string> u{"mallet", "detergent_bottle"};
   for (const auto& m : existingMeshes(meshes_dir, kUnknownMeshes)) u.push_back(m);
   for (std::size_t k = 2; u.size() < 4; ++k) u.push_back(kUnknownShapes[k]);
   return u;
 }
 
+const std::vector<std::string> kBenchmarkObjects{"cereal_box", "book", "tea_box", "bottle", "can", "mug",
+                                                 "bowl", "hammer", "wrench", "spray_bottle", "drill", "screwdriver"};
+
 }  // namespace
 
-std::vector<std::string> presetNames() { return {"demo", "test-small", "benchmark", "benchmark-1000"}; }
+std::vector<std::string> presetNames() {
+  return {"demo", "test-small", "benchmark", "benchmark-1000", "scenes", "near-confusers"};
+}
 
 DatasetSpec presetSpec(const std::string& name, const std::string& meshes_dir) {
   DatasetSpec s;
@@ -65,15 +72,33 @@ DatasetSpec presetSpec(const std::string& name, const std::string& meshes_dir) {
     s.scenes = 2;
     s.scene.objects_max = 3;
   } else if (name == "benchmark") {
-    s.objects = {"cereal_box", "book", "tea_box", "bottle", "can", "mug",
-                 "bowl", "hammer", "wrench", "spray_bottle", "drill", "screwdriver"};
+    // The seed's protocol: isolated objects (as after ROI extraction). Scenes have their own preset.
+    s.objects = kBenchmarkObjects;
     for (const auto& m : existingMeshes(meshes_dir, kEnrolledMeshes)) s.objects.push_back(m);
     s.unknown = benchmarkUnknown(meshes_dir);
     s.views = 8;
     s.frames = 4;
     s.queries = 400;
     s.unknown_fraction = 0.15f;
-    s.scenes = 20;
+    s.scenes = 0;
+  } else if (name == "scenes") {
+    // Table-top scenes of the benchmark's objects (2-4 per scene, occluding each other, 15 % unknown).
+    s.objects = kBenchmarkObjects;
+    s.unknown = benchmarkUnknown(meshes_dir);
+    s.views = 8;
+    s.frames = 4;
+    s.queries = 0;
+    s.unknown_fraction = 0.15f;
+    s.scenes = 40;
+  } else if (name == "near-confusers") {
+    // Only the cup, which is not enrolled: how often is it taken for the can or the mug it resembles?
+    s.objects = kBenchmarkObjects;
+    s.unknown = {"cup"};
+    s.views = 8;
+    s.frames = 4;
+    s.queries = 60;
+    s.unknown_fraction = 1.0f;
+    s.scenes = 0;
   } else if (name == "benchmark-1000") {
     // ~125 objects x 8 views: every catalogue shape that is not held out, in k dimension variants, plus the meshes.
     const auto meshes = existingMeshes(meshes_dir, kEnrolledMeshes);
@@ -90,7 +115,7 @@ DatasetSpec presetSpec(const std::string& name, const std::string& meshes_dir) {
     s.frames = 4;
     s.queries = 500;
     s.unknown_fraction = 0.15f;
-    s.scenes = 20;
+    s.scenes = 0;
   } else {
     std::string all;
     for (const auto& n : presetNames()) all += (all.empty() ? "" : ", ") + n;

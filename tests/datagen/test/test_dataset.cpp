@@ -323,6 +323,9 @@ TEST(datagenDataset, PresetsHaveTheDocumentedSizes) {
   EXPECT_GE(views, 900u);
   EXPECT_LE(views, 1200u);
   EXPECT_EQ(resolveObjects(big).size(), big.objects.size() + big.unknown.size());
+  EXPECT_EQ(presetSpec("scenes").queries, 0);
+  EXPECT_GT(presetSpec("scenes").scenes, 20);
+  EXPECT_EQ(presetSpec("near-confusers").unknown, std::vector<std::string>{"cup"});
   const DatasetSpec demo = presetSpec("demo");
   EXPECT_EQ(demo.objects.size(), 6u);
   EXPECT_EQ(demo.unknown.size(), 1u);

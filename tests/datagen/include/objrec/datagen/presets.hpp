@@ -3,8 +3,10 @@
 // | preset         | enrolled objects x views               | isolated queries (unknown) | scenes | time, 2 busy cores |
 // | demo           | 6 catalogue x 6                        | 12 (2, from 1 object)      | 2      | 1-3 s              |
 // | test-small     | 3 catalogue x 4 (2 frames)             | 8 (2, from 1 object)       | 2      | ~0.5 s             |
-// | benchmark      | 12 catalogue (+12 meshes) x 8          | 400 (60, from 4 objects)   | 20     | 4-6 s (10-13 s)    |
-// | benchmark-1000 | 136 variants (or 119 + 12 meshes) x 8  | 500 (75, from 4 objects)   | 20     | 31-45 s            |
+// | benchmark      | 12 catalogue (+12 meshes) x 8          | 400 (60, from 4 objects)   | 0      | 2-4 s              |
+// | benchmark-1000 | 128 variants (or 112 + 12 meshes) x 8  | 500 (75, from 4 objects)   | 0      | 25-40 s            |
+// | scenes         | the benchmark's 12 x 8                 | 0                          | 40     | 5-8 s              |
+// | near-confusers | the benchmark's 12 x 8                 | 60 (60: the cup)           | 0      | 1-2 s              |
 // Times measured with `objrec-datagen --preset NAME [--meshes DIR] --out DIR` (Release build); see README.md.
 #pragma once
 
