@@ -25,3 +25,6 @@ target_link_libraries(objrec-recognize PRIVATE objrec_model_db objrec_result_jso
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/eval/CMakeLists.txt)
   add_subdirectory(src/eval)
 endif()
+
+# objrec_client (DDS) and the tools that talk to a running objrec-service.
+add_subdirectory(dds)

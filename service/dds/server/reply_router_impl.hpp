@@ -12,7 +12,7 @@ std::shared_ptr<typename ReplyWriters<T>::Entry> ReplyWriters<T>::get(const std:
   std::lock_guard<std::mutex> lock(mutex_);
   if (auto it = clients_.find(client_id); it != clients_.end()) return it->second;
   if (!dds::topics::validClientId(client_id)) {
-    spdlog::warn("event=bad_client_id client_id='{}': not 1..64 characters of [A-Za-z0-9_-], no reply possible", client_id);
+    spdlog::warn("event=bad_client_id client_id='{}': not 1..64 characters of [A-Za-z0-9_], no reply possible", client_id);
     return nullptr;
   }
   if (clients_.size() >= max_clients_) {

@@ -27,7 +27,7 @@ inline const std::string kRosDetections = "rt/objrec/detections";
 inline std::string resultTopic(const std::string& client_id) { return kResultPrefix + client_id; }
 inline std::string enrolmentReplyTopic(const std::string& client_id) { return kEnrolmentReplyPrefix + client_id; }
 
-/// A client id usable in a topic name: 1..64 characters of [A-Za-z0-9_-].
+/// A client id usable in a topic name: 1..64 characters of [A-Za-z0-9_] (Cyclone refuses "-" in topic names).
 bool validClientId(const std::string& id);
 
 // ---- QoS profiles ------------------------------------------------------------------------------------------

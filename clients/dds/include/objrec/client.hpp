@@ -1,0 +1,220 @@
+// objrec::Client -- ask a running objrec-service for recognitions, and enrol objects into it, over DDS.
+//
+// No DDS type appears here: the client takes objrec::PointCloud (or a PointCloud2-layout buffer) and
+// objrec::RequestOptions, and returns objrec::RecognitionOutput with a status.
+//
+// Example (link objrec_client):
+//
+//   #include "objrec/client.hpp"
+//   #include "objrec/cloud_io.hpp"
+//
+//   objrec::ClientOptions opts;
+//   opts.domain = 0;                                       // the service's --domain
+//   objrec::Client client(opts);
+//
+//   objrec::PointCloud cloud = objrec::loadCloud("scene.pcd");   // sensor frame, metres
+//   objrec::RequestOptions request;
+//   request.candidate_objects = {"mug"};                   // optional, as objrec-recognize's options
+//   objrec::RecognitionReply r = client.recognize(cloud, request, std::chrono::milliseconds(2000));
+//   if (!r.ok()) {                                         // NO_SERVICE, TIMEOUT, OVERLOADED, INVALID_INPUT, ...
+//     std::cerr << objrec::toString(r.status) << ": " << r.message << "\n";
+//     return 1;
+//   }
+//   for (const objrec::ClusterResult& c : r.output.clusters)
+//     if (c.valid) std::cout << c.object << " at " << c.T_sensor_object.translation().transpose() << "\n";
+//
+//   // Asynchronous: a future, or a callback run on the client's own thread.
+//   std::future<objrec::RecognitionReply> f = client.recognizeAsync(cloud, request, std::chrono::seconds(2));
+//   client.recognizeAsync(cloud, request, std::chrono::seconds(2),
+//                         [](objrec::RecognitionReply r) { /* keep it short: replies wait meanwhile */ });
+//
+// Contracts:
+//  - Discovery: a request is sent only once a service's request reader and the reply writer it made for this
+//    client are both matched (so the reply cannot be lost). recognize() waits for that up to
+//    min(discovery_timeout, timeout); if no service appears it returns NoService with the message
+//    "no objrec-service found on domain N within T ms". waitForService() waits for it explicitly.
+//  - Deadlines: the request carries options.deadline if given, else the call's timeout (nobody reads a later
+//    answer); the service answers DEADLINE_EXCEEDED rather than late. The client waits timeout + 250 ms for
+//    that answer before it reports Timeout itself.
+//  - A service that goes away while requests are in flight fails them at once with ServiceLost; a service that
+//    comes back (a restart) is found again by the next call: the client recovers by itself.
+//  - Every call returns (or completes its future / callback) exactly once, with a status. The constructor
+//    throws objrec::Error (ErrorCode::Io) when DDS cannot be set up; the calls themselves never throw.
+//  - Thread-safe: any number of threads may call recognize() on one Client concurrently.
+//  - Enrolment calls (addView, removeView, removeObject, importDataset) are applied by the service one at a
+//    time, atomically; a recognition sent after the reply sees the change.
+#pragma once
+
+#include "objrec/cloud.hpp"
+#include "objrec/cloud_io.hpp"
+#include "objrec/error.hpp"
+#include "objrec/recognizer.hpp"
+#include "objrec/result.hpp"
+
+#include <Eigen/Geometry>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <future>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace objrec {
+
+/// The outcome of a call: the service's status codes, plus three the client gives itself.
+enum class ReplyStatus {
+  Ok,                ///< recognition: at least one object recognised; enrolment: change applied
+  NoMatch,           ///< the cloud was fine, nothing matched an enrolled object
+  InvalidInput,      ///< the service refused the input; `message` says why
+  Overloaded,        ///< the service's queue was full (or it is shutting down): retry later
+  DeadlineExceeded,  ///< the deadline passed before the service had an answer
+  InternalError,     ///< the service failed unexpectedly
+  NotFound,          ///< enrolment: unknown object, view or dataset folder
+  DatabaseError,     ///< enrolment: the service's database refused the change
+  NoService,         ///< client: no objrec-service was found on the domain in time
+  Timeout,           ///< client: no reply arrived in time
+  ServiceLost,       ///< client: the service went away while the request was in flight
+};
+const char* toString(ReplyStatus status);
+
+/// The exit-code class of a status, for command-line tools (ErrorCode::InvalidInput for Ok/NoMatch).
+ErrorCode errorCodeOf(ReplyStatus status);
+
+struct ClientOptions {
+  int domain = 0;                  ///< DDS domain of the service, 0..232
+  std::string network_interface;   ///< "" = Cyclone's choice; "lo" = loopback only (as the service's --interface)
+  std::string client_id;           ///< 1..64 of [A-Za-z0-9_]; "" = generated (host_pid_n_random)
+  std::chrono::milliseconds discovery_timeout{3000};  ///< how long a call waits for a service to appear
+};
+
+struct RecognitionReply {
+  ReplyStatus status = ReplyStatus::InternalError;
+  std::string message;        ///< "" when ok; otherwise what went wrong
+  RecognitionOutput output;   ///< the answer (Ok, NoMatch); frame_id is the request's
+  std::string request_id;
+  double round_trip_ms = 0;   ///< measured by the client: send to reply
+  double service_ms = 0;      ///< measured by the service: receipt to reply
+  double queue_ms = 0;        ///< of which the request waited for a worker
+  bool ok() const { return status == ReplyStatus::Ok || status == ReplyStatus::NoMatch; }
+};
+
+/// Options of an added view (objrec-enroll add's).
+struct AddViewOptions {
+  std::optional<Eigen::Vector3f> viewpoint;  ///< sensor origin in the frames' frame [m]
+  bool replace = false;                      ///< replace a view of that name
+  bool register_view = false;                ///< register the view to the object's enrolled views first
+  std::string source;                        ///< recorded with the view ("" = "dds:<client_id>")
+};
+
+/// Options of a dataset import on the service's host (objrec-enroll import's).
+struct ImportDatasetOptions {
+  bool replace = false;
+  bool stop_on_error = false;
+  int jobs = 0;  ///< threads building views on the service host; 0 = all cores
+};
+
+struct EnrolmentReply {
+  ReplyStatus status = ReplyStatus::InternalError;
+  std::string message;
+  std::uint64_t catalogue_version = 0;  ///< after the change
+  // add
+  std::int64_t view_id = 0;
+  std::size_t points = 0;
+  bool replaced = false;
+  bool registered = false;
+  double registration_fitness = 0, registration_coverage = 0;
+  Eigen::Isometry3d T_object_input = Eigen::Isometry3d::Identity();
+  // import
+  std::size_t files = 0, imported = 0, skipped = 0, failed = 0;
+  std::vector<std::string> errors;
+  double seconds = 0;  ///< as measured by the service
+  bool ok() const { return status == ReplyStatus::Ok; }
+};
+
+/// One object of the service's catalogue (the objrec/catalogue topic).
+struct CatalogueEntry {
+  struct View {
+    std::int64_t id = 0;
+    std::string name;
+    std::size_t points = 0;
+    int frames = 1;
+    std::string added_at;
+  };
+  std::string object;
+  std::uint64_t catalogue_version = 0;
+  std::size_t total_points = 0;
+  std::string created_at;
+  std::vector<View> views;
+};
+
+/// The service's latest status (the objrec/status topic).
+struct ServiceStatusInfo {
+  std::string service_id;
+  std::uint32_t workers = 0, queue_capacity = 0, queue_depth = 0, in_flight = 0;
+  std::uint64_t served = 0, failed = 0, overloaded = 0, deadline_exceeded = 0, invalid_input = 0, ros_clouds = 0;
+  double latency_p50_ms = 0, latency_p95_ms = 0, latency_p99_ms = 0;
+  std::uint64_t catalogue_version = 0;
+  std::uint32_t objects = 0, views = 0, clients = 0;
+  double uptime_s = 0;
+};
+
+class Client {
+ public:
+  /// Joins the domain and creates this client's topics (no waiting). Throws objrec::Error when DDS fails.
+  explicit Client(ClientOptions options = {});
+  ~Client();
+  Client(const Client&) = delete;
+  Client& operator=(const Client&) = delete;
+
+  /// True once a service is matched for requests and for this client's replies; waits up to `timeout`.
+  bool waitForService(std::chrono::milliseconds timeout);
+
+  /// Recognises the objects in `cloud` (sensor frame, metres). Blocks up to about `timeout`.
+  RecognitionReply recognize(const PointCloud& cloud, const RequestOptions& options = {},
+                             std::chrono::milliseconds timeout = std::chrono::milliseconds(5000));
+  /// The same for a buffer in ROS 2 PointCloud2 layout (sent as it is, no conversion: the service validates it).
+  RecognitionReply recognize(const PointCloud2Buffer& cloud, const RequestOptions& options = {},
+                             std::chrono::milliseconds timeout = std::chrono::milliseconds(5000));
+
+  /// Sends the request and returns at once with a future of the reply. If no service is matched yet it first
+  /// waits for one (up to the discovery timeout) in the calling thread.
+  std::future<RecognitionReply> recognizeAsync(const PointCloud2Buffer& cloud, const RequestOptions& options = {},
+                                               std::chrono::milliseconds timeout = std::chrono::milliseconds(5000));
+  std::future<RecognitionReply> recognizeAsync(const PointCloud& cloud, const RequestOptions& options = {},
+                                               std::chrono::milliseconds timeout = std::chrono::milliseconds(5000));
+  /// As above, but `done` is called with the reply, on the client's thread (keep it short).
+  void recognizeAsync(const PointCloud2Buffer& cloud, const RequestOptions& options, std::chrono::milliseconds timeout,
+                      std::function<void(RecognitionReply)> done);
+  void recognizeAsync(const PointCloud& cloud, const RequestOptions& options, std::chrono::milliseconds timeout,
+                      std::function<void(RecognitionReply)> done);
+
+  // ---- live enrolment ------------------------------------------------------------------------------------
+  EnrolmentReply addView(const std::string& object, const std::string& view, const std::vector<PointCloud>& frames,
+                         const AddViewOptions& options = {},
+                         std::chrono::milliseconds timeout = std::chrono::milliseconds(60000));
+  EnrolmentReply removeView(const std::string& object, const std::string& view,
+                            std::chrono::milliseconds timeout = std::chrono::milliseconds(30000));
+  EnrolmentReply removeObject(const std::string& object, std::chrono::milliseconds timeout = std::chrono::milliseconds(30000));
+  /// Imports a dataset folder that lies on the service's host (its path there).
+  EnrolmentReply importDataset(const std::string& dir_on_service_host, const ImportDatasetOptions& options = {},
+                               std::chrono::milliseconds timeout = std::chrono::milliseconds(600000));
+
+  // ---- catalogue and status ------------------------------------------------------------------------------
+  /// The catalogue as last published by the service, ordered by object name. The first call subscribes and
+  /// waits up to `wait` for the service's (TRANSIENT_LOCAL) catalogue to arrive.
+  std::vector<CatalogueEntry> catalogue(std::chrono::milliseconds wait = std::chrono::milliseconds(1000));
+  /// The service's latest status; waits up to `wait` for one (the service publishes every second).
+  std::optional<ServiceStatusInfo> status(std::chrono::milliseconds wait = std::chrono::milliseconds(1500));
+
+  const std::string& clientId() const;
+  int domain() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace objrec

@@ -1,0 +1,740 @@
+#include "objrec/client.hpp"
+
+#include "objrec/dds/convert.hpp"
+#include "objrec/dds/dds.hpp"
+#include "objrec/dds/settings.hpp"
+#include "objrec/dds/topics.hpp"
+#include "objrec/dds/types.hpp"
+#include "objrec/error.hpp"
+#include "objrec/view_builder.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <condition_variable>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <random>
+#include <thread>
+
+namespace objrec {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using dds::WireStatus;
+using std::chrono::milliseconds;
+
+constexpr milliseconds kReplyGrace{250};  // how long past the timeout a DEADLINE_EXCEEDED answer may take
+
+double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+ReplyStatus fromWire(std::uint8_t s) {
+  switch (WireStatus(s)) {
+    case WireStatus::Ok: return ReplyStatus::Ok;
+    case WireStatus::NoMatch: return ReplyStatus::NoMatch;
+    case WireStatus::InvalidInput: return ReplyStatus::InvalidInput;
+    case WireStatus::Overloaded: return ReplyStatus::Overloaded;
+    case WireStatus::DeadlineExceeded: return ReplyStatus::DeadlineExceeded;
+    case WireStatus::InternalError: return ReplyStatus::InternalError;
+    case WireStatus::NotFound: return ReplyStatus::NotFound;
+    case WireStatus::DatabaseError: return ReplyStatus::DatabaseError;
+  }
+  return ReplyStatus::InternalError;
+}
+
+std::string sanitize(const std::string& s) {
+  std::string out;
+  for (char c : s)
+    out += ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_') ? c : '_';
+  return out;
+}
+
+std::string generatedClientId() {
+  static std::atomic<int> counter{0};
+  char host[64] = {0};
+  if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "host");
+  std::random_device rd;
+  char suffix[8];
+  std::snprintf(suffix, sizeof suffix, "%04x", unsigned(rd() & 0xffff));
+  std::string id = sanitize(host).substr(0, 32) + "_" + std::to_string(getpid()) + "_" + std::to_string(++counter) + "_" + suffix;
+  return id;
+}
+
+// Waitset tags.
+enum Tag : dds_attach_t { kWake = 1, kResults, kEnrolmentReplies, kMatched };
+
+}  // namespace
+
+const char* toString(ReplyStatus s) {
+  switch (s) {
+    case ReplyStatus::Ok: return "OK";
+    case ReplyStatus::NoMatch: return "NO_MATCH";
+    case ReplyStatus::InvalidInput: return "INVALID_INPUT";
+    case ReplyStatus::Overloaded: return "OVERLOADED";
+    case ReplyStatus::DeadlineExceeded: return "DEADLINE_EXCEEDED";
+    case ReplyStatus::InternalError: return "INTERNAL_ERROR";
+    case ReplyStatus::NotFound: return "NOT_FOUND";
+    case ReplyStatus::DatabaseError: return "DATABASE_ERROR";
+    case ReplyStatus::NoService: return "NO_SERVICE";
+    case ReplyStatus::Timeout: return "TIMEOUT";
+    case ReplyStatus::ServiceLost: return "SERVICE_LOST";
+  }
+  return "UNKNOWN";
+}
+
+ErrorCode errorCodeOf(ReplyStatus s) {
+  switch (s) {
+    case ReplyStatus::Ok:
+    case ReplyStatus::NoMatch:
+    case ReplyStatus::InvalidInput: return ErrorCode::InvalidInput;
+    case ReplyStatus::NotFound: return ErrorCode::NotFound;
+    case ReplyStatus::DatabaseError: return ErrorCode::Database;
+    case ReplyStatus::Overloaded:
+    case ReplyStatus::DeadlineExceeded:
+    case ReplyStatus::NoService:
+    case ReplyStatus::Timeout:
+    case ReplyStatus::ServiceLost: return ErrorCode::Timeout;
+    case ReplyStatus::InternalError: return ErrorCode::Internal;
+  }
+  return ErrorCode::Internal;
+}
+
+struct Client::Impl {
+  ClientOptions options;
+  std::string client_id;
+
+  // DDS entities, in creation order (destroyed in reverse: the waitset first, the participant last).
+  std::shared_ptr<dds::Domain> domain;
+  dds::Participant participant;
+  dds::Topic<dds::RecognitionRequestMsg> request_topic;
+  dds::Topic<dds::RecognitionResultMsg> result_topic;
+  dds::Topic<dds::EnrolmentRequestMsg> enrolment_topic;
+  dds::Topic<dds::EnrolmentReplyMsg> enrolment_reply_topic;
+  dds::Reader<dds::RecognitionResultMsg> result_reader;
+  dds::Reader<dds::EnrolmentReplyMsg> enrolment_reply_reader;
+  dds::Writer<dds::RecognitionRequestMsg> request_writer;
+  dds::Writer<dds::EnrolmentRequestMsg> enrolment_writer;
+  std::mutex lazy_mutex;  // the catalogue and status readers, created on first use
+  dds::Topic<dds::CatalogueMsg> catalogue_topic;
+  dds::Reader<dds::CatalogueMsg> catalogue_reader;
+  dds::Topic<dds::ServiceStatusMsg> status_topic;
+  dds::Reader<dds::ServiceStatusMsg> status_reader;
+  dds::GuardCondition wake;
+  dds::ReadCondition result_condition, enrolment_condition;
+  dds::WaitSet waitset;
+  std::thread thread;  // receives replies, tracks matching, expires timeouts
+
+  struct Pending {
+    std::function<void(RecognitionReply)> done;
+    Clock::time_point sent, expires;
+  };
+  struct PendingEnrolment {
+    std::promise<EnrolmentReply> promise;
+    Clock::time_point expires;
+  };
+  std::mutex mutex;
+  std::condition_variable matched_cv;
+  std::uint32_t request_matched = 0, result_matched = 0, enrolment_matched = 0, enrolment_reply_matched = 0;
+  std::map<std::string, Pending> pending;
+  std::map<std::string, PendingEnrolment> pending_enrolments;
+  bool stopping = false;
+  std::atomic<std::uint64_t> counter{0};
+
+  explicit Impl(ClientOptions o) : options(std::move(o)) {
+    client_id = options.client_id.empty() ? generatedClientId() : options.client_id;
+    if (!dds::topics::validClientId(client_id))
+      throw Error(ErrorCode::InvalidInput, "client id '" + client_id + "' must be 1..64 characters of [A-Za-z0-9_]");
+    dds::DdsSettings s;
+    s.domain_id = options.domain;
+    s.network_interface = options.network_interface;
+    domain = dds::Domain::acquire(s);
+    participant = dds::Participant(domain);
+    request_topic = dds::Topic<dds::RecognitionRequestMsg>(participant, dds::topics::kRequest);
+    result_topic = dds::Topic<dds::RecognitionResultMsg>(participant, dds::topics::resultTopic(client_id));
+    enrolment_topic = dds::Topic<dds::EnrolmentRequestMsg>(participant, dds::topics::kEnrolmentRequest);
+    enrolment_reply_topic = dds::Topic<dds::EnrolmentReplyMsg>(participant, dds::topics::enrolmentReplyTopic(client_id));
+    {
+      dds::Qos q;
+      dds::topics::replyReaderQos(q);
+      result_reader = dds::Reader<dds::RecognitionResultMsg>(participant, result_topic, q);
+      enrolment_reply_reader = dds::Reader<dds::EnrolmentReplyMsg>(participant, enrolment_reply_topic, q);
+    }
+    {
+      dds::Qos q;
+      dds::topics::requestWriterQos(q);
+      request_writer = dds::Writer<dds::RecognitionRequestMsg>(participant, request_topic, q);
+      enrolment_writer = dds::Writer<dds::EnrolmentRequestMsg>(participant, enrolment_topic, q);
+    }
+    wake = dds::GuardCondition(participant);
+    result_condition = dds::ReadCondition(result_reader.get(), result_topic.name());
+    enrolment_condition = dds::ReadCondition(enrolment_reply_reader.get(), enrolment_reply_topic.name());
+    waitset = dds::WaitSet(participant);
+    waitset.attach(wake.get(), kWake, "wake guard condition");
+    waitset.attach(result_condition.get(), kResults, result_topic.name());
+    waitset.attach(enrolment_condition.get(), kEnrolmentReplies, enrolment_reply_topic.name());
+    // The endpoints' own status conditions, for the matched statuses only.
+    request_writer.entity().setStatusMask(DDS_PUBLICATION_MATCHED_STATUS);
+    enrolment_writer.entity().setStatusMask(DDS_PUBLICATION_MATCHED_STATUS);
+    result_reader.entity().setStatusMask(DDS_SUBSCRIPTION_MATCHED_STATUS);
+    enrolment_reply_reader.entity().setStatusMask(DDS_SUBSCRIPTION_MATCHED_STATUS);
+    waitset.attach(request_writer.get(), kMatched, request_topic.name());
+    waitset.attach(enrolment_writer.get(), kMatched, enrolment_topic.name());
+    waitset.attach(result_reader.get(), kMatched, result_topic.name());
+    waitset.attach(enrolment_reply_reader.get(), kMatched, enrolment_reply_topic.name());
+    updateMatched();
+    thread = std::thread([this] { loop(); });
+  }
+
+  ~Impl() {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      stopping = true;
+    }
+    try {
+      wake.set();
+    } catch (const std::exception& e) {
+      spdlog::error("objrec::Client: {}", e.what());
+    }
+    if (thread.joinable()) thread.join();
+    // Whatever is still pending is answered: every call completes exactly once.
+    failAll(ReplyStatus::ServiceLost, "the objrec::Client was destroyed while the request was in flight");
+  }
+
+  bool servicePresent() const { return request_matched > 0 && result_matched > 0; }
+  bool enrolmentPresent() const { return enrolment_matched > 0 && enrolment_reply_matched > 0; }
+
+  void updateMatched() {
+    // dds_get_*_matched_status also resets the status' trigger.
+    const auto rq = request_writer.matched().current, rs = result_reader.matched().current;
+    const auto eq = enrolment_writer.matched().current, es = enrolment_reply_reader.matched().current;
+    std::vector<std::pair<std::function<void(RecognitionReply)>, RecognitionReply>> lost;
+    std::vector<std::pair<std::promise<EnrolmentReply>, EnrolmentReply>> lost_enrolments;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      const bool was = servicePresent(), was_enrolment = enrolmentPresent();
+      request_matched = rq;
+      result_matched = rs;
+      enrolment_matched = eq;
+      enrolment_reply_matched = es;
+      if (was && !servicePresent()) {
+        for (auto& [id, p] : pending) {
+          RecognitionReply r;
+          r.status = ReplyStatus::ServiceLost;
+          r.message = "objrec-service on domain " + std::to_string(options.domain) + " went away while request " + id +
+                      " was in flight; retry once it is back";
+          r.request_id = id;
+          r.round_trip_ms = msSince(p.sent);
+          lost.emplace_back(std::move(p.done), std::move(r));
+        }
+        pending.clear();
+      }
+      if (was_enrolment && !enrolmentPresent()) {
+        for (auto& [id, p] : pending_enrolments) {
+          EnrolmentReply r;
+          r.status = ReplyStatus::ServiceLost;
+          r.message = "objrec-service went away while enrolment request " + id + " was in flight; check its catalogue";
+          lost_enrolments.emplace_back(std::move(p.promise), std::move(r));
+        }
+        pending_enrolments.clear();
+      }
+    }
+    matched_cv.notify_all();
+    for (auto& [done, r] : lost) done(std::move(r));
+    for (auto& [p, r] : lost_enrolments) p.set_value(std::move(r));
+  }
+
+  void failAll(ReplyStatus status, const std::string& message) {
+    std::map<std::string, Pending> p;
+    std::map<std::string, PendingEnrolment> e;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      p.swap(pending);
+      e.swap(pending_enrolments);
+    }
+    for (auto& [id, x] : p) {
+      RecognitionReply r;
+      r.status = status;
+      r.message = message;
+      r.request_id = id;
+      x.done(std::move(r));
+    }
+    for (auto& [id, x] : e) {
+      EnrolmentReply r;
+      r.status = status;
+      r.message = message;
+      x.promise.set_value(std::move(r));
+    }
+  }
+
+  void loop() {
+    for (;;) {
+      milliseconds wait{500};
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (stopping) return;
+        const auto now = Clock::now();
+        for (const auto& [id, p] : pending)
+          wait = std::min(wait, std::chrono::duration_cast<milliseconds>(p.expires - now) + milliseconds(1));
+        for (const auto& [id, p] : pending_enrolments)
+          wait = std::min(wait, std::chrono::duration_cast<milliseconds>(p.expires - now) + milliseconds(1));
+      }
+      try {
+        for (dds_attach_t tag : waitset.wait(std::max(wait, milliseconds(0)))) {
+          if (tag == kWake) wake.take();
+          else if (tag == kResults) takeResults();
+          else if (tag == kEnrolmentReplies) takeEnrolmentReplies();
+          else if (tag == kMatched) {
+            // Replies that arrived before the service went away are delivered, not failed as lost.
+            takeResults();
+            takeEnrolmentReplies();
+            updateMatched();
+          }
+        }
+        expire();
+      } catch (const std::exception& e) {
+        spdlog::error("objrec::Client {}: {}", client_id, e.what());
+        std::this_thread::sleep_for(milliseconds(10));
+      }
+    }
+  }
+
+  void takeResults() {
+    dds::Sample<dds::RecognitionResultMsg> s;
+    while (result_reader.takeValid(s)) {
+      const std::string id = dds::str(s->request_id);
+      std::function<void(RecognitionReply)> done;
+      RecognitionReply r;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        auto it = pending.find(id);
+        if (it == pending.end()) continue;  // a reply we gave up on, or history from before a restart
+        done = std::move(it->second.done);
+        r.round_trip_ms = msSince(it->second.sent);
+        pending.erase(it);
+      }
+      r.request_id = id;
+      r.status = fromWire(s->status);
+      r.message = dds::str(s->message);
+      r.service_ms = s->service_ms;
+      r.queue_ms = s->queue_ms;
+      if (r.ok()) r.output = dds::fromWire(*s);
+      else r.output.frame_id = dds::str(s->header.frame_id);
+      done(std::move(r));
+    }
+  }
+
+  void takeEnrolmentReplies() {
+    dds::Sample<dds::EnrolmentReplyMsg> s;
+    while (enrolment_reply_reader.takeValid(s)) {
+      const std::string id = dds::str(s->request_id);
+      std::promise<EnrolmentReply> promise;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        auto it = pending_enrolments.find(id);
+        if (it == pending_enrolments.end()) continue;
+        promise = std::move(it->second.promise);
+        pending_enrolments.erase(it);
+      }
+      EnrolmentReply r;
+      r.status = fromWire(s->status);
+      r.message = dds::str(s->message);
+      r.catalogue_version = s->catalogue_version;
+      r.view_id = s->view_id;
+      r.points = std::size_t(s->points);
+      r.replaced = s->replaced;
+      r.registered = s->registered;
+      r.registration_fitness = s->registration_fitness;
+      r.registration_coverage = s->registration_coverage;
+      try {
+        r.T_object_input = dds::toIsometry(s->T_object_input, "T_object_input");
+      } catch (const Error&) {
+        r.T_object_input = Eigen::Isometry3d::Identity();
+      }
+      r.files = std::size_t(s->files);
+      r.imported = std::size_t(s->imported);
+      r.skipped = std::size_t(s->skipped);
+      r.failed = std::size_t(s->failed);
+      for (std::uint32_t i = 0; i < s->errors._length; ++i) r.errors.push_back(dds::str(s->errors._buffer[i]));
+      r.seconds = s->seconds;
+      promise.set_value(std::move(r));
+    }
+  }
+
+  void expire() {
+    const auto now = Clock::now();
+    std::vector<std::pair<std::function<void(RecognitionReply)>, RecognitionReply>> late;
+    std::vector<std::pair<std::promise<EnrolmentReply>, EnrolmentReply>> late_enrolments;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      for (auto it = pending.begin(); it != pending.end();) {
+        if (it->second.expires > now) {
+          ++it;
+          continue;
+        }
+        RecognitionReply r;
+        r.status = ReplyStatus::Timeout;
+        r.request_id = it->first;
+        r.round_trip_ms = msSince(it->second.sent);
+        r.message = "no reply from objrec-service on domain " + std::to_string(options.domain) + " within " +
+                    std::to_string(int(std::lround(r.round_trip_ms))) + " ms (request " + it->first + ")";
+        late.emplace_back(std::move(it->second.done), std::move(r));
+        it = pending.erase(it);
+      }
+      for (auto it = pending_enrolments.begin(); it != pending_enrolments.end();) {
+        if (it->second.expires > now) {
+          ++it;
+          continue;
+        }
+        EnrolmentReply r;
+        r.status = ReplyStatus::Timeout;
+        r.message = "no enrolment reply from objrec-service within the timeout (request " + it->first +
+                    "); the change may still be applied: check the catalogue";
+        late_enrolments.emplace_back(std::move(it->second.promise), std::move(r));
+        it = pending_enrolments.erase(it);
+      }
+    }
+    for (auto& [done, r] : late) done(std::move(r));
+    for (auto& [p, r] : late_enrolments) p.set_value(std::move(r));
+  }
+
+  template <class Pred>
+  bool waitFor(Pred pred, milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(mutex);
+    return matched_cv.wait_for(lock, timeout, [&] { return pred() || stopping; }) && !stopping;
+  }
+
+  std::string noServiceMessage(milliseconds waited) const {
+    return "no objrec-service found on domain " + std::to_string(options.domain) + " within " +
+           std::to_string(waited.count()) + " ms" +
+           (options.network_interface.empty() ? "" : " (interface " + options.network_interface + ")");
+  }
+
+  std::string nextId() { return client_id + "-" + std::to_string(++counter); }
+
+  // ---- recognition ---------------------------------------------------------------------------------------
+
+  void send(const PointCloud2Buffer& cloud, const RequestOptions& options_in, milliseconds timeout,
+            std::function<void(RecognitionReply)> done) {
+    const auto t0 = Clock::now();
+    const auto end = t0 + timeout;
+    RecognitionReply fail;
+    fail.request_id = nextId();
+    const milliseconds discovery = std::min(options.discovery_timeout, timeout);
+    if (!waitFor([&] { return servicePresent(); }, discovery)) {
+      fail.status = ReplyStatus::NoService;
+      fail.message = noServiceMessage(discovery);
+      done(std::move(fail));
+      return;
+    }
+    // The deadline on the wire: the caller's, or else the timeout (nobody will read a later answer).
+    std::int64_t deadline_ms = std::chrono::duration_cast<milliseconds>(end - Clock::now()).count();
+    if (options_in.deadline) {
+      const double left = std::chrono::duration<double, std::milli>(*options_in.deadline - Clock::now()).count();
+      if (left <= 0) {
+        fail.status = ReplyStatus::DeadlineExceeded;
+        fail.message = "the request's deadline passed before it could be sent";
+        done(std::move(fail));
+        return;
+      }
+      deadline_ms = std::int64_t(std::ceil(left));
+    }
+    deadline_ms = std::max<std::int64_t>(1, std::min<std::int64_t>(deadline_ms, std::numeric_limits<std::uint32_t>::max()));
+
+    dds::Arena arena;
+    dds::RecognitionRequestMsg msg{};
+    msg.request_id = arena.str(fail.request_id);
+    msg.client_id = arena.str(client_id);
+    msg.header = dds::makeHeader(cloud.frame_id, arena);
+    msg.input_kind = objrec_msg_dds__InputKind_Constants_POINT_CLOUD;
+    dds::fillCloud(msg.cloud, cloud, msg.header, arena);
+    dds::fillOptions(msg.options, options_in, std::uint32_t(deadline_ms), arena);
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      pending[fail.request_id] = Pending{std::move(done), Clock::now(), std::max(end, Clock::now()) + kReplyGrace};
+    }
+    try {
+      request_writer.write(msg);
+    } catch (const dds::DdsError& e) {
+      std::function<void(RecognitionReply)> d;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        auto it = pending.find(fail.request_id);
+        if (it == pending.end()) return;  // answered meanwhile (cannot really happen before the write)
+        d = std::move(it->second.done);
+        pending.erase(it);
+      }
+      fail.status = e.retcode() == DDS_RETCODE_TIMEOUT ? ReplyStatus::Overloaded : ReplyStatus::InternalError;
+      fail.message = e.retcode() == DDS_RETCODE_TIMEOUT
+                         ? "objrec-service did not take the request (its reader is full); retry later"
+                         : std::string("sending the request failed: ") + e.what();
+      d(std::move(fail));
+    }
+  }
+
+  // ---- enrolment -----------------------------------------------------------------------------------------
+
+  EnrolmentReply enrol(dds::EnrolmentRequestMsg& msg, dds::Arena& arena, milliseconds timeout) {
+    EnrolmentReply fail;
+    const milliseconds discovery = std::min(options.discovery_timeout, timeout);
+    if (!waitFor([&] { return enrolmentPresent(); }, discovery)) {
+      fail.status = ReplyStatus::NoService;
+      fail.message = noServiceMessage(discovery);
+      return fail;
+    }
+    const std::string id = nextId();
+    msg.request_id = arena.str(id);
+    msg.client_id = arena.str(client_id);
+    std::future<EnrolmentReply> f;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      auto& p = pending_enrolments[id];
+      p.expires = Clock::now() + timeout;
+      f = p.promise.get_future();
+    }
+    try {
+      enrolment_writer.write(msg);
+    } catch (const dds::DdsError& e) {
+      std::lock_guard<std::mutex> lock(mutex);
+      pending_enrolments.erase(id);
+      fail.status = ReplyStatus::InternalError;
+      fail.message = std::string("sending the enrolment request failed: ") + e.what();
+      return fail;
+    }
+    return f.get();  // the client thread completes it: reply, timeout or service lost
+  }
+
+  // ---- catalogue and status ------------------------------------------------------------------------------
+
+  void ensureInfoReaders(milliseconds wait) {
+    std::unique_lock<std::mutex> lock(lazy_mutex);
+    if (catalogue_reader) return;
+    catalogue_topic = dds::Topic<dds::CatalogueMsg>(participant, dds::topics::kCatalogue);
+    status_topic = dds::Topic<dds::ServiceStatusMsg>(participant, dds::topics::kStatus);
+    dds::Qos cq, sq;
+    dds::topics::catalogueQos(cq);
+    dds::topics::statusQos(sq);
+    catalogue_reader = dds::Reader<dds::CatalogueMsg>(participant, catalogue_topic, cq);
+    status_reader = dds::Reader<dds::ServiceStatusMsg>(participant, status_topic, sq);
+    // Transient-local history arrives shortly after the match; wait for the match, then for the data to settle.
+    const auto end = Clock::now() + wait;
+    while (Clock::now() < end && catalogue_reader.matched().current == 0) std::this_thread::sleep_for(milliseconds(5));
+    std::size_t last = std::size_t(-1);
+    while (Clock::now() < end) {
+      const std::size_t n = readCatalogue().size();
+      if (n == last && catalogue_reader.matched().current > 0) break;
+      last = n;
+      std::this_thread::sleep_for(milliseconds(50));
+    }
+  }
+
+  std::vector<CatalogueEntry> readCatalogue() {
+    std::vector<CatalogueEntry> out;
+    constexpr int kMax = 1024;
+    std::vector<void*> buf(kMax, nullptr);
+    std::vector<dds_sample_info_t> info(kMax);
+    const dds_return_t n =
+        dds::check(dds_read(catalogue_reader.get(), buf.data(), info.data(), kMax, kMax), "dds_read", dds::topics::kCatalogue);
+    for (int i = 0; i < n; ++i) {
+      if (!info[std::size_t(i)].valid_data || info[std::size_t(i)].instance_state == DDS_IST_NOT_ALIVE_DISPOSED) continue;
+      const auto* m = static_cast<const dds::CatalogueMsg*>(buf[std::size_t(i)]);
+      CatalogueEntry e;
+      e.object = dds::str(m->object);
+      e.catalogue_version = m->catalogue_version;
+      e.total_points = std::size_t(m->total_points);
+      e.created_at = dds::str(m->created_at);
+      for (std::uint32_t k = 0; k < m->views._length; ++k) {
+        const auto& v = m->views._buffer[k];
+        e.views.push_back({v.id, dds::str(v.name), std::size_t(v.points), v.frames, dds::str(v.added_at)});
+      }
+      out.push_back(std::move(e));
+    }
+    if (n > 0) dds::check(dds_return_loan(catalogue_reader.get(), buf.data(), n), "dds_return_loan", dds::topics::kCatalogue);
+    std::sort(out.begin(), out.end(), [](const CatalogueEntry& a, const CatalogueEntry& b) { return a.object < b.object; });
+    return out;
+  }
+};
+
+// ---- Client ------------------------------------------------------------------------------------------------
+
+Client::Client(ClientOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
+Client::~Client() = default;
+
+const std::string& Client::clientId() const { return impl_->client_id; }
+int Client::domain() const { return impl_->options.domain; }
+
+bool Client::waitForService(milliseconds timeout) {
+  return impl_->waitFor([&] { return impl_->servicePresent(); }, timeout);
+}
+
+void Client::recognizeAsync(const PointCloud2Buffer& cloud, const RequestOptions& options, milliseconds timeout,
+                            std::function<void(RecognitionReply)> done) {
+  try {
+    impl_->send(cloud, options, timeout, std::move(done));
+  } catch (const std::exception& e) {
+    // Building the request failed (out of memory, a DDS error before the write): still one answer.
+    RecognitionReply r;
+    r.status = ReplyStatus::InternalError;
+    r.message = std::string("objrec::Client: ") + e.what();
+    if (done) done(std::move(r));
+  }
+}
+
+void Client::recognizeAsync(const PointCloud& cloud, const RequestOptions& options, milliseconds timeout,
+                            std::function<void(RecognitionReply)> done) {
+  recognizeAsync(toPointCloud2(cloud), options, timeout, std::move(done));
+}
+
+std::future<RecognitionReply> Client::recognizeAsync(const PointCloud2Buffer& cloud, const RequestOptions& options,
+                                                     milliseconds timeout) {
+  auto promise = std::make_shared<std::promise<RecognitionReply>>();
+  auto future = promise->get_future();
+  recognizeAsync(cloud, options, timeout, [promise](RecognitionReply r) { promise->set_value(std::move(r)); });
+  return future;
+}
+
+std::future<RecognitionReply> Client::recognizeAsync(const PointCloud& cloud, const RequestOptions& options,
+                                                     milliseconds timeout) {
+  return recognizeAsync(toPointCloud2(cloud), options, timeout);
+}
+
+RecognitionReply Client::recognize(const PointCloud2Buffer& cloud, const RequestOptions& options, milliseconds timeout) {
+  return recognizeAsync(cloud, options, timeout).get();
+}
+
+RecognitionReply Client::recognize(const PointCloud& cloud, const RequestOptions& options, milliseconds timeout) {
+  return recognizeAsync(toPointCloud2(cloud), options, timeout).get();
+}
+
+EnrolmentReply Client::addView(const std::string& object, const std::string& view, const std::vector<PointCloud>& frames,
+                               const AddViewOptions& options, milliseconds timeout) {
+  dds::Arena arena;
+  dds::EnrolmentRequestMsg msg{};
+  msg.operation = objrec_msg_dds__EnrolmentOp_Constants_ADD_VIEW;
+  msg.object = arena.str(object);
+  msg.view = arena.str(view);
+  std::vector<PointCloud2Buffer> buffers;
+  buffers.reserve(frames.size());
+  for (const auto& f : frames) buffers.push_back(toPointCloud2(f));
+  auto* msgs = arena.array<dds::PointCloud2Msg>(buffers.size());
+  for (std::size_t i = 0; i < buffers.size(); ++i) {
+    const dds::HeaderMsg h = dds::makeHeader(buffers[i].frame_id, arena);
+    dds::fillCloud(msgs[i], buffers[i], h, arena);
+  }
+  dds::setSequence(msg.frames, msgs, buffers.size());
+  // As the Enroller does for files: without a viewpoint, the first frame with a plausible sensor origin gives it
+  // (the PointCloud2 layout cannot carry a PCD VIEWPOINT).
+  std::optional<Eigen::Vector3f> viewpoint = options.viewpoint;
+  for (std::size_t i = 0; !viewpoint && i < frames.size(); ++i) {
+    const Eigen::Vector3f v = viewpointOf(frames[i]);
+    if (v.allFinite()) viewpoint = v;
+  }
+  if (viewpoint) {
+    msg.has_viewpoint = true;
+    msg.viewpoint = {viewpoint->x(), viewpoint->y(), viewpoint->z()};
+  }
+  msg.replace = options.replace;
+  msg.register_view = options.register_view;
+  msg.source = arena.str(options.source);
+  msg.dataset_dir = arena.str("");
+  return impl_->enrol(msg, arena, timeout);
+}
+
+EnrolmentReply Client::removeView(const std::string& object, const std::string& view, milliseconds timeout) {
+  dds::Arena arena;
+  dds::EnrolmentRequestMsg msg{};
+  msg.operation = objrec_msg_dds__EnrolmentOp_Constants_REMOVE_VIEW;
+  msg.object = arena.str(object);
+  msg.view = arena.str(view);
+  msg.source = arena.str("");
+  msg.dataset_dir = arena.str("");
+  return impl_->enrol(msg, arena, timeout);
+}
+
+EnrolmentReply Client::removeObject(const std::string& object, milliseconds timeout) {
+  dds::Arena arena;
+  dds::EnrolmentRequestMsg msg{};
+  msg.operation = objrec_msg_dds__EnrolmentOp_Constants_REMOVE_OBJECT;
+  msg.object = arena.str(object);
+  msg.view = arena.str("");
+  msg.source = arena.str("");
+  msg.dataset_dir = arena.str("");
+  return impl_->enrol(msg, arena, timeout);
+}
+
+EnrolmentReply Client::importDataset(const std::string& dir, const ImportDatasetOptions& options, milliseconds timeout) {
+  dds::Arena arena;
+  dds::EnrolmentRequestMsg msg{};
+  msg.operation = objrec_msg_dds__EnrolmentOp_Constants_IMPORT_DATASET;
+  msg.object = arena.str("");
+  msg.view = arena.str("");
+  msg.source = arena.str("");
+  msg.dataset_dir = arena.str(dir);
+  msg.replace = options.replace;
+  msg.stop_on_error = options.stop_on_error;
+  msg.jobs = options.jobs;
+  return impl_->enrol(msg, arena, timeout);
+}
+
+std::vector<CatalogueEntry> Client::catalogue(milliseconds wait) {
+  try {
+    impl_->ensureInfoReaders(wait);
+    return impl_->readCatalogue();
+  } catch (const std::exception& e) {
+    spdlog::error("objrec::Client::catalogue: {}", e.what());
+    return {};
+  }
+}
+
+std::optional<ServiceStatusInfo> Client::status(milliseconds wait) {
+  try {
+    impl_->ensureInfoReaders(std::min(wait, milliseconds(1000)));
+    const auto end = Clock::now() + wait;
+    for (;;) {
+      void* buf[1] = {nullptr};
+      dds_sample_info_t info;
+      const dds_return_t n = dds::check(dds_read(impl_->status_reader.get(), buf, &info, 1, 1), "dds_read", dds::topics::kStatus);
+      if (n > 0) {
+        std::optional<ServiceStatusInfo> out;
+        if (info.valid_data) {
+          const auto* m = static_cast<const dds::ServiceStatusMsg*>(buf[0]);
+          ServiceStatusInfo s;
+          s.service_id = dds::str(m->service_id);
+          s.workers = m->workers;
+          s.queue_capacity = m->queue_capacity;
+          s.queue_depth = m->queue_depth;
+          s.in_flight = m->in_flight;
+          s.served = m->served;
+          s.failed = m->failed;
+          s.overloaded = m->overloaded;
+          s.deadline_exceeded = m->deadline_exceeded;
+          s.invalid_input = m->invalid_input;
+          s.ros_clouds = m->ros_clouds;
+          s.latency_p50_ms = m->latency_p50_ms;
+          s.latency_p95_ms = m->latency_p95_ms;
+          s.latency_p99_ms = m->latency_p99_ms;
+          s.catalogue_version = m->catalogue_version;
+          s.objects = m->objects;
+          s.views = m->views;
+          s.clients = m->clients;
+          s.uptime_s = m->uptime_s;
+          out = s;
+        }
+        dds::check(dds_return_loan(impl_->status_reader.get(), buf, n), "dds_return_loan", dds::topics::kStatus);
+        if (out) return out;
+      }
+      if (Clock::now() >= end) return std::nullopt;
+      std::this_thread::sleep_for(milliseconds(20));
+    }
+  } catch (const std::exception& e) {
+    spdlog::error("objrec::Client::status: {}", e.what());
+    return std::nullopt;
+  }
+}
+
+}  // namespace objrec
