@@ -1,0 +1,20 @@
+# Integration tests over real DDS on loopback: each test starts the real objrec-service (a separate process) on
+# a private domain (each executable its own base id, see support/service_fixture.hpp) with a real SQLite
+# database enrolled from a generated dataset, and talks to it with the real objrec::Client (or, for the ROS 2
+# path, with nothing but the ROS 2 wire types and the Cyclone C API).
+#   ctest --test-dir build -R '^(Recognition|BadInput|Load|LiveEnrolment|Ros2Wire|Lifecycle|DdsCli)' --output-on-failure
+set(OBJREC_IT_LIBS objrec_client objrec_dds objrec_model_db objrec_datagen)
+
+function(objrec_integration_test name)
+  objrec_add_test(${name} SOURCES ${ARGN} LIBS ${OBJREC_IT_LIBS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    OBJREC_SERVICE_EXE="$<TARGET_FILE:objrec-service>"
+    OBJREC_RECOGNIZE_EXE="$<TARGET_FILE:objrec-recognize>"
+    OBJREC_ENROLL_EXE="$<TARGET_FILE:objrec-enroll>")
+  add_dependencies(${name} objrec-service objrec-recognize objrec-enroll)
+endfunction()
+
+objrec_integration_test(integration_recognition_test recognition_test.cpp)
+objrec_integration_test(integration_bad_input_test bad_input_test.cpp)
+objrec_integration_test(integration_load_test load_test.cpp)
