@@ -209,6 +209,9 @@ Disparity DisparityMatcher::compute(const cv::Mat& left_in, const cv::Mat& right
     if (post_.wls) toFloat(d16, m.min_disparity, raw);
     else raw = d;
     toFloat(d16_right, -(m.min_disparity + m.disparity_range) + 1, dr);
+    // Right pixels past this column cannot search the whole range (OpenCV leaves them invalid): no evidence
+    // against the left match, so those left pixels are kept.
+    const int right_searchable = d.cols - (m.min_disparity + m.disparity_range);
     for (int r = 0; r < d.rows; ++r) {
       float* o = d.ptr<float>(r);
       const float* t = raw.ptr<float>(r);
@@ -216,7 +219,9 @@ Disparity DisparityMatcher::compute(const cv::Mat& left_in, const cv::Mat& right
       for (int c = 0; c < d.cols; ++c) {
         if (!std::isfinite(o[c]) || !std::isfinite(t[c])) continue;
         const int xr = int(std::lround(float(c) - t[c]));
-        if (xr < 0 || xr >= d.cols || !std::isfinite(rr[xr]) || std::abs(t[c] + rr[xr]) > post_.lr_max_diff) o[c] = kInvalid;
+        if (xr < 0 || xr >= d.cols) o[c] = kInvalid;
+        else if (!std::isfinite(rr[xr])) { if (xr <= right_searchable) o[c] = kInvalid; }
+        else if (std::abs(t[c] + rr[xr]) > post_.lr_max_diff) o[c] = kInvalid;
       }
     }
   }

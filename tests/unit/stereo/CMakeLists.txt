@@ -1,1 +1,21 @@
 # Tests of objrec_stereo (issue 4). Real-data tests read ../shared/data and skip with a message where it is absent.
+
+# stereo_add_test(NAME SOURCES... [LIBS ...]): objrec_add_test's executable, with its CTest names prefixed by
+# "stereo." so that `ctest -R stereo` selects exactly these tests.
+function(stereo_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main Threads::Threads)
+  target_compile_definitions(${name} PRIVATE OBJREC_SHARED_DATA="${OBJREC_SHARED_DATA}"
+                                              OBJREC_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} TEST_PREFIX "stereo." DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# Rendered images of known geometry (chessboards, markers, textured planes, scenes of objects on a table).
+add_library(objrec_stereo_testing STATIC support/synthetic.cpp)
+target_include_directories(objrec_stereo_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(objrec_stereo_testing PUBLIC objrec_stereo objrec_datagen opencv_imgproc opencv_calib3d opencv_aruco)
+
+stereo_add_test(stereo_formats_test SOURCES test_formats.cpp LIBS objrec_stereo)
+stereo_add_test(stereo_synthetic_test SOURCES test_synthetic.cpp LIBS objrec_stereo_testing)
+stereo_add_test(stereo_calibration_test SOURCES test_calibration.cpp LIBS objrec_stereo_testing)
