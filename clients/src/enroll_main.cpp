@@ -10,10 +10,15 @@
 // a missing database file: for the other commands a missing file is an error (exit 3), so that a typo in the
 // path never silently creates an empty database.
 //
-// The target is chosen by --db (a local file). A later --service/--domain target (a running objrec-service over
-// DDS) is meant to sit beside --db as the other way of naming the target: each command below is one function
-// over the local database, and main() is where a DDS variant of a command would be chosen instead.
+// The target is --db (a local file) or --service (a running objrec-service over DDS, objrec::Client):
+//   objrec-enroll --service [--domain N] [--interface lo] [--timeout-ms T] add|import|list|show|remove ...
+// add sends the frames (read here) to the service; import names a dataset folder on the service's host (the
+// path is sent as given); list and show read the service's catalogue topic; remove removes a view or an object.
+// The service applies each change atomically before it replies; a recognition sent after the reply sees it.
+// export, reindex and check work on a database file only. No service in time: exit code 7.
 #include "cli_common.hpp"
+
+#include "objrec/client.hpp"
 
 #include "objrec/cloud_io.hpp"
 #include "objrec/config.hpp"
@@ -48,6 +53,11 @@ struct GlobalOptions {
   std::string config;
   bool verbose = false;
   bool json = false;
+  // --service
+  bool service = false;
+  int domain = 0;
+  std::string interface;
+  int timeout_ms = 60000;
 };
 
 struct AddOptions {
@@ -409,6 +419,162 @@ int cmdCheck(const GlobalOptions& g, const objrec::Config& config) {
   return report.ok() ? 0 : objrec::exitCodeFor(ErrorCode::Database);
 }
 
+// ---- the same commands against a running objrec-service (--service) ---------------------------------------
+
+std::unique_ptr<objrec::Client> connect(const GlobalOptions& g) {
+  if (g.timeout_ms < 1) throw Error(ErrorCode::InvalidInput, "--timeout-ms must be >= 1");
+  objrec::ClientOptions o;
+  o.domain = g.domain;
+  o.network_interface = g.interface;
+  o.discovery_timeout = std::chrono::milliseconds(std::min(g.timeout_ms, 10000));
+  auto client = std::make_unique<objrec::Client>(o);
+  if (!client->waitForService(o.discovery_timeout))
+    throw Error(ErrorCode::Timeout, "no objrec-service found on domain " + std::to_string(g.domain) + " within " +
+                                        std::to_string(o.discovery_timeout.count()) + " ms" +
+                                        (g.interface.empty() ? "" : " (interface " + g.interface + ")"));
+  return client;
+}
+
+// A refused change becomes the error (and exit code) of its status.
+void checkReply(const objrec::EnrolmentReply& r) {
+  if (!r.ok()) throw Error(objrec::errorCodeOf(r.status), std::string(objrec::toString(r.status)) + ": " + r.message);
+}
+
+int svcAdd(const GlobalOptions& g, const objrec::Config& config, const AddOptions& a) {
+  objrec::AddViewOptions options;
+  if (!a.viewpoint.empty()) {
+    const auto v = objrec::cli::parseNumbers("--viewpoint", a.viewpoint, 3);
+    options.viewpoint = Eigen::Vector3f(float(v[0]), float(v[1]), float(v[2]));
+  }
+  options.replace = a.replace;
+  options.register_view = a.register_view;
+  std::vector<objrec::PointCloud> frames;
+  for (const auto& f : a.frames) {
+    frames.push_back(objrec::loadCloudChecked(f, config.recognition.input));
+    std::error_code ec;
+    const fs::path abs = fs::absolute(f, ec);
+    options.source += (options.source.empty() ? "" : ";") + (ec ? f : abs.lexically_normal().string());
+  }
+  auto client = connect(g);
+  const objrec::EnrolmentReply r =
+      client->addView(a.object, a.view, frames, options, std::chrono::milliseconds(g.timeout_ms));
+  checkReply(r);
+  if (g.json) {
+    ojson j;
+    j["object"] = a.object;
+    j["view"] = a.view;
+    j["view_id"] = r.view_id;
+    j["points"] = r.points;
+    j["frames"] = frames.size();
+    j["replaced"] = r.replaced;
+    j["registration"] = {{"performed", r.registered}};
+    if (r.registered) {
+      j["registration"]["fitness"] = r.registration_fitness;
+      j["registration"]["coverage"] = r.registration_coverage;
+    }
+    j["catalogue_version"] = r.catalogue_version;
+    std::cout << j.dump() << "\n";
+  } else {
+    std::cout << (r.replaced ? "replaced" : "stored") << " view " << a.object << "/" << a.view << " (id " << r.view_id
+              << ", " << r.points << " points from " << frames.size() << " frame(s)) in the service; catalogue version "
+              << r.catalogue_version << "\n";
+    if (r.registered)
+      std::cout << "registered to the enrolled views: fitness " << fixed(r.registration_fitness, 3) << ", coverage "
+                << fixed(r.registration_coverage, 3) << "\n";
+  }
+  return 0;
+}
+
+int svcImport(const GlobalOptions& g, const ImportCliOptions& o) {
+  if (o.jobs < 0) throw Error(ErrorCode::InvalidInput, "--jobs must be >= 0 (0 = all cores)");
+  objrec::ImportDatasetOptions options;
+  options.replace = o.replace;
+  options.stop_on_error = o.stop_on_error;
+  options.jobs = o.jobs;
+  auto client = connect(g);
+  const objrec::EnrolmentReply r = client->importDataset(o.dataset, options, std::chrono::milliseconds(g.timeout_ms));
+  for (const auto& e : r.errors) spdlog::error("{}", e);
+  // A partly failed import still reports what it did.
+  if (r.status != objrec::ReplyStatus::Ok && r.files == 0) checkReply(r);
+  if (g.json) {
+    ojson j;
+    j["files"] = r.files;
+    j["imported"] = r.imported;
+    j["skipped"] = r.skipped;
+    j["failed"] = r.failed;
+    j["seconds"] = std::round(r.seconds * 100) / 100;
+    j["errors"] = r.errors;
+    j["catalogue_version"] = r.catalogue_version;
+    std::cout << j.dump() << "\n";
+  } else {
+    std::cout << "imported " << r.imported << " view(s), skipped " << r.skipped << " already enrolled, " << r.failed
+              << " failed, of " << r.files << " file(s) in " << fixed(r.seconds, 1)
+              << " s (on the service); catalogue version " << r.catalogue_version << "\n";
+  }
+  checkReply(r);
+  return 0;
+}
+
+int svcList(const GlobalOptions& g) {
+  auto client = connect(g);
+  const auto catalogue = client->catalogue(std::chrono::milliseconds(std::min(g.timeout_ms, 3000)));
+  std::uint64_t version = 0;
+  for (const auto& e : catalogue) version = std::max(version, e.catalogue_version);
+  if (g.json) {
+    ojson arr = ojson::array();
+    for (const auto& e : catalogue)
+      arr.push_back({{"object", e.object}, {"views", e.views.size()}, {"points", e.total_points}, {"created_at", e.created_at}});
+    std::cout << arr.dump() << "\n";
+    return 0;
+  }
+  std::printf("%-28s %6s %10s  %s\n", "OBJECT", "VIEWS", "POINTS", "CREATED");
+  for (const auto& e : catalogue)
+    std::printf("%-28s %6zu %10zu  %s\n", e.object.c_str(), e.views.size(), e.total_points, e.created_at.c_str());
+  std::printf("%zu object(s), catalogue version %llu (service on domain %d)\n", catalogue.size(),
+              (unsigned long long)version, g.domain);
+  return 0;
+}
+
+int svcShow(const GlobalOptions& g, const NameArgs& n) {
+  auto client = connect(g);
+  const auto catalogue = client->catalogue(std::chrono::milliseconds(std::min(g.timeout_ms, 3000)));
+  const objrec::CatalogueEntry* entry = nullptr;
+  std::string known;
+  for (const auto& e : catalogue) {
+    if (e.object == n.object) entry = &e;
+    known += (known.empty() ? "" : ", ") + e.object;
+  }
+  if (!entry)
+    throw Error(ErrorCode::NotFound, "the service has no object '" + n.object + "'; its objects: " + (known.empty() ? "(none)" : known));
+  ojson arr = ojson::array();
+  bool found = n.view.empty();
+  if (!g.json) std::printf("%6s  %-24s %7s %6s  %s\n", "ID", "VIEW", "POINTS", "FRAMES", "ADDED");
+  for (const auto& v : entry->views) {
+    if (!n.view.empty() && v.name != n.view) continue;
+    found = true;
+    if (g.json)
+      arr.push_back({{"id", v.id}, {"object", entry->object}, {"view", v.name}, {"points", v.points}, {"frames", v.frames},
+                     {"added_at", v.added_at}});
+    else
+      std::printf("%6lld  %-24s %7zu %6d  %s\n", (long long)v.id, v.name.c_str(), v.points, v.frames, v.added_at.c_str());
+  }
+  if (!found) throw Error(ErrorCode::NotFound, "object '" + n.object + "' has no view '" + n.view + "' in the service");
+  if (g.json) std::cout << (n.view.empty() ? arr.dump() : arr.front().dump()) << "\n";
+  else std::printf("object %s: %zu view(s)\n", entry->object.c_str(), entry->views.size());
+  return 0;
+}
+
+int svcRemove(const GlobalOptions& g, const NameArgs& n) {
+  auto client = connect(g);
+  const auto timeout = std::chrono::milliseconds(g.timeout_ms);
+  const objrec::EnrolmentReply r = n.view.empty() ? client->removeObject(n.object, timeout) : client->removeView(n.object, n.view, timeout);
+  checkReply(r);
+  if (n.view.empty()) std::cout << "removed object " << n.object << " from the service";
+  else std::cout << "removed view " << n.object << "/" << n.view << " from the service";
+  std::cout << "; catalogue version " << r.catalogue_version << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -423,6 +589,10 @@ int main(int argc, char** argv) {
   app.add_option("--config", g.config, "YAML config (see print-config); default: the documented defaults");
   app.add_flag("-v,--verbose", g.verbose, "debug logging on stderr");
   app.add_flag("--json", g.json, "print results as JSON instead of text");
+  app.add_flag("--service", g.service, "talk to a running objrec-service over DDS instead of a database file");
+  app.add_option("--domain", g.domain, "with --service: the service's DDS domain")->capture_default_str();
+  app.add_option("--interface", g.interface, "with --service: network interface for DDS ('lo' = loopback only)");
+  app.add_option("--timeout-ms", g.timeout_ms, "with --service: how long to wait for a reply")->capture_default_str();
 
   AddOptions add;
   auto* add_cmd = app.add_subcommand("add", "build one view from frames of one viewpoint and store it");
@@ -473,6 +643,15 @@ int main(int argc, char** argv) {
     if (*print_cmd) {
       std::cout << objrec::configToYaml(config, true);
       return 0;
+    }
+    if (g.service) {
+      if (!g.db.empty()) throw Error(ErrorCode::InvalidInput, "give either --db FILE or --service, not both");
+      if (*add_cmd) return svcAdd(g, config, add);
+      if (*import_cmd) return svcImport(g, imp);
+      if (*list_cmd) return svcList(g);
+      if (*show_cmd) return svcShow(g, show);
+      if (*remove_cmd) return svcRemove(g, rm);
+      throw Error(ErrorCode::InvalidInput, "export, reindex and check work on a database file only (--db FILE)");
     }
     if (*add_cmd) return cmdAdd(g, config, add);
     if (*import_cmd) return cmdImport(g, config, imp);

@@ -20,8 +20,16 @@
 //
 // --crop, --world-transform, --objects, --threshold and --remove-plane are per-request options (RequestOptions),
 // the same fields a DDS request carries; --print-config shows the config file's values, which they override.
-// A DDS mode (no --db, asking a running service) will be a second function beside runOffline().
+//
+// DDS mode -- without --db the files are sent to a running objrec-service (objrec::Client):
+//   objrec-recognize [--domain N] [--interface lo] [--timeout-ms T] [request options] [--csv OUT.csv] FILE...
+// Same JSON lines and CSV; latency_ms is then the round trip measured here, and the document also carries
+// "status" (the service's status code), "service_ms" and "queue_ms". No service within the timeout: a message and
+// exit code 7 before any file; a file whose answer did not come in time, or was OVERLOADED or DEADLINE_EXCEEDED,
+// is a failed file with exit code 7; INVALID_INPUT exit code 2.
 #include "cli_common.hpp"
+
+#include "objrec/client.hpp"
 
 #include "objrec/cloud_io.hpp"
 #include "objrec/config.hpp"
@@ -65,6 +73,10 @@ struct Options {
   bool remove_plane = false;
   std::string csv;
   std::vector<std::string> files;
+  // DDS mode
+  int domain = 0;
+  std::string interface;
+  int timeout_ms = 5000;
 };
 
 // ---- request options from the command line -----------------------------------------------------------------
@@ -233,11 +245,68 @@ int runOffline(const Options& o, const objrec::Config& config) {
   return first_failure ? objrec::exitCodeFor(*first_failure) : 0;
 }
 
+// ---- the DDS path: the same files and options, answered by a running objrec-service -------------------------
+
+int runService(const Options& o, const objrec::Config& config) {
+  const objrec::RequestOptions request = requestOptions(o);
+  if (o.files.empty()) throw Error(ErrorCode::InvalidInput, "no cloud files given (objrec-recognize [--domain N] CLOUD...)");
+  if (o.timeout_ms < 1) throw Error(ErrorCode::InvalidInput, "--timeout-ms must be >= 1");
+  if (o.threads) throw Error(ErrorCode::InvalidInput, "--threads applies to offline recognition (--db) only");
+  const std::chrono::milliseconds timeout(o.timeout_ms);
+  std::optional<PredictionsCsv> csv;
+  if (!o.csv.empty()) csv.emplace(o.csv);
+
+  objrec::ClientOptions copts;
+  copts.domain = o.domain;
+  copts.network_interface = o.interface;
+  copts.discovery_timeout = timeout;
+  objrec::Client client(copts);
+  if (!client.waitForService(timeout))
+    throw Error(ErrorCode::Timeout, "no objrec-service found on domain " + std::to_string(o.domain) + " within " +
+                                        std::to_string(o.timeout_ms) + " ms" +
+                                        (o.interface.empty() ? "" : " (interface " + o.interface + ")") +
+                                        "; start one with `objrec-service --db FILE --domain " + std::to_string(o.domain) +
+                                        "`, or pass --db FILE to recognise offline");
+
+  std::optional<ErrorCode> first_failure;
+  for (const std::string& file : o.files) {
+    const std::string id = fs::path(file).stem().string();
+    ojson doc;
+    doc["file"] = file;
+    doc["id"] = id;
+    try {
+      const objrec::PointCloud cloud = objrec::loadCloudChecked(file, config.recognition.input);
+      const objrec::RecognitionReply r = client.recognize(cloud, request, timeout);
+      if (!r.ok()) {
+        doc["status"] = objrec::toString(r.status);
+        throw Error(objrec::errorCodeOf(r.status), std::string(objrec::toString(r.status)) + ": " + r.message);
+      }
+      doc["latency_ms"] = objrec::roundTo(r.round_trip_ms, 2);
+      doc["status"] = objrec::toString(r.status);
+      doc["service_ms"] = objrec::roundTo(r.service_ms, 2);
+      doc["queue_ms"] = objrec::roundTo(r.queue_ms, 2);
+      const ojson result = objrec::toJson(r.output);
+      for (auto it = result.begin(); it != result.end(); ++it) doc[it.key()] = it.value();
+      if (csv) csv->add(id, &r.output, r.round_trip_ms);
+    } catch (const Error& e) {
+      spdlog::error("{}: {}", file, e.what());
+      doc["error"] = e.what();
+      doc["code"] = objrec::exitCodeFor(e.code());
+      doc["kind"] = objrec::toString(e.code());
+      if (!first_failure) first_failure = e.code();
+      if (csv) csv->add(id, nullptr, 0.0);
+    }
+    std::cout << doc.dump() << std::endl;
+  }
+  if (csv) csv->commit();
+  return first_failure ? objrec::exitCodeFor(*first_failure) : 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   objrec::cli::setupLogging("objrec-recognize");
-  CLI::App app{"objrec-recognize: recognise the objects in cloud files (.pcd/.ply) against a model database"};
+  CLI::App app{"objrec-recognize: recognise the objects in cloud files (.pcd/.ply) against a model database (--db) or a running objrec-service (no --db)"};
   app.footer("Prints one JSON document per file on stdout (JSON Lines). " + objrec::cli::exitCodeHelp() +
              " With some files failed, the exit code is that of the first failure.");
   Options o;
@@ -253,6 +322,10 @@ int main(int argc, char** argv) {
   app.add_flag("--remove-plane", o.remove_plane, "remove the dominant plane (a table) before clustering");
   app.add_option("--csv", o.csv, "also write predictions as CSV (objrec-eval's columns)");
   app.add_option("files", o.files, "cloud files (.pcd/.ply), sensor frame, metres");
+  app.add_option("--domain", o.domain, "without --db: DDS domain of the objrec-service to ask")->capture_default_str();
+  app.add_option("--interface", o.interface, "without --db: network interface for DDS ('lo' = loopback only)");
+  app.add_option("--timeout-ms", o.timeout_ms, "without --db: how long to wait for the service, and for each answer")
+      ->capture_default_str();
 
   return objrec::cli::run(app, argc, argv, [&]() -> int {
     objrec::cli::setVerbose(o.verbose);
@@ -266,6 +339,6 @@ int main(int argc, char** argv) {
       std::cout << objrec::configToYaml(config, true);
       return 0;
     }
-    return runOffline(o, config);
+    return o.db.empty() ? runService(o, config) : runOffline(o, config);
   });
 }

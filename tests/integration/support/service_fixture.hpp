@@ -261,6 +261,42 @@ inline ClientOptions clientOptions(int domain, const std::string& client_id = ""
   return c;
 }
 
+/// What a finished command left behind.
+struct ProcessResult {
+  int exit_code = -1;  ///< -1: killed by a signal
+  std::string out, err;
+};
+
+/// `s` quoted for the shell.
+inline std::string q(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+/// Runs `command` (a shell command line) with stdout and stderr captured in files of `dir`.
+inline ProcessResult runProcess(const std::string& command, const fs::path& dir) {
+  static int counter = 0;
+  const fs::path out = dir / ("stdout-" + std::to_string(++counter) + ".txt");
+  const fs::path err = dir / ("stderr-" + std::to_string(counter) + ".txt");
+  const std::string full = command + " >" + out.string() + " 2>" + err.string() + " </dev/null";
+  const int status = std::system(full.c_str());
+  ProcessResult r;
+  if (status != -1 && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
+  r.out = readFile(out);
+  r.err = readFile(err);
+  return r;
+}
+
+/// Non-empty lines of a text.
+inline std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) out.push_back(line);
+  return out;
+}
+
 /// Counts the occurrences of `needle` in `text`.
 inline std::size_t count(const std::string& text, const std::string& needle) {
   std::size_t n = 0;
