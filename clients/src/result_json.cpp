@@ -94,6 +94,7 @@ ojson toJson(const ClusterResult& c) {
     j["cluster_box"] = nullptr;
   }
   j["shortlist_size"] = c.shortlist_size;
+  j["shortlist_objects"] = c.shortlist_objects;
   j["timings"] = toJson(c.timings);
   ojson candidates = ojson::array();
   for (const auto& cand : c.candidates) candidates.push_back(candidate(cand));

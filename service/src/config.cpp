@@ -100,7 +100,8 @@ void visitConfig(Config& c, V& v) {
   auto& sc = r.scoring;
   v.field("inlier_distance", sc.inlier_distance, "m", Range{0.0005, 0.2}, "delta_th of eq. 1");
   v.field("visibility_cell_voxels", sc.visibility_cell_voxels, "voxels", Range{0.5, 20}, "z-buffer cell of the visibility test");
-  v.scoreKind("decide_by", sc.decide_by, "fitness | coverage | combined (= sqrt(fitness * coverage))");
+  v.scoreKind("decide_by", sc.decide_by, "fitness | coverage | combined (= fitness^(1-w) * coverage^w)");
+  v.field("coverage_weight", sc.coverage_weight, "", Range{0, 1}, "w of combined; low because occlusion lowers coverage, not fitness");
   v.field("accept_threshold", sc.accept_threshold, "", Range{0, 1}, "below this score the cluster is 'unknown'");
   v.end();
 

@@ -134,8 +134,8 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
 /// The scene's z-buffer with cells of `visibility_cell_voxels` voxels at the cluster's range.
 DepthBuffer sceneDepthFor(const Scene& scene, const ClusterFeatures& cluster, const ScoringParams& params, float voxel_size);
 
-/// Score of a verification under `kind`.
-double decisionScore(const Verification& v, ScoreKind kind);
+/// The decision score of a verification under params.decide_by.
+double decisionScore(const Verification& v, const ScoringParams& params);
 
 /// Least-squares rigid transform mapping `src` onto `dst` (Kabsch/Umeyama without scale).
 Eigen::Isometry3f rigidFromPairs(const Points3f& src, const Points3f& dst);

@@ -111,6 +111,10 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
   const std::vector<const ModelView*> candidates = pipeline::shortlistViews(cluster, library, params.shortlist, allowed);
   result.timings.shortlist_ms = msSince(t);
   result.shortlist_size = int(candidates.size());
+  for (const ModelView* v : candidates) result.shortlist_objects.push_back(v->data.object);
+  std::sort(result.shortlist_objects.begin(), result.shortlist_objects.end());
+  result.shortlist_objects.erase(std::unique(result.shortlist_objects.begin(), result.shortlist_objects.end()),
+                                 result.shortlist_objects.end());
   if (candidates.empty()) {
     result.reason = "no enrolled view is compatible with this cluster (size or descriptor)";
     return outcome;
@@ -193,7 +197,7 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
     auto t_verify = Clock::now();
     hyp.verification = pipeline::verify(cluster, scene_index, *hyp.object, hyp.alignment.T_object_work, scene_depth,
                                         params.scoring, params.features.voxel_size);
-    hyp.score = pipeline::decisionScore(hyp.verification, params.scoring.decide_by);
+    hyp.score = pipeline::decisionScore(hyp.verification, params.scoring);
     verify_ms[h] = msSince(t_verify);
   });
   for (std::size_t h = 0; h < ranked.size(); ++h) {
@@ -211,7 +215,7 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
     auto t_verify = Clock::now();
     best.verification = pipeline::verify(cluster, scene_index, *best.object, best.alignment.T_object_work, scene_depth,
                                          params.scoring, params.features.voxel_size);
-    best.score = pipeline::decisionScore(best.verification, params.scoring.decide_by);
+    best.score = pipeline::decisionScore(best.verification, params.scoring);
     result.timings.verify_ms += msSince(t_verify);
     std::sort(hypotheses.begin(), hypotheses.end(), better);
   }

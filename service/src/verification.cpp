@@ -90,11 +90,14 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
   return v;
 }
 
-double decisionScore(const Verification& v, ScoreKind kind) {
-  switch (kind) {
+double decisionScore(const Verification& v, const ScoringParams& params) {
+  switch (params.decide_by) {
     case ScoreKind::Fitness: return v.fitness;
     case ScoreKind::Coverage: return v.coverage;
-    case ScoreKind::Combined: return std::sqrt(v.fitness * v.coverage);
+    case ScoreKind::Combined: {
+      const double w = params.coverage_weight;
+      return std::pow(v.fitness, 1.0 - w) * std::pow(v.coverage, w);
+    }
   }
   return v.fitness;
 }

@@ -12,7 +12,7 @@
 //                   "pose": {"t": [x, y, z], "q": [x, y, z, w]},      // T_sensor_object, metres, w >= 0
 //                   "fitness", "coverage", "score", "inliers", "rmse", "radius",
 //                   "cluster_size", "cluster_centroid": [x, y, z], "cluster_box": {"min": [..], "max": [..]},
-//                   "shortlist_size", "timings": {...as above},
+//                   "shortlist_size", "shortlist_objects": [..], "timings": {...as above},
 //                   "candidates": [ {"object", "view_id", "view_name", "radius", "fitness", "coverage", "score",
 //                                    "pose": {...}} ] } ]}
 // `reason` is "" for a valid cluster; cluster_box is null when the cluster had no points.

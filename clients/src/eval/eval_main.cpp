@@ -65,15 +65,16 @@ std::string rate(const std::optional<double>& v) {
   return buf;
 }
 
-/// What the tool can tell about each answer beyond the detections: sizes and stage times, and whether the true
-/// object was among the refined candidates (the Recognizer does not report the shortlist's objects, so
-/// `shortlist_hit` itself stays unset).
+/// What the tool can tell about each answer beyond the detections: sizes and stage times, whether the true
+/// object was among the shortlisted views of any cluster (`shortlist_hit`, the shortlist's recall) and among the
+/// refined candidates.
 objrec::eval::QueryDiagnostics diagnose(const objrec::RecognitionOutput& out, const objrec::eval::QueryEntry& q) {
   objrec::eval::QueryDiagnostics d;
   int views = 0;
-  std::set<std::string> candidates;
+  std::set<std::string> candidates, shortlisted;
   for (const auto& c : out.clusters) {
     views = std::max(views, c.shortlist_size);
+    shortlisted.insert(c.shortlist_objects.begin(), c.shortlist_objects.end());
     if (!c.best_candidate.empty()) candidates.insert(c.best_candidate);
     for (const auto& h : c.candidates) candidates.insert(h.object);
   }
@@ -88,13 +89,18 @@ objrec::eval::QueryDiagnostics diagnose(const objrec::RecognitionOutput& out, co
   d.values["ransac_ms"] = out.timings.ransac_ms;
   d.values["icp_ms"] = out.timings.icp_ms;
   d.values["verify_ms"] = out.timings.verify_ms;
-  bool enrolled = false, all_found = true;
+  bool enrolled = false, all_found = true, all_shortlisted = true;
   for (const auto& row : q.truth)
     if (row.object != objrec::kUnknownObject) {
       enrolled = true;
       all_found = all_found && candidates.count(row.object);
+      all_shortlisted = all_shortlisted && shortlisted.count(row.object);
     }
-  if (enrolled) d.values["true_object_in_candidates"] = all_found ? 1.0 : 0.0;
+  if (enrolled) {
+    d.values["true_object_in_candidates"] = all_found ? 1.0 : 0.0;
+    // Only meaningful with the shortlist on: without it every view is a candidate.
+    if (!out.clusters.empty()) d.shortlist_hit = all_shortlisted;
+  }
   return d;
 }
 
@@ -152,6 +158,7 @@ int run(const Options& o, const objrec::Config& config) {
   options.settings["db"] = o.db;
   options.settings["catalogue_version"] = version;
   options.settings["enrolled_objects"] = library->objects().size();
+  options.settings["enrolled_views"] = library->views().size();
   options.settings["config"] = o.config.empty() ? "defaults" : o.config;
   options.settings["threads"] = config.recognition.threads;
   options.settings["shortlist_enabled"] = config.recognition.shortlist.enabled;

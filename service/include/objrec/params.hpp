@@ -93,6 +93,10 @@ struct ScoringParams {
   float inlier_distance = 0.005f;  ///< [m] delta_th of eq. 1: a cluster point is explained within this distance
   float visibility_cell_voxels = 1.5f;  ///< z-buffer cell for "model surface seen from the sensor", in voxels at the cluster's range
   ScoreKind decide_by = ScoreKind::Combined;
+  /// w of combined = fitness^(1-w) * coverage^w. Coverage falls with occlusion (the hidden part of the model
+  /// is unexplained) while fitness does not, so it weighs less: 1/3 keeps 30-40 % occluded objects at 89 %
+  /// true positives where sqrt(fitness * coverage) kept 63 %, with the same unknown rejection (benchmark preset).
+  float coverage_weight = 1.0f / 3.0f;
   float accept_threshold = 0.8f;   ///< below this the cluster is "unknown", [0, 1]
 };
 

@@ -57,6 +57,7 @@ struct ClusterResult {
   Eigen::Vector3f cluster_centroid = Eigen::Vector3f::Zero();  ///< sensor frame [m]
   Aabb cluster_box;            ///< sensor frame [m]
   int shortlist_size = 0;      ///< candidate views that went to RANSAC
+  std::vector<std::string> shortlist_objects;  ///< their objects, sorted (to measure the shortlist's recall)
   StageTimings timings;
   std::vector<CandidateScore> candidates;  ///< refined hypotheses, best first
 };

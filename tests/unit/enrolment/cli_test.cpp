@@ -331,7 +331,11 @@ TEST(RecognizeCli, RunLevelErrorsStopBeforeAnyFile) {
     EXPECT_TRUE(r.out.empty()) << opt;
   }
   EXPECT_EQ(recognize(tmp, "--db " + q(e.db)).exit_code, kInvalid);  // no files
-  EXPECT_EQ(recognize(tmp, q(cloud)).exit_code, kInvalid);           // no --db
+  // No --db: the DDS mode, which says that no service is there (on a domain no other test uses).
+  r = recognize(tmp, "--domain 231 --timeout-ms 300 " + q(cloud));
+  EXPECT_EQ(r.exit_code, objrec::exitCodeFor(objrec::ErrorCode::Timeout)) << r.err;
+  EXPECT_NE(r.err.find("no objrec-service found on domain 231"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty());
   // A CSV path that cannot be written.
   EXPECT_EQ(recognize(tmp, "--db " + q(e.db) + " --csv " + q(tmp / "no/dir/x.csv") + " " + q(cloud)).exit_code, kIo);
 

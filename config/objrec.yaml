@@ -1,0 +1,136 @@
+# The recognition pipeline (service, objrec-recognize, objrec-eval).
+recognition:
+  # worker threads per request; results do not depend on it; 0 = all cores (range 0 .. 256)
+  threads: 1
+  # Scene -> object clusters (paper 003 section III).
+  preprocess:
+    # apply T_world_sensor before cropping
+    use_world_transform: false
+    # pose of the sensor in the world, [tx, ty, tz, qx, qy, qz, qw]
+    T_world_sensor: [0, 0, 0, 0, 0, 0, 1]
+    # keep only points inside [crop_min, crop_max] (world frame when transformed)
+    crop_enabled: false
+    # crop box corner [x, y, z] [m]
+    crop_min: [-10, -10, -10]
+    # crop box corner [x, y, z] [m]
+    crop_max: [10, 10, 10]
+    # scene downsampling before outlier removal [m] (range 0.0005 .. 0.05)
+    voxel_size: 0.004
+    # neighbours of statistical outlier removal; 0 disables it (range 0 .. 200)
+    outlier_mean_k: 20
+    # drop points farther than mean + k * stddev from their neighbours (range 0.1 .. 10)
+    outlier_stddev: 2
+    # remove the dominant plane (a table) before clustering
+    remove_plane: true
+    # plane inlier distance [m] (range 0.001 .. 0.1)
+    plane_distance: 0.008
+    # remove the plane only if it holds this share of the points... (range 0 .. 1)
+    plane_min_share: 0.15
+    # ...and spans this in both directions (a box face is no table) [m] (range 0 .. 100)
+    plane_min_extent: 0.4
+    # Euclidean clustering distance, > voxel_size [m] (range 0.001 .. 0.2)
+    cluster_tolerance: 0.02
+    # smaller clusters are noise (range 3 .. 1e+07)
+    cluster_min_points: 60
+    # larger clusters are split off as background (range 3 .. 1e+08)
+    cluster_max_points: 500000
+    # largest clusters recognised per request (range 1 .. 1000)
+    max_clusters: 16
+  # Local features of clusters and model views (paper 003 Algorithm 1, lines 5-6).
+  features:
+    # resolution of model views and clusters [m] (range 0.0005 .. 0.05)
+    voxel_size: 0.004
+    # normal estimation radius, >= 2 * voxel_size [m] (range 0.001 .. 0.2)
+    normal_radius: 0.012
+    # FPFH is computed at keypoints this far apart [m] (range 0.0005 .. 0.1)
+    keypoint_spacing: 0.008
+    # FPFH runs on the surface voxel-filtered to this (>= voxel_size) [m] (range 0.0005 .. 0.1)
+    fpfh_surface_voxel: 0.008
+    # cluster keypoints kept: the most distinctive of twice as many (range 3 .. 1000000)
+    max_cluster_keypoints: 200
+    # neighbours per SPFH at most (denser neighbourhoods are thinned) (range 4 .. 1000000)
+    fpfh_max_neighbours: 48
+    # FPFH radius set (paper 003 Table III; test05 used 5 and 15 mm) [m] (range 0.001 .. 0.5)
+    fpfh_radii: [0.02]
+  # Candidate views for RANSAC: FLANN over per-view global descriptors plus size checks.
+  shortlist:
+    # false = every view is a candidate (the seed's exhaustive loop)
+    enabled: true
+    # objects whose views go on to RANSAC (range 1 .. 100000)
+    max_objects: 5
+    # nearest views of each shortlisted object (range 1 .. 1000)
+    views_per_object: 4
+    # a cluster may exceed an object's extent by this share (range 0 .. 10)
+    size_margin: 0.25
+  # RANSAC initial alignment from FPFH correspondences (paper 003 Algorithm 1, line 7).
+  ransac:
+    # hypotheses per view and radius (range 1 .. 1e+07)
+    max_iterations: 3000
+    # model features matched to each cluster feature (range 1 .. 16)
+    feature_neighbours: 3
+    # 2 oriented correspondences per sample; false = 3 points (PCL, paper 003)
+    sample_with_normals: true
+    # pre-rejection: the pair's normal angles must agree within this [deg] (range 1 .. 90)
+    normal_tolerance_deg: 15
+    # pre-rejection: ratio of sampled distances in both clouds (range 0 .. 1)
+    edge_similarity: 0.9
+    # correspondence inlier distance [m] (range 0.0005 .. 0.2)
+    inlier_distance: 0.008
+    # stop early once this share of correspondences agree (range 0 .. 1)
+    stop_inlier_fraction: 0.8
+    # cluster points scoring the fitness of a view's alignment (range 10 .. 1000000)
+    score_points: 200
+    # random seed; each (cluster, view, radius) gets its own stream
+    seed: 20240917
+  # ICP refinement (paper 003 Algorithm 1, line 12), point-to-plane on the object's fused model.
+  icp:
+    # iterations of the final ICP (range 0 .. 1000)
+    max_iterations: 30
+    # pairs farther apart are ignored [m] (range 0.0005 .. 0.5)
+    max_correspondence_distance: 0.01
+    # stop when an update moves less than this [m] (range 0 .. 1)
+    convergence_translation: 1e-05
+    # ... and rotates less than this [deg] (range 0 .. 90)
+    convergence_rotation_deg: 0.01
+    # cluster points refining the winning hypothesis (evenly subsampled) (range 10 .. 1e+07)
+    max_points: 600
+    # cluster points of the ICP that screens every hypothesis (range 10 .. 1e+07)
+    screening_points: 250
+    # iterations of the screening ICP (range 0 .. 1000)
+    screening_iterations: 12
+    # best objects (by RANSAC score) refined and verified (range 1 .. 1000)
+    refine_candidates: 3
+    # distinct RANSAC poses refined per object (range 1 .. 100)
+    hypotheses_per_object: 2
+  # Fitness (paper 003 eq. 1), coverage, and the decision.
+  scoring:
+    # delta_th of eq. 1 [m] (range 0.0005 .. 0.2)
+    inlier_distance: 0.005
+    # z-buffer cell of the visibility test [voxels] (range 0.5 .. 20)
+    visibility_cell_voxels: 1.5
+    # fitness | coverage | combined (= fitness^(1-w) * coverage^w)
+    decide_by: combined
+    # w of combined; low because occlusion lowers coverage, not fitness (range 0 .. 1)
+    coverage_weight: 0.3333333
+    # below this score the cluster is 'unknown' (range 0 .. 1)
+    accept_threshold: 0.8
+  # Sanity limits for every input cloud.
+  input:
+    # larger clouds are refused (range 1 .. 1e+09)
+    max_points: 5000000
+    # points farther than this are treated as invalid [m] (range 1 .. 1e+09)
+    max_abs_coordinate: 10000
+# Building model views from frames (objrec-enroll, live enrolment).
+enrolment:
+  # must match recognition.features.voxel_size [m] (range 0.0005 .. 0.05)
+  voxel_size: 0.004
+  # statistical outlier removal on the accumulated frames; 0 disables (range 0 .. 200)
+  outlier_mean_k: 20
+  # outlier threshold multiplier (range 0.1 .. 10)
+  outlier_stddev: 2
+  # align a new view to the object's enrolled views first
+  register_to_object: false
+  # registration below this fitness is refused (range 0 .. 1)
+  register_min_fitness: 0.6
+  # a view with fewer points after filtering is refused (range 3 .. 1e+07)
+  min_points: 100
