@@ -1,0 +1,149 @@
+#include "support/middlebury.hpp"
+
+#include "objrec/stereo/image.hpp"
+#include "objrec/stereo/pfm.hpp"
+#include "objrec/stereo/stereo.hpp"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+namespace objrec::stereo::testing {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> middleburyScenes(const std::string& data_dir) {
+  std::vector<std::string> out;
+  const fs::path root = fs::path(data_dir) / "middlebury2014";
+  if (!fs::is_directory(root)) return out;
+  for (const auto& e : fs::directory_iterator(root))
+    if (fs::exists(e.path() / "calib.txt") && fs::exists(e.path() / "disp0GT.pfm")) out.push_back(e.path().filename().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+MiddleburyScene loadMiddlebury(const std::string& dir) {
+  MiddleburyScene s;
+  s.name = fs::path(dir).filename().string();
+  s.left = readImage(dir + "/im0.png").mat;
+  s.right = readImage(dir + "/im1.png").mat;
+  s.calib = loadStereoCalibration(dir + "/calib.txt");
+  s.gt = readPfm(dir + "/disp0GT.pfm");
+  const cv::Mat mask = cv::imread(dir + "/mask0nocc.png", cv::IMREAD_GRAYSCALE);
+  s.nonocc = cv::Mat1b(s.gt.size(), 0);
+  for (int r = 0; r < s.gt.rows; ++r)
+    for (int c = 0; c < s.gt.cols; ++c) s.nonocc(r, c) = mask.at<std::uint8_t>(r, c) == 255 && std::isfinite(s.gt(r, c)) ? 255 : 0;
+  return s;
+}
+
+namespace {
+double median(std::vector<double>& v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+// Z [m] of a left disparity: f * baseline / (d + doffs), with doffs = cx_right - cx_left (calib.txt).
+double depthOf(const MiddleburyScene& s, double d) {
+  const double f = s.calib.left.P[0], B = -s.calib.right.P[3] / s.calib.right.P[0];
+  return f * B / (d + (s.calib.right.P[2] - s.calib.left.P[2]));
+}
+}  // namespace
+
+DisparityScore scoreDisparity(const MiddleburyScene& s, const cv::Mat1f& d) {
+  DisparityScore out;
+  std::size_t missing = 0, bad1 = 0, bad2 = 0, matched = 0, bad1m = 0;
+  std::vector<double> abs_mm, rel;
+  for (int r = 0; r < d.rows; ++r)
+    for (int c = 0; c < d.cols; ++c) {
+      if (!s.nonocc(r, c)) continue;
+      ++out.scored;
+      const float v = d(r, c), g = s.gt(r, c);
+      if (!std::isfinite(v)) {
+        ++missing, ++bad1, ++bad2;
+        continue;
+      }
+      ++matched;
+      const float e = std::abs(v - g);
+      bad1 += e > 1.f;
+      bad2 += e > 2.f;
+      bad1m += e > 1.f;
+      const double z = depthOf(s, v), zg = depthOf(s, g);
+      abs_mm.push_back(std::abs(z - zg) * 1000);
+      rel.push_back(std::abs(z - zg) / zg);
+    }
+  const double n = double(std::max<std::size_t>(out.scored, 1));
+  out.missing = double(missing) / n;
+  out.bad1 = double(bad1) / n;
+  out.bad2 = double(bad2) / n;
+  out.bad1_matched = double(bad1m) / double(std::max<std::size_t>(matched, 1));
+  out.depth_median_mm = median(abs_mm);
+  out.depth_median_rel = median(rel);
+  return out;
+}
+
+DisparityScore scoreCloudDepth(const MiddleburyScene& s, const PointCloud& cloud) {
+  DisparityScore out;
+  std::size_t missing = 0;
+  std::vector<double> abs_mm, rel;
+  for (int r = 0; r < s.gt.rows; ++r)
+    for (int c = 0; c < s.gt.cols; ++c) {
+      if (!s.nonocc(r, c)) continue;
+      ++out.scored;
+      const Eigen::Vector3f& p = cloud.points[std::size_t(r) * cloud.width + std::size_t(c)];
+      if (!p.allFinite()) {
+        ++missing;
+        continue;
+      }
+      const double zg = depthOf(s, s.gt(r, c));
+      abs_mm.push_back(std::abs(p.z() - zg) * 1000);
+      rel.push_back(std::abs(p.z() - zg) / zg);
+    }
+  out.missing = double(missing) / double(std::max<std::size_t>(out.scored, 1));
+  out.depth_median_mm = median(abs_mm);
+  out.depth_median_rel = median(rel);
+  return out;
+}
+
+MatcherParams middleburyMatcher(const MiddleburyScene& s, MatcherKind kind) {
+  MatcherParams p;
+  p.algorithm = kind;
+  p.disparity_range = std::max(16, (s.calib.ndisp + 15) / 16 * 16);
+  return p;
+}
+
+cv::Mat1f openCvDisparity(const MiddleburyScene& s, const MatcherParams& p) {
+  cv::Mat l, r;
+  cv::cvtColor(s.left, l, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(s.right, r, cv::COLOR_BGR2GRAY);
+  // Written out here rather than through createOpenCvMatcher, so that a wrong mapping there would show.
+  cv::Ptr<cv::StereoMatcher> m;
+  if (p.algorithm == MatcherKind::BlockMatching) {
+    auto bm = cv::StereoBM::create(p.disparity_range, p.correlation_window_size);
+    bm->setPreFilterType(cv::StereoBM::PREFILTER_XSOBEL);
+    bm->setPreFilterSize(p.prefilter_size);
+    bm->setPreFilterCap(p.prefilter_cap);
+    bm->setMinDisparity(p.min_disparity);
+    bm->setUniquenessRatio(p.uniqueness_ratio);
+    bm->setTextureThreshold(p.texture_threshold);
+    bm->setSpeckleWindowSize(p.speckle_size);
+    bm->setSpeckleRange(p.speckle_range);
+    bm->setDisp12MaxDiff(p.disp12_max_diff);
+    m = bm;
+  } else {
+    m = cv::StereoSGBM::create(p.min_disparity, p.disparity_range, p.correlation_window_size, p.P1, p.P2, p.disp12_max_diff, p.prefilter_cap,
+                               p.uniqueness_ratio, p.speckle_size, p.speckle_range, cv::StereoSGBM::MODE_SGBM);
+  }
+  cv::Mat d16;
+  m->compute(l, r, d16);
+  cv::Mat1f d;
+  d16.convertTo(d, CV_32F, 1.0 / 16);
+  d.setTo(std::numeric_limits<float>::infinity(), d16 < p.min_disparity * 16);
+  return d;
+}
+
+}  // namespace objrec::stereo::testing
