@@ -126,9 +126,7 @@ TEST_F(BadInput, MalformedCloudsAndOptionsGetInvalidInputAndTheServiceKeepsServi
     ASSERT_TRUE(service->running()) << service->log();
     expectServing(client);
   }
-  // The service logged each refusal with its request id, and counted them.
-  const std::string log = service->log();
-  EXPECT_EQ(count(log, "status=INVALID_INPUT"), cases.size()) << log;
+  // The service counted the refusals, and logged each with its request id.
   std::optional<ServiceStatusInfo> s;
   const auto end = std::chrono::steady_clock::now() + 5s;
   while (std::chrono::steady_clock::now() < end && !(s && s->invalid_input == cases.size())) {
@@ -138,6 +136,9 @@ TEST_F(BadInput, MalformedCloudsAndOptionsGetInvalidInputAndTheServiceKeepsServi
   ASSERT_TRUE(s);
   EXPECT_EQ(s->invalid_input, cases.size());
   EXPECT_EQ(s->served, cases.size() + 1);
+  ASSERT_EQ(service->stop(), 0);
+  const std::string log = service->log();
+  EXPECT_EQ(count(log, "status=INVALID_INPUT"), cases.size()) << log;
 }
 
 }  // namespace

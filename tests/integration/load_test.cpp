@@ -63,12 +63,14 @@ TEST_F(Load, AFullQueueAnswersOverloadedAndEveryRequestOnce) {
   EXPECT_GE(statuses[ReplyStatus::Ok], 1);
   EXPECT_GE(statuses[ReplyStatus::Overloaded], kRequests - 4);
   EXPECT_EQ(statuses[ReplyStatus::Ok] + statuses[ReplyStatus::Overloaded], kRequests);
-  // Answered exactly once: the service's log has one reply line per request id.
-  const std::string log = service->log();
-  for (const auto& id : ids) EXPECT_EQ(count(log, "event=reply request_id=" + id + " "), 1u) << id;
   // And it still serves.
   const RecognitionReply after = client.recognize(big, {}, 30s);
   EXPECT_EQ(after.status, ReplyStatus::Ok) << after.message;
+  // Answered exactly once: the service's log has one reply line per request id (read once it has exited: a
+  // reply may reach the client before its log line is written).
+  ASSERT_EQ(service->stop(), 0);
+  const std::string log = service->log();
+  for (const auto& id : ids) EXPECT_EQ(count(log, "event=reply request_id=" + id + " "), 1u) << id;
 }
 
 TEST_F(Load, AMissedDeadlineGetsDeadlineExceeded) {

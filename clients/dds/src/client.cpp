@@ -521,16 +521,57 @@ struct Client::Impl {
     dds::topics::statusQos(sq);
     catalogue_reader = dds::Reader<dds::CatalogueMsg>(participant, catalogue_topic, cq);
     status_reader = dds::Reader<dds::ServiceStatusMsg>(participant, status_topic, sq);
-    // Transient-local history arrives shortly after the match; wait for the match, then for the data to settle.
+    // Transient-local history arrives shortly after the match. The service's status (transient-local as well)
+    // says how many objects it has, so wait until that many have arrived; without a status, until the count
+    // stayed the same for a while.
     const auto end = Clock::now() + wait;
     while (Clock::now() < end && catalogue_reader.matched().current == 0) std::this_thread::sleep_for(milliseconds(5));
     std::size_t last = std::size_t(-1);
+    int stable = 0;
     while (Clock::now() < end) {
       const std::size_t n = readCatalogue().size();
-      if (n == last && catalogue_reader.matched().current > 0) break;
+      const std::optional<ServiceStatusInfo> st = readStatus();
+      if (st && n == st->objects) break;
+      stable = (n == last) ? stable + 1 : 0;
+      if (!st && stable >= 10 && catalogue_reader.matched().current > 0) break;
       last = n;
-      std::this_thread::sleep_for(milliseconds(50));
+      std::this_thread::sleep_for(milliseconds(20));
     }
+  }
+
+  /// The latest status sample, if one arrived.
+  std::optional<ServiceStatusInfo> readStatus() {
+    void* buf[1] = {nullptr};
+    dds_sample_info_t info;
+    const dds_return_t n = dds::check(dds_read(status_reader.get(), buf, &info, 1, 1), "dds_read", dds::topics::kStatus);
+    if (n <= 0) return std::nullopt;
+    std::optional<ServiceStatusInfo> out;
+    if (info.valid_data) {
+      const auto* m = static_cast<const dds::ServiceStatusMsg*>(buf[0]);
+      ServiceStatusInfo s;
+      s.service_id = dds::str(m->service_id);
+      s.workers = m->workers;
+      s.queue_capacity = m->queue_capacity;
+      s.queue_depth = m->queue_depth;
+      s.in_flight = m->in_flight;
+      s.served = m->served;
+      s.failed = m->failed;
+      s.overloaded = m->overloaded;
+      s.deadline_exceeded = m->deadline_exceeded;
+      s.invalid_input = m->invalid_input;
+      s.ros_clouds = m->ros_clouds;
+      s.latency_p50_ms = m->latency_p50_ms;
+      s.latency_p95_ms = m->latency_p95_ms;
+      s.latency_p99_ms = m->latency_p99_ms;
+      s.catalogue_version = m->catalogue_version;
+      s.objects = m->objects;
+      s.views = m->views;
+      s.clients = m->clients;
+      s.uptime_s = m->uptime_s;
+      out = s;
+    }
+    dds::check(dds_return_loan(status_reader.get(), buf, n), "dds_return_loan", dds::topics::kStatus);
+    return out;
   }
 
   std::vector<CatalogueEntry> readCatalogue() {
@@ -696,38 +737,7 @@ std::optional<ServiceStatusInfo> Client::status(milliseconds wait) {
     impl_->ensureInfoReaders(std::min(wait, milliseconds(1000)));
     const auto end = Clock::now() + wait;
     for (;;) {
-      void* buf[1] = {nullptr};
-      dds_sample_info_t info;
-      const dds_return_t n = dds::check(dds_read(impl_->status_reader.get(), buf, &info, 1, 1), "dds_read", dds::topics::kStatus);
-      if (n > 0) {
-        std::optional<ServiceStatusInfo> out;
-        if (info.valid_data) {
-          const auto* m = static_cast<const dds::ServiceStatusMsg*>(buf[0]);
-          ServiceStatusInfo s;
-          s.service_id = dds::str(m->service_id);
-          s.workers = m->workers;
-          s.queue_capacity = m->queue_capacity;
-          s.queue_depth = m->queue_depth;
-          s.in_flight = m->in_flight;
-          s.served = m->served;
-          s.failed = m->failed;
-          s.overloaded = m->overloaded;
-          s.deadline_exceeded = m->deadline_exceeded;
-          s.invalid_input = m->invalid_input;
-          s.ros_clouds = m->ros_clouds;
-          s.latency_p50_ms = m->latency_p50_ms;
-          s.latency_p95_ms = m->latency_p95_ms;
-          s.latency_p99_ms = m->latency_p99_ms;
-          s.catalogue_version = m->catalogue_version;
-          s.objects = m->objects;
-          s.views = m->views;
-          s.clients = m->clients;
-          s.uptime_s = m->uptime_s;
-          out = s;
-        }
-        dds::check(dds_return_loan(impl_->status_reader.get(), buf, n), "dds_return_loan", dds::topics::kStatus);
-        if (out) return out;
-      }
+      if (auto s = impl_->readStatus()) return s;
       if (Clock::now() >= end) return std::nullopt;
       std::this_thread::sleep_for(milliseconds(20));
     }

@@ -1,0 +1,244 @@
+// The ROS 2 path, as a ROS 2 node with rmw_cyclonedds would use it: nothing of objrec's DDS layer, only the
+// Cyclone C API and the generated sensor_msgs / vision_msgs types (ROS 2 type names, @final layouts), on the
+// DDS topics of /objrec/points and /objrec/detections with ROS 2's default QoS.
+#include "support/service_fixture.hpp"
+
+#include "sensor_msgs.h"
+#include "vision_msgs.h"
+
+#include <dds/dds.h>
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <limits>
+
+namespace objrec::itest {
+namespace {
+
+constexpr int kDomainBase = 164;
+const Watchdog watchdog(std::chrono::seconds(150));
+
+#define CHECK_DDS(call)                                                          \
+  [&] {                                                                          \
+    const auto rc_ = (call);                                                     \
+    if (rc_ < 0) throw std::runtime_error(std::string(#call) + ": " + dds_strretcode(rc_)); \
+    return rc_;                                                                  \
+  }()
+
+/// A bare ROS 2-style participant: loopback only (as the service's --interface lo), ROS 2 default QoS.
+class RosNode {
+ public:
+  explicit RosNode(int domain) {
+    const std::string xml =
+        "<CycloneDDS><Domain Id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
+        "<AllowMulticast>false</AllowMulticast><MaxMessageSize>65500B</MaxMessageSize></General>"
+        "<Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>"
+        "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery></Domain></CycloneDDS>";
+    domain_ = CHECK_DDS(dds_create_domain(dds_domainid_t(domain), xml.c_str()));
+    participant_ = CHECK_DDS(dds_create_participant(dds_domainid_t(domain), nullptr, nullptr));
+    dds_qos_t* qos = dds_create_qos();
+    dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+    dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+    dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 10);
+    const dds_entity_t points =
+        CHECK_DDS(dds_create_topic(participant_, &sensor_msgs_msg_dds__PointCloud2__desc, "rt/objrec/points", nullptr, nullptr));
+    const dds_entity_t detections = CHECK_DDS(dds_create_topic(
+        participant_, &vision_msgs_msg_dds__Detection3DArray__desc, "rt/objrec/detections", nullptr, nullptr));
+    writer_ = CHECK_DDS(dds_create_writer(participant_, points, qos, nullptr));
+    reader_ = CHECK_DDS(dds_create_reader(participant_, detections, qos, nullptr));
+    dds_delete_qos(qos);
+  }
+  ~RosNode() {
+    dds_delete(participant_);
+    dds_delete(domain_);
+  }
+
+  /// Waits until the service's reader and writer are matched.
+  bool waitForService(std::chrono::milliseconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      dds_publication_matched_status_t p;
+      dds_subscription_matched_status_t s;
+      CHECK_DDS(dds_get_publication_matched_status(writer_, &p));
+      CHECK_DDS(dds_get_subscription_matched_status(reader_, &s));
+      if (p.current_count > 0 && s.current_count > 0) return true;
+      std::this_thread::sleep_for(20ms);
+    }
+    return false;
+  }
+
+  void publish(const sensor_msgs_msg_dds__PointCloud2_& msg) { CHECK_DDS(dds_write(writer_, &msg)); }
+
+  /// The next Detection3DArray (a copy of what is needed), or false after `timeout`.
+  struct Detection {
+    std::string class_id;
+    double score;
+    Eigen::Vector3d position;
+    Eigen::Vector4d orientation;
+    Eigen::Vector3d box_size;
+    std::int32_t sec;
+    std::uint32_t nanosec;
+    std::string frame_id;
+  };
+  struct Array {
+    std::int32_t sec = 0;
+    std::uint32_t nanosec = 0;
+    std::string frame_id;
+    std::vector<Detection> detections;
+  };
+  bool take(Array& out, std::chrono::milliseconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      void* buf[1] = {nullptr};
+      dds_sample_info_t info;
+      const dds_return_t n = CHECK_DDS(dds_take(reader_, buf, &info, 1, 1));
+      if (n > 0) {
+        bool got = false;
+        if (info.valid_data) {
+          const auto* m = static_cast<const vision_msgs_msg_dds__Detection3DArray_*>(buf[0]);
+          out = Array{m->header.stamp.sec, m->header.stamp.nanosec, m->header.frame_id ? m->header.frame_id : "", {}};
+          for (std::uint32_t i = 0; i < m->detections._length; ++i) {
+            const auto& d = m->detections._buffer[i];
+            if (d.results._length == 0) continue;
+            const auto& h = d.results._buffer[0];
+            const auto& p = h.pose.pose;
+            out.detections.push_back({h.hypothesis.class_id ? h.hypothesis.class_id : "", h.hypothesis.score,
+                                      {p.position.x, p.position.y, p.position.z},
+                                      {p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w},
+                                      {d.bbox.size.x, d.bbox.size.y, d.bbox.size.z}, d.header.stamp.sec,
+                                      d.header.stamp.nanosec, d.header.frame_id ? d.header.frame_id : ""});
+          }
+          got = true;
+        }
+        dds_return_loan(reader_, buf, n);
+        if (got) return true;
+        continue;
+      }
+      std::this_thread::sleep_for(5ms);
+    }
+    return false;
+  }
+
+ private:
+  dds_entity_t domain_ = 0, participant_ = 0, writer_ = 0, reader_ = 0;
+};
+
+/// A PointCloud2 as a ROS 2 driver fills it: x, y, z float32, point_step 16 (a padding float, as many drivers do).
+struct RosCloud {
+  std::vector<std::uint8_t> data;
+  sensor_msgs_msg_dds__PointField_ fields[3];
+  sensor_msgs_msg_dds__PointCloud2_ msg{};
+  std::string frame;
+
+  RosCloud(const PointCloud& cloud, const std::string& frame_id, std::int32_t sec, std::uint32_t nanosec) : frame(frame_id) {
+    const char* names[3] = {"x", "y", "z"};
+    for (int i = 0; i < 3; ++i) {
+      fields[i].name = const_cast<char*>(names[i]);
+      fields[i].offset = std::uint32_t(4 * i);
+      fields[i].datatype = 7;  // FLOAT32
+      fields[i].count = 1;
+    }
+    data.resize(cloud.size() * 16);
+    for (std::size_t i = 0; i < cloud.size(); ++i) std::memcpy(&data[i * 16], cloud.points[i].data(), 12);
+    msg.header.stamp.sec = sec;
+    msg.header.stamp.nanosec = nanosec;
+    msg.header.frame_id = frame.data();
+    msg.height = 1;
+    msg.width = std::uint32_t(cloud.size());
+    msg.fields._buffer = fields;
+    msg.fields._length = msg.fields._maximum = 3;
+    msg.fields._release = false;
+    msg.is_bigendian = false;
+    msg.point_step = 16;
+    msg.row_step = 16 * msg.width;
+    msg.data._buffer = data.data();
+    msg.data._length = msg.data._maximum = std::uint32_t(data.size());
+    msg.data._release = false;
+    msg.is_dense = true;
+  }
+};
+
+TEST(Ros2Wire, PointCloud2InDetection3DArrayOutWithTheHeaderCopied) {
+  TempDir tmp("ros2");
+  const std::string dataset = makeDatabase(smallSpec(), tmp);
+  const int domain = testDomain(kDomainBase);
+  ServiceProcess service(ServiceOptions{tmp / "models.db", domain, 2, 16, {}, tmp / "service.log"});
+  RosNode node(domain);
+  ASSERT_TRUE(node.waitForService(20s)) << service.log();
+
+  std::int32_t sec = 1700000000;
+  int recognised = 0;
+  for (const Query& q : readQueries(dataset)) {
+    SCOPED_TRACE(q.id + " (" + q.object + ")");
+    const PointCloud cloud = loadCloud(q.file);
+    RosCloud ros(cloud, "camera_depth_optical_frame", ++sec, 123456789u);
+    node.publish(ros.msg);
+    RosNode::Array out;
+    ASSERT_TRUE(node.take(out, 30s)) << service.log();
+    EXPECT_EQ(out.sec, sec);
+    EXPECT_EQ(out.nanosec, 123456789u);
+    EXPECT_EQ(out.frame_id, "camera_depth_optical_frame");
+    if (q.object == kUnknownObject) {
+      for (const auto& d : out.detections) EXPECT_EQ(d.class_id, "unknown") << "unknown objects are not published";
+      EXPECT_TRUE(out.detections.empty());
+      continue;
+    }
+    ASSERT_EQ(out.detections.size(), 1u);
+    const auto& d = out.detections[0];
+    EXPECT_EQ(d.class_id, q.object);
+    EXPECT_GT(d.score, 0.5);
+    EXPECT_LE(d.score, 1.0);
+    EXPECT_LT((d.position - q.t_sensor_object).norm(), 0.05);
+    EXPECT_NEAR(d.orientation.norm(), 1.0, 1e-9);
+    EXPECT_GT(d.box_size.minCoeff(), 0.0);
+    EXPECT_EQ(d.sec, sec);
+    EXPECT_EQ(d.frame_id, "camera_depth_optical_frame");
+    ++recognised;
+  }
+  EXPECT_GE(recognised, 4);
+}
+
+TEST(Ros2Wire, AnUnusableCloudGetsAnEmptyArrayAndTheServiceGoesOn) {
+  TempDir tmp("ros2-bad");
+  const std::string dataset = makeDatabase(smallSpec(), tmp);
+  const int domain = testDomain(kDomainBase);
+  ServiceProcess service(ServiceOptions{tmp / "models.db", domain, 2, 16, {}, tmp / "service.log"});
+  RosNode node(domain);
+  ASSERT_TRUE(node.waitForService(20s)) << service.log();
+  const Query good = readQueries(dataset).front();
+  const PointCloud cloud = loadCloud(good.file);
+
+  PointCloud nan_cloud = cloud;
+  for (auto& p : nan_cloud.points) p = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+  RosCloud nan_msg(nan_cloud, "cam", 10, 1);
+  RosCloud short_msg(cloud, "cam", 11, 2);
+  short_msg.msg.data._length /= 3;  // data shorter than width x point_step
+  RosCloud step_msg(cloud, "cam", 12, 3);
+  step_msg.msg.point_step = 8;       // z does not fit
+  RosCloud fields_msg(cloud, "cam", 13, 4);
+  fields_msg.fields[2].name = const_cast<char*>("depth");  // no z field
+
+  for (RosCloud* bad : {&nan_msg, &short_msg, &step_msg, &fields_msg}) {
+    node.publish(bad->msg);
+    RosNode::Array out;
+    ASSERT_TRUE(node.take(out, 30s)) << service.log();
+    EXPECT_EQ(out.sec, bad->msg.header.stamp.sec);
+    EXPECT_EQ(out.nanosec, bad->msg.header.stamp.nanosec);
+    EXPECT_EQ(out.frame_id, "cam");
+    EXPECT_TRUE(out.detections.empty());
+    ASSERT_TRUE(service.running());
+  }
+  RosCloud ok(cloud, "cam", 14, 5);
+  node.publish(ok.msg);
+  RosNode::Array out;
+  ASSERT_TRUE(node.take(out, 30s));
+  EXPECT_EQ(out.sec, 14);
+  ASSERT_EQ(out.detections.size(), 1u);
+  EXPECT_EQ(out.detections[0].class_id, good.object);
+  EXPECT_EQ(count(service.log(), "event=ros_bad_cloud"), 4u) << service.log();
+  EXPECT_EQ(service.stop(), 0);
+}
+
+}  // namespace
+}  // namespace objrec::itest
