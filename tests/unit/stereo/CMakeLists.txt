@@ -12,13 +12,15 @@ function(stereo_add_test name)
 endfunction()
 
 # Rendered images of known geometry (chessboards, markers, textured planes, scenes of objects on a table).
-add_library(objrec_stereo_testing STATIC support/synthetic.cpp support/middlebury.cpp)
+add_library(objrec_stereo_testing STATIC support/synthetic.cpp support/middlebury.cpp support/scene.cpp)
 target_include_directories(objrec_stereo_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(objrec_stereo_testing PUBLIC objrec_stereo objrec_datagen opencv_imgproc opencv_calib3d opencv_aruco)
 
 stereo_add_test(stereo_formats_test SOURCES test_formats.cpp LIBS objrec_stereo)
 stereo_add_test(stereo_synthetic_test SOURCES test_synthetic.cpp LIBS objrec_stereo_testing)
 stereo_add_test(stereo_calibration_test SOURCES test_calibration.cpp LIBS objrec_stereo_testing)
+stereo_add_test(stereo_scene_test SOURCES test_scene.cpp LIBS objrec_stereo_testing objrec_datagen)
+target_include_directories(stereo_scene_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/core)
 stereo_add_test(stereo_real_data_test SOURCES test_real_data.cpp test_pcl_stereo_pair.cpp LIBS objrec_stereo_testing ${PCL_LIBRARIES})
 target_include_directories(stereo_real_data_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(stereo_real_data_test PRIVATE ${PCL_DEFINITIONS})
