@@ -25,6 +25,12 @@ stereo_add_test(stereo_real_data_test SOURCES test_real_data.cpp test_pcl_stereo
 target_include_directories(stereo_real_data_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(stereo_real_data_test PRIVATE ${PCL_DEFINITIONS})
 
+# The command-line tools as processes: exit codes and messages for bad input, outputs for good input.
+stereo_add_test(stereo_cli_test SOURCES test_cli.cpp LIBS objrec_stereo_testing)
+target_compile_definitions(stereo_cli_test PRIVATE OBJREC_STEREO_EXE="$<TARGET_FILE:objrec-stereo>"
+                                                   OBJREC_CALIBRATE_EXE="$<TARGET_FILE:objrec-calibrate>")
+add_dependencies(stereo_cli_test objrec-stereo objrec-calibrate)
+
 # Benchmarks (opt-in, not run by ctest): docs/stereo.md has the figures and the commands.
 if(OBJREC_BUILD_BENCHMARKS)
   add_subdirectory(${PROJECT_SOURCE_DIR}/tests/bench/stereo ${CMAKE_CURRENT_BINARY_DIR}/bench)
