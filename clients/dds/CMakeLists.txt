@@ -9,3 +9,15 @@ target_link_libraries(objrec_client PUBLIC objrec_core PRIVATE objrec_dds spdlog
 # The DDS modes of objrec-recognize (no --db) and objrec-enroll (--service) sit beside their offline paths.
 target_link_libraries(objrec-recognize PRIVATE objrec_client)
 target_link_libraries(objrec-enroll PRIVATE objrec_client)
+
+# objrec_recording: the recording file format (include/objrec/recording.hpp); no DDS inside.
+add_library(objrec_recording STATIC src/recording.cpp)
+target_include_directories(objrec_recording PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(objrec_recording PUBLIC objrec_core)
+
+# objrec-record / objrec-replay: record the clouds on a topic; replay them to the service and compare answers.
+add_executable(objrec-record tools/record_main.cpp)
+target_link_libraries(objrec-record PRIVATE objrec_dds objrec_recording objrec_cli_common spdlog::spdlog Threads::Threads)
+add_executable(objrec-replay tools/replay_main.cpp)
+target_link_libraries(objrec-replay PRIVATE objrec_client objrec_dds objrec_recording objrec_model_db objrec_cli_common
+  nlohmann_json::nlohmann_json spdlog::spdlog)

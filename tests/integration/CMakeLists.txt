@@ -23,3 +23,8 @@ target_link_libraries(integration_cli_test PRIVATE nlohmann_json::nlohmann_json)
 objrec_integration_test(integration_enrolment_test enrolment_test.cpp)
 objrec_integration_test(integration_ros2_wire_test ros2_wire_test.cpp)
 objrec_integration_test(integration_lifecycle_test lifecycle_test.cpp)
+objrec_integration_test(integration_record_replay_test record_replay_test.cpp)
+target_link_libraries(integration_record_replay_test PRIVATE objrec_recording nlohmann_json::nlohmann_json)
+target_compile_definitions(integration_record_replay_test PRIVATE
+  OBJREC_RECORD_EXE="$<TARGET_FILE:objrec-record>" OBJREC_REPLAY_EXE="$<TARGET_FILE:objrec-replay>")
+add_dependencies(integration_record_replay_test objrec-record objrec-replay)
