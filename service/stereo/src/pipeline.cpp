@@ -148,4 +148,28 @@ DepthFrame processDepthFiles(const std::string& depth_path, const std::string& i
   return processDepth(depth, image, info, params);
 }
 
+ImageCloud cloudFromFiles(const ImageFiles& in, const StereoParams& params, std::optional<WorldBox> crop_box) {
+  const bool depth = !in.depth.empty() || !in.camera_info.empty() || !in.image.empty();
+  if (in.stereo() && depth)
+    throw Error(ErrorCode::InvalidInput, "give either a stereo pair (--left, --right, --calib) or a depth image (--depth, --camera-info), not both");
+  ImageCloud out;
+  if (in.stereo()) {
+    if (in.left.empty() || in.right.empty()) throw Error(ErrorCode::InvalidInput, "a stereo pair needs both --left and --right");
+    if (in.calib.empty()) throw Error(ErrorCode::InvalidInput, "a stereo pair needs --calib (calib.txt or camera_info YAML)");
+    StereoFrame f = processStereoFiles(in.left, in.right, loadCalibrationFiles(in.calib, in.right_calib), params, crop_box);
+    out.cloud = std::move(f.cloud);
+    out.world = f.world;
+    out.times = f.times;
+    out.stereo = true;
+    return out;
+  }
+  if (in.depth.empty()) throw Error(ErrorCode::InvalidInput, "no image input: give --left/--right/--calib or --depth/--camera-info");
+  if (in.camera_info.empty()) throw Error(ErrorCode::InvalidInput, "a depth image needs --camera-info (camera_info YAML)");
+  DepthFrame f = processDepthFiles(in.depth, in.image, in.camera_info, params);
+  out.cloud = std::move(f.cloud);
+  out.world = f.world;
+  out.times = f.times;
+  return out;
+}
+
 }  // namespace objrec::stereo

@@ -3,6 +3,7 @@
 #include "support/synthetic.hpp"
 
 #include "objrec/cloud_io.hpp"
+#include "objrec/error.hpp"
 #include "objrec/stereo/camera_info.hpp"
 #include "objrec/stereo/pfm.hpp"
 #include "objrec/stereo/pipeline.hpp"
@@ -165,6 +166,65 @@ TEST(StereoCli, BadInputIsANamedErrorAndANonZeroExit) {
   r = stereo(f.left + " " + f.right + " --calib " + f.calib);
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("--disparity"), std::string::npos) << r.output;
+}
+
+// cloudFromFiles: the offline image path objrec-recognize is to call.
+TEST(StereoFiles, CloudFromFilesTakesAPairOrADepthImage) {
+  const Files& f = pairFiles();
+  ImageFiles in;
+  in.left = f.left;
+  in.right = f.right;
+  in.calib = f.calib;
+  const ImageCloud a = cloudFromFiles(in, StereoParams{});
+  EXPECT_TRUE(a.stereo);
+  EXPECT_EQ(countFinite(a.cloud.points), countFinite(processStereoFiles(f.left, f.right, f.rig, StereoParams{}).cloud.points));
+  EXPECT_GT(countFinite(a.cloud.points), 640u * 480u / 2);
+  EXPECT_FALSE(a.world.valid);
+
+  // A 16-bit depth PNG in mm of a plane at 1.25 m, with its camera_info and a grey image.
+  cv::Mat1w mm(120, 160, std::uint16_t(1250));
+  mm(0, 0) = 0;
+  cv::imwrite(file("depth.png"), mm);
+  cv::imwrite(file("grey.png"), cv::Mat(120, 160, CV_8U, cv::Scalar(77)));
+  CameraInfo ci;
+  ci.width = 160;
+  ci.height = 120;
+  ci.K = {150, 0, 79.5, 0, 150, 59.5, 0, 0, 1};
+  ci.P = {150, 0, 79.5, 0, 0, 150, 59.5, 0, 0, 0, 1, 0};
+  saveCameraInfo(file("depth.yaml"), ci);
+  ImageFiles d;
+  d.depth = file("depth.png");
+  d.camera_info = file("depth.yaml");
+  d.image = file("grey.png");
+  const ImageCloud b = cloudFromFiles(d, StereoParams{});
+  EXPECT_FALSE(b.stereo);
+  ASSERT_EQ(b.cloud.width, 160u);
+  EXPECT_EQ(countFinite(b.cloud.points), 160u * 120u - 1);
+  EXPECT_FLOAT_EQ(b.cloud.points[60 * 160 + 100].z(), 1.25f);
+  ASSERT_TRUE(b.cloud.hasIntensity());
+  EXPECT_FLOAT_EQ(b.cloud.intensity[5], 77.f);
+
+  auto expectMessage = [](const ImageFiles& x, const std::string& needle) {
+    try {
+      cloudFromFiles(x, StereoParams{});
+      ADD_FAILURE() << needle;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  ImageFiles bad = in;
+  bad.calib.clear();
+  expectMessage(bad, "needs --calib");
+  bad = in;
+  bad.depth = d.depth;
+  expectMessage(bad, "not both");
+  bad = d;
+  bad.camera_info.clear();
+  expectMessage(bad, "needs --camera-info");
+  expectMessage(ImageFiles{}, "no image input");
+  bad = d;
+  bad.depth = file("grey.png");
+  expectMessage(bad, "must be 16-bit grey");
 }
 
 TEST(CalibrateCli, WritesCameraInfosAndNamesTheSkippedPair) {

@@ -94,7 +94,9 @@ TEST(PclStereoPair, TheRoadIsAPlaneInDisparity) {
     EXPECT_GT(n, 1000u) << "road pixels matched";
     // Block matching leaves asphalt it cannot match empty; SGBM with Table I's small penalties fills it with
     // noise, so only BM's matches are held to the plane (measured: 44 % of BM's, 17 % of SGBM's within 1 px).
-    if (kind == MatcherKind::BlockMatching) EXPECT_GT(on_plane, 0.35) << "share of the road's disparities within 1 px of one plane";
+    if (kind == MatcherKind::BlockMatching) {
+      EXPECT_GT(on_plane, 0.35) << "share of the road's disparities within 1 px of one plane";
+    }
     EXPECT_GT(abc[2], 0.1) << "disparity grows towards the bottom rows";
     EXPECT_LT(std::abs(abc[1]), 0.1 * abc[2]) << "and barely along a row";
     slopes.push_back(abc[2]);

@@ -182,6 +182,7 @@ TEST(KinectDepth, DepthAndRgbImagesGiveTheCloudPclsGrabberMade) {
     ASSERT_EQ(ours.width, pcl.width);
     ASSERT_EQ(ours.height, pcl.height);
     ASSERT_TRUE(ours.hasRgb());
+    ASSERT_TRUE(pcl.hasRgb());
     std::size_t both = 0, colour_same = 0;
     for (std::size_t i = 0; i < ours.size(); ++i) {
       // Same validity pixel for pixel, the same point to a micrometre.
@@ -189,10 +190,10 @@ TEST(KinectDepth, DepthAndRgbImagesGiveTheCloudPclsGrabberMade) {
       if (!ours.points[i].allFinite()) continue;
       ++both;
       ASSERT_LT((ours.points[i] - pcl.points[i]).norm(), 2e-6f) << i << ": " << ours.points[i].transpose() << " vs " << pcl.points[i].transpose();
-      if (pcl.hasRgb()) colour_same += ours.rgb[i] == pcl.rgb[i];
+      colour_same += ours.rgb[i] == pcl.rgb[i];
     }
     EXPECT_GT(both, ours.size() / 2);
-    if (pcl.hasRgb()) EXPECT_GT(double(colour_same) / double(both), 0.99);
+    EXPECT_GT(double(colour_same) / double(both), 0.99);
   }
 }
 

@@ -94,7 +94,9 @@ TEST(StereoScene, RecognisesTheObjectsOnTheTableAtTheirPoses) {
     const Eigen::Isometry3d& truth = s.T_camera_object[k];
     EXPECT_LT(translationError(hit->T_sensor_object.translation(), truth.translation()), 0.015);
     EXPECT_GT(hit->fitness, 0.8);
-    if (shape == "drill") EXPECT_LT(rotationErrorDeg(hit->T_sensor_object.rotation(), truth.rotation()), 5.0);
+    if (shape == "drill") {
+      EXPECT_LT(rotationErrorDeg(hit->T_sensor_object.rotation(), truth.rotation()), 5.0);
+    }
   }
   std::size_t valid = 0;
   for (const auto& r : out.clusters) valid += r.valid;

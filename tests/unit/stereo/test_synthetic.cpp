@@ -254,7 +254,9 @@ TEST(DepthImage, MillimetresAndMetresGiveTheSameCloud) {
   EXPECT_FALSE(b.points[10 * 160 + 20].allFinite());
   EXPECT_FALSE(b.points[11 * 160 + 21].allFinite());
   for (std::size_t i = 0; i < a.size(); ++i)
-    if (a.points[i].allFinite() && b.points[i].allFinite()) ASSERT_LT((a.points[i] - b.points[i]).norm(), 1e-5);
+    if (a.points[i].allFinite() && b.points[i].allFinite()) {
+      ASSERT_LT((a.points[i] - b.points[i]).norm(), 1e-5);
+    }
   // Range limits.
   DepthImageParams lim;
   lim.max_depth = 0.9f;

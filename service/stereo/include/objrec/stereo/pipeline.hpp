@@ -88,4 +88,26 @@ StereoFrame processStereoFiles(const std::string& left_path, const std::string& 
 DepthFrame processDepthFiles(const std::string& depth_path, const std::string& image_path,
                              const std::string& camera_info_path, const StereoParams& params);
 
+/// The image inputs of one offline request, as command-line options name them: a stereo pair (`left`, `right`,
+/// `calib` [+ `right_calib`]) or a depth image (`depth`, `camera_info` [+ `image`: intensity or colour]).
+struct ImageFiles {
+  std::string left, right, calib, right_calib;  ///< --left L --right R --calib C [--right-calib C2]
+  std::string depth, camera_info, image;        ///< --depth D --camera-info CI [--image IMG]
+  bool stereo() const { return !left.empty() || !right.empty(); }
+};
+
+/// What an image request gives the recogniser: the organized cloud (camera frame) and, when resolved, the world
+/// frame to pass on as RequestOptions::T_world_sensor.
+struct ImageCloud {
+  PointCloud cloud;
+  WorldFrame world;
+  StageTimes times;
+  bool stereo = false;
+};
+
+/// Image files -> cloud (+ world frame), the one call objrec-recognize's image modes make: processStereoFiles or
+/// processDepthFiles. Error(InvalidInput) naming the missing or conflicting option (a pair without --calib, a
+/// depth image without --camera-info, both a pair and a depth image, neither), then the errors of those calls.
+ImageCloud cloudFromFiles(const ImageFiles& files, const StereoParams& params, std::optional<WorldBox> crop_box = {});
+
 }  // namespace objrec::stereo
