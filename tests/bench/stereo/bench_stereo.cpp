@@ -4,6 +4,9 @@
 //   objrec-bench-stereo cloud [REPS]       640x480 rendered pair -> organized cloud, ms per stage (median of REPS)
 //   objrec-bench-stereo roi [REPS]         the same pair with matching restricted to the projected crop box
 #include "support/middlebury.hpp"
+#include "support/scene.hpp"
+
+#include "objrec/cloud.hpp"
 
 #include "objrec/stereo/pipeline.hpp"
 
@@ -28,23 +31,20 @@ struct Config {
 
 // The configurations of the table. "best" is the one docs/stereo.md recommends for accuracy.
 std::vector<Config> configs() {
+  auto sgbm = [](st::StereoParams& p) { p.matcher.algorithm = st::MatcherKind::SemiGlobal; };
   return {
-      {"bm", [](st::StereoParams&) {}},
-      {"sgbm w5", [](st::StereoParams& p) {
-         p.matcher.algorithm = st::MatcherKind::SemiGlobal; p.matcher.correlation_window_size = 5;
-         p.matcher.P1 = 8 * 25; p.matcher.P2 = 32 * 25; }},
-      {"sgbm w5 lr", [](st::StereoParams& p) {
-         p.matcher.algorithm = st::MatcherKind::SemiGlobal; p.matcher.correlation_window_size = 5;
-         p.matcher.P1 = 8 * 25; p.matcher.P2 = 32 * 25; p.post.lr_check = true; }},
-      {"sgbm w5 3way", [](st::StereoParams& p) {
-         p.matcher.algorithm = st::MatcherKind::SemiGlobal; p.matcher.correlation_window_size = 5;
-         p.matcher.P1 = 8 * 25; p.matcher.P2 = 32 * 25; p.matcher.sgbm_mode = st::SgbmMode::Sgbm3Way; }},
-      {"sgbm w5 hh lr", [](st::StereoParams& p) {
-         p.matcher.algorithm = st::MatcherKind::SemiGlobal; p.matcher.correlation_window_size = 5;
-         p.matcher.P1 = 8 * 25; p.matcher.P2 = 32 * 25; p.matcher.sgbm_mode = st::SgbmMode::HH; p.post.lr_check = true;}},
-      {"sgbm w3 hh", [](st::StereoParams& p) {
-         p.matcher.algorithm = st::MatcherKind::SemiGlobal; p.matcher.correlation_window_size = 3;
-         p.matcher.P1 = 8 * 9; p.matcher.P2 = 32 * 9; p.matcher.sgbm_mode = st::SgbmMode::HH; }},
+      {"bm (Table I)", [](st::StereoParams&) {}},
+      {"bm+lr", [](st::StereoParams& p) { p.post.lr_check = true; }},
+      {"sgbm (Table I)", sgbm},
+      {"sgbm+lr", [=](st::StereoParams& p) { sgbm(p); p.post.lr_check = true; }},
+      {"sgbm+wls", [=](st::StereoParams& p) { sgbm(p); p.post.wls = true; }},
+      {"sgbm+subpixel", [=](st::StereoParams& p) { sgbm(p); p.post.subpixel = true; }},
+      {"sgbm w5 3way", [=](st::StereoParams& p) {
+         sgbm(p); p.matcher.correlation_window_size = 5; p.matcher.P1 = 8 * 25; p.matcher.P2 = 32 * 25;
+         p.matcher.sgbm_mode = st::SgbmMode::Sgbm3Way; }},
+      {"best: sgbm w3 hh", [=](st::StereoParams& p) {
+         sgbm(p); p.matcher.correlation_window_size = 3; p.matcher.P1 = 8 * 9; p.matcher.P2 = 32 * 9;
+         p.matcher.sgbm_mode = st::SgbmMode::HH; }},
   };
 }
 
@@ -79,12 +79,88 @@ int middlebury(const std::string& data) {
   return 0;
 }
 
+// The generated table-top scene of the scene test (objects, textured table, marker), 640x480, f = 600 px.
+tst::StereoScene benchScene() {
+  tst::SceneSpec spec;
+  spec.objects = {{"drill", 0.24, 0.12, 0.6}, {"cereal_box", 0.26, -0.13, -0.3}};
+  return tst::renderStereoScene(spec);
+}
+
+struct Timing {
+  double rectify = 0, world = 0, match = 0, post = 0, reproject = 0, total = 0;
+  std::size_t finite = 0;
+  cv::Rect roi;
+};
+
+Timing timeIt(st::StereoPipeline& pipe, const tst::StereoScene& s, int reps) {
+  std::vector<double> r, w, m, p, q, t;
+  Timing out;
+  pipe.process(s.left, s.right);  // warm-up: first-call allocations
+  for (int i = 0; i < reps; ++i) {
+    const st::StereoFrame f = pipe.process(s.left, s.right);
+    r.push_back(f.times.rectify_ms); w.push_back(f.times.world_ms); m.push_back(f.times.match_ms);
+    p.push_back(f.times.post_ms); q.push_back(f.times.reproject_ms); t.push_back(f.times.total_ms);
+    out.finite = objrec::countFinite(f.cloud.points);
+    out.roi = f.disparity.roi;
+  }
+  auto med = [](std::vector<double> v) { std::sort(v.begin(), v.end()); return v[v.size() / 2]; };
+  out.rectify = med(r); out.world = med(w); out.match = med(m); out.post = med(p); out.reproject = med(q); out.total = med(t);
+  return out;
+}
+
+void printTiming(const char* name, const Timing& t) {
+  std::printf("%-34s %8.2f %8.2f %8.2f %8.2f %9.2f %8.2f %9zu\n", name, t.rectify, t.world, t.match, t.post, t.reproject, t.total, t.finite);
+}
+
+int cloud(int reps) {
+  const tst::StereoScene s = benchScene();
+  std::printf("640x480 generated table-top pair -> organized cloud, median of %d runs [ms]\n", reps);
+  std::printf("%-34s %8s %8s %8s %8s %9s %8s %9s\n", "configuration", "rectify", "world", "match", "post", "reproject", "total", "points");
+  for (const auto& c : configs()) {
+    st::StereoParams p;
+    c.set(p);
+    st::StereoPipeline pipe(s.calib, p);
+    printTiming(c.name.c_str(), timeIt(pipe, s, reps));
+  }
+  // A calibration that needs remapping (a rotated, distorted rig's camera_info), Table I BM.
+  st::StereoCalibration raw = s.calib;
+  raw.left.D = {-0.1, 0.02, 0, 0, 0};
+  raw.right.D = {-0.1, 0.02, 0, 0, 0};
+  st::StereoPipeline pipe(raw, st::StereoParams{});
+  printTiming("bm (Table I), with rectification", timeIt(pipe, s, reps));
+  return 0;
+}
+
+int roi(int reps) {
+  const tst::StereoScene s = benchScene();
+  std::printf("ROI from the world crop box (marker frame) projected into the left image, median of %d runs [ms]\n", reps);
+  std::printf("%-34s %8s %8s %8s %8s %9s %8s %9s  roi\n", "configuration", "rectify", "world", "match", "post", "reproject", "total", "points");
+  const st::WorldBox box{{0.1f, -0.35f, 0.005f}, {0.5f, 0.35f, 0.4f}};  // test_scene.cpp's crop box
+  for (const char* kind : {"bm", "sgbm"}) {
+    st::StereoParams p;
+    if (std::string(kind) == "sgbm") p.matcher.algorithm = st::MatcherKind::SemiGlobal;
+    p.world.source = st::WorldSource::Marker;
+    p.world.marker = s.marker;
+    st::StereoPipeline full(s.calib, p, box);
+    p.roi.from_crop_box = true;
+    st::StereoPipeline cropped(s.calib, p, box);
+    const Timing a = timeIt(full, s, reps), b = timeIt(cropped, s, reps);
+    printTiming((std::string(kind) + ", whole image").c_str(), a);
+    printTiming((std::string(kind) + ", crop-box ROI").c_str(), b);
+    std::printf("  %s: ROI %dx%d = %.0f %% of the image; matching %.0f %% and the whole pair %.0f %% faster\n", kind, b.roi.width,
+                b.roi.height, 100.0 * b.roi.area() / (640.0 * 480.0), 100 * (1 - b.match / a.match), 100 * (1 - b.total / a.total));
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const std::string what = argc > 1 ? argv[1] : "";
   try {
     if (what == "middlebury") return middlebury(argc > 2 ? argv[2] : OBJREC_SHARED_DATA);
+    if (what == "cloud") return cloud(argc > 2 ? std::max(1, std::atoi(argv[2])) : 30);
+    if (what == "roi") return roi(argc > 2 ? std::max(1, std::atoi(argv[2])) : 30);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
