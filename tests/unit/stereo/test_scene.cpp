@@ -103,6 +103,29 @@ TEST(StereoScene, RecognisesTheObjectsOnTheTableAtTheirPoses) {
   EXPECT_EQ(valid, spec.objects.size());
 }
 
+TEST(StereoScene, WithoutAWorldFramePlaneRemovalAloneFindsThem) {
+  // No marker, no crop box: the camera-frame cloud with the table removed as a plane (the recogniser's default).
+  const testing::SceneSpec spec = twoObjects();
+  const testing::StereoScene s = testing::renderStereoScene(spec);
+  StereoParams p;
+  p.reproject.max_depth = 2.0f;
+  StereoPipeline pipe(s.calib, p);
+  const StereoFrame f = pipe.process(s.left, s.right);
+  Config c;
+  const Recognizer rec(c.recognition, library());
+  const RecognitionOutput out = rec.recognize(f.cloud);
+  std::string seen;
+  for (const auto& r : out.clusters)
+    seen += r.object + "/" + r.best_candidate + " (" + std::to_string(r.cluster_size) + " pts, score " + std::to_string(r.score) + "); ";
+  for (std::size_t k = 0; k < spec.objects.size(); ++k) {
+    const ClusterResult* hit = nullptr;
+    for (const auto& r : out.clusters)
+      if (r.valid && r.object == spec.objects[k].shape) hit = &r;
+    ASSERT_NE(hit, nullptr) << spec.objects[k].shape << ": " << seen;
+    EXPECT_LT(translationError(hit->T_sensor_object.translation(), s.T_camera_object[k].translation()), 0.015) << spec.objects[k].shape;
+  }
+}
+
 TEST(StereoScene, WithoutTheMarkerTheRequiredWorldFrameIsAClearError) {
   testing::SceneSpec spec = twoObjects();
   const testing::StereoScene s = testing::renderStereoScene(spec);
