@@ -169,5 +169,55 @@ TEST_F(RecordReplay, RecorderStopsOnSigtermAndReplayRefusesBadInput) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
 }
 
+// The file format on its own: a round trip keeps every byte, a killed recorder's partial record is ignored.
+TEST(RecordingFormat, RoundTripAndTruncatedLastRecord) {
+  TempDir tmp("recording-format");
+  PointCloud c;
+  for (int i = 0; i < 100; ++i) c.points.emplace_back(0.01f * float(i), -0.5f, 1.0f + 0.001f * float(i));
+  c.width = 100;
+  RecordedCloud a;
+  a.received_ns = 1234567890123456789;
+  a.stamp_sec = -7;
+  a.stamp_nanosec = 999999999;
+  a.topic = "rt/objrec/points";
+  a.cloud = toPointCloud2(c);
+  a.cloud.frame_id = "camera";
+  {
+    RecordingWriter w(tmp / "a.orec");
+    w.write(a);
+    w.write(a);
+    EXPECT_EQ(w.count(), 2u);
+  }
+  {
+    RecordingReader r(tmp / "a.orec");
+    for (int i = 0; i < 2; ++i) {
+      const auto b = r.next();
+      ASSERT_TRUE(b);
+      EXPECT_EQ(b->received_ns, a.received_ns);
+      EXPECT_EQ(b->stamp_sec, a.stamp_sec);
+      EXPECT_EQ(b->stamp_nanosec, a.stamp_nanosec);
+      EXPECT_EQ(b->topic, a.topic);
+      EXPECT_EQ(b->cloud.frame_id, "camera");
+      EXPECT_EQ(b->cloud.width, a.cloud.width);
+      EXPECT_EQ(b->cloud.point_step, a.cloud.point_step);
+      EXPECT_EQ(b->cloud.row_step, a.cloud.row_step);
+      ASSERT_EQ(b->cloud.fields.size(), a.cloud.fields.size());
+      for (std::size_t k = 0; k < a.cloud.fields.size(); ++k) {
+        EXPECT_EQ(b->cloud.fields[k].name, a.cloud.fields[k].name);
+        EXPECT_EQ(b->cloud.fields[k].offset, a.cloud.fields[k].offset);
+        EXPECT_EQ(b->cloud.fields[k].datatype, a.cloud.fields[k].datatype);
+      }
+      EXPECT_EQ(b->cloud.data, a.cloud.data);
+    }
+    EXPECT_FALSE(r.next());
+    EXPECT_FALSE(r.truncated());
+  }
+  fs::resize_file(tmp / "a.orec", fs::file_size(tmp / "a.orec") - 10);
+  RecordingReader r(tmp / "a.orec");
+  EXPECT_TRUE(r.next());
+  EXPECT_FALSE(r.next());
+  EXPECT_TRUE(r.truncated());
+}
+
 }  // namespace
 }  // namespace objrec::itest
