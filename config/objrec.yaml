@@ -23,7 +23,7 @@ recognition:
     # remove the dominant plane (a table) before clustering
     remove_plane: true
     # plane inlier distance [m] (range 0.001 .. 0.1)
-    plane_distance: 0.008
+    plane_distance: 0.007
     # remove the plane only if it holds this share of the points... (range 0 .. 1)
     plane_min_share: 0.15
     # ...and spans this in both directions (a box face is no table) [m] (range 0 .. 100)

@@ -28,7 +28,7 @@ struct PreprocessParams {
   int outlier_mean_k = 20;      ///< neighbours of statistical outlier removal; 0 disables it
   float outlier_stddev = 2.0f;  ///< SOR: drop points whose mean neighbour distance exceeds mean + k*stddev
   bool remove_plane = true;     ///< remove the dominant plane (a table) before clustering
-  float plane_distance = 0.008f;      ///< [m] plane inlier distance
+  float plane_distance = 0.007f;      ///< [m] plane inlier distance (a 6 mm spanner flat on a table must stay above it)
   float plane_min_share = 0.15f;      ///< the plane is removed only if it holds at least this share of points...
   float plane_min_extent = 0.4f;      ///< [m] ...and spans this in both directions (a box face is not a table)
   float cluster_tolerance = 0.02f;    ///< [m] Euclidean clustering distance, > voxel_size

@@ -104,7 +104,7 @@ TEST(Registration, RansacAndIcpRecoverThePoseOfAsymmetricObjects) {
                                            p.scoring.inlier_distance);
         const double sc = pipeline::decisionScore(
             pipeline::verify(cluster, *scene_index, object, a.T_object_work, *depth, p.scoring, p.features.voxel_size),
-            ScoreKind::Combined);
+            p.scoring);
         if (sc > best_score) { best_score = sc; refined = a; }
       }
       const Eigen::Isometry3d T_est = refined.T_object_work.inverse().cast<double>();
@@ -161,9 +161,9 @@ TEST(Registration, VerificationSeparatesTheTruePoseFromWrongOnes) {
   EXPECT_LT(at(hammer, shifted).fitness, 0.5);
   // Turned half around about its own vertical axis: the head points the other way.
   Eigen::Isometry3f turned = T_true * Eigen::Isometry3f(Eigen::AngleAxisf(float(M_PI / 2), Eigen::Vector3f::UnitZ()));
-  EXPECT_LT(pipeline::decisionScore(at(hammer, turned), ScoreKind::Combined), 0.5);
+  EXPECT_LT(pipeline::decisionScore(at(hammer, turned), ScoringParams{}), 0.5);
   // Another object at the same place.
-  EXPECT_LT(pipeline::decisionScore(at(*f.library->findObject("mug"), T_true), ScoreKind::Combined), 0.5);
+  EXPECT_LT(pipeline::decisionScore(at(*f.library->findObject("mug"), T_true), ScoringParams{}), 0.5);
 }
 
 TEST(Registration, ProximityGridRespectsDistanceAndNormals) {
