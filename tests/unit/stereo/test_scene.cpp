@@ -126,6 +126,33 @@ TEST(StereoScene, WithoutAWorldFramePlaneRemovalAloneFindsThem) {
   }
 }
 
+TEST(StereoScene, DepthImageWithIntensityGivesTheWorldFrameAndTheObjects) {
+  // The same scene from a depth camera at the left camera's place (RGB-D / range-gated input): the marker is
+  // found in the intensity image, the objects in the cloud.
+  const testing::SceneSpec spec = twoObjects();
+  const testing::StereoScene s = testing::renderStereoScene(spec);
+  const DepthFrame f = processDepth(s.depth, s.left, s.calib.left, sceneParams(s));
+  ASSERT_TRUE(f.world.valid) << f.world.reason;
+  EXPECT_LT((f.world.T_world_camera.translation() - s.T_camera_world.inverse().translation()).norm(), 0.005);
+  ASSERT_TRUE(f.cloud.hasIntensity());
+  Config c;
+  const Recognizer rec(c.recognition, library());
+  RequestOptions opt;
+  opt.T_world_sensor = f.world.T_world_camera;
+  Aabb box;
+  box.min = Eigen::Vector3f(0.1f, -0.35f, 0.005f);
+  box.max = Eigen::Vector3f(0.5f, 0.35f, 0.4f);
+  opt.crop_box = box;
+  const RecognitionOutput out = rec.recognize(f.cloud, opt);
+  for (std::size_t k = 0; k < spec.objects.size(); ++k) {
+    const ClusterResult* hit = nullptr;
+    for (const auto& r : out.clusters)
+      if (r.valid && r.object == spec.objects[k].shape) hit = &r;
+    ASSERT_NE(hit, nullptr) << spec.objects[k].shape;
+    EXPECT_LT(translationError(hit->T_sensor_object.translation(), s.T_camera_object[k].translation()), 0.015) << spec.objects[k].shape;
+  }
+}
+
 TEST(StereoScene, WithoutTheMarkerTheRequiredWorldFrameIsAClearError) {
   testing::SceneSpec spec = twoObjects();
   const testing::StereoScene s = testing::renderStereoScene(spec);

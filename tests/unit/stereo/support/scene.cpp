@@ -99,6 +99,15 @@ StereoScene renderStereoScene(const SceneSpec& spec) {
     items.push_back({&meshes[0], T_cam_world.cast<float>(), 0});
     for (std::size_t k = 0; k < spec.objects.size(); ++k) items.push_back({&meshes[k + 1], (T_cam_world * T_world_object[k]).cast<float>(), int(k + 1)});
     (side == 0 ? s.left : s.right) = Image{renderView(ci, items, marker, spec.supersample), Encoding::Mono8};
+    if (side == 0) {
+      dg::RenderOptions opt;
+      opt.intensity = false;
+      opt.object_points = false;
+      const dg::RenderResult r = dg::render(ci, items, opt);
+      cv::Mat1f z(ci.height, ci.width);
+      std::copy(r.depth.begin(), r.depth.end(), z.begin());
+      s.depth = Image{z, Encoding::Depth32F};
+    }
   }
   return s;
 }

@@ -34,6 +34,7 @@ struct SceneSpec {
 
 struct StereoScene {
   Image left, right;  ///< mono8, 640x480
+  Image depth;        ///< 32FC1 [m] of the left camera (a depth camera at the same place), NaN where nothing
   StereoCalibration calib;
   Eigen::Isometry3d T_camera_world = Eigen::Isometry3d::Identity();  ///< left (rectified) camera
   std::vector<Eigen::Isometry3d> T_camera_object;                    ///< per placed object, its mesh frame
