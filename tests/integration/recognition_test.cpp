@@ -188,6 +188,29 @@ TEST_F(Recognition, RepliesReachOnlyTheClientThatAskedExactlyOnce) {
   }
 }
 
+// A multi-megabyte sample (Cyclone's message and fragment sizes, socket buffers): a query plus 400,000 far points
+// (4.8 MB on the wire) that the request's crop box removes.
+TEST_F(Recognition, AMultiMegabyteCloudWithACropBox) {
+  const Query q = readQueries(dataset).front();
+  PointCloud cloud = loadCloud(q.file);
+  const std::size_t original = cloud.size();
+  for (int i = 0; i < 400000; ++i)
+    cloud.points.emplace_back(0.001f * float(i % 1000), 0.001f * float(i / 1000), 5.0f + 0.0001f * float(i % 7));
+  cloud.width = std::uint32_t(cloud.points.size());
+  RequestOptions options;
+  Aabb box;
+  box.min = Eigen::Vector3f(-1, -1, 0);
+  box.max = Eigen::Vector3f(1, 1, 2);
+  options.crop_box = box;
+  Client client(clientOptions(domain));
+  const RecognitionReply r = client.recognize(cloud, options, 60s);
+  ASSERT_EQ(r.status, ReplyStatus::Ok) << toString(r.status) << ": " << r.message;
+  EXPECT_EQ(r.output.input_points, original + 400000);
+  const ClusterResult* best = bestValid(r.output);
+  ASSERT_NE(best, nullptr);
+  EXPECT_EQ(best->object, q.object);
+}
+
 TEST_F(Recognition, StatusTopicCountsWhatWasServed) {
   const PointCloud cloud = loadCloud(readQueries(dataset).front().file);
   Client client(clientOptions(domain));
