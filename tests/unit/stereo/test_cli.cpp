@@ -121,6 +121,25 @@ TEST(StereoCli, WritesTheDisparityAndCloudTheLibraryComputes) {
   EXPECT_EQ(countFinite(c.points), countFinite(lib.cloud.points));
 }
 
+TEST(StereoCli, MiddleburyPairWithItsCalibTxt) {
+  const std::string scene = std::string(OBJREC_SHARED_DATA) + "/middlebury2014/Adirondack";
+  if (!fs::exists(scene + "/calib.txt")) GTEST_SKIP() << "no " << scene << " (recorded data is optional)";
+  const ToolRun r = stereo(scene + "/im0.png " + scene + "/im1.png --calib " + scene + "/calib.txt --disparity " + file("adirondack.pfm"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const cv::Mat1f d = readPfm(file("adirondack.pfm")), gt = readPfm(scene + "/disp0GT.pfm");
+  ASSERT_EQ(d.size(), gt.size());
+  // Most matched pixels within 1 px of the ground truth (Table I BM; the figures are in docs/stereo.md).
+  std::size_t matched = 0, good = 0;
+  for (int y = 0; y < d.rows; ++y)
+    for (int x = 0; x < d.cols; ++x)
+      if (std::isfinite(d(y, x)) && std::isfinite(gt(y, x))) {
+        ++matched;
+        good += std::abs(d(y, x) - gt(y, x)) <= 1.f;
+      }
+  EXPECT_GT(matched, d.total() / 3);
+  EXPECT_GT(double(good) / double(matched), 0.85);
+}
+
 TEST(StereoCli, BadInputIsANamedErrorAndANonZeroExit) {
   const Files& f = pairFiles();
   const std::string out = " --disparity " + file("bad.pfm");
