@@ -85,8 +85,8 @@ TEST_F(RecordReplay, RecordsTheRosTopicAndReplaysItWithTheSameResults) {
   Background recorder(std::string(OBJREC_RECORD_EXE) + dds() + " --count " + std::to_string(queries.size()) +
                           " --out " + q(tmp / "run.orec"),
                       tmp / "record.log");
-  std::this_thread::sleep_for(1500ms);  // the recorder's reader is discovered before the first cloud
-  const ProcessResult live = replay("--mode ros --timeout-ms 20000 --save " + q(tmp / "ros.jsonl") + " " +
+  // --min-readers 2: the service and the recorder, so that the recorder sees the first cloud too.
+  const ProcessResult live = replay("--mode ros --min-readers 2 --timeout-ms 20000 --save " + q(tmp / "ros.jsonl") + " " +
                                     q(dataset + "/queries"));
   ASSERT_EQ(live.exit_code, 0) << live.err;
   ASSERT_EQ(recorder.wait(20s), 0) << readFile(tmp / "record.log");

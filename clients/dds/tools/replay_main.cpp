@@ -3,13 +3,14 @@
 // can save the answers and compare them with an earlier run's.
 //
 //   objrec-replay [--domain N] [--interface lo] [--mode request|ros] [--rate HZ] [--repeat N] [--timeout-ms T]
-//                 [--save OUT.jsonl] [--compare PREVIOUS.jsonl] RECORDING.orec|FOLDER
+//                 [--min-readers N] [--save OUT.jsonl] [--compare PREVIOUS.jsonl] RECORDING.orec|FOLDER
 //
 // Clouds go one at a time, in order: each waits for its answer (up to --timeout-ms), and with --rate the next is
 // sent no earlier than 1/HZ after the previous one (0 = as soon as the answer came).
 //   request  objrec/request -> objrec/result/<client>: status and every recognised object with its pose
 //   ros      rt/objrec/points -> rt/objrec/detections, matched by header stamp and frame_id (a recording keeps its
-//            headers; files get the current time); class_id, score and pose of each detection
+//            headers; files get the current time); class_id, score and pose of each detection. It starts once
+//            --min-readers readers (default 1: the service; 2 with a recorder) have matched the points topic.
 // --save writes one JSON document per cloud (JSON Lines): {"index", "id", "stamp", "status", "objects":
 // [{"object", "score", "t": [x,y,z], "q": [x,y,z,w]}], "latency_ms"}. --compare reads such a file and reports
 // every cloud whose status, objects, poses (1e-6) or scores (1e-6) differ; latency is not compared.
@@ -59,6 +60,7 @@ struct Options {
   double rate = 0;
   int repeat = 1;
   int timeout_ms = 10000;
+  int min_readers = 1;
 };
 
 /// One cloud to send: from a recording (with its header) or from a file.
@@ -169,12 +171,16 @@ class RosSender {
     writer_ = dds::Writer<dds::PointCloud2Msg>(participant_, points_, q);
     reader_ = dds::Reader<dds::Detection3DArrayMsg>(participant_, detections_, q);
     const auto end = Clock::now() + timeout_;
-    while (Clock::now() < end && (writer_.matched().current == 0 || reader_.matched().current == 0))
-      std::this_thread::sleep_for(milliseconds(10));
-    if (writer_.matched().current == 0 || reader_.matched().current == 0)
-      throw Error(ErrorCode::Timeout, "no reader of " + dds::topics::kRosPoints + " and writer of " +
-                                          dds::topics::kRosDetections + " (objrec-service) on domain " +
-                                          std::to_string(o.domain) + " within " + std::to_string(o.timeout_ms) + " ms");
+    // Volatile topic: a reader that is not matched yet would miss the first clouds, so wait for all of them.
+    const auto ready = [&] {
+      return writer_.matched().current >= std::uint32_t(o.min_readers) && reader_.matched().current > 0;
+    };
+    while (Clock::now() < end && !ready()) std::this_thread::sleep_for(milliseconds(10));
+    if (!ready())
+      throw Error(ErrorCode::Timeout, "not " + std::to_string(o.min_readers) + " reader(s) of " + dds::topics::kRosPoints +
+                                          " and a writer of " + dds::topics::kRosDetections +
+                                          " (objrec-service) on domain " + std::to_string(o.domain) + " within " +
+                                          std::to_string(o.timeout_ms) + " ms");
   }
   ~RosSender() {
     reader_ = {};
@@ -284,6 +290,7 @@ int run(const Options& o) {
   if (o.rate < 0) throw Error(ErrorCode::InvalidInput, "--rate must be >= 0 (0 = as fast as answers come)");
   if (o.repeat < 1) throw Error(ErrorCode::InvalidInput, "--repeat must be >= 1");
   if (o.timeout_ms < 1) throw Error(ErrorCode::InvalidInput, "--timeout-ms must be >= 1");
+  if (o.min_readers < 1) throw Error(ErrorCode::InvalidInput, "--min-readers must be >= 1");
   std::vector<ojson> previous;
   if (!o.compare.empty()) previous = readJsonl(o.compare);
   const std::vector<Item> items = loadItems(o.input);
@@ -361,6 +368,9 @@ int main(int argc, char** argv) {
   app.add_option("--rate", o.rate, "clouds per second at most (0 = each as soon as the previous is answered)");
   app.add_option("--repeat", o.repeat, "play the input this many times")->capture_default_str();
   app.add_option("--timeout-ms", o.timeout_ms, "wait for the service, and for each answer")->capture_default_str();
+  app.add_option("--min-readers", o.min_readers,
+                 "ros mode: wait until this many readers (the service, a recorder, ...) have matched the points topic")
+      ->capture_default_str();
   app.add_option("--save", o.save, "write the answers as JSON Lines");
   app.add_option("--compare", o.compare, "compare the answers with an earlier --save file; differences: exit 1");
   app.add_flag("-v,--verbose", verbose, "debug logging");
