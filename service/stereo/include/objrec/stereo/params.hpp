@@ -35,7 +35,7 @@ struct MatcherParams {
 };
 
 /// What is done to the matcher's disparity before reprojection. None of it is in the seed; each option's
-/// effect on the Middlebury pairs is measured in tests/bench/stereo/README.md.
+/// effect on the Middlebury pairs is measured in docs/stereo.md.
 struct PostFilterParams {
   bool lr_check = false;       ///< match right-to-left too; invalidate pixels whose two disparities disagree
   float lr_max_diff = 1.0f;    ///< [px] largest disagreement the left-right check accepts, 0..64

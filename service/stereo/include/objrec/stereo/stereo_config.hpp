@@ -44,7 +44,7 @@ void visitStereoParams(StereoParams& p, V& v) {
   v.end();
 
   auto& f = p.post;
-  v.begin("post", "Disparity post-processing beyond the seed (figures in tests/bench/stereo/README.md).");
+  v.begin("post", "Disparity post-processing beyond the seed (figures in docs/stereo.md).");
   v.field("lr_check", f.lr_check, "", Range{0, 1}, "match right-to-left too and drop pixels whose disparities disagree");
   v.field("lr_max_diff", f.lr_max_diff, "px", Range{0, 64}, "largest left-right disagreement accepted");
   v.field("wls", f.wls, "", Range{0, 1}, "edge-aware WLS filter guided by the left image (fills holes)");
