@@ -73,12 +73,9 @@ TEST_F(DdsCli, RecognizeOverDdsPrintsWhatOfflineRecognitionPrints) {
   for (std::size_t i = 0; i < ja.size(); ++i) {
     auto x = nlohmann::json::parse(ja[i]), y = nlohmann::json::parse(jb[i]);
     EXPECT_EQ(x["id"], y["id"]);
-    // Stage timings differ run to run; shortlist_objects is not carried by RecognitionResult_ (yet).
+    // Stage timings differ run to run; everything else is the same.
     for (auto* doc : {&x, &y})
-      for (auto& c : (*doc)["clusters"]) {
-        c.erase("timings");
-        c.erase("shortlist_objects");
-      }
+      for (auto& c : (*doc)["clusters"]) c.erase("timings");
     EXPECT_EQ(x["clusters"], y["clusters"]) << x["id"];
     EXPECT_TRUE(y.contains("latency_ms"));
     EXPECT_TRUE(y["status"] == "OK" || y["status"] == "NO_MATCH") << y["status"];

@@ -80,6 +80,7 @@ TEST_F(Recognition, RecognisesGeneratedQueriesWithTheOfflinePoses) {
     for (std::size_t i = 0; i < ref.clusters.size(); ++i) {
       EXPECT_EQ(r.output.clusters[i].object, ref.clusters[i].object);
       EXPECT_EQ(r.output.clusters[i].view_id, ref.clusters[i].view_id);
+      EXPECT_EQ(r.output.clusters[i].shortlist_objects, ref.clusters[i].shortlist_objects);
       EXPECT_NEAR(r.output.clusters[i].score, ref.clusters[i].score, 1e-9);
       EXPECT_TRUE(r.output.clusters[i].T_sensor_object.isApprox(ref.clusters[i].T_sensor_object, 1e-6));
     }

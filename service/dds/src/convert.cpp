@@ -229,6 +229,9 @@ void fillResult(RecognitionResultMsg& out, const RecognitionOutput& o, Arena& ar
     d.cluster_box.min = toPoint(c.cluster_box.min);
     d.cluster_box.max = toPoint(c.cluster_box.max);
     d.shortlist_size = c.shortlist_size;
+    char** shortlist = arena.array<char*>(c.shortlist_objects.size());
+    for (std::size_t k = 0; k < c.shortlist_objects.size(); ++k) shortlist[k] = arena.str(c.shortlist_objects[k]);
+    setSequence(d.shortlist_objects, shortlist, c.shortlist_objects.size());
     d.timings = toMsg(c.timings);
     auto* cands = arena.array<CandidateMsg>(c.candidates.size());
     for (std::size_t k = 0; k < c.candidates.size(); ++k) {
@@ -277,6 +280,7 @@ RecognitionOutput fromWire(const RecognitionResultMsg& m) {
     c.cluster_box.min = fromPoint(d.cluster_box.min);
     c.cluster_box.max = fromPoint(d.cluster_box.max);
     c.shortlist_size = d.shortlist_size;
+    for (std::uint32_t k = 0; k < d.shortlist_objects._length; ++k) c.shortlist_objects.push_back(str(d.shortlist_objects._buffer[k]));
     c.timings = fromMsg(d.timings);
     for (std::uint32_t k = 0; k < d.candidates._length; ++k) {
       const CandidateMsg& s = d.candidates._buffer[k];
