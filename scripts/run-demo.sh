@@ -1,15 +1,19 @@
 #!/usr/bin/env bash
 # The main job on a fresh machine: installs the packages, builds, creates the demo model database from the
-# bundled demo objects (rendered by objrec-datagen), and recognises the demo queries, printing one JSON result
+# bundled demo objects (rendered by objrec-datagen), starts objrec-service on it (SQLite, DDS on loopback,
+# domain $OBJREC_DEMO_DOMAIN or 17) and sends it the demo queries with objrec-recognize, printing one JSON result
 # per query (out/demo/results.jsonl) and a summary table. Everything lands in out/demo/.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
-bash scripts/setup.sh
-bash scripts/build.sh
+if [ -z "${OBJREC_NO_BUILD:-}" ]; then  # OBJREC_NO_BUILD=1: use the existing build/
+  bash scripts/setup.sh
+  bash scripts/build.sh
+fi
 
 bin="$root/build"
 demo="$root/out/demo"
+domain="${OBJREC_DEMO_DOMAIN:-17}"
 mkdir -p "$demo"
 if [ ! -f "$demo/dataset/queries.csv" ]; then
   echo "== rendering the demo objects and queries"
@@ -19,10 +23,25 @@ echo "== enrolling the demo objects into $demo/models.db"
 "$bin/clients/objrec-enroll" --db "$demo/models.db" import --dataset "$demo/dataset"
 "$bin/clients/objrec-enroll" --db "$demo/models.db" list
 
-echo "== recognising the demo queries (offline, the same library call the service makes)"
+echo "== starting objrec-service on the demo database (DDS domain $domain, loopback only)"
+"$bin/service/dds/objrec-service" --db "$demo/models.db" --domain "$domain" --interface lo --workers 2 \
+  2> "$demo/service.log" &
+service_pid=$!
+trap 'kill -TERM $service_pid 2>/dev/null; wait $service_pid 2>/dev/null || true' EXIT
+for _ in $(seq 1 60); do  # until the service answers (it loads the models first)
+  if "$bin/clients/objrec-enroll" --service --domain "$domain" --interface lo --timeout-ms 1000 list \
+       > "$demo/catalogue.txt" 2>/dev/null; then break; fi
+  kill -0 $service_pid 2>/dev/null || { echo "objrec-service exited; see $demo/service.log" >&2; exit 1; }
+  sleep 0.5
+done
+echo "the service's catalogue:"
+cat "$demo/catalogue.txt"
+
+echo "== sending the demo queries to the service (objrec-recognize over DDS)"
 shopt -s nullglob
 queries=("$demo"/dataset/queries/*.pcd)
-"$bin/clients/objrec-recognize" --db "$demo/models.db" --csv "$demo/predictions.csv" "${queries[@]}" > "$demo/results.jsonl"
+"$bin/clients/objrec-recognize" --domain "$domain" --interface lo --timeout-ms 10000 \
+  --csv "$demo/predictions.csv" "${queries[@]}" > "$demo/results.jsonl"
 echo "one JSON result per query in $demo/results.jsonl; the first one:"
 head -n 1 "$demo/results.jsonl"
 
