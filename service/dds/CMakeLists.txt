@@ -10,9 +10,15 @@ add_library(objrec_dds STATIC
 target_include_directories(objrec_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(objrec_dds PUBLIC objrec_idl objrec_core PRIVATE spdlog::spdlog)
 
+# objrec_dds_images: sensor_msgs Image / CameraInfo <-> objrec_stereo, for stereo and depth requests. Apart from
+# objrec_dds so that the cloud path needs no OpenCV.
+add_library(objrec_dds_images STATIC src/image_convert.cpp)
+target_link_libraries(objrec_dds_images PUBLIC objrec_dds objrec_stereo)
+
 # objrec-service: the recognition service (the one DDS adapter of the recogniser).
 add_executable(objrec-service
   server/main.cpp
   server/server.cpp
-  server/model_store.cpp)
-target_link_libraries(objrec-service PRIVATE objrec_dds objrec_model_db CLI11::CLI11 spdlog::spdlog Threads::Threads)
+  server/model_store.cpp
+  server/image_input.cpp)
+target_link_libraries(objrec-service PRIVATE objrec_dds objrec_dds_images objrec_model_db CLI11::CLI11 spdlog::spdlog Threads::Threads)

@@ -1,5 +1,6 @@
 #include "server.hpp"
 
+#include "image_input.hpp"
 #include "latency_stats.hpp"
 #include "model_store.hpp"
 #include "reply_router.hpp"
@@ -84,6 +85,7 @@ struct Server::Impl {
   RecognitionParams params;               // the recogniser's, with threads = threads_per_request
   ModelStore store;                       // the database: opened first, closed last
   std::unique_ptr<Recognizer> recognizer; // shared by every worker
+  ImageInput image_input{stereo::StereoParams{}};  // STEREO / DEPTH requests -> cloud (Table I defaults)
   Clock::time_point started = Clock::now();
 
   // DDS entities. Lifecycle: domain -> participant -> topics -> readers / writers -> conditions -> waitset;
@@ -412,15 +414,21 @@ void Server::Impl::processRequest(const dds::RecognitionRequestMsg& req, Clock::
   std::string message;
   std::optional<RecognitionOutput> output;
   try {
-    const RequestOptions options = dds::fromWire(req.options, received);
+    RequestOptions options = dds::fromWire(req.options, received);
     // Honour the deadline: a request that waited too long is not started.
     if (options.deadline && started_at >= *options.deadline)
       throw Error(ErrorCode::Timeout, "deadline of " + std::to_string(req.options.deadline_ms) +
                                           " ms passed before a worker was free (queued " + std::to_string(int(queue_ms)) + " ms)");
-    if (req.input_kind != objrec_msg_dds__InputKind_Constants_POINT_CLOUD)
-      throw Error(ErrorCode::InvalidInput, "input_kind " + std::to_string(req.input_kind) +
-                                               " is not served by this objrec-service (only POINT_CLOUD = 0)");
-    const PointCloud cloud = fromPointCloud2(dds::viewOf(req.cloud), params.input);
+    PointCloud cloud;
+    if (req.input_kind == objrec_msg_dds__InputKind_Constants_POINT_CLOUD) {
+      cloud = fromPointCloud2(dds::viewOf(req.cloud), params.input);
+    } else {
+      // STEREO / DEPTH: images -> cloud through objrec_stereo; its world frame (marker, fixed) unless the request
+      // brings one.
+      ImageCloud images = image_input.toCloud(req);
+      cloud = std::move(images.cloud);
+      if (images.T_world_sensor && !options.T_world_sensor) options.T_world_sensor = images.T_world_sensor;
+    }
     output = recognizer->recognize(cloud, options);
     // A result that comes too late is not sent: the deadline's answer is DEADLINE_EXCEEDED.
     if (options.deadline && Clock::now() > *options.deadline)
