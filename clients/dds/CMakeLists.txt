@@ -4,7 +4,7 @@
 # header has no DDS types.
 add_library(objrec_client STATIC src/client.cpp)
 target_include_directories(objrec_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(objrec_client PUBLIC objrec_core PRIVATE objrec_dds spdlog::spdlog Threads::Threads)
+target_link_libraries(objrec_client PUBLIC objrec_core objrec_stereo PRIVATE objrec_dds objrec_dds_images spdlog::spdlog Threads::Threads)
 
 # The DDS modes of objrec-recognize (no --db) and objrec-enroll (--service) sit beside their offline paths.
 target_link_libraries(objrec-recognize PRIVATE objrec_client)

@@ -2,6 +2,7 @@
 
 #include "objrec/dds/convert.hpp"
 #include "objrec/dds/dds.hpp"
+#include "objrec/dds/image_convert.hpp"
 #include "objrec/dds/settings.hpp"
 #include "objrec/dds/topics.hpp"
 #include "objrec/dds/types.hpp"
@@ -421,6 +422,19 @@ struct Client::Impl {
 
   void send(const PointCloud2Buffer& cloud, const RequestOptions& options_in, milliseconds timeout,
             std::function<void(RecognitionReply)> done) {
+    sendRequest(
+        cloud.frame_id,
+        [&](dds::RecognitionRequestMsg& msg, dds::Arena& arena) {
+          msg.input_kind = objrec_msg_dds__InputKind_Constants_POINT_CLOUD;
+          dds::fillCloud(msg.cloud, cloud, msg.header, arena);
+        },
+        options_in, timeout, std::move(done));
+  }
+
+  /// Sends one request whose input `fill` writes into the message (before anything is sent: if it throws, the
+  /// request was not sent and `done` not called).
+  void sendRequest(const std::string& frame_id, const std::function<void(dds::RecognitionRequestMsg&, dds::Arena&)>& fill,
+                   const RequestOptions& options_in, milliseconds timeout, std::function<void(RecognitionReply)> done) {
     const auto t0 = Clock::now();
     const auto end = t0 + timeout;
     RecognitionReply fail;
@@ -450,9 +464,8 @@ struct Client::Impl {
     dds::RecognitionRequestMsg msg{};
     msg.request_id = arena.str(fail.request_id);
     msg.client_id = arena.str(client_id);
-    msg.header = dds::makeHeader(cloud.frame_id, arena);
-    msg.input_kind = objrec_msg_dds__InputKind_Constants_POINT_CLOUD;
-    dds::fillCloud(msg.cloud, cloud, msg.header, arena);
+    msg.header = dds::makeHeader(frame_id, arena);
+    fill(msg, arena);
     dds::fillOptions(msg.options, options_in, std::uint32_t(deadline_ms), arena);
     {
       std::lock_guard<std::mutex> lock(mutex);
@@ -650,6 +663,75 @@ RecognitionReply Client::recognize(const PointCloud2Buffer& cloud, const Request
 
 RecognitionReply Client::recognize(const PointCloud& cloud, const RequestOptions& options, milliseconds timeout) {
   return recognizeAsync(toPointCloud2(cloud), options, timeout).get();
+}
+
+namespace {
+// A header like the request's, naming `frame_id` (strings in `arena`).
+dds::HeaderMsg headerFor(const dds::HeaderMsg& request, const std::string& frame_id, dds::Arena& arena) {
+  dds::HeaderMsg h = request;
+  h.frame_id = arena.str(frame_id);
+  return h;
+}
+
+// One answer for a request that could not be built (an empty image, a bad encoding): nothing was sent.
+RecognitionReply unsent(const std::exception& e) {
+  RecognitionReply r;
+  const auto* oe = dynamic_cast<const Error*>(&e);
+  r.status = oe && oe->code() == ErrorCode::InvalidInput ? ReplyStatus::InvalidInput : ReplyStatus::InternalError;
+  r.message = std::string("objrec::Client: ") + e.what();
+  return r;
+}
+}  // namespace
+
+RecognitionReply Client::recognizeStereo(const stereo::Image& left, const stereo::Image& right, const stereo::CameraInfo& left_info,
+                                         const stereo::CameraInfo& right_info, const RequestOptions& options, milliseconds timeout) {
+  auto promise = std::make_shared<std::promise<RecognitionReply>>();
+  auto future = promise->get_future();
+  try {
+    impl_->sendRequest(
+        left_info.frame_id,
+        [&](dds::RecognitionRequestMsg& msg, dds::Arena& arena) {
+          msg.input_kind = objrec_msg_dds__InputKind_Constants_STEREO;
+          auto* images = arena.array<dds::ImageMsg>(2);
+          dds::fillImage(images[0], left, headerFor(msg.header, left_info.frame_id, arena), arena);
+          dds::fillImage(images[1], right, headerFor(msg.header, right_info.frame_id, arena), arena);
+          dds::setSequence(msg.images, images, 2);
+          auto* infos = arena.array<dds::CameraInfoMsg>(2);
+          dds::fillCameraInfo(infos[0], left_info, headerFor(msg.header, left_info.frame_id, arena), arena);
+          dds::fillCameraInfo(infos[1], right_info, headerFor(msg.header, right_info.frame_id, arena), arena);
+          dds::setSequence(msg.camera_infos, infos, 2);
+        },
+        options, timeout, [promise](RecognitionReply r) { promise->set_value(std::move(r)); });
+  } catch (const std::exception& e) {
+    return unsent(e);
+  }
+  return future.get();
+}
+
+RecognitionReply Client::recognizeDepth(const stereo::Image& depth, const stereo::CameraInfo& info, const stereo::Image& image,
+                                        const RequestOptions& options, milliseconds timeout) {
+  auto promise = std::make_shared<std::promise<RecognitionReply>>();
+  auto future = promise->get_future();
+  try {
+    impl_->sendRequest(
+        info.frame_id,
+        [&](dds::RecognitionRequestMsg& msg, dds::Arena& arena) {
+          msg.input_kind = objrec_msg_dds__InputKind_Constants_DEPTH;
+          const std::size_t n = image.empty() ? 1 : 2;
+          auto* images = arena.array<dds::ImageMsg>(n);
+          const dds::HeaderMsg h = headerFor(msg.header, info.frame_id, arena);
+          dds::fillImage(images[0], depth, h, arena);
+          if (n == 2) dds::fillImage(images[1], image, h, arena);
+          dds::setSequence(msg.images, images, n);
+          auto* infos = arena.array<dds::CameraInfoMsg>(1);
+          dds::fillCameraInfo(infos[0], info, h, arena);
+          dds::setSequence(msg.camera_infos, infos, 1);
+        },
+        options, timeout, [promise](RecognitionReply r) { promise->set_value(std::move(r)); });
+  } catch (const std::exception& e) {
+    return unsent(e);
+  }
+  return future.get();
 }
 
 EnrolmentReply Client::addView(const std::string& object, const std::string& view, const std::vector<PointCloud>& frames,

@@ -31,6 +31,15 @@ target_compile_definitions(stereo_cli_test PRIVATE OBJREC_STEREO_EXE="$<TARGET_F
                                                    OBJREC_CALIBRATE_EXE="$<TARGET_FILE:objrec-calibrate>")
 add_dependencies(stereo_cli_test objrec-stereo objrec-calibrate)
 
+# Stereo and depth requests over real DDS: the real objrec-service on a private loopback domain (60..75).
+if(TARGET objrec-service AND TARGET objrec_client)
+  stereo_add_test(stereo_dds_test SOURCES ${PROJECT_SOURCE_DIR}/tests/integration/stereo_test.cpp
+                  LIBS objrec_stereo_testing objrec_client objrec_dds objrec_model_db objrec_datagen)
+  target_include_directories(stereo_dds_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
+  target_compile_definitions(stereo_dds_test PRIVATE OBJREC_SERVICE_EXE="$<TARGET_FILE:objrec-service>")
+  add_dependencies(stereo_dds_test objrec-service)
+endif()
+
 # Benchmarks (opt-in, not run by ctest): docs/stereo.md has the figures and the commands.
 if(OBJREC_BUILD_BENCHMARKS)
   add_subdirectory(${PROJECT_SOURCE_DIR}/tests/bench/stereo ${CMAKE_CURRENT_BINARY_DIR}/bench)

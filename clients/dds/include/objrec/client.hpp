@@ -50,6 +50,8 @@
 #include "objrec/error.hpp"
 #include "objrec/recognizer.hpp"
 #include "objrec/result.hpp"
+#include "objrec/stereo/camera_info.hpp"
+#include "objrec/stereo/image.hpp"
 
 #include <Eigen/Geometry>
 
@@ -190,6 +192,21 @@ class Client {
                       std::function<void(RecognitionReply)> done);
   void recognizeAsync(const PointCloud& cloud, const RequestOptions& options, std::chrono::milliseconds timeout,
                       std::function<void(RecognitionReply)> done);
+
+  // ---- stereo pairs and depth images (input_kind STEREO / DEPTH) ---------------------------------------------
+  /// Recognises the objects in a stereo pair. The service rectifies it with the two camera_infos (K, D, R, P as
+  /// in sensor_msgs/CameraInfo), matches it with its stereo settings (paper 003 Table I by default) and answers in
+  /// the left rectified camera frame (frame_id = left_info.frame_id). Images: mono8, mono16, rgb8, bgr8, rgba8,
+  /// bgra8, sent as they are; the service checks them (INVALID_INPUT names the problem: sizes, encodings,
+  /// calibration). A world frame found by the service (marker, fixed extrinsic) is used unless `options` has one.
+  RecognitionReply recognizeStereo(const stereo::Image& left, const stereo::Image& right, const stereo::CameraInfo& left_info,
+                                   const stereo::CameraInfo& right_info, const RequestOptions& options = {},
+                                   std::chrono::milliseconds timeout = std::chrono::milliseconds(5000));
+  /// Recognises the objects in a depth image (16UC1 in mm or 32FC1 in m) with its camera_info and an optional
+  /// registered intensity or colour image of the same size (empty = none; a marker world frame needs it).
+  RecognitionReply recognizeDepth(const stereo::Image& depth, const stereo::CameraInfo& info, const stereo::Image& image = {},
+                                  const RequestOptions& options = {},
+                                  std::chrono::milliseconds timeout = std::chrono::milliseconds(5000));
 
   // ---- live enrolment ------------------------------------------------------------------------------------
   EnrolmentReply addView(const std::string& object, const std::string& view, const std::vector<PointCloud>& frames,
