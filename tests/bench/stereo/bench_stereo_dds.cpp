@@ -35,30 +35,40 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "no service on domain %d:\n%s\n", domain, service.log().c_str());
     return 1;
   }
-  // Warm-up: the service's first request allocates its matcher and rectification maps.
-  client.recognizeStereo(s.left, s.right, s.calib.left, s.calib.right, {}, std::chrono::seconds(30));
-  std::vector<double> rt, sv;
-  int ok = 0;
-  for (int i = 0; i < requests; ++i) {
-    const RecognitionReply r = client.recognizeStereo(s.left, s.right, s.calib.left, s.calib.right, {}, std::chrono::seconds(30));
-    if (r.status != ReplyStatus::Ok) {
-      std::fprintf(stderr, "request %d: %s: %s\n", i, toString(r.status), r.message.c_str());
-      continue;
-    }
-    int found = 0;
-    for (const auto& c : r.output.clusters) found += c.valid;
-    ok += found == 2;
-    rt.push_back(r.round_trip_ms);
-    sv.push_back(r.service_ms);
-  }
-  service.stop();
-  if (rt.empty()) return 1;
   auto pct = [](std::vector<double> v, double p) {
     std::sort(v.begin(), v.end());
-    return v[std::min(v.size() - 1, std::size_t(p * double(v.size())))];
+    return v.empty() ? 0.0 : v[std::min(v.size() - 1, std::size_t(p * double(v.size())))];
   };
-  std::printf("640x480 stereo pair -> recognition over DDS (loopback, 2 workers), %zu requests, %d with both objects\n", rt.size(), ok);
-  std::printf("round trip  p50 %.1f ms  p95 %.1f ms  max %.1f ms\n", pct(rt, 0.5), pct(rt, 0.95), pct(rt, 1.0));
-  std::printf("in service  p50 %.1f ms  p95 %.1f ms\n", pct(sv, 0.5), pct(sv, 0.95));
+  // Two kinds of request: the bare pair (the table is removed as a plane), and the pair with the table's world
+  // frame and crop box (what a robot with a marker or a fixed extrinsic sends; paper 003's bounded region).
+  RequestOptions cropped;
+  cropped.T_world_sensor = s.T_camera_world.inverse();
+  Aabb box;
+  box.min = Eigen::Vector3f(0.1f, -0.35f, 0.005f);
+  box.max = Eigen::Vector3f(0.5f, 0.35f, 0.4f);
+  cropped.crop_box = box;
+  std::printf("640x480 stereo pair -> recognition over DDS (loopback, 2 workers), %d requests each, one at a time [ms]\n", requests);
+  for (const auto& [name, opts] : {std::pair<const char*, RequestOptions>{"bare pair", {}}, {"world frame + crop box", cropped}}) {
+    // Warm-up: the service's first request allocates its matcher and rectification maps.
+    client.recognizeStereo(s.left, s.right, s.calib.left, s.calib.right, opts, std::chrono::seconds(30));
+    std::vector<double> rt, sv, rec;
+    int ok = 0;
+    for (int i = 0; i < requests; ++i) {
+      const RecognitionReply r = client.recognizeStereo(s.left, s.right, s.calib.left, s.calib.right, opts, std::chrono::seconds(30));
+      if (r.status != ReplyStatus::Ok) {
+        std::fprintf(stderr, "request %d: %s: %s\n", i, toString(r.status), r.message.c_str());
+        continue;
+      }
+      int found = 0;
+      for (const auto& c : r.output.clusters) found += c.valid;
+      ok += found == 2;
+      rt.push_back(r.round_trip_ms);
+      sv.push_back(r.service_ms);
+      rec.push_back(r.output.timings.total_ms);
+    }
+    std::printf("%-24s round trip p50 %6.1f  p95 %6.1f | in service p50 %6.1f | recogniser p50 %6.1f | both objects %d/%zu\n", name,
+                pct(rt, 0.5), pct(rt, 0.95), pct(sv, 0.5), pct(rec, 0.5), ok, rt.size());
+  }
+  service.stop();
   return 0;
 }
