@@ -4,7 +4,17 @@
 //   objrec-recognize --db models.db [--config FILE] [--threads N] [--crop xmin,ymin,zmin,xmax,ymax,zmax]
 //                    [--world-transform tx,ty,tz,qx,qy,qz,qw] [--objects a,b] [--threshold T] [--remove-plane]
 //                    [--csv OUT.csv] FILE...
+//   objrec-recognize --db models.db [options] --left L.png --right R.png --calib C.yaml|calib.txt [--right-calib C2]
+//   objrec-recognize --db models.db [options] --depth D.png --camera-info CI.yaml [--image I.png]
 //   objrec-recognize [--config FILE] --print-config
+//
+// Image inputs (issue 4): a stereo pair with its calibration (camera_info YAML, left and right in one file or
+// two, or a Middlebury calib.txt), or a depth image (16-bit in mm, float in m) with its camera_info and an
+// optional intensity/colour image, instead of cloud files. Offline they become an organized cloud through
+// objrec::stereo::cloudFromFiles with --stereo-config's `stereo:` section (matcher, world frame from a marker or a
+// fixed extrinsic; default: paper 003 Table I); a resolved world frame becomes the request's T_world_sensor, so
+// --crop is then in the world frame. Over DDS the images go to the service as they are, and it uses its own
+// stereo settings. The id in the JSON and CSV is the left (or depth) image's name without extension.
 //
 // Output: JSON Lines on stdout, one compact JSON document per input file, in the order given:
 //   {"file": ..., "id": <file name without extension>, "latency_ms": ..., <result_json.hpp's document>}
@@ -40,6 +50,8 @@
 #include "objrec/pose.hpp"
 #include "objrec/recognizer.hpp"
 #include "objrec/result_json.hpp"
+#include "objrec/stereo/pipeline.hpp"
+#include "objrec/stereo/stereo_config.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -73,6 +85,8 @@ struct Options {
   bool remove_plane = false;
   std::string csv;
   std::vector<std::string> files;
+  objrec::stereo::ImageFiles images;  // --left/--right/--calib/--right-calib or --depth/--camera-info/--image
+  std::string stereo_config;
   // DDS mode
   int domain = 0;
   std::string interface;
@@ -110,6 +124,30 @@ objrec::RequestOptions requestOptions(const Options& o) {
   }
   if (o.remove_plane) r.remove_plane = true;
   return r;
+}
+
+// ---- image inputs ---------------------------------------------------------------------------------------------
+
+bool hasImages(const Options& o) {
+  const auto& f = o.images;
+  return !(f.left.empty() && f.right.empty() && f.calib.empty() && f.right_calib.empty() && f.depth.empty() &&
+           f.camera_info.empty() && f.image.empty());
+}
+
+/// The id of the image request: the left (or depth) image's name without extension.
+std::string imageId(const Options& o) {
+  return fs::path(o.images.stereo() ? o.images.left : o.images.depth).stem().string();
+}
+
+/// Image options are one request in place of cloud files; the stereo settings come from --stereo-config.
+void checkInputs(const Options& o) {
+  if (hasImages(o) && !o.files.empty())
+    throw Error(ErrorCode::InvalidInput, "give cloud files or image options (--left/--right or --depth), not both");
+  if (!hasImages(o) && !o.stereo_config.empty())
+    throw Error(ErrorCode::InvalidInput, "--stereo-config applies to image inputs (--left/--right or --depth) only");
+  if (!hasImages(o) && o.files.empty())
+    throw Error(ErrorCode::InvalidInput,
+                "no input: give cloud files, or --left L --right R --calib C, or --depth D --camera-info CI");
 }
 
 // ---- predictions CSV (objrec-eval's format) ------------------------------------------------------------------
@@ -183,7 +221,9 @@ class PredictionsCsv {
 int runOffline(const Options& o, const objrec::Config& config) {
   // Everything about the command line is checked before the (possibly slow) library build.
   const objrec::RequestOptions request = requestOptions(o);
-  if (o.files.empty()) throw Error(ErrorCode::InvalidInput, "no cloud files given (objrec-recognize --db FILE CLOUD...)");
+  checkInputs(o);
+  const objrec::stereo::StereoParams stereo_params =
+      o.stereo_config.empty() ? objrec::stereo::StereoParams{} : objrec::stereo::loadStereoParams(o.stereo_config);
   if (o.db.empty()) throw Error(ErrorCode::InvalidInput, "--db FILE (the model database) is required");
   std::error_code ec;
   if (!fs::exists(o.db, ec)) throw Error(ErrorCode::NotFound, "model database " + o.db + " does not exist");
@@ -217,16 +257,33 @@ int runOffline(const Options& o, const objrec::Config& config) {
   const objrec::Recognizer recognizer(config.recognition, library);
 
   std::optional<ErrorCode> first_failure;
-  for (const std::string& file : o.files) {
-    const std::string id = fs::path(file).stem().string();
+  const std::vector<std::string> inputs = hasImages(o) ? std::vector<std::string>{""} : o.files;
+  for (const std::string& file : inputs) {
+    const bool images = file.empty();
+    const std::string id = images ? imageId(o) : fs::path(file).stem().string();
     ojson doc;
-    doc["file"] = file;
+    doc["file"] = images ? (o.images.stereo() ? o.images.left : o.images.depth) : file;
     doc["id"] = id;
     try {
-      const objrec::PointCloud cloud = objrec::loadCloudChecked(file, config.recognition.input);
+      objrec::PointCloud cloud;
+      objrec::RequestOptions this_request = request;
       const auto t0 = std::chrono::steady_clock::now();
-      const objrec::RecognitionOutput out = recognizer.recognize(cloud, request);
-      const double latency = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      if (images) {
+        std::optional<objrec::stereo::WorldBox> roi_box;
+        if (request.crop_box) roi_box = objrec::stereo::WorldBox{request.crop_box->min, request.crop_box->max};
+        objrec::stereo::ImageCloud ic = objrec::stereo::cloudFromFiles(o.images, stereo_params, roi_box);
+        if (ic.world.valid && !this_request.T_world_sensor) this_request.T_world_sensor = ic.world.T_world_camera;
+        doc["world_frame"] = ic.world.valid ? "resolved" : (ic.world.reason.empty() ? "none" : ic.world.reason);
+        doc["images_ms"] = objrec::roundTo(ic.times.total_ms, 2);
+        cloud = std::move(ic.cloud);
+      } else {
+        cloud = objrec::loadCloudChecked(file, config.recognition.input);
+      }
+      const auto t1 = std::chrono::steady_clock::now();
+      const objrec::RecognitionOutput out = recognizer.recognize(cloud, this_request);
+      const auto t2 = std::chrono::steady_clock::now();
+      // Latency counts what the robot waits for: the images' processing too, not the reading of a cloud file.
+      const double latency = std::chrono::duration<double, std::milli>(t2 - (images ? t0 : t1)).count();
       doc["latency_ms"] = objrec::roundTo(latency, 2);
       const ojson result = objrec::toJson(out);
       for (auto it = result.begin(); it != result.end(); ++it) doc[it.key()] = it.value();
@@ -249,7 +306,9 @@ int runOffline(const Options& o, const objrec::Config& config) {
 
 int runService(const Options& o, const objrec::Config& config) {
   const objrec::RequestOptions request = requestOptions(o);
-  if (o.files.empty()) throw Error(ErrorCode::InvalidInput, "no cloud files given (objrec-recognize [--domain N] CLOUD...)");
+  checkInputs(o);
+  if (!o.stereo_config.empty())
+    throw Error(ErrorCode::InvalidInput, "--stereo-config applies offline (--db); a service uses its own stereo settings");
   if (o.timeout_ms < 1) throw Error(ErrorCode::InvalidInput, "--timeout-ms must be >= 1");
   if (o.threads) throw Error(ErrorCode::InvalidInput, "--threads applies to offline recognition (--db) only");
   const std::chrono::milliseconds timeout(o.timeout_ms);
@@ -269,14 +328,33 @@ int runService(const Options& o, const objrec::Config& config) {
                                         "`, or pass --db FILE to recognise offline");
 
   std::optional<ErrorCode> first_failure;
-  for (const std::string& file : o.files) {
-    const std::string id = fs::path(file).stem().string();
+  const std::vector<std::string> inputs = hasImages(o) ? std::vector<std::string>{""} : o.files;
+  for (const std::string& file : inputs) {
+    const bool images = file.empty();
+    const std::string id = images ? imageId(o) : fs::path(file).stem().string();
     ojson doc;
-    doc["file"] = file;
+    doc["file"] = images ? (o.images.stereo() ? o.images.left : o.images.depth) : file;
     doc["id"] = id;
     try {
-      const objrec::PointCloud cloud = objrec::loadCloudChecked(file, config.recognition.input);
-      const objrec::RecognitionReply r = client.recognize(cloud, request, timeout);
+      objrec::RecognitionReply r;
+      if (images && o.images.stereo()) {
+        if (o.images.left.empty() || o.images.right.empty() || o.images.calib.empty())
+          throw Error(ErrorCode::InvalidInput, "a stereo pair needs --left, --right and --calib");
+        const objrec::stereo::StereoCalibration calib =
+            objrec::stereo::loadCalibrationFiles(o.images.calib, o.images.right_calib);
+        r = client.recognizeStereo(objrec::stereo::readImage(o.images.left), objrec::stereo::readImage(o.images.right),
+                                   calib.left, calib.right, request, timeout);
+      } else if (images) {
+        if (o.images.depth.empty() || o.images.camera_info.empty())
+          throw Error(ErrorCode::InvalidInput, "a depth image needs --depth and --camera-info");
+        r = client.recognizeDepth(objrec::stereo::readImage(o.images.depth, true),
+                                  objrec::stereo::loadCameraInfo(o.images.camera_info),
+                                  o.images.image.empty() ? objrec::stereo::Image{} : objrec::stereo::readImage(o.images.image),
+                                  request, timeout);
+      } else {
+        const objrec::PointCloud cloud = objrec::loadCloudChecked(file, config.recognition.input);
+        r = client.recognize(cloud, request, timeout);
+      }
       if (!r.ok()) {
         doc["status"] = objrec::toString(r.status);
         throw Error(objrec::errorCodeOf(r.status), std::string(objrec::toString(r.status)) + ": " + r.message);
@@ -322,6 +400,14 @@ int main(int argc, char** argv) {
   app.add_flag("--remove-plane", o.remove_plane, "remove the dominant plane (a table) before clustering");
   app.add_option("--csv", o.csv, "also write predictions as CSV (objrec-eval's columns)");
   app.add_option("files", o.files, "cloud files (.pcd/.ply), sensor frame, metres");
+  app.add_option("--left", o.images.left, "stereo: left image (PNG/TIFF/...), instead of cloud files");
+  app.add_option("--right", o.images.right, "stereo: right image");
+  app.add_option("--calib", o.images.calib, "stereo: camera_info YAML (both cameras, or the left with --right-calib) or Middlebury calib.txt");
+  app.add_option("--right-calib", o.images.right_calib, "stereo: the right camera's camera_info YAML");
+  app.add_option("--depth", o.images.depth, "depth image: 16-bit in mm or float in m, instead of cloud files");
+  app.add_option("--camera-info", o.images.camera_info, "depth image: its camera_info YAML");
+  app.add_option("--image", o.images.image, "depth image: registered intensity or colour image (for a marker world frame)");
+  app.add_option("--stereo-config", o.stereo_config, "offline image inputs: YAML with a `stereo:` section (docs/stereo.md)");
   app.add_option("--domain", o.domain, "without --db: DDS domain of the objrec-service to ask")->capture_default_str();
   app.add_option("--interface", o.interface, "without --db: network interface for DDS ('lo' = loopback only)");
   app.add_option("--timeout-ms", o.timeout_ms, "without --db: how long to wait for the service, and for each answer")

@@ -31,6 +31,12 @@ target_compile_definitions(stereo_cli_test PRIVATE OBJREC_STEREO_EXE="$<TARGET_F
                                                    OBJREC_CALIBRATE_EXE="$<TARGET_FILE:objrec-calibrate>")
 add_dependencies(stereo_cli_test objrec-stereo objrec-calibrate)
 
+# objrec-recognize's image inputs as a process, against a real SQLite model database.
+stereo_add_test(stereo_recognize_images_test SOURCES test_recognize_images.cpp LIBS objrec_stereo_testing objrec_datagen objrec_model_db)
+target_include_directories(stereo_recognize_images_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/core)
+target_compile_definitions(stereo_recognize_images_test PRIVATE OBJREC_RECOGNIZE_EXE="$<TARGET_FILE:objrec-recognize>")
+add_dependencies(stereo_recognize_images_test objrec-recognize)
+
 # Stereo and depth requests over real DDS: the real objrec-service on a private loopback domain (60..75).
 if(TARGET objrec-service AND TARGET objrec_client)
   stereo_add_test(stereo_dds_test SOURCES ${PROJECT_SOURCE_DIR}/tests/integration/stereo_test.cpp
