@@ -134,3 +134,103 @@ enrolment:
   register_min_fitness: 0.6
   # a view with fewer points after filtering is refused (range 3 .. 1e+07)
   min_points: 100
+# Stereo pairs and depth images -> organized cloud in the world frame (objrec_stereo).
+stereo:
+  # Dense matching of the rectified pair (ROS stereo_image_proc names; paper 003 Table I).
+  matcher:
+    # bm = block matching (cv::StereoBM), sgbm = semi-global (cv::StereoSGBM)
+    algorithm: bm
+    # BM: x-Sobel prefilter normalisation window, odd [px] (range 5 .. 255)
+    prefilter_size: 9
+    # prefiltered values are clipped to [-cap, cap] (range 1 .. 63)
+    prefilter_cap: 31
+    # matching window, odd (BM: >= 5) [px] (range 1 .. 255)
+    correlation_window_size: 15
+    # smallest disparity searched [px] (range -2048 .. 2048)
+    min_disparity: 0
+    # number of disparities searched, a multiple of 16 [px] (range 16 .. 2048)
+    disparity_range: 128
+    # best cost must beat the second best by this margin [%] (range 0 .. 100)
+    uniqueness_ratio: 15
+    # BM: windows with less texture are invalid (range 0 .. 10000)
+    texture_threshold: 9
+    # disparity blobs smaller than this are removed; 0 disables [px] (range 0 .. 10000)
+    speckle_size: 90
+    # disparity step that still joins a speckle blob [px] (range 0 .. 31)
+    speckle_range: 4
+    # OpenCV's internal left-right check; < 0 disables (BM) [px] (range -1 .. 1000)
+    disp12_max_diff: -1
+    # SGBM: sgbm (5 paths) | hh (8 paths, full DP) | sgbm_3way | hh4
+    sgbm_mode: sgbm
+    # SGBM: penalty of a disparity change of 1 between neighbours (range 0 .. 1e+07)
+    P1: 200
+    # SGBM: penalty of larger disparity changes, > P1 (range 0 .. 1e+07)
+    P2: 400
+  # Disparity post-processing beyond the seed (figures in docs/stereo.md).
+  post:
+    # match right-to-left too and drop pixels whose disparities disagree
+    lr_check: false
+    # largest left-right disagreement accepted [px] (range 0 .. 64)
+    lr_max_diff: 1
+    # edge-aware WLS filter guided by the left image (fills holes)
+    wls: false
+    # WLS smoothness (range 0 .. 1000000)
+    wls_lambda: 8000
+    # WLS colour sensitivity (range 0.1 .. 10)
+    wls_sigma: 1.5
+    # with wls: pixels of lower left-right confidence become invalid (range 0 .. 1)
+    min_confidence: 0
+    # re-fit sub-pixel disparities on the ZNCC cost
+    subpixel: false
+  # Matching restricted to a rectangle of the rectified left image.
+  roi:
+    # match only inside the rectangle
+    enabled: false
+    # left column [px] (range 0 .. 100000)
+    x: 0
+    # top row [px] (range 0 .. 100000)
+    y: 0
+    # 0 = to the right border [px] (range 0 .. 100000)
+    width: 0
+    # 0 = to the bottom border [px] (range 0 .. 100000)
+    height: 0
+    # use the world crop box projected into the image instead
+    from_crop_box: false
+    # added around the projected crop box [px] (range 0 .. 1000)
+    margin: 8
+  # Disparity -> organized cloud through Q.
+  reproject:
+    # nearer points become NaN [m] (range 0 .. 10000)
+    min_depth: 0
+    # farther points become NaN [m] (range 0 .. 10000)
+    max_depth: 100
+    # colour the points from the rectified left image
+    colour: true
+  # Depth image (+ intensity or colour) -> organized cloud.
+  depth:
+    # metres per count of a 16UC1 depth image [m] (range 1e-06 .. 1)
+    depth_unit_16u: 0.001
+    # nearer depths are invalid [m] (range 0 .. 10000)
+    min_depth: 0
+    # farther depths are invalid [m] (range 0 .. 10000)
+    max_depth: 100
+    # the depth image is raw: undistort it first (else it is rectified)
+    undistort: false
+  # World frame of the crop box: from an ArUco marker or a fixed extrinsic.
+  world:
+    # none (camera frame) | marker | fixed
+    source: none
+    # fixed: pose of the (left rectified) camera in the world, [tx, ty, tz, qx, qy, qz, qw]
+    T_world_camera: [0, 0, 0, 0, 0, 0, 1]
+    # marker: pose of the marker in the world, [tx, ty, tz, qx, qy, qz, qw]
+    T_world_marker: [0, 0, 0, 0, 0, 0, 1]
+    # cv::aruco predefined dictionary, e.g. DICT_4X4_50, DICT_6X6_250, DICT_ARUCO_ORIGINAL
+    marker_dictionary: DICT_4X4_50
+    # id of the marker that defines the world (range 0 .. 100000)
+    marker_id: 0
+    # printed side of the marker's black square [m] (range 0.001 .. 10)
+    marker_side_length: 0.1
+    # sub-pixel corner refinement
+    marker_refine_corners: true
+    # marker: a frame without the marker is an error
+    required: true

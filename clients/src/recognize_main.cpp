@@ -12,7 +12,7 @@
 // two, or a Middlebury calib.txt), or a depth image (16-bit in mm, float in m) with its camera_info and an
 // optional intensity/colour image, instead of cloud files. Offline they become an organized cloud through
 // objrec::stereo::cloudFromFiles with --stereo-config's `stereo:` section (matcher, world frame from a marker or a
-// fixed extrinsic; default: paper 003 Table I); a resolved world frame becomes the request's T_world_sensor, so
+// fixed extrinsic; default: the `stereo:` section of --config, else paper 003 Table I); a resolved world frame becomes the request's T_world_sensor, so
 // --crop is then in the world frame. Over DDS the images go to the service as they are, and it uses its own
 // stereo settings. The id in the JSON and CSV is the left (or depth) image's name without extension.
 //
@@ -139,6 +139,13 @@ std::string imageId(const Options& o) {
   return fs::path(o.images.stereo() ? o.images.left : o.images.depth).stem().string();
 }
 
+/// The stereo settings: --stereo-config's `stereo:` section, else --config's, else the defaults (Table I).
+objrec::stereo::StereoParams stereoParams(const Options& o) {
+  if (!o.stereo_config.empty()) return objrec::stereo::loadStereoParams(o.stereo_config);
+  if (!o.config.empty()) return objrec::stereo::loadStereoParams(o.config);
+  return {};
+}
+
 /// Image options are one request in place of cloud files; the stereo settings come from --stereo-config.
 void checkInputs(const Options& o) {
   if (hasImages(o) && !o.files.empty())
@@ -222,8 +229,7 @@ int runOffline(const Options& o, const objrec::Config& config) {
   // Everything about the command line is checked before the (possibly slow) library build.
   const objrec::RequestOptions request = requestOptions(o);
   checkInputs(o);
-  const objrec::stereo::StereoParams stereo_params =
-      o.stereo_config.empty() ? objrec::stereo::StereoParams{} : objrec::stereo::loadStereoParams(o.stereo_config);
+  const objrec::stereo::StereoParams stereo_params = stereoParams(o);
   if (o.db.empty()) throw Error(ErrorCode::InvalidInput, "--db FILE (the model database) is required");
   std::error_code ec;
   if (!fs::exists(o.db, ec)) throw Error(ErrorCode::NotFound, "model database " + o.db + " does not exist");
@@ -407,7 +413,7 @@ int main(int argc, char** argv) {
   app.add_option("--depth", o.images.depth, "depth image: 16-bit in mm or float in m, instead of cloud files");
   app.add_option("--camera-info", o.images.camera_info, "depth image: its camera_info YAML");
   app.add_option("--image", o.images.image, "depth image: registered intensity or colour image (for a marker world frame)");
-  app.add_option("--stereo-config", o.stereo_config, "offline image inputs: YAML with a `stereo:` section (docs/stereo.md)");
+  app.add_option("--stereo-config", o.stereo_config, "offline image inputs: YAML with a `stereo:` section (docs/stereo.md); default: --config's");
   app.add_option("--domain", o.domain, "without --db: DDS domain of the objrec-service to ask")->capture_default_str();
   app.add_option("--interface", o.interface, "without --db: network interface for DDS ('lo' = loopback only)");
   app.add_option("--timeout-ms", o.timeout_ms, "without --db: how long to wait for the service, and for each answer")
@@ -422,9 +428,10 @@ int main(int argc, char** argv) {
     }
     objrec::validateConfig(config);
     if (o.print_config) {
-      std::cout << objrec::configToYaml(config, true);
+      std::cout << objrec::configToYaml(config, true) << objrec::stereo::stereoParamsToYaml(stereoParams(o), true);
       return 0;
     }
+    if (!o.config.empty()) stereoParams(o);  // a typo in the config's stereo section is an error on every run
     return o.db.empty() ? runService(o, config) : runOffline(o, config);
   });
 }

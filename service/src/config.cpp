@@ -215,6 +215,7 @@ class Reader {
     for (const auto& kv : node) {
       const std::string key = kv.first.as<std::string>();
       const std::string path = pathOf(stack, key);
+      if (stack.empty() && key == "stereo") continue;  // objrec_stereo's section, read and checked by that library
       if (!known_.count(path))
         throw Error(ErrorCode::Config, source_ + ": unknown key '" + path + "' (see objrec-eval print-config)");
       if (kv.second.IsMap()) {

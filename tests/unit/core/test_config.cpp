@@ -52,6 +52,14 @@ TEST(Config, PartialFilesKeepDefaults) {
   EXPECT_NO_THROW(parseConfig(""));
 }
 
+TEST(Config, TheStereoSectionBelongsToObjrecStereo) {
+  // One file holds every parameter: the core leaves `stereo:` to objrec_stereo, and only that top-level key.
+  const Config c = parseConfig("recognition:\n  scoring: {accept_threshold: 0.7}\nstereo:\n  matcher: {algorithm: sgbm}\n");
+  EXPECT_FLOAT_EQ(c.recognition.scoring.accept_threshold, 0.7f);
+  EXPECT_NE(configError("stereoo:\n  matcher: {algorithm: sgbm}\n").find("stereoo"), std::string::npos);
+  EXPECT_NE(configError("recognition:\n  stereo: {}\n").find("recognition.stereo"), std::string::npos);
+}
+
 TEST(Config, BadKeysAndValuesAreNamed) {
   EXPECT_NE(configError("recognition:\n  scoring: {acept_threshold: 0.7}\n").find("recognition.scoring.acept_threshold"),
             std::string::npos);
