@@ -29,7 +29,15 @@ std::string pipelineKey(const void* owner, const stereo::CameraInfo& l, const st
 
 }  // namespace
 
-ImageInput::ImageInput(stereo::StereoParams params) : params_(std::move(params)) { stereo::validateStereoParams(params_); }
+ImageInput::ImageInput(stereo::StereoParams params, std::optional<stereo::WorldBox> crop_box)
+    : params_(std::move(params)), crop_box_(crop_box) {
+  stereo::validateStereoParams(params_);
+  // The pipeline would refuse every pair; say so at start-up instead.
+  if (params_.roi.from_crop_box && !crop_box_)
+    throw Error(ErrorCode::Config, "'stereo.roi.from_crop_box' needs a crop box (recognition.preprocess.crop_enabled)");
+  if (params_.roi.from_crop_box && params_.world.source == stereo::WorldSource::None)
+    throw Error(ErrorCode::Config, "'stereo.roi.from_crop_box' needs a world frame ('stereo.world.source' marker or fixed)");
+}
 
 ImageCloud ImageInput::toCloud(const dds::RecognitionRequestMsg& req) const {
   try {
@@ -64,7 +72,7 @@ ImageCloud ImageInput::toCloudImpl(const dds::RecognitionRequestMsg& req) const 
     const std::string k = pipelineKey(this, calib.left, calib.right);
     if (!pipeline || k != key) {
       pipeline.reset();
-      pipeline = std::make_unique<stereo::StereoPipeline>(calib, params_);
+      pipeline = std::make_unique<stereo::StereoPipeline>(calib, params_, crop_box_);
       key = k;
     }
     stereo::StereoFrame f = pipeline->process(left, right);

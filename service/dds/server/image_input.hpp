@@ -6,6 +6,7 @@
 #include "objrec/cloud.hpp"
 #include "objrec/dds/types.hpp"
 #include "objrec/stereo/params.hpp"
+#include "objrec/stereo/pipeline.hpp"
 
 #include <Eigen/Geometry>
 
@@ -23,7 +24,8 @@ struct ImageCloud {
 /// rig computes its rectification maps once per thread.
 class ImageInput {
  public:
-  explicit ImageInput(stereo::StereoParams params);
+  /// `crop_box`: the recogniser's world crop box, for stereo.roi.from_crop_box. Error(Config) for bad params.
+  explicit ImageInput(stereo::StereoParams params, std::optional<stereo::WorldBox> crop_box = std::nullopt);
 
   /// STEREO: images = [left, right], camera_infos = [left, right]. DEPTH: images = [depth (, intensity or
   /// colour)], camera_infos = [depth (, colour: ignored, the image must be registered to the depth)].
@@ -36,6 +38,7 @@ class ImageInput {
  private:
   ImageCloud toCloudImpl(const dds::RecognitionRequestMsg& request) const;
   stereo::StereoParams params_;
+  std::optional<stereo::WorldBox> crop_box_;
 };
 
 }  // namespace objrec::service

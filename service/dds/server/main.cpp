@@ -1,6 +1,6 @@
 // objrec-service: the recognition service over Cyclone DDS.
 //
-//   objrec-service --db FILE [--config FILE] [--domain N] [--interface lo] [--workers N] [--queue N]
+//   objrec-service --db FILE [--config FILE] [--stereo-config FILE] [--domain N] [--interface lo] [--workers N] [--queue N]
 //                  [--threads-per-request N] [--no-ros] [--create] [--log-level info]
 //
 // Serves recognition requests (objrec/request), live enrolment (objrec/enrolment/request), the catalogue
@@ -14,6 +14,7 @@
 
 #include "objrec/config.hpp"
 #include "objrec/error.hpp"
+#include "objrec/stereo/stereo_config.hpp"
 
 #include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -83,11 +84,14 @@ int main(int argc, char** argv) {
 
   CLI::App app{"objrec-service: 3D object recognition over DDS (recognition, live enrolment, catalogue, ROS 2 topics)"};
   objrec::service::ServerOptions o;
-  std::string config_path, log_level = "info";
+  std::string config_path, stereo_config_path, log_level = "info";
   int queue = int(o.queue_capacity);
   app.add_option("--db", o.db_path, "model database file (SQLite)")->required();
   app.add_flag("--create", o.create_db, "create an empty model database when the file does not exist");
   app.add_option("--config", config_path, "YAML config (objrec-recognize --print-config shows every key)");
+  app.add_option("--stereo-config", stereo_config_path,
+                 "YAML with a `stereo:` section (objrec-stereo --print-config): matcher, world frame, depth images; "
+                 "for STEREO / DEPTH requests and the ROS 2 image topics (default: the library defaults)");
   app.add_option("--domain", o.dds.domain_id, "DDS domain id, 0..232")->capture_default_str();
   app.add_option("--interface", o.dds.network_interface,
                  "network interface name or address for DDS; 'lo' = loopback only (default: Cyclone's choice)");
@@ -95,7 +99,7 @@ int main(int argc, char** argv) {
   app.add_option("--queue", queue, "requests that may wait for a worker; more get OVERLOADED")->capture_default_str();
   app.add_option("--threads-per-request", o.threads_per_request,
                  "threads of one recognition (recognition.threads; 0 = all cores)")->capture_default_str();
-  app.add_flag("!--no-ros", o.ros, "do not serve the ROS 2 topics /objrec/points -> /objrec/detections");
+  app.add_flag("!--no-ros", o.ros, "do not serve the ROS 2 topics (/objrec/points, the stereo and depth image topics, /objrec/detections)");
   app.add_option("--service-id", o.service_id, "name in the status topic (default host:pid)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
   app.footer("Exit codes: 0 clean shutdown, 2 bad option, 3 database not found, 4 database error, 5 DDS error, "
@@ -118,6 +122,7 @@ int main(int argc, char** argv) {
   try {
     o.config = config_path.empty() ? objrec::Config{} : objrec::loadConfig(config_path);
     objrec::validateConfig(o.config);
+    if (!stereo_config_path.empty()) o.stereo = objrec::stereo::loadStereoParams(stereo_config_path);
     objrec::service::Server server(std::move(o));
     struct Detach {  // destroyed before `server`, also when run() throws
       SignalWatcher& s;

@@ -1,5 +1,6 @@
 #include "server.hpp"
 
+#include "exact_time_sync.hpp"
 #include "image_input.hpp"
 #include "latency_stats.hpp"
 #include "model_store.hpp"
@@ -9,6 +10,7 @@
 #include "objrec/cloud_io.hpp"
 #include "objrec/dds/convert.hpp"
 #include "objrec/dds/dds.hpp"
+#include "objrec/dds/image_convert.hpp"
 #include "objrec/dds/topics.hpp"
 #include "objrec/dds/types.hpp"
 #include "objrec/error.hpp"
@@ -26,6 +28,12 @@
 #include <optional>
 #include <thread>
 
+namespace objrec::dds {
+// The ROS 2 image topics' types (only the service reads them as topics; requests carry them as members).
+OBJREC_DDS_TYPE_SUPPORT(sensor_msgs_msg_dds__Image_)
+OBJREC_DDS_TYPE_SUPPORT(sensor_msgs_msg_dds__CameraInfo_)
+}  // namespace objrec::dds
+
 namespace objrec::service {
 
 namespace {
@@ -42,14 +50,66 @@ std::string hostName() {
 }
 
 // Waitset tags.
-enum Tag : dds_attach_t { kStopTag = 1, kRequestTag, kEnrolmentTag, kRosTag, kSubscriptionTag };
+enum Tag : dds_attach_t { kStopTag = 1, kRequestTag, kEnrolmentTag, kRosTag, kSubscriptionTag, kRosImageTag };
 
-/// A recognition to run: a request from objrec's topic or a cloud from the ROS 2 points topic.
+// The ROS 2 image topics, in the order of RosImageSet's slots.
+enum ImageSlot { kLeftImage, kRightImage, kDepthImage, kIntensityImage, kImageSlots };
+enum InfoSlot { kLeftInfo, kRightInfo, kDepthInfo, kInfoSlots };
+const std::string* const kImageTopics[kImageSlots] = {&dds::topics::kRosLeftImage, &dds::topics::kRosRightImage,
+                                                      &dds::topics::kRosDepthImage, &dds::topics::kRosDepthIntensity};
+const std::string* const kInfoTopics[kInfoSlots] = {&dds::topics::kRosLeftInfo, &dds::topics::kRosRightInfo,
+                                                    &dds::topics::kRosDepthInfo};
+
+/// The messages of one stamp from the ROS 2 image topics: a stereo set (left, right and their camera_infos) or
+/// a depth set (depth, its camera_info and, while an intensity publisher is matched, the intensity image).
+struct RosImageSet {
+  bool stereo = true;
+  bool needs_intensity = false;  // depth: decided when the set completes
+  std::optional<dds::Sample<dds::ImageMsg>> images[kImageSlots];
+  std::optional<dds::Sample<dds::CameraInfoMsg>> infos[kInfoSlots];
+
+  bool complete() const {
+    if (stereo) return images[kLeftImage] && images[kRightImage] && infos[kLeftInfo] && infos[kRightInfo];
+    return images[kDepthImage] && infos[kDepthInfo] && (!needs_intensity || images[kIntensityImage]);
+  }
+  std::string missing() const {
+    std::string m;
+    auto add = [&](bool have, const std::string& topic) {
+      if (!have) m += (m.empty() ? "" : ",") + topic;
+    };
+    if (stereo) {
+      add(bool(images[kLeftImage]), dds::topics::kRosLeftImage);
+      add(bool(infos[kLeftInfo]), dds::topics::kRosLeftInfo);
+      add(bool(images[kRightImage]), dds::topics::kRosRightImage);
+      add(bool(infos[kRightInfo]), dds::topics::kRosRightInfo);
+    } else {
+      add(bool(images[kDepthImage]), dds::topics::kRosDepthImage);
+      add(bool(infos[kDepthInfo]), dds::topics::kRosDepthInfo);
+      if (needs_intensity) add(bool(images[kIntensityImage]), dds::topics::kRosDepthIntensity);
+    }
+    return m;
+  }
+  /// The header of the output: the left or the depth image's.
+  const dds::HeaderMsg& header() const { return (*images[stereo ? kLeftImage : kDepthImage])->header; }
+};
+
+/// A recognition to run: a request from objrec's topic, a cloud from the ROS 2 points topic, or a complete set
+/// from the ROS 2 image topics.
 struct Job {
   std::optional<dds::Sample<dds::RecognitionRequestMsg>> request;
   std::optional<dds::Sample<dds::PointCloud2Msg>> ros_cloud;
+  std::optional<RosImageSet> ros_images;
   Clock::time_point received;
 };
+
+std::optional<stereo::WorldBox> worldCropBox(const Config& c) {
+  const auto& p = c.recognition.preprocess;
+  if (!p.crop_enabled) return std::nullopt;
+  stereo::WorldBox b;
+  b.min = p.crop_min;
+  b.max = p.crop_max;
+  return b;
+}
 
 struct EnrolmentJob {
   dds::Sample<dds::EnrolmentRequestMsg> request;
@@ -85,7 +145,7 @@ struct Server::Impl {
   RecognitionParams params;               // the recogniser's, with threads = threads_per_request
   ModelStore store;                       // the database: opened first, closed last
   std::unique_ptr<Recognizer> recognizer; // shared by every worker
-  ImageInput image_input{stereo::StereoParams{}};  // STEREO / DEPTH requests -> cloud (Table I defaults)
+  ImageInput image_input;                 // STEREO / DEPTH requests and ROS 2 image sets -> cloud
   Clock::time_point started = Clock::now();
 
   // DDS entities. Lifecycle: domain -> participant -> topics -> readers / writers -> conditions -> waitset;
@@ -98,9 +158,13 @@ struct Server::Impl {
   dds::Topic<dds::ServiceStatusMsg> status_topic;
   dds::Topic<dds::PointCloud2Msg> ros_points_topic;
   dds::Topic<dds::Detection3DArrayMsg> ros_detections_topic;
+  dds::Topic<dds::ImageMsg> ros_image_topics[kImageSlots];
+  dds::Topic<dds::CameraInfoMsg> ros_info_topics[kInfoSlots];
   dds::Reader<dds::RecognitionRequestMsg> request_reader;
   dds::Reader<dds::EnrolmentRequestMsg> enrolment_reader;
   dds::Reader<dds::PointCloud2Msg> ros_reader;
+  dds::Reader<dds::ImageMsg> ros_image_readers[kImageSlots];
+  dds::Reader<dds::CameraInfoMsg> ros_info_readers[kInfoSlots];
   dds::Entity subscription_reader;  // built-in DCPSSubscription: discovers the clients' reply readers
   dds::Writer<dds::CatalogueMsg> catalogue_writer;
   dds::Writer<dds::ServiceStatusMsg> status_writer;
@@ -110,6 +174,7 @@ struct Server::Impl {
   std::mutex stop_mutex;  // guards stop_condition between requestStop() and its deletion at shutdown
   dds::GuardCondition stop_condition;
   dds::ReadCondition request_condition, enrolment_condition, ros_condition, subscription_condition;
+  dds::ReadCondition ros_image_conditions[kImageSlots + kInfoSlots];
   dds::WaitSet waitset;
 
   // ---- work ------------------------------------------------------------------------------------------------
@@ -118,9 +183,13 @@ struct Server::Impl {
   std::vector<std::thread> workers;
   std::thread enrolment_thread;
   std::map<std::string, std::string> published_catalogue;  // object -> signature of what was published
+  // The ROS 2 image sets waiting for their last message (dispatcher thread only).
+  ExactTimeSync<RosImageSet> stereo_sync{options.ros_pending_sets, [](const Stamp& t, const RosImageSet& s) { logDrop(t, s); }};
+  ExactTimeSync<RosImageSet> depth_sync{options.ros_pending_sets, [](const Stamp& t, const RosImageSet& s) { logDrop(t, s); }};
 
   // ---- figures for the status topic ------------------------------------------------------------------------
-  std::atomic<std::uint64_t> served{0}, failed{0}, overloaded{0}, deadline_exceeded{0}, invalid_input{0}, ros_clouds{0};
+  std::atomic<std::uint64_t> served{0}, failed{0}, overloaded{0}, deadline_exceeded{0}, invalid_input{0}, ros_clouds{0},
+      ros_image_sets{0};
   std::atomic<std::uint32_t> in_flight{0};
   LatencyStats latency;
 
@@ -128,6 +197,7 @@ struct Server::Impl {
       : options(std::move(o)),
         params(options.config.recognition),
         store(options.db_path, options.config, options.create_db),
+        image_input(options.stereo, worldCropBox(options.config)),
         results(participant, dds::topics::kResultPrefix, options.max_clients),
         enrolment_replies(participant, dds::topics::kEnrolmentReplyPrefix, options.max_clients),
         jobs(options.queue_capacity) {}
@@ -142,6 +212,12 @@ struct Server::Impl {
   void onRequests();
   void onEnrolmentRequests();
   void onRosClouds();
+  void onRosImages();
+  void queueRosImages(RosImageSet set);
+  static void logDrop(const Stamp& t, const RosImageSet& s) {
+    spdlog::warn("event=ros_images_dropped kind={} stamp={}.{:09d} missing={}: incomplete set, newer sets arrived",
+                 s.stereo ? "stereo" : "depth", t.sec, t.nanosec, s.missing());
+  }
   void onSubscriptions();
   void publishStatus();
   // workers
@@ -149,6 +225,7 @@ struct Server::Impl {
   void process(Job& job);
   void processRequest(const dds::RecognitionRequestMsg& req, Clock::time_point received);
   void processRosCloud(const dds::PointCloud2Msg& cloud);
+  void processRosImages(const RosImageSet& set);
   void reply(const dds::RecognitionRequestMsg& req, WireStatus status, const std::string& message,
              const RecognitionOutput* output, Clock::time_point received, double queue_ms);
   void publishDetections(const dds::HeaderMsg& header, const RecognitionOutput* output);
@@ -210,6 +287,14 @@ void Server::Impl::start() {
     dds::topics::rosDefaultQos(q);
     ros_writer = dds::Writer<dds::Detection3DArrayMsg>(participant, ros_detections_topic, q);
     ros_reader = dds::Reader<dds::PointCloud2Msg>(participant, ros_points_topic, q);
+    for (int i = 0; i < kImageSlots; ++i) {
+      ros_image_topics[i] = dds::Topic<dds::ImageMsg>(participant, *kImageTopics[i]);
+      ros_image_readers[i] = dds::Reader<dds::ImageMsg>(participant, ros_image_topics[i], q);
+    }
+    for (int i = 0; i < kInfoSlots; ++i) {
+      ros_info_topics[i] = dds::Topic<dds::CameraInfoMsg>(participant, *kInfoTopics[i]);
+      ros_info_readers[i] = dds::Reader<dds::CameraInfoMsg>(participant, ros_info_topics[i], q);
+    }
   }
   {
     dds::Qos q;
@@ -233,6 +318,14 @@ void Server::Impl::start() {
   if (options.ros) {
     ros_condition = dds::ReadCondition(ros_reader.get(), dds::topics::kRosPoints);
     waitset.attach(ros_condition.get(), kRosTag, dds::topics::kRosPoints);
+    for (int i = 0; i < kImageSlots; ++i) {
+      ros_image_conditions[i] = dds::ReadCondition(ros_image_readers[i].get(), *kImageTopics[i]);
+      waitset.attach(ros_image_conditions[i].get(), kRosImageTag, *kImageTopics[i]);
+    }
+    for (int i = 0; i < kInfoSlots; ++i) {
+      ros_image_conditions[kImageSlots + i] = dds::ReadCondition(ros_info_readers[i].get(), *kInfoTopics[i]);
+      waitset.attach(ros_image_conditions[kImageSlots + i].get(), kRosImageTag, *kInfoTopics[i]);
+    }
   }
 
   // 6. Threads.
@@ -243,7 +336,9 @@ void Server::Impl::start() {
                "threads_per_request={} ros={}",
                options.service_id, options.dds.domain_id, options.db_path, store.library()->catalogueVersion(),
                store.library()->objects().size(), options.workers, options.queue_capacity, params.threads,
-               options.ros ? "rt/objrec/points->rt/objrec/detections" : "off");
+               options.ros ? "rt/objrec/points,rt/objrec/{left,right}/{image_raw,camera_info},"
+                             "rt/objrec/depth/{image,camera_info,intensity}->rt/objrec/detections"
+                           : "off");
 }
 
 // =============================================================================================================
@@ -272,6 +367,7 @@ void Server::Impl::run() {
           case kRequestTag: onRequests(); break;
           case kEnrolmentTag: onEnrolmentRequests(); break;
           case kRosTag: onRosClouds(); break;
+          case kRosImageTag: onRosImages(); break;
           case kSubscriptionTag: onSubscriptions(); break;
           default: break;
         }
@@ -331,6 +427,55 @@ void Server::Impl::onRosClouds() {
                    dds::str((*job.ros_cloud)->header.frame_id));
       publishDetections((*job.ros_cloud)->header, nullptr);
     }
+  }
+}
+
+void Server::Impl::onRosImages() {
+  auto stampOf = [](const dds::HeaderMsg& h) { return Stamp{h.stamp.sec, h.stamp.nanosec}; };
+  const bool intensity_matched = ros_image_readers[kIntensityImage].matched().current > 0;
+  auto complete = [&](RosImageSet& s) {
+    if (!s.stereo) s.needs_intensity = intensity_matched;
+    return s.complete();
+  };
+  for (int i = 0; i < kImageSlots; ++i) {
+    const bool stereo = i == kLeftImage || i == kRightImage;
+    for (;;) {
+      dds::Sample<dds::ImageMsg> m;
+      if (!ros_image_readers[i].takeValid(m)) break;
+      const Stamp t = stampOf(m->header);
+      auto fill = [&](RosImageSet& s) {
+        s.stereo = stereo;
+        s.images[i] = std::move(m);  // a repeated stamp replaces the earlier message
+      };
+      auto set = (stereo ? stereo_sync : depth_sync).add(t, fill, complete);
+      if (set) queueRosImages(std::move(*set));
+    }
+  }
+  for (int i = 0; i < kInfoSlots; ++i) {
+    const bool stereo = i != kDepthInfo;
+    for (;;) {
+      dds::Sample<dds::CameraInfoMsg> m;
+      if (!ros_info_readers[i].takeValid(m)) break;
+      const Stamp t = stampOf(m->header);
+      auto fill = [&](RosImageSet& s) {
+        s.stereo = stereo;
+        s.infos[i] = std::move(m);
+      };
+      auto set = (stereo ? stereo_sync : depth_sync).add(t, fill, complete);
+      if (set) queueRosImages(std::move(*set));
+    }
+  }
+}
+
+void Server::Impl::queueRosImages(RosImageSet set) {
+  Job job;
+  job.ros_images.emplace(std::move(set));
+  job.received = Clock::now();
+  if (!jobs.tryPush(job)) {
+    const auto& h = job.ros_images->header();
+    spdlog::warn("event=ros_overloaded kind={} frame_id={} stamp={}.{:09d}: queue full, answering with no detections",
+                 job.ros_images->stereo ? "stereo" : "depth", dds::str(h.frame_id), h.stamp.sec, h.stamp.nanosec);
+    publishDetections(h, nullptr);
   }
 }
 
@@ -401,6 +546,7 @@ void Server::Impl::process(Job& job) {
   try {
     if (job.request) processRequest(**job.request, job.received);
     else if (job.ros_cloud) processRosCloud(**job.ros_cloud);
+    else if (job.ros_images) processRosImages(*job.ros_images);
   } catch (const std::exception& e) {
     // Only a failed reply write gets here (processRequest answers every error itself): log it and go on.
     spdlog::error("event=reply_failed what=\"{}\"", e.what());
@@ -505,6 +651,47 @@ void Server::Impl::processRosCloud(const dds::PointCloud2Msg& msg) {
     output.reset();
   }
   publishDetections(msg.header, output ? &*output : nullptr);
+}
+
+void Server::Impl::processRosImages(const RosImageSet& set) {
+  ++ros_image_sets;
+  const char* kind = set.stereo ? "stereo" : "depth";
+  const dds::HeaderMsg& header = set.header();
+  std::optional<RecognitionOutput> output;
+  try {
+    // The set as a STEREO / DEPTH request (borrowing the samples' buffers), so that both go through ImageInput.
+    dds::ImageMsg images[2];
+    dds::CameraInfoMsg infos[1 + 1];
+    std::uint32_t n_images = 0, n_infos = 0;
+    dds::RecognitionRequestMsg req{};
+    if (set.stereo) {
+      req.input_kind = objrec_msg_dds__InputKind_Constants_STEREO;
+      images[n_images++] = **set.images[kLeftImage];
+      images[n_images++] = **set.images[kRightImage];
+      infos[n_infos++] = **set.infos[kLeftInfo];
+      infos[n_infos++] = **set.infos[kRightInfo];
+    } else {
+      req.input_kind = objrec_msg_dds__InputKind_Constants_DEPTH;
+      images[n_images++] = **set.images[kDepthImage];
+      if (set.images[kIntensityImage]) images[n_images++] = **set.images[kIntensityImage];
+      infos[n_infos++] = **set.infos[kDepthInfo];
+    }
+    dds::setSequence(req.images, images, n_images);
+    dds::setSequence(req.camera_infos, infos, n_infos);
+    ImageCloud images_cloud = image_input.toCloud(req);
+    RequestOptions o;
+    o.T_world_sensor = images_cloud.T_world_sensor;
+    output = recognizer->recognize(images_cloud.cloud, o);
+    spdlog::info("event=ros_detections kind={} frame_id={} stamp={}.{:09d} images_ms={:.1f} detections={}", kind,
+                 dds::str(header.frame_id), header.stamp.sec, header.stamp.nanosec, images_cloud.ms,
+                 detectionsSummary(*output));
+  } catch (const std::exception& e) {
+    // An unusable set (encoding, sizes, calibration) gets an empty Detection3DArray; the service goes on.
+    spdlog::warn("event=ros_bad_images kind={} frame_id={} stamp={}.{:09d} message=\"{}\"", kind,
+                 dds::str(header.frame_id), header.stamp.sec, header.stamp.nanosec, e.what());
+    output.reset();
+  }
+  publishDetections(header, output ? &*output : nullptr);
 }
 
 void Server::Impl::publishDetections(const dds::HeaderMsg& header, const RecognitionOutput* output) {
@@ -700,6 +887,7 @@ void Server::Impl::shutdown() {
     for (auto& job : jobs.drain()) {
       if (job.request) reply(**job.request, WireStatus::Overloaded, bye, nullptr, job.received, 0.0);
       if (job.ros_cloud) publishDetections((*job.ros_cloud)->header, nullptr);
+      if (job.ros_images) publishDetections(job.ros_images->header(), nullptr);
     }
     for (auto& job : enrolment_jobs.drain()) enrolmentReply(*job.request, WireStatus::Overloaded, bye, nullptr, job.received);
     dds::Sample<dds::RecognitionRequestMsg> req;
@@ -728,6 +916,7 @@ void Server::Impl::shutdown() {
   request_condition = dds::ReadCondition();
   enrolment_condition = dds::ReadCondition();
   ros_condition = dds::ReadCondition();
+  for (auto& c : ros_image_conditions) c = dds::ReadCondition();
   subscription_condition = dds::ReadCondition();
   results.clear();
   enrolment_replies.clear();
@@ -736,18 +925,23 @@ void Server::Impl::shutdown() {
   catalogue_writer = {};
   subscription_reader.reset();
   ros_reader = {};
+  for (auto& r : ros_image_readers) r = {};
+  for (auto& r : ros_info_readers) r = {};
   enrolment_reader = {};
   request_reader = {};
   ros_detections_topic = {};
   ros_points_topic = {};
+  for (auto& t : ros_image_topics) t = {};
+  for (auto& t : ros_info_topics) t = {};
   status_topic = {};
   catalogue_topic = {};
   enrolment_topic = {};
   request_topic = {};
   participant.reset();
-  spdlog::info("event=stopped served={} failed={} overloaded={} deadline_exceeded={} invalid_input={} ros_clouds={}",
+  spdlog::info("event=stopped served={} failed={} overloaded={} deadline_exceeded={} invalid_input={} ros_clouds={} "
+               "ros_image_sets={} ros_image_sets_dropped={}",
                served.load(), failed.load(), overloaded.load(), deadline_exceeded.load(), invalid_input.load(),
-               ros_clouds.load());
+               ros_clouds.load(), ros_image_sets.load(), stereo_sync.dropped() + depth_sync.dropped());
   // 5. The database is closed when the Server is destroyed (ModelStore, the first member created).
 }
 

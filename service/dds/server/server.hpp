@@ -22,6 +22,7 @@
 
 #include "objrec/dds/settings.hpp"
 #include "objrec/params.hpp"
+#include "objrec/stereo/params.hpp"
 
 #include <chrono>
 #include <cstddef>
@@ -34,11 +35,13 @@ struct ServerOptions {
   std::string db_path;             ///< model database (SQLite)
   bool create_db = false;          ///< create an empty database when the file does not exist
   Config config;                   ///< recognition and enrolment parameters (config.hpp)
+  stereo::StereoParams stereo;     ///< STEREO / DEPTH requests and the ROS 2 image topics (stereo_config.hpp)
   dds::DdsSettings dds;            ///< domain, network interface, Cyclone buffers
   int workers = 0;                 ///< recognition threads; 0 = one per hardware thread
   std::size_t queue_capacity = 16; ///< requests waiting for a worker, at most
   int threads_per_request = 1;     ///< recognition.threads of each request (1: requests run side by side)
-  bool ros = true;                 ///< serve rt/objrec/points -> rt/objrec/detections
+  bool ros = true;                 ///< serve the ROS 2 topics (points, stereo pair, depth image -> detections)
+  std::size_t ros_pending_sets = 8; ///< image sets waiting for their last message, per kind, at most
   std::string service_id;          ///< in the status topic; "" = host:pid
   std::chrono::milliseconds status_period{1000};
   std::chrono::milliseconds db_poll_period{2000};  ///< how often the file is checked for outside changes

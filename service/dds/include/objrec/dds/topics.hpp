@@ -23,6 +23,15 @@ inline const std::string kStatus = "objrec/status";
 /// ROS 2 topics /objrec/points and /objrec/detections (ROS prefixes topic names with "rt/" on the wire).
 inline const std::string kRosPoints = "rt/objrec/points";
 inline const std::string kRosDetections = "rt/objrec/detections";
+/// ROS 2 image inputs (sensor_msgs Image / CameraInfo), grouped by identical header stamp. The stereo images are
+/// raw: the service rectifies them with their camera_infos' K, D, R, P (rectified images with D = 0, R = I work too).
+inline const std::string kRosLeftImage = "rt/objrec/left/image_raw";
+inline const std::string kRosLeftInfo = "rt/objrec/left/camera_info";
+inline const std::string kRosRightImage = "rt/objrec/right/image_raw";
+inline const std::string kRosRightInfo = "rt/objrec/right/camera_info";
+inline const std::string kRosDepthImage = "rt/objrec/depth/image";            ///< 16UC1 (mm) or 32FC1 (m)
+inline const std::string kRosDepthInfo = "rt/objrec/depth/camera_info";
+inline const std::string kRosDepthIntensity = "rt/objrec/depth/intensity";    ///< optional, registered to the depth
 
 inline std::string resultTopic(const std::string& client_id) { return kResultPrefix + client_id; }
 inline std::string enrolmentReplyTopic(const std::string& client_id) { return kEnrolmentReplyPrefix + client_id; }
