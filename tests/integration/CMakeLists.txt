@@ -2,7 +2,7 @@
 # a private domain (each executable its own base id, see support/service_fixture.hpp) with a real SQLite
 # database enrolled from a generated dataset, and talks to it with the real objrec::Client (or, for the ROS 2
 # path, with nothing but the ROS 2 wire types and the Cyclone C API).
-#   ctest --test-dir build -R '^(Recognition|BadInput|Load|LiveEnrolment|Ros2Wire|Lifecycle|DdsCli)' --output-on-failure
+#   ctest --test-dir build -R '^(Recognition|BadInput|Load|LiveEnrolment|Ros2Wire|Ros2Images|Lifecycle|DdsCli)' --output-on-failure
 set(OBJREC_IT_LIBS objrec_client objrec_dds objrec_model_db objrec_datagen)
 
 function(objrec_integration_test name)
@@ -28,3 +28,8 @@ target_link_libraries(integration_record_replay_test PRIVATE objrec_recording nl
 target_compile_definitions(integration_record_replay_test PRIVATE
   OBJREC_RECORD_EXE="$<TARGET_FILE:objrec-record>" OBJREC_REPLAY_EXE="$<TARGET_FILE:objrec-replay>")
 add_dependencies(integration_record_replay_test objrec-record objrec-replay)
+# The ROS 2 image topics (stereo pair, depth image) with a generated table-top scene (tests/unit/stereo).
+if(TARGET objrec_stereo_testing)
+  objrec_integration_test(integration_ros2_images_test ros2_images_test.cpp)
+  target_link_libraries(integration_ros2_images_test PRIVATE objrec_stereo_testing)
+endif()
