@@ -238,16 +238,10 @@ int runOffline(const Options& o, const objrec::Config& config) {
 
   // The catalogue, as the service loads it.
   const auto t_load = std::chrono::steady_clock::now();
-  std::uint64_t version = 0;
-  std::vector<objrec::ModelViewData> views;
-  {
-    auto db = objrec::ModelDatabase::open(o.db, objrec::OpenMode::ReadOnly);
-    views = db.loadAllViews(&version);
-  }
-  const std::size_t view_count = views.size();
-  auto library = objrec::ModelLibrary::build(std::move(views), config.recognition, version);
-  spdlog::debug("loaded {} objects, {} views (catalogue version {}) in {:.0f} ms", library->objects().size(), view_count,
-                version, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_load).count());
+  const auto library = objrec::loadModelLibrary(o.db, config.recognition);
+  spdlog::debug("loaded {} objects, {} views (catalogue version {}) in {:.0f} ms", library->objects().size(),
+                library->views().size(), library->catalogueVersion(),
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_load).count());
   if (library->views().empty()) spdlog::warn("model database {} holds no views: every cluster will be unknown", o.db);
   if (library->missingDescriptors() > 0)
     spdlog::warn("{} view(s) lack descriptors for the configured FPFH radii and were described at load; run "

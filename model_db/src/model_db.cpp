@@ -630,4 +630,14 @@ std::vector<std::string> ModelDatabase::integrityCheck() {
   return problems;
 }
 
+std::shared_ptr<const ModelLibrary> loadModelLibrary(const std::string& path, const RecognitionParams& params) {
+  std::uint64_t version = 0;
+  std::vector<ModelViewData> views;
+  {
+    ModelDatabase db = ModelDatabase::open(path, OpenMode::ReadOnly);
+    views = db.loadAllViews(&version);
+  }
+  return ModelLibrary::build(std::move(views), params, version);
+}
+
 }  // namespace objrec

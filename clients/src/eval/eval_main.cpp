@@ -119,16 +119,10 @@ int run(const Options& o, const objrec::Config& config) {
 
   // The catalogue, as the service loads it.
   const auto t_load = std::chrono::steady_clock::now();
-  std::uint64_t version = 0;
-  std::vector<objrec::ModelViewData> views;
-  {
-    auto db = objrec::ModelDatabase::open(o.db, objrec::OpenMode::ReadOnly);
-    views = db.loadAllViews(&version);
-  }
-  const std::size_t view_count = views.size();
-  auto library = objrec::ModelLibrary::build(std::move(views), config.recognition, version);
+  const auto library = objrec::loadModelLibrary(o.db, config.recognition);
+  const std::uint64_t version = library->catalogueVersion();
   spdlog::info("model database {}: {} objects, {} views (catalogue version {}), loaded in {:.1f} s", o.db,
-               library->objects().size(), view_count, version,
+               library->objects().size(), library->views().size(), version,
                std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count());
   if (library->views().empty()) spdlog::warn("the model database holds no views: every query will be unknown");
   for (const auto& name : dataset.objectNames())

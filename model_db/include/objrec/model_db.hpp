@@ -173,4 +173,8 @@ class ModelDatabase {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The recogniser's catalogue from a database file, as the tools load it: open read-only, loadAllViews (one
+/// snapshot, labelled with its version), ModelLibrary::build. Throws as open() and loadAllViews() do.
+std::shared_ptr<const ModelLibrary> loadModelLibrary(const std::string& path, const RecognitionParams& params);
+
 }  // namespace objrec
