@@ -19,7 +19,10 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+#include <cstdio>
 #include <cstring>
+#include <fstream>
 
 namespace objrec::itest {
 namespace {
@@ -39,6 +42,12 @@ const char* const kImageNames[kImageTopics] = {"rt/objrec/left/image_raw", "rt/o
                                                "rt/objrec/depth/image", "rt/objrec/depth/intensity"};
 const char* const kInfoNames[kInfoTopics] = {"rt/objrec/left/camera_info", "rt/objrec/right/camera_info",
                                              "rt/objrec/depth/camera_info"};
+
+void writeFile(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+  if (!f) throw std::runtime_error("cannot write " + path);
+}
 
 /// A sensor_msgs/Image borrowing a continuous cv::Mat's pixels.
 struct RosImage {
@@ -202,12 +211,16 @@ class Ros2Images : public ::testing::Test {
     delete scene_spec_;
     delete dir_;
   }
-  void SetUp() override {
+  void SetUp() override { startService({}); }
+  void startService(std::vector<std::string> extra) {
     const int domain = testDomain(kDomainBase);
     ServiceOptions o;
     o.db = *dir_ / "models.db";
     o.domain = domain;
+    o.extra = std::move(extra);
     o.log = *dir_ / ("service_" + std::to_string(domain) + ".log");
+    node.reset();
+    if (service) service->stop();
     service = std::make_unique<ServiceProcess>(o);
     node = std::make_unique<RosCameraNode>(domain);
     ASSERT_TRUE(node->waitForService(20s)) << service->log();
@@ -229,10 +242,11 @@ class Ros2Images : public ::testing::Test {
     node->publish(kRight, RosImage(right, "right_optical", sec, right_stamp_ns.value_or(nanosec)));
   }
 
-  // Every placed object named at its pose (the poses are in the left camera's frame).
-  void expectObjects(const RosCameraNode::Array& a) {
+  // Every placed object (or those of `only`) named at its pose (the poses are in the left camera's frame).
+  void expectObjects(const RosCameraNode::Array& a, const std::vector<std::string>& only = {}) {
     for (std::size_t k = 0; k < scene_spec_->objects.size(); ++k) {
       const std::string& shape = scene_spec_->objects[k].shape;
+      if (!only.empty() && std::find(only.begin(), only.end(), shape) == only.end()) continue;
       const RosCameraNode::Detection* hit = nullptr;
       std::string seen;
       for (const auto& d : a.detections) {
@@ -318,6 +332,43 @@ TEST_F(Ros2Images, ARightImageOfAnotherSizeGetsAnEmptyArrayAndTheServiceGoesOn) 
   ASSERT_TRUE(node->take(out, 30s)) << service->log();
   EXPECT_EQ(out.sec, 1700000401);
   expectObjects(out);
+}
+
+TEST_F(Ros2Images, TheStereoConfigsFixedExtrinsicPlacesTheCropBox) {
+  // The world frame from --stereo-config (a fixed extrinsic: the table's frame), the crop box from --config: the
+  // half of the table with y < 0 holds the cereal box only, so the drill must not be found.
+  const Eigen::Isometry3d T_world_camera = scene_->T_camera_world.inverse();
+  const Eigen::Quaterniond q(T_world_camera.rotation());
+  const Eigen::Vector3d t = T_world_camera.translation();
+  char pose[256];
+  std::snprintf(pose, sizeof pose, "[%.9f, %.9f, %.9f, %.9f, %.9f, %.9f, %.9f]", t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+  const std::string stereo_yaml = *dir_ / "stereo.yaml", config_yaml = *dir_ / "config.yaml";
+  writeFile(stereo_yaml, std::string("stereo:\n  world:\n    source: fixed\n    T_world_camera: ") + pose + "\n");
+  writeFile(config_yaml, "recognition:\n  preprocess:\n    crop_enabled: true\n    crop_min: [0.1, -0.35, 0.005]\n"
+                         "    crop_max: [0.5, 0.0, 0.4]\n");
+  startService({"--stereo-config", stereo_yaml, "--config", config_yaml});
+  publishStereo(1700000500, 9u, scene_->right);
+  RosCameraNode::Array out;
+  ASSERT_TRUE(node->take(out, 30s)) << service->log();
+  EXPECT_EQ(out.sec, 1700000500);
+  expectObjects(out, {"cereal_box"});
+  for (const auto& d : out.detections) EXPECT_NE(d.class_id, "drill") << "outside the crop box";
+}
+
+TEST_F(Ros2Images, ABadStereoConfigIsAConfigErrorNamingTheKey) {
+  node.reset();
+  service->stop();
+  const std::string bad = *dir_ / "bad_stereo.yaml";
+  writeFile(bad, "stereo:\n  matcher:\n    disparity_range: 17\n");
+  ServiceOptions o;
+  o.db = *dir_ / "models.db";
+  o.domain = testDomain(kDomainBase);
+  o.extra = {"--stereo-config", bad};
+  o.log = *dir_ / "bad_stereo.log";
+  service = std::make_unique<ServiceProcess>(o);
+  EXPECT_EQ(service->waitExit(20s), 6) << service->log();
+  EXPECT_NE(service->log().find("disparity_range"), std::string::npos) << service->log();
+  service.reset();  // exited already
 }
 
 }  // namespace
