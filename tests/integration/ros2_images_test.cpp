@@ -299,6 +299,27 @@ TEST_F(Ros2Images, MismatchedStampsAreNeverCombined) {
   EXPECT_EQ(count(service->log(), "event=ros_images_dropped kind=stereo"), 2u) << service->log();
 }
 
+TEST_F(Ros2Images, AtMostEightIncompleteSetsWaitAndTheOldestIsDropped) {
+  // Ten left images alone: the service keeps the newest eight, drops the two oldest, answers nothing.
+  for (std::uint32_t i = 0; i < 10; ++i) node->publish(kLeft, RosImage(scene_->left, "left_optical", 1700000600, i));
+  const auto end = std::chrono::steady_clock::now() + 10s;
+  while (count(service->log(), "event=ros_images_dropped") < 2 && std::chrono::steady_clock::now() < end)
+    std::this_thread::sleep_for(50ms);
+  RosCameraNode::Array out;
+  EXPECT_FALSE(node->take(out, 1s));
+  EXPECT_EQ(count(service->log(), "event=ros_images_dropped kind=stereo stamp=1700000600.000000000"), 1u) << service->log();
+  EXPECT_EQ(count(service->log(), "event=ros_images_dropped kind=stereo stamp=1700000600.000000001"), 1u) << service->log();
+  EXPECT_EQ(count(service->log(), "event=ros_images_dropped"), 2u) << service->log();
+  // A complete newer set is answered; the eight waiting ones are older, so they go too.
+  publishStereo(1700000601, 0u, scene_->right);
+  ASSERT_TRUE(node->take(out, 30s)) << service->log();
+  EXPECT_EQ(out.sec, 1700000601);
+  EXPECT_EQ(count(service->log(), "event=ros_images_dropped"), 10u) << service->log();
+  ASSERT_EQ(service->stop(), 0);
+  EXPECT_EQ(count(service->log(), "ros_image_sets=1 ros_image_sets_dropped=10"), 1u) << service->log();
+  service.reset();
+}
+
 TEST_F(Ros2Images, ADepthSetWithIntensityIsRecognisedWithTheDepthHeader) {
   const auto& s = *scene_;
   // Intensity first, then the camera_info, the depth image last: the order within a stamp does not matter.

@@ -4,8 +4,8 @@
 //                  [--threads-per-request N] [--no-ros] [--create] [--log-level info]
 //
 // Serves recognition requests (objrec/request), live enrolment (objrec/enrolment/request), the catalogue
-// (objrec/catalogue) and a status topic (objrec/status), and the ROS 2 topics /objrec/points ->
-// /objrec/detections, until SIGINT or SIGTERM, on which it shuts down gracefully (server.hpp).
+// (objrec/catalogue) and a status topic (objrec/status), and the ROS 2 topics /objrec/points, the stereo pair and
+// the depth image -> /objrec/detections, until SIGINT or SIGTERM, on which it shuts down gracefully (server.hpp).
 //
 // Logs go to stderr, one line per event, as key=value pairs with the request id (event=reply request_id=...).
 // Exit codes as the other tools: 0 after a clean shutdown, 3 database not found, 4 database error, 5 DDS
