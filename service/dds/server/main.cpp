@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_path, "YAML config (objrec-recognize --print-config shows every key)");
   app.add_option("--stereo-config", stereo_config_path,
                  "YAML with a `stereo:` section (objrec-stereo --print-config): matcher, world frame, depth images; "
-                 "for STEREO / DEPTH requests and the ROS 2 image topics (default: the library defaults)");
+                 "for STEREO / DEPTH requests and the ROS 2 image topics (default: --config's stereo section, else the library defaults)");
   app.add_option("--domain", o.dds.domain_id, "DDS domain id, 0..232")->capture_default_str();
   app.add_option("--interface", o.dds.network_interface,
                  "network interface name or address for DDS; 'lo' = loopback only (default: Cyclone's choice)");
@@ -122,7 +122,9 @@ int main(int argc, char** argv) {
   try {
     o.config = config_path.empty() ? objrec::Config{} : objrec::loadConfig(config_path);
     objrec::validateConfig(o.config);
+    // The stereo settings: --stereo-config's `stereo:` section, else --config's (one file can hold everything).
     if (!stereo_config_path.empty()) o.stereo = objrec::stereo::loadStereoParams(stereo_config_path);
+    else if (!config_path.empty()) o.stereo = objrec::stereo::loadStereoParams(config_path);
     objrec::service::Server server(std::move(o));
     struct Detach {  // destroyed before `server`, also when run() throws
       SignalWatcher& s;
