@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
   for (const auto& [name, opts] : {std::pair<const char*, RequestOptions>{"bare pair", {}}, {"world frame + crop box", cropped}}) {
     // Warm-up: the service's first request allocates its matcher and rectification maps.
     client.recognizeStereo(s.left, s.right, s.calib.left, s.calib.right, opts, std::chrono::seconds(30));
-    std::vector<double> rt, sv, rec;
+    std::vector<double> rt, sv, rec, pre, feat, ransac, icp, verify, clusters;
     int ok = 0;
     for (int i = 0; i < requests; ++i) {
       const RecognitionReply r = client.recognizeStereo(s.left, s.right, s.calib.left, s.calib.right, opts, std::chrono::seconds(30));
@@ -65,9 +65,18 @@ int main(int argc, char** argv) {
       rt.push_back(r.round_trip_ms);
       sv.push_back(r.service_ms);
       rec.push_back(r.output.timings.total_ms);
+      pre.push_back(r.output.timings.preprocess_ms);
+      feat.push_back(r.output.timings.features_ms);
+      ransac.push_back(r.output.timings.ransac_ms);
+      icp.push_back(r.output.timings.icp_ms);
+      verify.push_back(r.output.timings.verify_ms);
+      clusters.push_back(double(r.output.clusters.size()));
     }
     std::printf("%-24s round trip p50 %6.1f  p95 %6.1f | in service p50 %6.1f | recogniser p50 %6.1f | both objects %d/%zu\n", name,
                 pct(rt, 0.5), pct(rt, 0.95), pct(sv, 0.5), pct(rec, 0.5), ok, rt.size());
+    // Where the recogniser's time goes (medians per stage, summed over clusters), to see what to speed up.
+    std::printf("%-24s   preprocess %.1f  features %.1f  ransac %.1f  icp %.1f  verify %.1f  clusters %.0f\n", "",
+                pct(pre, 0.5), pct(feat, 0.5), pct(ransac, 0.5), pct(icp, 0.5), pct(verify, 0.5), pct(clusters, 0.5));
   }
   service.stop();
   return 0;
