@@ -131,27 +131,45 @@ Points3f estimateNormals(const Points3f& points, float radius, const Eigen::Vect
   return out;
 }
 
-Points3f removeStatisticalOutliers(const Points3f& points, int mean_k, float stddev) {
-  if (mean_k <= 0 || points.size() <= std::size_t(mean_k)) return points;
+std::vector<char> markStatisticalOutliers(const Points3f& points, int mean_k, float stddev,
+                                          const std::vector<char>& tested, std::size_t max_statistic_points) {
+  const std::size_t n = points.size();
+  std::vector<char> outlier(n, 0);
+  if (mean_k <= 0 || n <= std::size_t(mean_k)) return outlier;
   const PointIndex index(points);
-  std::vector<double> mean_distance(points.size());
   std::vector<std::uint32_t> nn(std::size_t(mean_k) + 1);
   std::vector<float> d2(std::size_t(mean_k) + 1);
-  for (std::size_t i = 0; i < points.size(); ++i) {
+  std::vector<double> mean_distance(n, -1.0);  // -1: not searched yet
+  const auto meanDistance = [&](std::size_t i) {
+    if (mean_distance[i] >= 0) return mean_distance[i];
     const int found = index.knn(points[i], mean_k + 1, nn.data(), d2.data());
     double sum = 0;
     for (int k = 1; k < found; ++k) sum += std::sqrt(double(d2[std::size_t(k)]));  // the first is the point itself
-    mean_distance[i] = found > 1 ? sum / double(found - 1) : 0.0;
-  }
+    return mean_distance[i] = found > 1 ? sum / double(found - 1) : 0.0;
+  };
+  const std::size_t stride =
+      n <= max_statistic_points ? 1 : (n + max_statistic_points - 1) / std::max<std::size_t>(1, max_statistic_points);
   double mean = 0, sq = 0;
-  for (double d : mean_distance) { mean += d; sq += d * d; }
-  mean /= double(points.size());
-  const double variance = (sq - double(points.size()) * mean * mean) / double(points.size() - 1);
+  std::size_t m = 0;
+  for (std::size_t i = 0; i < n; i += stride, ++m) {
+    const double d = meanDistance(i);
+    mean += d;
+    sq += d * d;
+  }
+  mean /= double(m);
+  const double variance = m > 1 ? (sq - double(m) * mean * mean) / double(m - 1) : 0.0;
   const double limit = mean + double(stddev) * std::sqrt(std::max(variance, 0.0));
+  for (std::size_t i = 0; i < n; ++i)
+    if ((tested.empty() || tested[i]) && meanDistance(i) > limit) outlier[i] = 1;
+  return outlier;
+}
+
+Points3f removeStatisticalOutliers(const Points3f& points, int mean_k, float stddev) {
+  const std::vector<char> outlier = markStatisticalOutliers(points, mean_k, stddev);
   Points3f out;
   out.reserve(points.size());
   for (std::size_t i = 0; i < points.size(); ++i)
-    if (mean_distance[i] <= limit) out.push_back(points[i]);
+    if (!outlier[i]) out.push_back(points[i]);
   return out;
 }
 

@@ -26,11 +26,11 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr toPcl(const Points3f& points) {
   return pc;
 }
 
-// Splits off the largest plane when it holds enough of the scene and is wide enough to be a table under the
-// objects rather than the face of one: returns the other points, and the plane's in `plane` (empty if none).
-Points3f removeDominantPlane(const Points3f& points, float distance, float min_share, float min_extent, Points3f& plane) {
-  plane.clear();
-  if (points.size() < 100) return points;
+// Marks (1) the largest plane when it holds enough of the scene and is wide enough to be a table under the
+// objects rather than the face of one; all 0 when there is none.
+std::vector<char> dominantPlane(const Points3f& points, float distance, float min_share, float min_extent) {
+  std::vector<char> is_plane(points.size(), 0);
+  if (points.size() < 100) return is_plane;
   silencePcl();
   pcl::SACSegmentation<pcl::PointXYZ> seg;  // PCL seeds its RANSAC generator with a constant: deterministic
   seg.setOptimizeCoefficients(true);
@@ -42,52 +42,12 @@ Points3f removeDominantPlane(const Points3f& points, float distance, float min_s
   pcl::PointIndices inliers;
   pcl::ModelCoefficients coefficients;
   seg.segment(inliers, coefficients);
-  if (inliers.indices.size() < min_share * float(points.size())) return points;
+  if (inliers.indices.size() < min_share * float(points.size())) return is_plane;
+  Points3f plane;
   for (auto i : inliers.indices) plane.push_back(points[std::size_t(i)]);
-  if (principalExtents(plane)[1] < min_extent) {
-    plane.clear();
-    return points;
-  }
-  std::vector<char> is_plane(points.size(), 0);
+  if (principalExtents(plane)[1] < min_extent) return is_plane;
   for (auto i : inliers.indices) is_plane[std::size_t(i)] = 1;
-  Points3f out;
-  for (std::size_t i = 0; i < points.size(); ++i)
-    if (!is_plane[i]) out.push_back(points[i]);
-  return out;
-}
-
-// Statistical outlier removal (pcl::StatisticalOutlierRemoval's rule: a point whose mean distance to its k
-// nearest neighbours exceeds mean + stddev * sigma of that distance is an outlier), with the statistic taken over
-// the whole scene but only `candidates` tested. The mean and sigma come from at most kStatisticPoints evenly
-// spaced scene points, so a 50k-point table-top scene costs a k-NN search of the objects, not of the table.
-Points3f removeSceneOutliers(const Points3f& scene, const Points3f& candidates, int k, float stddev) {
-  constexpr std::size_t kStatisticPoints = 10000;
-  if (k <= 0 || scene.size() <= std::size_t(k)) return candidates;
-  const PointIndex index(scene);
-  std::vector<std::uint32_t> nn(std::size_t(k) + 1);
-  std::vector<float> d2(std::size_t(k) + 1);
-  const auto meanDistance = [&](const Eigen::Vector3f& p) {
-    const int found = index.knn(p, k + 1, nn.data(), d2.data());
-    double sum = 0;
-    for (int j = 1; j < found; ++j) sum += std::sqrt(double(d2[std::size_t(j)]));  // the first is the point itself
-    return found > 1 ? sum / double(found - 1) : 0.0;
-  };
-  const std::size_t stride = std::max<std::size_t>(1, (scene.size() + kStatisticPoints - 1) / kStatisticPoints);
-  double mean = 0, sq = 0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < scene.size(); i += stride, ++n) {
-    const double d = meanDistance(scene[i]);
-    mean += d;
-    sq += d * d;
-  }
-  mean /= double(n);
-  const double variance = n > 1 ? (sq - double(n) * mean * mean) / double(n - 1) : 0.0;
-  const double limit = mean + double(stddev) * std::sqrt(std::max(variance, 0.0));
-  Points3f out;
-  out.reserve(candidates.size());
-  for (const auto& p : candidates)
-    if (meanDistance(p) <= limit) out.push_back(p);
-  return out;
+  return is_plane;
 }
 
 }  // namespace
@@ -134,17 +94,24 @@ Scene prepareScene(const PointCloud& cloud, const PreprocessParams& params, cons
   // Uniform density first, so that outlier removal and clustering cost the same whatever the sensor resolution.
   points = voxelFilter(points, params.voxel_size);
   scene.voxel_size = params.voxel_size;
-  // The table is split off first (RANSAC does not mind outliers), and only the other points are tested for
-  // outliers against the whole scene's statistic: the table is most of a table-top scene, and no outlier.
-  Points3f plane;
-  Points3f objects = points;
+  // The table is found first (RANSAC does not mind outliers), and only the other points are tested for outliers,
+  // against the statistic of at most 10,000 evenly spaced scene points: the table is most of a table-top scene,
+  // and no outlier, so a k-NN search for each of its points would be wasted.
+  constexpr std::size_t kOutlierStatisticPoints = 10000;
+  std::vector<char> is_plane(points.size(), 0);
   if (params.remove_plane)
-    objects = removeDominantPlane(points, params.plane_distance, params.plane_min_share, params.plane_min_extent, plane);
-  objects = removeSceneOutliers(points, objects, params.outlier_mean_k, params.outlier_stddev);
-  points = std::move(objects);
-  scene.occluders = points;  // what hides parts of a model from the sensor: the objects and the table
+    is_plane = dominantPlane(points, params.plane_distance, params.plane_min_share, params.plane_min_extent);
+  std::vector<char> tested(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) tested[i] = !is_plane[i];
+  const std::vector<char> outlier = markStatisticalOutliers(points, params.outlier_mean_k, params.outlier_stddev,
+                                                            tested, kOutlierStatisticPoints);
+  Points3f plane;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (is_plane[i]) plane.push_back(points[i]);
+    else if (!outlier[i]) scene.points.push_back(points[i]);
+  }
+  scene.occluders = scene.points;  // what hides parts of a model from the sensor: the objects and the table
   scene.occluders.insert(scene.occluders.end(), plane.begin(), plane.end());
-  scene.points = std::move(points);
   return scene;
 }
 

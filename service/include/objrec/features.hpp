@@ -7,6 +7,7 @@
 #include "objrec/params.hpp"
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace objrec {
@@ -25,6 +26,14 @@ Points3f estimateNormals(const Points3f& points, float radius, const Eigen::Vect
 /// to its `mean_k` nearest neighbours exceeds the mean of that over all points by `stddev` standard deviations.
 /// mean_k <= 0 keeps everything.
 Points3f removeStatisticalOutliers(const Points3f& points, int mean_k, float stddev);
+
+/// The same test, marking outliers (1) instead of removing them, for the points with tested[i] != 0 only (every
+/// point when `tested` is empty), against the mean and deviation of at most `max_statistic_points` evenly spaced
+/// points of the whole cloud. Each point's k-NN search runs once. A table-top scene tests its objects against the
+/// scene's statistic without a search for every table point.
+std::vector<char> markStatisticalOutliers(const Points3f& points, int mean_k, float stddev,
+                                          const std::vector<char>& tested = {},
+                                          std::size_t max_statistic_points = std::numeric_limits<std::size_t>::max());
 
 /// Drops points whose normal is not finite.
 OrientedPoints dropInvalidNormals(const Points3f& points, const Points3f& normals);
