@@ -102,6 +102,18 @@ recognition:
     refine_candidates: 3
     # distinct RANSAC poses refined per object (range 1 .. 100)
     hypotheses_per_object: 2
+  # Near-symmetric twins of the winning pose (hidden mug handle, spanner end for end), found by registering each model to itself.
+  alternatives:
+    # screen the winning pose under each near-symmetry of its object
+    enabled: true
+    # share of the model a rotation maps onto itself, to count as a near-symmetry (range 0 .. 1)
+    min_overlap: 0.5
+    # at or above this the rotation is an exact symmetry and is not tried (range 0 .. 1)
+    max_overlap: 0.97
+    # near-symmetries kept per object, most overlapping first (range 0 .. 100)
+    max_per_object: 4
+    # an alternative replaces the winner only when it scores this much higher (range 0 .. 1)
+    margin: 0.005
   # Fitness (paper 003 eq. 1), coverage, and the decision.
   scoring:
     # delta_th of eq. 1 [m] (range 0.0005 .. 0.2)

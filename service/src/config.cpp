@@ -96,6 +96,15 @@ void visitConfig(Config& c, V& v) {
   v.field("hypotheses_per_object", i.hypotheses_per_object, "", Range{1, 100}, "distinct RANSAC poses refined per object");
   v.end();
 
+  v.begin("alternatives", "Near-symmetric twins of the winning pose (hidden mug handle, spanner end for end), found by registering each model to itself.");
+  auto& al = r.alternatives;
+  v.field("enabled", al.enabled, "", {}, "screen the winning pose under each near-symmetry of its object");
+  v.field("min_overlap", al.min_overlap, "", Range{0, 1}, "share of the model a rotation maps onto itself, to count as a near-symmetry");
+  v.field("max_overlap", al.max_overlap, "", Range{0, 1}, "at or above this the rotation is an exact symmetry and is not tried");
+  v.field("max_per_object", al.max_per_object, "", Range{0, 100}, "near-symmetries kept per object, most overlapping first");
+  v.field("margin", al.margin, "", Range{0, 1}, "an alternative replaces the winner only when it scores this much higher");
+  v.end();
+
   v.begin("scoring", "Fitness (paper 003 eq. 1), coverage, and the decision.");
   auto& sc = r.scoring;
   v.field("inlier_distance", sc.inlier_distance, "m", Range{0.0005, 0.2}, "delta_th of eq. 1");

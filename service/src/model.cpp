@@ -3,6 +3,7 @@
 #include "model_index.hpp"
 #include "objrec/error.hpp"
 #include "objrec/features.hpp"
+#include "pipeline.hpp"
 
 #include <spdlog/spdlog.h>
 #include <tbb/parallel_for.h>
@@ -57,7 +58,8 @@ float diameterOf(const Points3f& points) {
 }
 
 std::shared_ptr<const ObjectModel> makeObject(const std::string& name, std::vector<std::shared_ptr<const ModelView>> views,
-                                              const FeatureParams& params, float proximity_distance) {
+                                              const RecognitionParams& recognition, float proximity_distance) {
+  const FeatureParams& params = recognition.features;
   auto object = std::make_shared<ObjectModel>();
   object->name = name;
   object->views = std::move(views);
@@ -76,6 +78,8 @@ std::shared_ptr<const ObjectModel> makeObject(const std::string& name, std::vect
   const std::size_t stride = std::max<std::size_t>(1, object->fused.size() / 400);
   for (std::size_t i = 0; i < object->fused.size(); i += stride) index->samples.push_back(std::uint32_t(i));
   object->index = std::move(index);
+  object->near_symmetries =
+      pipeline::nearSymmetries(*object, recognition.icp, recognition.alternatives, recognition.scoring.inlier_distance);
   return object;
 }
 
@@ -130,7 +134,7 @@ std::shared_ptr<const ModelLibrary> ModelLibrary::build(std::vector<ModelViewDat
       recomputed[i] = completeDescriptors(views[i], params) ? 1 : 0;
       object_views.push_back(makeView(std::move(views[i]), params));
     }
-    objects[o] = makeObject(names[o], std::move(object_views), params, proximity);
+    objects[o] = makeObject(names[o], std::move(object_views), recognition, proximity);
   });
 
   for (std::size_t o = 0; o < objects.size(); ++o) {

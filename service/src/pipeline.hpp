@@ -90,6 +90,12 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
 Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, const Alignment& initial,
                     const IcpParams& params, int max_points, int max_iterations, float fitness_distance);
 
+/// Rotations S of `object`'s frame that map at least params.min_overlap (and less than max_overlap) of its
+/// fused model onto itself: the near-symmetries whose twin poses a partial view may not tell apart. Needs the
+/// object's index. Deterministic; empty when params.enabled is false.
+std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const IcpParams& icp,
+                                              const AlternativeParams& params, float inlier_distance);
+
 class DepthBuffer;
 
 /// How well an aligned model explains the cluster and the cluster explains the model.
@@ -136,6 +142,20 @@ DepthBuffer sceneDepthFor(const Scene& scene, const ClusterFeatures& cluster, co
 
 /// The decision score of a verification under params.decide_by.
 double decisionScore(const Verification& v, const ScoringParams& params);
+
+/// A refined pose with its verification and decision score.
+struct ScoredPose {
+  Alignment alignment;
+  Verification verification;
+  double score = 0;
+};
+
+/// The best twin of `pose` under `object.near_symmetries`: each is screened by the short ICP and verified, the
+/// best is refined by the full ICP. Returned only when it scores higher than `pose` by params.alternatives.margin.
+/// Adds the time spent to `icp_ms` and `verify_ms`.
+std::optional<ScoredPose> bestTwin(const ClusterFeatures& cluster, const PointIndex& scene_index,
+                                   const DepthBuffer& scene_depth, const ObjectModel& object, const ScoredPose& pose,
+                                   const RecognitionParams& params, double* icp_ms, double* verify_ms);
 
 /// Least-squares rigid transform mapping `src` onto `dst` (Kabsch/Umeyama without scale).
 Eigen::Isometry3f rigidFromPairs(const Points3f& src, const Points3f& dst);

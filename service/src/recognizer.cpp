@@ -219,6 +219,20 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
     result.timings.verify_ms += msSince(t_verify);
     std::sort(hypotheses.begin(), hypotheses.end(), better);
   }
+  if (params.alternatives.enabled) {
+    // The winner's near-symmetric twins (a mug with its handle hidden, a spanner end for end): RANSAC may have
+    // found the wrong one of two poses that fit this view almost equally.
+    pipeline::checkDeadline(deadline, "near-symmetric twins");
+    Hypothesis& best = hypotheses.front();
+    const pipeline::ScoredPose current{best.alignment, best.verification, best.score};
+    if (auto twin = pipeline::bestTwin(cluster, scene_index, scene_depth, *best.object, current, params,
+                                       &result.timings.icp_ms, &result.timings.verify_ms)) {
+      best.alignment = twin->alignment;
+      best.verification = twin->verification;
+      best.score = twin->score;
+    }
+    std::sort(hypotheses.begin(), hypotheses.end(), better);
+  }
 
   // Decision: the best hypothesis, if its score clears the threshold; else the cluster is unknown.
   std::set<const ObjectModel*> listed;

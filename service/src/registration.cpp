@@ -6,6 +6,7 @@
 #include "pipeline.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
 #include <algorithm>
@@ -366,6 +367,110 @@ Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, c
   out.inliers = inliers;
   out.fitness = src.empty() ? 0.f : float(inliers) / float(src.size());
   return out;
+}
+
+}  // namespace objrec::pipeline
+
+namespace objrec::pipeline {
+
+std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const IcpParams& icp,
+                                              const AlternativeParams& params, float inlier_distance) {
+  std::vector<Eigen::Isometry3f> out;
+  if (!params.enabled || params.max_per_object <= 0 || object.fused.size() < 10) return out;
+  // Candidates: turns by multiples of 60 degrees about the model's principal axes through its centroid, each
+  // refined by ICP of the model against itself. Axes and centre need not be exact: the ICP finds the true ones.
+  const Eigen::Vector3f c = centroid(object.fused.points);
+  Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
+  for (const auto& p : object.fused.points) cov += (p - c) * (p - c).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> axes(cov);
+  ClusterFeatures self;
+  self.cloud = object.fused;
+  struct Found {
+    Eigen::Isometry3f S;
+    float overlap;
+  };
+  std::vector<Found> found;
+  for (int a = 0; a < 3; ++a)
+    for (int step = 1; step < 6; ++step) {
+      Alignment start;
+      start.valid = true;
+      start.T_object_work.linear() = Eigen::AngleAxisf(float(step * M_PI / 3), axes.eigenvectors().col(a)).toRotationMatrix();
+      start.T_object_work.translation() = c - start.T_object_work.linear() * c;
+      const Alignment fit = icpRefine(self, object, start, icp, icp.max_points, icp.max_iterations, inlier_distance);
+      const float turn = Eigen::AngleAxisf(fit.T_object_work.linear()).angle();
+      // Back at the identity, or an exact symmetry whose twin would score the same: nothing to try.
+      if (turn < 20.f * float(M_PI) / 180.f || fit.fitness < params.min_overlap || fit.fitness >= params.max_overlap) continue;
+      found.push_back({fit.T_object_work, fit.fitness});
+    }
+  std::stable_sort(found.begin(), found.end(), [](const Found& x, const Found& y) { return x.overlap > y.overlap; });
+  // Share of (a spread subset of) the model that D maps onto the model.
+  const PointIndex& model = *object.index->fused;
+  const std::size_t stride = std::max<std::size_t>(1, object.fused.size() / 400);
+  const auto overlap = [&](const Eigen::Isometry3f& D) {
+    std::size_t hit = 0, n = 0;
+    for (std::size_t i = 0; i < object.fused.size(); i += stride, ++n) hit += model.anyWithin(D * object.fused.points[i], inlier_distance);
+    return float(hit) / float(std::max<std::size_t>(n, 1));
+  };
+  // Two twins are one when they differ by little, or by an exact symmetry (a bottle flipped about any
+  // horizontal axis).
+  for (const Found& f : found) {
+    bool same = false;
+    for (const Eigen::Isometry3f& kept : out) {
+      const Eigen::Isometry3f D = f.S * kept.inverse();
+      same = same || (Eigen::AngleAxisf(D.linear()).angle() < 15.f * float(M_PI) / 180.f && D.translation().norm() < 0.01f) ||
+             overlap(D) >= params.max_overlap;
+    }
+    if (!same && int(out.size()) < params.max_per_object) out.push_back(f.S);
+  }
+  return out;
+}
+
+}  // namespace objrec::pipeline
+
+namespace objrec::pipeline {
+
+std::optional<ScoredPose> bestTwin(const ClusterFeatures& cluster, const PointIndex& scene_index,
+                                   const DepthBuffer& scene_depth, const ObjectModel& object, const ScoredPose& pose,
+                                   const RecognitionParams& params, double* icp_ms, double* verify_ms) {
+  using Clock = std::chrono::steady_clock;
+  const auto ms = [](Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
+  const auto refine = [&](ScoredPose& p, int points, int iterations) {
+    auto t0 = Clock::now();
+    if (iterations > 0) {
+      p.alignment = icpRefine(cluster, object, p.alignment, params.icp, points, iterations, params.scoring.inlier_distance);
+      *icp_ms += ms(t0);
+    }
+    t0 = Clock::now();
+    p.verification = verify(cluster, scene_index, object, p.alignment.T_object_work, scene_depth, params.scoring,
+                            params.features.voxel_size);
+    p.score = decisionScore(p.verification, params.scoring);
+    *verify_ms += ms(t0);
+  };
+  // The combined score is at most fitness^(1-w): a twin whose screening fitness cannot lift it above the
+  // current score is not verified (the slack allows for the screening subset's sampling).
+  const double margin = params.alternatives.margin;
+  double min_fitness = 0;
+  if (params.scoring.decide_by != ScoreKind::Coverage) {
+    const double w = params.scoring.decide_by == ScoreKind::Combined ? params.scoring.coverage_weight : 0.0;
+    min_fitness = std::pow(std::min(1.0, pose.score + margin), 1.0 / std::max(1e-6, 1.0 - w)) - 0.05;
+  }
+  std::optional<ScoredPose> top;
+  for (const Eigen::Isometry3f& S : object.near_symmetries) {
+    // A cluster point that lands on model point p under T_object_work lands on model point S p under the twin.
+    ScoredPose twin = pose;
+    twin.alignment.T_object_work = S * pose.alignment.T_object_work;
+    const auto t0 = Clock::now();
+    twin.alignment = icpRefine(cluster, object, twin.alignment, params.icp, params.icp.screening_points,
+                               params.icp.screening_iterations, params.scoring.inlier_distance);
+    *icp_ms += ms(t0);
+    if (twin.alignment.fitness < min_fitness) continue;
+    refine(twin, 0, 0);  // verification only
+    if (!top || twin.score > top->score) top = twin;  // the first of equal scores: a fixed order
+  }
+  if (!top || top->score <= pose.score + margin) return std::nullopt;
+  refine(*top, params.icp.max_points, params.icp.max_iterations);
+  if (top->score <= pose.score + margin) return std::nullopt;
+  return top;
 }
 
 }  // namespace objrec::pipeline

@@ -62,6 +62,9 @@ struct ObjectModel {
   OrientedPoints fused;          ///< all views merged and voxel-filtered, object frame
   Eigen::Vector3f extent = Eigen::Vector3f::Zero();  ///< sorted principal extents [m], largest first
   float diameter = 0.f;          ///< [m] largest distance between two model points
+  /// Rotations S (object frame) that map much of the model onto itself without being exact symmetries: the
+  /// poses T and T * S^-1 a partial view may not tell apart (see AlternativeParams).
+  std::vector<Eigen::Isometry3f> near_symmetries;
   std::shared_ptr<const ObjectIndex> index;
 };
 

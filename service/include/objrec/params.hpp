@@ -85,6 +85,18 @@ struct IcpParams {
   int hypotheses_per_object = 2;  ///< distinct RANSAC poses refined per object (a flipped twin often ties)
 };
 
+/// Alternative poses from an object's own near-symmetries. A partial view of a mug with its handle hidden, or of a
+/// spanner seen edge-on, fits a turned or flipped pose almost as well as the true one, and RANSAC may find only
+/// the wrong one. When the library is built, each object's near-symmetries are found by registering its fused
+/// model to itself; the winning pose is then screened under each, and the best replaces it when it scores higher.
+struct AlternativeParams {
+  bool enabled = true;
+  float min_overlap = 0.5f;   ///< share of the model a rotation maps onto the model, for it to be a near-symmetry
+  float max_overlap = 0.97f;  ///< at or above this it is an exact symmetry (the can's axis): every pose scores alike
+  int max_per_object = 4;     ///< near-symmetries kept per object, most overlapping first (more did not help)
+  float margin = 0.005f;      ///< an alternative replaces the winner only when its score is higher by this much
+};
+
 /// Which number decides between objects and against the threshold.
 enum class ScoreKind { Fitness, Coverage, Combined };
 
@@ -107,6 +119,7 @@ struct RecognitionParams {
   ShortlistParams shortlist;
   RansacParams ransac;
   IcpParams icp;
+  AlternativeParams alternatives;
   ScoringParams scoring;
   InputLimits input;
   int threads = 1;  ///< worker threads for one request; results do not depend on it. 0 = all cores

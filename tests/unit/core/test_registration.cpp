@@ -166,6 +166,70 @@ TEST(Registration, VerificationSeparatesTheTruePoseFromWrongOnes) {
   EXPECT_LT(pipeline::decisionScore(at(*f.library->findObject("mug"), T_true), ScoringParams{}), 0.5);
 }
 
+TEST(Registration, NearSymmetriesMapMuchOfTheModelOntoItself) {
+  const Fixture& f = fixture();
+  const RecognitionParams& p = f.config.recognition;
+  const ObjectModel& mug = *f.library->findObject("mug");
+  ASSERT_FALSE(mug.near_symmetries.empty());
+  bool flip = false;
+  for (const Eigen::Isometry3f& S : mug.near_symmetries) {
+    int hit = 0, n = 0;
+    for (std::size_t i = 0; i < mug.fused.size(); i += 5, ++n)
+      hit += mug.index->fused->anyWithin(S * mug.fused.points[i], p.scoring.inlier_distance);
+    const double overlap = double(hit) / n;
+    const double turn_deg = Eigen::AngleAxisf(S.linear()).angle() * 180.0 / M_PI;
+    EXPECT_GT(overlap, p.alternatives.min_overlap - 0.05) << turn_deg;
+    EXPECT_LT(overlap, p.alternatives.max_overlap + 0.02) << turn_deg << ": an exact symmetry is not worth trying";
+    EXPECT_GT(turn_deg, 20.0);
+    flip = flip || turn_deg > 170.0;
+  }
+  EXPECT_TRUE(flip) << "an open mug turned upside down about its handle's axis still overlaps itself";
+  AlternativeParams off = p.alternatives;
+  off.enabled = false;
+  EXPECT_TRUE(pipeline::nearSymmetries(mug, p.icp, off, p.scoring.inlier_distance).empty());
+}
+
+TEST(Registration, AWrongNearSymmetricTwinGivesWayToTheTruePose) {
+  const Fixture& f = fixture();
+  const RecognitionParams& p = f.config.recognition;
+  const ObjectModel& mug = *f.library->findObject("mug");
+  const Eigen::Isometry3f T_true = cameraAt(30.f, 45.f);  // the handle and the inside in sight: no ambiguity
+  const Described d = describe(renderQuery("mug", T_true), p);
+  const auto refined = [&](const Eigen::Isometry3f& T_object_work) {
+    pipeline::ScoredPose s;
+    s.alignment.valid = true;
+    s.alignment.T_object_work = T_object_work;
+    s.alignment = pipeline::icpRefine(d.cluster, mug, s.alignment, p.icp, p.icp.max_points, p.icp.max_iterations,
+                                      p.scoring.inlier_distance);
+    s.verification = pipeline::verify(d.cluster, *d.scene_index, mug, s.alignment.T_object_work, *d.depth, p.scoring,
+                                      p.features.voxel_size);
+    s.score = pipeline::decisionScore(s.verification, p.scoring);
+    return s;
+  };
+  const auto error_deg = [&](const pipeline::ScoredPose& s) {
+    return rotationErrorDeg(s.alignment.T_object_work.inverse().rotation().cast<double>(), T_true.rotation().cast<double>());
+  };
+  double icp_ms = 0, verify_ms = 0;
+  const pipeline::ScoredPose truth = refined(T_true.inverse());
+  ASSERT_LT(error_deg(truth), 3.0);
+  EXPECT_FALSE(pipeline::bestTwin(d.cluster, *d.scene_index, *d.depth, mug, truth, p, &icp_ms, &verify_ms))
+      << "no twin of the true pose scores higher";
+  int flips = 0;
+  for (const Eigen::Isometry3f& S : mug.near_symmetries) {
+    if (Eigen::AngleAxisf(S.linear()).angle() < 170.f * float(M_PI) / 180.f) continue;  // flips are their own inverse
+    const pipeline::ScoredPose wrong = refined(S * truth.alignment.T_object_work);
+    if (error_deg(wrong) < 10.0) continue;  // the ICP slid back to the truth
+    ++flips;
+    const auto twin = pipeline::bestTwin(d.cluster, *d.scene_index, *d.depth, mug, wrong, p, &icp_ms, &verify_ms);
+    ASSERT_TRUE(twin) << "the upside-down twin (score " << wrong.score << ") is not replaced";
+    EXPECT_LT(error_deg(*twin), 3.0);
+    EXPECT_GT(twin->score, wrong.score + p.alternatives.margin);
+  }
+  EXPECT_GE(flips, 1);
+  EXPECT_GT(icp_ms, 0.0);
+  EXPECT_GT(verify_ms, 0.0);
+}
+
 TEST(Registration, ProximityGridRespectsDistanceAndNormals) {
   Points3f pts, normals;
   for (int i = 0; i < 20; ++i)
