@@ -150,6 +150,12 @@ struct ScoredPose {
   double score = 0;
 };
 
+/// ICP from `start` (`points` cluster points for `iterations`; none when 0), then verification and decision
+/// score. Adds the time spent to `icp_ms` and `verify_ms`.
+ScoredPose refineAndScore(const ClusterFeatures& cluster, const PointIndex& scene_index, const DepthBuffer& scene_depth,
+                          const ObjectModel& object, const Alignment& start, const RecognitionParams& params, int points,
+                          int iterations, double* icp_ms, double* verify_ms);
+
 /// The best twin of `pose` under `object.near_symmetries`: each is screened by the short ICP and verified, the
 /// best is refined by the full ICP. Returned only when it scores higher than `pose` by params.alternatives.margin.
 /// Adds the time spent to `icp_ms` and `verify_ms`.

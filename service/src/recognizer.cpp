@@ -53,13 +53,10 @@ std::string format(const char* fmt, double a, double b) {
   return buf;
 }
 
-// One refined and verified hypothesis.
-struct Hypothesis {
+// One refined and verified hypothesis: a scored pose of one view's object.
+struct Hypothesis : pipeline::ScoredPose {
   const ObjectModel* object = nullptr;
   const ModelView* view = nullptr;
-  pipeline::Alignment alignment;
-  pipeline::Verification verification;
-  double score = 0;
 };
 
 // Higher score first; ties by fitness, then names and ids, so the winner never depends on evaluation order.
@@ -190,15 +187,9 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
     Hypothesis& hyp = hypotheses[h];
     hyp.view = ranked[h].view;
     hyp.object = library.findObject(hyp.view->data.object);
-    auto t_icp = Clock::now();
-    hyp.alignment = pipeline::icpRefine(cluster, *hyp.object, ranked[h].alignment, params.icp, params.icp.screening_points,
-                                        params.icp.screening_iterations, params.scoring.inlier_distance);
-    icp_ms[h] = msSince(t_icp);
-    auto t_verify = Clock::now();
-    hyp.verification = pipeline::verify(cluster, scene_index, *hyp.object, hyp.alignment.T_object_work, scene_depth,
-                                        params.scoring, params.features.voxel_size);
-    hyp.score = pipeline::decisionScore(hyp.verification, params.scoring);
-    verify_ms[h] = msSince(t_verify);
+    static_cast<pipeline::ScoredPose&>(hyp) =
+        pipeline::refineAndScore(cluster, scene_index, scene_depth, *hyp.object, ranked[h].alignment, params,
+                                 params.icp.screening_points, params.icp.screening_iterations, &icp_ms[h], &verify_ms[h]);
   });
   for (std::size_t h = 0; h < ranked.size(); ++h) {
     result.timings.icp_ms += icp_ms[h];
@@ -208,15 +199,9 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
   {
     // The winner of the screening gets the full ICP and is verified again.
     Hypothesis& best = hypotheses.front();
-    auto t_icp = Clock::now();
-    best.alignment = pipeline::icpRefine(cluster, *best.object, best.alignment, params.icp, params.icp.max_points,
-                                         params.icp.max_iterations, params.scoring.inlier_distance);
-    result.timings.icp_ms += msSince(t_icp);
-    auto t_verify = Clock::now();
-    best.verification = pipeline::verify(cluster, scene_index, *best.object, best.alignment.T_object_work, scene_depth,
-                                         params.scoring, params.features.voxel_size);
-    best.score = pipeline::decisionScore(best.verification, params.scoring);
-    result.timings.verify_ms += msSince(t_verify);
+    static_cast<pipeline::ScoredPose&>(best) =
+        pipeline::refineAndScore(cluster, scene_index, scene_depth, *best.object, best.alignment, params, params.icp.max_points,
+                                 params.icp.max_iterations, &result.timings.icp_ms, &result.timings.verify_ms);
     std::sort(hypotheses.begin(), hypotheses.end(), better);
   }
   if (params.alternatives.enabled) {
@@ -224,13 +209,9 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
     // found the wrong one of two poses that fit this view almost equally.
     pipeline::checkDeadline(deadline, "near-symmetric twins");
     Hypothesis& best = hypotheses.front();
-    const pipeline::ScoredPose current{best.alignment, best.verification, best.score};
-    if (auto twin = pipeline::bestTwin(cluster, scene_index, scene_depth, *best.object, current, params,
-                                       &result.timings.icp_ms, &result.timings.verify_ms)) {
-      best.alignment = twin->alignment;
-      best.verification = twin->verification;
-      best.score = twin->score;
-    }
+    if (auto twin = pipeline::bestTwin(cluster, scene_index, scene_depth, *best.object, best, params,
+                                       &result.timings.icp_ms, &result.timings.verify_ms))
+      static_cast<pipeline::ScoredPose&>(best) = *twin;
     std::sort(hypotheses.begin(), hypotheses.end(), better);
   }
 

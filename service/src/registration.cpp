@@ -429,23 +429,30 @@ std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const I
 
 namespace objrec::pipeline {
 
+ScoredPose refineAndScore(const ClusterFeatures& cluster, const PointIndex& scene_index, const DepthBuffer& scene_depth,
+                          const ObjectModel& object, const Alignment& start, const RecognitionParams& params, int points,
+                          int iterations, double* icp_ms, double* verify_ms) {
+  using Clock = std::chrono::steady_clock;
+  const auto ms = [](Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
+  ScoredPose p;
+  p.alignment = start;
+  auto t0 = Clock::now();
+  if (iterations > 0) {
+    p.alignment = icpRefine(cluster, object, start, params.icp, points, iterations, params.scoring.inlier_distance);
+    *icp_ms += ms(t0);
+  }
+  t0 = Clock::now();
+  p.verification = verify(cluster, scene_index, object, p.alignment.T_object_work, scene_depth, params.scoring,
+                          params.features.voxel_size);
+  p.score = decisionScore(p.verification, params.scoring);
+  *verify_ms += ms(t0);
+  return p;
+}
+
 std::optional<ScoredPose> bestTwin(const ClusterFeatures& cluster, const PointIndex& scene_index,
                                    const DepthBuffer& scene_depth, const ObjectModel& object, const ScoredPose& pose,
                                    const RecognitionParams& params, double* icp_ms, double* verify_ms) {
   using Clock = std::chrono::steady_clock;
-  const auto ms = [](Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
-  const auto refine = [&](ScoredPose& p, int points, int iterations) {
-    auto t0 = Clock::now();
-    if (iterations > 0) {
-      p.alignment = icpRefine(cluster, object, p.alignment, params.icp, points, iterations, params.scoring.inlier_distance);
-      *icp_ms += ms(t0);
-    }
-    t0 = Clock::now();
-    p.verification = verify(cluster, scene_index, object, p.alignment.T_object_work, scene_depth, params.scoring,
-                            params.features.voxel_size);
-    p.score = decisionScore(p.verification, params.scoring);
-    *verify_ms += ms(t0);
-  };
   // The combined score is at most fitness^(1-w): a twin whose screening fitness cannot lift it above the
   // current score is not verified (the slack allows for the screening subset's sampling).
   const double margin = params.alternatives.margin;
@@ -457,18 +464,19 @@ std::optional<ScoredPose> bestTwin(const ClusterFeatures& cluster, const PointIn
   std::optional<ScoredPose> top;
   for (const Eigen::Isometry3f& S : object.near_symmetries) {
     // A cluster point that lands on model point p under T_object_work lands on model point S p under the twin.
-    ScoredPose twin = pose;
-    twin.alignment.T_object_work = S * pose.alignment.T_object_work;
+    Alignment start = pose.alignment;
+    start.T_object_work = S * pose.alignment.T_object_work;
     const auto t0 = Clock::now();
-    twin.alignment = icpRefine(cluster, object, twin.alignment, params.icp, params.icp.screening_points,
-                               params.icp.screening_iterations, params.scoring.inlier_distance);
-    *icp_ms += ms(t0);
-    if (twin.alignment.fitness < min_fitness) continue;
-    refine(twin, 0, 0);  // verification only
+    const Alignment screened = icpRefine(cluster, object, start, params.icp, params.icp.screening_points,
+                                         params.icp.screening_iterations, params.scoring.inlier_distance);
+    *icp_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    if (screened.fitness < min_fitness) continue;
+    const ScoredPose twin = refineAndScore(cluster, scene_index, scene_depth, object, screened, params, 0, 0, icp_ms, verify_ms);
     if (!top || twin.score > top->score) top = twin;  // the first of equal scores: a fixed order
   }
   if (!top || top->score <= pose.score + margin) return std::nullopt;
-  refine(*top, params.icp.max_points, params.icp.max_iterations);
+  top = refineAndScore(cluster, scene_index, scene_depth, object, top->alignment, params, params.icp.max_points,
+                       params.icp.max_iterations, icp_ms, verify_ms);
   if (top->score <= pose.score + margin) return std::nullopt;
   return top;
 }

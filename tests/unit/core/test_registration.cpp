@@ -196,15 +196,12 @@ TEST(Registration, AWrongNearSymmetricTwinGivesWayToTheTruePose) {
   const Eigen::Isometry3f T_true = cameraAt(30.f, 45.f);  // the handle and the inside in sight: no ambiguity
   const Described d = describe(renderQuery("mug", T_true), p);
   const auto refined = [&](const Eigen::Isometry3f& T_object_work) {
-    pipeline::ScoredPose s;
-    s.alignment.valid = true;
-    s.alignment.T_object_work = T_object_work;
-    s.alignment = pipeline::icpRefine(d.cluster, mug, s.alignment, p.icp, p.icp.max_points, p.icp.max_iterations,
-                                      p.scoring.inlier_distance);
-    s.verification = pipeline::verify(d.cluster, *d.scene_index, mug, s.alignment.T_object_work, *d.depth, p.scoring,
-                                      p.features.voxel_size);
-    s.score = pipeline::decisionScore(s.verification, p.scoring);
-    return s;
+    pipeline::Alignment start;
+    start.valid = true;
+    start.T_object_work = T_object_work;
+    double icp_ms = 0, verify_ms = 0;  // not bestTwin's: those are checked below
+    return pipeline::refineAndScore(d.cluster, *d.scene_index, *d.depth, mug, start, p, p.icp.max_points,
+                                    p.icp.max_iterations, &icp_ms, &verify_ms);
   };
   const auto error_deg = [&](const pipeline::ScoredPose& s) {
     return rotationErrorDeg(s.alignment.T_object_work.inverse().rotation().cast<double>(), T_true.rotation().cast<double>());
