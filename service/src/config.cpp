@@ -2,28 +2,21 @@
 // meaning. Reading, printing and validation all walk the same table, so the documentation cannot drift.
 #include "objrec/config.hpp"
 
+#include "objrec/config_table.hpp"
 #include "objrec/error.hpp"
-#include "objrec/pose.hpp"
 
 #include <yaml-cpp/yaml.h>
 
-#include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <iomanip>
-#include <limits>
-#include <set>
 #include <sstream>
 
 namespace objrec {
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-struct Range {
-  double lo = -kInf, hi = kInf;
-};
+using config_table::EnumNames;
+using config_table::Range;
 
 template <class V>
 void visitConfig(Config& c, V& v) {
@@ -109,7 +102,9 @@ void visitConfig(Config& c, V& v) {
   auto& sc = r.scoring;
   v.field("inlier_distance", sc.inlier_distance, "m", Range{0.0005, 0.2}, "delta_th of eq. 1");
   v.field("visibility_cell_voxels", sc.visibility_cell_voxels, "voxels", Range{0.5, 20}, "z-buffer cell of the visibility test");
-  v.scoreKind("decide_by", sc.decide_by, "fitness | coverage | combined (= fitness^(1-w) * coverage^w)");
+  v.enumeration("decide_by", sc.decide_by,
+                EnumNames<ScoreKind>{{"fitness", ScoreKind::Fitness}, {"coverage", ScoreKind::Coverage}, {"combined", ScoreKind::Combined}},
+                "fitness | coverage | combined (= fitness^(1-w) * coverage^w)");
   v.field("coverage_weight", sc.coverage_weight, "", Range{0, 1}, "w of combined; low because occlusion lowers coverage, not fitness");
   v.field("accept_threshold", sc.accept_threshold, "", Range{0, 1}, "below this score the cluster is 'unknown'");
   v.end();
@@ -131,216 +126,6 @@ void visitConfig(Config& c, V& v) {
   v.end();
 }
 
-std::string pathOf(const std::vector<std::string>& stack, const std::string& key) {
-  std::string s;
-  for (const auto& k : stack) s += k + ".";
-  return s + key;
-}
-
-// Reads values from YAML; remembers which keys it knew so that the rest can be reported as unknown.
-class Reader {
- public:
-  Reader(YAML::Node root, std::string source) : source_(std::move(source)) {
-    nodes_.push_back(root.IsDefined() && root.IsMap() ? root : YAML::Node(YAML::NodeType::Undefined));
-  }
-
-  void begin(const char* name, const char*) {
-    const YAML::Node parent = nodes_.back();  // const access never inserts keys
-    YAML::Node child(YAML::NodeType::Undefined);
-    if (parent.IsDefined() && parent.IsMap() && parent[name]) child = parent[name];
-    if (child.IsDefined() && !child.IsNull() && !child.IsMap()) fail(name, "must be a mapping");
-    known_.insert(pathOf(stack_, name));
-    stack_.push_back(name);
-    nodes_.push_back(child);
-  }
-  void end() {
-    stack_.pop_back();
-    nodes_.pop_back();
-  }
-
-  template <class T>
-  void field(const char* key, T& value, const char*, Range, const char*) {
-    if (YAML::Node n = get(key)) {
-      try {
-        if constexpr (std::is_same_v<T, bool>) {
-          value = n.as<bool>();
-        } else if constexpr (std::is_floating_point_v<T>) {
-          value = T(n.as<double>());
-        } else {
-          const double d = n.as<double>();
-          if (d != std::floor(d)) fail(key, "must be an integer");
-          value = T(n.as<long long>());
-        }
-      } catch (const YAML::Exception&) {
-        fail(key, std::string("has an invalid value '") + n.Scalar() + "'");
-      }
-    }
-  }
-  void floats(const char* key, std::vector<float>& value, const char*, Range, const char*) {
-    if (YAML::Node n = get(key)) {
-      if (!n.IsSequence()) fail(key, "must be a list of numbers");
-      value.clear();
-      try {
-        for (const auto& x : n) value.push_back(x.as<float>());
-      } catch (const YAML::Exception&) {
-        fail(key, "must be a list of numbers");
-      }
-    }
-  }
-  void vec3(const char* key, Eigen::Vector3f& value, const char*, const char*) {
-    if (YAML::Node n = get(key)) {
-      std::vector<float> v;
-      floats(key, v, "", {}, "");
-      if (v.size() != 3) fail(key, "must have 3 numbers [x, y, z]");
-      value = {v[0], v[1], v[2]};
-    }
-  }
-  void transform(const char* key, Eigen::Isometry3d& value, const char*) {
-    if (YAML::Node n = get(key)) {
-      std::vector<float> v;
-      floats(key, v, "", {}, "");
-      std::string text;
-      for (float x : v) text += (text.empty() ? "" : ",") + std::to_string(x);
-      try {
-        value = parseTransform(text);
-      } catch (const Error& e) {
-        fail(key, e.what());
-      }
-    }
-  }
-  void scoreKind(const char* key, ScoreKind& value, const char*) {
-    if (YAML::Node n = get(key)) {
-      const std::string s = n.as<std::string>();
-      if (s == "fitness") value = ScoreKind::Fitness;
-      else if (s == "coverage") value = ScoreKind::Coverage;
-      else if (s == "combined") value = ScoreKind::Combined;
-      else fail(key, "must be fitness, coverage or combined, not '" + s + "'");
-    }
-  }
-
-  // Reports the first key in the file that the table does not know.
-  void checkUnknown(const YAML::Node& node, const std::vector<std::string>& stack) const {
-    if (!node || !node.IsMap()) return;
-    for (const auto& kv : node) {
-      const std::string key = kv.first.as<std::string>();
-      const std::string path = pathOf(stack, key);
-      if (stack.empty() && key == "stereo") continue;  // objrec_stereo's section, read and checked by that library
-      if (!known_.count(path))
-        throw Error(ErrorCode::Config, source_ + ": unknown key '" + path + "' (see objrec-eval print-config)");
-      if (kv.second.IsMap()) {
-        auto deeper = stack;
-        deeper.push_back(key);
-        checkUnknown(kv.second, deeper);
-      }
-    }
-  }
-
- private:
-  // The value of `key` in the current section, or an undefined node when absent.
-  YAML::Node get(const char* key) {
-    known_.insert(pathOf(stack_, key));
-    const YAML::Node n = nodes_.back();  // const: operator[] on a non-const node would insert the key
-    if (!n.IsDefined() || !n.IsMap() || !n[key]) return YAML::Node(YAML::NodeType::Undefined);
-    return n[key];
-  }
-  [[noreturn]] void fail(const char* key, const std::string& what) const {
-    throw Error(ErrorCode::Config, source_ + ": '" + pathOf(stack_, key) + "' " + what);
-  }
-  std::string source_;
-  std::vector<YAML::Node> nodes_;
-  std::vector<std::string> stack_;
-  std::set<std::string> known_;
-};
-
-// Emits YAML with a comment per key.
-class Writer {
- public:
-  explicit Writer(bool documented) : documented_(documented) {}
-  void begin(const char* name, const char* doc) {
-    if (documented_ && doc) out_ << indent() << "# " << doc << "\n";
-    out_ << indent() << name << ":\n";
-    ++depth_;
-  }
-  void end() { --depth_; }
-  template <class T>
-  void field(const char* key, T& value, const char* unit, Range range, const char* doc) {
-    comment(unit, range, doc);
-    out_ << indent() << key << ": ";
-    if constexpr (std::is_same_v<T, bool>) out_ << (value ? "true" : "false");
-    else if constexpr (std::is_floating_point_v<T>) out_ << number(value);
-    else out_ << value;
-    out_ << "\n";
-  }
-  void floats(const char* key, std::vector<float>& value, const char* unit, Range range, const char* doc) {
-    comment(unit, range, doc);
-    out_ << indent() << key << ": [";
-    for (std::size_t i = 0; i < value.size(); ++i) out_ << (i ? ", " : "") << number(value[i]);
-    out_ << "]\n";
-  }
-  void vec3(const char* key, Eigen::Vector3f& value, const char* unit, const char* doc) {
-    std::vector<float> v{value.x(), value.y(), value.z()};
-    floats(key, v, unit, {}, doc);
-  }
-  void transform(const char* key, Eigen::Isometry3d& value, const char* doc) {
-    comment("", {}, doc);
-    const PoseTQ p = toPoseTQ(value);
-    out_ << indent() << key << ": [" << number(p.t.x()) << ", " << number(p.t.y()) << ", " << number(p.t.z()) << ", "
-         << number(p.q.x()) << ", " << number(p.q.y()) << ", " << number(p.q.z()) << ", " << number(p.q.w()) << "]\n";
-  }
-  void scoreKind(const char* key, ScoreKind& value, const char* doc) {
-    comment("", {}, doc);
-    out_ << indent() << key << ": " << toString(value) << "\n";
-  }
-  std::string str() const { return out_.str(); }
-
- private:
-  static std::string number(double v) {
-    std::ostringstream s;
-    s << std::setprecision(7) << v;
-    return s.str();
-  }
-  void comment(const char* unit, Range range, const char* doc) {
-    if (!documented_) return;
-    out_ << indent() << "# " << doc;
-    if (unit && *unit) out_ << " [" << unit << "]";
-    if (std::isfinite(range.lo) || std::isfinite(range.hi))
-      out_ << " (range " << number(range.lo) << " .. " << number(range.hi) << ")";
-    out_ << "\n";
-  }
-  std::string indent() const { return std::string(std::size_t(depth_) * 2, ' '); }
-  bool documented_;
-  int depth_ = 0;
-  std::ostringstream out_;
-};
-
-// Checks ranges.
-class Validator {
- public:
-  void begin(const char* name, const char*) { stack_.push_back(name); }
-  void end() { stack_.pop_back(); }
-  template <class T>
-  void field(const char* key, T& value, const char*, Range range, const char*) {
-    if constexpr (!std::is_same_v<T, bool>) check(key, double(value), range);
-  }
-  void floats(const char* key, std::vector<float>& value, const char*, Range range, const char*) {
-    if (value.empty()) throw Error(ErrorCode::Config, "'" + pathOf(stack_, key) + "' must not be empty");
-    for (float v : value) check(key, v, range);
-  }
-  void vec3(const char*, Eigen::Vector3f&, const char*, const char*) {}
-  void transform(const char*, Eigen::Isometry3d&, const char*) {}
-  void scoreKind(const char*, ScoreKind&, const char*) {}
-
- private:
-  void check(const char* key, double v, Range range) {
-    if (!(v >= range.lo && v <= range.hi)) {
-      std::ostringstream s;
-      s << "'" << pathOf(stack_, key) << "' = " << v << " is outside its valid range " << range.lo << " .. " << range.hi;
-      throw Error(ErrorCode::Config, s.str());
-    }
-  }
-  std::vector<std::string> stack_;
-};
-
 }  // namespace
 
 const char* toString(ScoreKind kind) {
@@ -354,7 +139,7 @@ const char* toString(ScoreKind kind) {
 
 void validateConfig(const Config& config) {
   Config copy = config;
-  Validator v;
+  config_table::Validator v;
   visitConfig(copy, v);
   const auto& r = config.recognition;
   if (r.preprocess.crop_enabled && !(r.preprocess.crop_min.array() <= r.preprocess.crop_max.array()).all())
@@ -374,9 +159,10 @@ Config parseConfig(const std::string& yaml, const std::string& source) {
   }
   if (root && !root.IsNull() && !root.IsMap()) throw Error(ErrorCode::Config, source + ": the top level must be a mapping");
   Config config;
-  Reader reader(root, source);
+  // `stereo:` is objrec_stereo's section, read and checked by that library.
+  config_table::Reader reader(root, source, " (see objrec-eval print-config)", {"stereo"});
   visitConfig(config, reader);
-  reader.checkUnknown(root, {});
+  reader.checkUnknown(root);
   try {
     validateConfig(config);
   } catch (const Error& e) {
@@ -398,7 +184,7 @@ Config loadConfig(const std::string& path) {
 
 std::string configToYaml(const Config& config, bool documented) {
   Config copy = config;
-  Writer w(documented);
+  config_table::Writer w(documented);
   visitConfig(copy, w);
   return w.str();
 }

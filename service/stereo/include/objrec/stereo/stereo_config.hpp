@@ -1,11 +1,11 @@
 // The `stereo:` section of the config file: every StereoParams field once, with its key, unit, valid range and
-// meaning. Reading, printing and validation walk the same table (visitStereoParams), like the core's
-// visitConfig in service/src/config.cpp, so the section can be merged into the main table later:
+// meaning. Reading, printing and validation walk this table (visitStereoParams) with the same visitors as the
+// core's visitConfig (objrec/config_table.hpp), so the section can be merged into the main table later:
 //
 //   v.begin("stereo", doc); visitStereoParams<Range>(config.stereo, v); v.end();
 //
-// The visitor needs the core's methods begin/end/field/transform plus two more: `enumeration(key, E&, names,
-// doc)` (an enum spelled as one of `names`) and `text(key, std::string&, doc)` (a free string).
+// Besides begin/end/field/transform it uses the visitors' `enumeration(key, E&, names, doc)` (an enum spelled as
+// one of `names`) and `text(key, std::string&, doc)` (a free string).
 #pragma once
 
 #include "objrec/stereo/params.hpp"
