@@ -104,7 +104,7 @@ void visitConfig(Config& c, V& v) {
   v.field("visibility_cell_voxels", sc.visibility_cell_voxels, "voxels", Range{0.5, 20}, "z-buffer cell of the visibility test");
   v.enumeration("decide_by", sc.decide_by,
                 EnumNames<ScoreKind>{{"fitness", ScoreKind::Fitness}, {"coverage", ScoreKind::Coverage}, {"combined", ScoreKind::Combined}},
-                "fitness | coverage | combined (= fitness^(1-w) * coverage^w)");
+                "fitness | coverage | combined (= fitness^(1-w) * coverage^w)", "fitness, coverage or combined");
   v.field("coverage_weight", sc.coverage_weight, "", Range{0, 1}, "w of combined; low because occlusion lowers coverage, not fitness");
   v.field("accept_threshold", sc.accept_threshold, "", Range{0, 1}, "below this score the cluster is 'unknown'");
   v.end();

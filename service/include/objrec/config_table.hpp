@@ -109,21 +109,20 @@ class Reader {
       }
     }
   }
+  /// `choices` words the names in the error message; by default "one of a, b, c".
   template <class E>
-  void enumeration(const char* key, E& value, EnumNames<E> names, const char*) {
+  void enumeration(const char* key, E& value, EnumNames<E> names, const char*, const char* choices = nullptr) {
     if (YAML::Node n = get(key)) {
       const std::string s = n.IsScalar() ? n.Scalar() : std::string("?");
-      std::string all;  // "a, b or c"
-      std::size_t i = 0;
+      std::string all;
       for (const auto& [name, e] : names) {
         if (s == name) {
           value = e;
           return;
         }
-        all += std::string(i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + name;
-        ++i;
+        all += (all.empty() ? "" : ", ") + std::string(name);
       }
-      fail(key, "must be " + all + ", not '" + s + "'");
+      fail(key, "must be " + (choices ? std::string(choices) : "one of " + all) + ", not '" + s + "'");
     }
   }
   void text(const char* key, std::string& value, const char*) {
@@ -213,7 +212,7 @@ class Writer {
          << number(p.q.x()) << ", " << number(p.q.y()) << ", " << number(p.q.z()) << ", " << number(p.q.w()) << "]\n";
   }
   template <class E>
-  void enumeration(const char* key, E& value, EnumNames<E> names, const char* doc) {
+  void enumeration(const char* key, E& value, EnumNames<E> names, const char* doc, const char* = nullptr) {
     comment("", {}, doc);
     const char* s = "?";
     for (const auto& [name, e] : names)
@@ -258,7 +257,7 @@ class Validator {
   void vec3(const char*, Eigen::Vector3f&, const char*, const char*) {}
   void transform(const char*, Eigen::Isometry3d&, const char*) {}
   template <class E>
-  void enumeration(const char*, E&, EnumNames<E>, const char*) {}
+  void enumeration(const char*, E&, EnumNames<E>, const char*, const char* = nullptr) {}
   void text(const char*, std::string&, const char*) {}
 
  private:
