@@ -225,6 +225,38 @@ class PredictionsCsv {
 
 // ---- the offline path: database file -> library -> recogniser -> one answer per file ----------------------
 
+// Offline and over DDS alike: one JSON document per input (the image set, or each file), each input's error
+// reported in its document, and the exit code of the first failure. `recognise(file, doc)` ("" for the image
+// set) adds its own keys to `doc` and returns the output and the latency it counts.
+template <class Recognise>
+int recogniseEach(const Options& o, std::optional<PredictionsCsv>& csv, Recognise&& recognise) {
+  std::optional<ErrorCode> first_failure;
+  const std::vector<std::string> inputs = hasImages(o) ? std::vector<std::string>{""} : o.files;
+  for (const std::string& file : inputs) {
+    const bool images = file.empty();
+    const std::string id = images ? imageId(o) : fs::path(file).stem().string();
+    ojson doc;
+    doc["file"] = images ? (o.images.stereo() ? o.images.left : o.images.depth) : file;
+    doc["id"] = id;
+    try {
+      const auto [out, latency] = recognise(file, doc);
+      const ojson result = objrec::toJson(out);
+      for (auto it = result.begin(); it != result.end(); ++it) doc[it.key()] = it.value();
+      if (csv) csv->add(id, &out, latency);
+    } catch (const Error& e) {
+      spdlog::error("{}: {}", file, e.what());
+      doc["error"] = e.what();
+      doc["code"] = objrec::exitCodeFor(e.code());
+      doc["kind"] = objrec::toString(e.code());
+      if (!first_failure) first_failure = e.code();
+      if (csv) csv->add(id, nullptr, 0.0);
+    }
+    std::cout << doc.dump() << std::endl;  // one line per file, flushed: a consumer sees each as it comes
+  }
+  if (csv) csv->commit();
+  return first_failure ? objrec::exitCodeFor(*first_failure) : 0;
+}
+
 int runOffline(const Options& o, const objrec::Config& config) {
   // Everything about the command line is checked before the (possibly slow) library build.
   const objrec::RequestOptions request = requestOptions(o);
@@ -256,50 +288,30 @@ int runOffline(const Options& o, const objrec::Config& config) {
     }
   const objrec::Recognizer recognizer(config.recognition, library);
 
-  std::optional<ErrorCode> first_failure;
-  const std::vector<std::string> inputs = hasImages(o) ? std::vector<std::string>{""} : o.files;
-  for (const std::string& file : inputs) {
+  return recogniseEach(o, csv, [&](const std::string& file, ojson& doc) {
     const bool images = file.empty();
-    const std::string id = images ? imageId(o) : fs::path(file).stem().string();
-    ojson doc;
-    doc["file"] = images ? (o.images.stereo() ? o.images.left : o.images.depth) : file;
-    doc["id"] = id;
-    try {
-      objrec::PointCloud cloud;
-      objrec::RequestOptions this_request = request;
-      const auto t0 = std::chrono::steady_clock::now();
-      if (images) {
-        std::optional<objrec::stereo::WorldBox> roi_box;
-        if (request.crop_box) roi_box = objrec::stereo::WorldBox{request.crop_box->min, request.crop_box->max};
-        objrec::stereo::ImageCloud ic = objrec::stereo::cloudFromFiles(o.images, stereo_params, roi_box);
-        if (ic.world.valid && !this_request.T_world_sensor) this_request.T_world_sensor = ic.world.T_world_camera;
-        doc["world_frame"] = ic.world.valid ? "resolved" : (ic.world.reason.empty() ? "none" : ic.world.reason);
-        doc["images_ms"] = objrec::roundTo(ic.times.total_ms, 2);
-        cloud = std::move(ic.cloud);
-      } else {
-        cloud = objrec::loadCloudChecked(file, config.recognition.input);
-      }
-      const auto t1 = std::chrono::steady_clock::now();
-      const objrec::RecognitionOutput out = recognizer.recognize(cloud, this_request);
-      const auto t2 = std::chrono::steady_clock::now();
-      // Latency counts what the robot waits for: the images' processing too, not the reading of a cloud file.
-      const double latency = std::chrono::duration<double, std::milli>(t2 - (images ? t0 : t1)).count();
-      doc["latency_ms"] = objrec::roundTo(latency, 2);
-      const ojson result = objrec::toJson(out);
-      for (auto it = result.begin(); it != result.end(); ++it) doc[it.key()] = it.value();
-      if (csv) csv->add(id, &out, latency);
-    } catch (const Error& e) {
-      spdlog::error("{}: {}", file, e.what());
-      doc["error"] = e.what();
-      doc["code"] = objrec::exitCodeFor(e.code());
-      doc["kind"] = objrec::toString(e.code());
-      if (!first_failure) first_failure = e.code();
-      if (csv) csv->add(id, nullptr, 0.0);
+    objrec::PointCloud cloud;
+    objrec::RequestOptions this_request = request;
+    const auto t0 = std::chrono::steady_clock::now();
+    if (images) {
+      std::optional<objrec::stereo::WorldBox> roi_box;
+      if (request.crop_box) roi_box = objrec::stereo::WorldBox{request.crop_box->min, request.crop_box->max};
+      objrec::stereo::ImageCloud ic = objrec::stereo::cloudFromFiles(o.images, stereo_params, roi_box);
+      if (ic.world.valid && !this_request.T_world_sensor) this_request.T_world_sensor = ic.world.T_world_camera;
+      doc["world_frame"] = ic.world.valid ? "resolved" : (ic.world.reason.empty() ? "none" : ic.world.reason);
+      doc["images_ms"] = objrec::roundTo(ic.times.total_ms, 2);
+      cloud = std::move(ic.cloud);
+    } else {
+      cloud = objrec::loadCloudChecked(file, config.recognition.input);
     }
-    std::cout << doc.dump() << std::endl;  // one line per file, flushed: a consumer sees each as it comes
-  }
-  if (csv) csv->commit();
-  return first_failure ? objrec::exitCodeFor(*first_failure) : 0;
+    const auto t1 = std::chrono::steady_clock::now();
+    objrec::RecognitionOutput out = recognizer.recognize(cloud, this_request);
+    const auto t2 = std::chrono::steady_clock::now();
+    // Latency counts what the robot waits for: the images' processing too, not the reading of a cloud file.
+    const double latency = std::chrono::duration<double, std::milli>(t2 - (images ? t0 : t1)).count();
+    doc["latency_ms"] = objrec::roundTo(latency, 2);
+    return std::make_pair(std::move(out), latency);
+  });
 }
 
 // ---- the DDS path: the same files and options, answered by a running objrec-service -------------------------
@@ -327,57 +339,37 @@ int runService(const Options& o, const objrec::Config& config) {
                                         "; start one with `objrec-service --db FILE --domain " + std::to_string(o.domain) +
                                         "`, or pass --db FILE to recognise offline");
 
-  std::optional<ErrorCode> first_failure;
-  const std::vector<std::string> inputs = hasImages(o) ? std::vector<std::string>{""} : o.files;
-  for (const std::string& file : inputs) {
+  return recogniseEach(o, csv, [&](const std::string& file, ojson& doc) {
     const bool images = file.empty();
-    const std::string id = images ? imageId(o) : fs::path(file).stem().string();
-    ojson doc;
-    doc["file"] = images ? (o.images.stereo() ? o.images.left : o.images.depth) : file;
-    doc["id"] = id;
-    try {
-      objrec::RecognitionReply r;
-      if (images && o.images.stereo()) {
-        if (o.images.left.empty() || o.images.right.empty() || o.images.calib.empty())
-          throw Error(ErrorCode::InvalidInput, "a stereo pair needs --left, --right and --calib");
-        const objrec::stereo::StereoCalibration calib =
-            objrec::stereo::loadCalibrationFiles(o.images.calib, o.images.right_calib);
-        r = client.recognizeStereo(objrec::stereo::readImage(o.images.left), objrec::stereo::readImage(o.images.right),
-                                   calib.left, calib.right, request, timeout);
-      } else if (images) {
-        if (o.images.depth.empty() || o.images.camera_info.empty())
-          throw Error(ErrorCode::InvalidInput, "a depth image needs --depth and --camera-info");
-        r = client.recognizeDepth(objrec::stereo::readImage(o.images.depth, true),
-                                  objrec::stereo::loadCameraInfo(o.images.camera_info),
-                                  o.images.image.empty() ? objrec::stereo::Image{} : objrec::stereo::readImage(o.images.image),
-                                  request, timeout);
-      } else {
-        const objrec::PointCloud cloud = objrec::loadCloudChecked(file, config.recognition.input);
-        r = client.recognize(cloud, request, timeout);
-      }
-      if (!r.ok()) {
-        doc["status"] = objrec::toString(r.status);
-        throw Error(objrec::errorCodeOf(r.status), std::string(objrec::toString(r.status)) + ": " + r.message);
-      }
-      doc["latency_ms"] = objrec::roundTo(r.round_trip_ms, 2);
-      doc["status"] = objrec::toString(r.status);
-      doc["service_ms"] = objrec::roundTo(r.service_ms, 2);
-      doc["queue_ms"] = objrec::roundTo(r.queue_ms, 2);
-      const ojson result = objrec::toJson(r.output);
-      for (auto it = result.begin(); it != result.end(); ++it) doc[it.key()] = it.value();
-      if (csv) csv->add(id, &r.output, r.round_trip_ms);
-    } catch (const Error& e) {
-      spdlog::error("{}: {}", file, e.what());
-      doc["error"] = e.what();
-      doc["code"] = objrec::exitCodeFor(e.code());
-      doc["kind"] = objrec::toString(e.code());
-      if (!first_failure) first_failure = e.code();
-      if (csv) csv->add(id, nullptr, 0.0);
+    objrec::RecognitionReply r;
+    if (images && o.images.stereo()) {
+      if (o.images.left.empty() || o.images.right.empty() || o.images.calib.empty())
+        throw Error(ErrorCode::InvalidInput, "a stereo pair needs --left, --right and --calib");
+      const objrec::stereo::StereoCalibration calib =
+          objrec::stereo::loadCalibrationFiles(o.images.calib, o.images.right_calib);
+      r = client.recognizeStereo(objrec::stereo::readImage(o.images.left), objrec::stereo::readImage(o.images.right),
+                                 calib.left, calib.right, request, timeout);
+    } else if (images) {
+      if (o.images.depth.empty() || o.images.camera_info.empty())
+        throw Error(ErrorCode::InvalidInput, "a depth image needs --depth and --camera-info");
+      r = client.recognizeDepth(objrec::stereo::readImage(o.images.depth, true),
+                                objrec::stereo::loadCameraInfo(o.images.camera_info),
+                                o.images.image.empty() ? objrec::stereo::Image{} : objrec::stereo::readImage(o.images.image),
+                                request, timeout);
+    } else {
+      const objrec::PointCloud cloud = objrec::loadCloudChecked(file, config.recognition.input);
+      r = client.recognize(cloud, request, timeout);
     }
-    std::cout << doc.dump() << std::endl;
-  }
-  if (csv) csv->commit();
-  return first_failure ? objrec::exitCodeFor(*first_failure) : 0;
+    if (!r.ok()) {
+      doc["status"] = objrec::toString(r.status);
+      throw Error(objrec::errorCodeOf(r.status), std::string(objrec::toString(r.status)) + ": " + r.message);
+    }
+    doc["latency_ms"] = objrec::roundTo(r.round_trip_ms, 2);
+    doc["status"] = objrec::toString(r.status);
+    doc["service_ms"] = objrec::roundTo(r.service_ms, 2);
+    doc["queue_ms"] = objrec::roundTo(r.queue_ms, 2);
+    return std::make_pair(std::move(r.output), r.round_trip_ms);
+  });
 }
 
 }  // namespace
