@@ -1,10 +1,10 @@
 // The ROS 2 path, as a ROS 2 node with rmw_cyclonedds would use it: nothing of objrec's DDS layer, only the
 // Cyclone C API and the generated sensor_msgs / vision_msgs types (ROS 2 type names, @final layouts), on the
 // DDS topics of /objrec/points and /objrec/detections with ROS 2's default QoS.
+#include "support/ros2_detections.hpp"
 #include "support/service_fixture.hpp"
 
 #include "sensor_msgs.h"
-#include "vision_msgs.h"
 
 #include <dds/dds.h>
 
@@ -19,50 +19,19 @@ namespace {
 constexpr int kDomainBase = 164;
 const Watchdog watchdog(std::chrono::seconds(150));
 
-#define CHECK_DDS(call)                                                          \
-  [&] {                                                                          \
-    const auto rc_ = (call);                                                     \
-    if (rc_ < 0) throw std::runtime_error(std::string(#call) + ": " + dds_strretcode(rc_)); \
-    return rc_;                                                                  \
-  }()
-
-/// A bare ROS 2-style participant: loopback only (as the service's --interface lo), ROS 2 default QoS.
-class RosNode {
+/// The ROS 2 node of these tests: a writer of rt/objrec/points besides the detections reader.
+class RosNode : public Ros2Participant {
  public:
-  explicit RosNode(int domain) {
-    const std::string xml =
-        "<CycloneDDS><Domain Id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
-        "<AllowMulticast>false</AllowMulticast><MaxMessageSize>65500B</MaxMessageSize></General>"
-        "<Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>"
-        "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery></Domain></CycloneDDS>";
-    domain_ = CHECK_DDS(dds_create_domain(dds_domainid_t(domain), xml.c_str()));
-    participant_ = CHECK_DDS(dds_create_participant(dds_domainid_t(domain), nullptr, nullptr));
-    dds_qos_t* qos = dds_create_qos();
-    dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
-    dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
-    dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 10);
-    const dds_entity_t points =
-        CHECK_DDS(dds_create_topic(participant_, &sensor_msgs_msg_dds__PointCloud2__desc, "rt/objrec/points", nullptr, nullptr));
-    const dds_entity_t detections = CHECK_DDS(dds_create_topic(
-        participant_, &vision_msgs_msg_dds__Detection3DArray__desc, "rt/objrec/detections", nullptr, nullptr));
-    writer_ = CHECK_DDS(dds_create_writer(participant_, points, qos, nullptr));
-    reader_ = CHECK_DDS(dds_create_reader(participant_, detections, qos, nullptr));
-    dds_delete_qos(qos);
-  }
-  ~RosNode() {
-    dds_delete(participant_);
-    dds_delete(domain_);
-  }
+  explicit RosNode(int domain)
+      : Ros2Participant(domain), writer_(writer(sensor_msgs_msg_dds__PointCloud2__desc, "rt/objrec/points")) {}
 
   /// Waits until the service's reader and writer are matched.
   bool waitForService(std::chrono::milliseconds timeout) {
     const auto end = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < end) {
       dds_publication_matched_status_t p;
-      dds_subscription_matched_status_t s;
       CHECK_DDS(dds_get_publication_matched_status(writer_, &p));
-      CHECK_DDS(dds_get_subscription_matched_status(reader_, &s));
-      if (p.current_count > 0 && s.current_count > 0) return true;
+      if (p.current_count > 0 && readerMatched()) return true;
       std::this_thread::sleep_for(20ms);
     }
     return false;
@@ -70,58 +39,8 @@ class RosNode {
 
   void publish(const sensor_msgs_msg_dds__PointCloud2_& msg) { CHECK_DDS(dds_write(writer_, &msg)); }
 
-  /// The next Detection3DArray (a copy of what is needed), or false after `timeout`.
-  struct Detection {
-    std::string class_id;
-    double score;
-    Eigen::Vector3d position;
-    Eigen::Vector4d orientation;
-    Eigen::Vector3d box_size;
-    std::int32_t sec;
-    std::uint32_t nanosec;
-    std::string frame_id;
-  };
-  struct Array {
-    std::int32_t sec = 0;
-    std::uint32_t nanosec = 0;
-    std::string frame_id;
-    std::vector<Detection> detections;
-  };
-  bool take(Array& out, std::chrono::milliseconds timeout) {
-    const auto end = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < end) {
-      void* buf[1] = {nullptr};
-      dds_sample_info_t info;
-      const dds_return_t n = CHECK_DDS(dds_take(reader_, buf, &info, 1, 1));
-      if (n > 0) {
-        bool got = false;
-        if (info.valid_data) {
-          const auto* m = static_cast<const vision_msgs_msg_dds__Detection3DArray_*>(buf[0]);
-          out = Array{m->header.stamp.sec, m->header.stamp.nanosec, m->header.frame_id ? m->header.frame_id : "", {}};
-          for (std::uint32_t i = 0; i < m->detections._length; ++i) {
-            const auto& d = m->detections._buffer[i];
-            if (d.results._length == 0) continue;
-            const auto& h = d.results._buffer[0];
-            const auto& p = h.pose.pose;
-            out.detections.push_back({h.hypothesis.class_id ? h.hypothesis.class_id : "", h.hypothesis.score,
-                                      {p.position.x, p.position.y, p.position.z},
-                                      {p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w},
-                                      {d.bbox.size.x, d.bbox.size.y, d.bbox.size.z}, d.header.stamp.sec,
-                                      d.header.stamp.nanosec, d.header.frame_id ? d.header.frame_id : ""});
-          }
-          got = true;
-        }
-        dds_return_loan(reader_, buf, n);
-        if (got) return true;
-        continue;
-      }
-      std::this_thread::sleep_for(5ms);
-    }
-    return false;
-  }
-
  private:
-  dds_entity_t domain_ = 0, participant_ = 0, writer_ = 0, reader_ = 0;
+  dds_entity_t writer_ = 0;
 };
 
 /// A PointCloud2 as a ROS 2 driver fills it: x, y, z float32, point_step 16 (a padding float, as many drivers do).

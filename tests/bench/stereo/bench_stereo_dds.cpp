@@ -4,8 +4,7 @@
 // DOMAIN (default 79) on loopback, sends the generated 640x480 table-top stereo pair REQUESTS times (default 50)
 // with objrec::Client::recognizeStereo, one at a time, and prints the round-trip percentiles.
 #include "support/service_fixture.hpp"  // tests/integration: database, service process, client options
-
-#include "support/scene.hpp"
+#include "support/table_scene.hpp"      // tests/integration: the scene and its enrolled database
 
 #include <algorithm>
 #include <cstdio>
@@ -16,19 +15,13 @@ using namespace objrec;
 int main(int argc, char** argv) {
   const int requests = argc > 1 ? std::max(1, std::atoi(argv[1])) : 50;
   const int domain = argc > 2 ? std::atoi(argv[2]) : 79;
-  itest::TempDir dir("bench-stereo-dds");
-  datagen::DatasetSpec spec = itest::smallSpec({"drill", "cereal_box"}, 0);
-  spec.views = 12;
-  spec.frames = 4;
-  itest::makeDatabase(spec, dir);
-  stereo::testing::SceneSpec scene;
-  scene.objects = {{"drill", 0.24, 0.12, 0.6}, {"cereal_box", 0.26, -0.13, -0.3}};
-  const stereo::testing::StereoScene s = stereo::testing::renderStereoScene(scene);
+  const itest::TableScene table("bench-stereo-dds");
+  const stereo::testing::StereoScene& s = table.scene;
 
   itest::ServiceOptions o;
-  o.db = dir / "models.db";
+  o.db = table.dir / "models.db";
   o.domain = domain;
-  o.log = dir / "service.log";
+  o.log = table.dir / "service.log";
   itest::ServiceProcess service(o);
   Client client(itest::clientOptions(domain));
   if (!client.waitForService(std::chrono::seconds(30))) {
@@ -41,12 +34,7 @@ int main(int argc, char** argv) {
   };
   // Two kinds of request: the bare pair (the table is removed as a plane), and the pair with the table's world
   // frame and crop box (what a robot with a marker or a fixed extrinsic sends; paper 003's bounded region).
-  RequestOptions cropped;
-  cropped.T_world_sensor = s.T_camera_world.inverse();
-  Aabb box;
-  box.min = Eigen::Vector3f(0.1f, -0.35f, 0.005f);
-  box.max = Eigen::Vector3f(0.5f, 0.35f, 0.4f);
-  cropped.crop_box = box;
+  const RequestOptions cropped = table.worldFrameAndCropBox();
   std::printf("640x480 stereo pair -> recognition over DDS (loopback, 2 workers), %d requests each, one at a time [ms]\n", requests);
   for (const auto& [name, opts] : {std::pair<const char*, RequestOptions>{"bare pair", {}}, {"world frame + crop box", cropped}}) {
     // Warm-up: the service's first request allocates its matcher and rectification maps.
