@@ -13,6 +13,8 @@
 #include "objrec/enrolment.hpp"
 #include "objrec/model_db.hpp"
 
+#include "../../support/files_and_processes.hpp"
+
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
@@ -41,32 +43,13 @@ namespace objrec::itest {
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
+using testsupport::lines;
+using testsupport::ProcessResult;
+using testsupport::q;
+using testsupport::readFile;
+using testsupport::runProcess;
+using testsupport::TempDir;
 
-/// A fresh folder under the system temp dir, removed with everything in it at the end.
-class TempDir {
- public:
-  explicit TempDir(const std::string& tag) {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("objrec-it-" + tag + "-" + std::to_string(rd()) + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-  std::string operator/(const std::string& sub) const { return (path_ / sub).string(); }
-
- private:
-  fs::path path_;
-};
-
-inline std::string readFile(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 /// The index of the running test among every test of this executable (stable: registration order).
 inline int testIndex() {
@@ -262,40 +245,8 @@ inline ClientOptions clientOptions(int domain, const std::string& client_id = ""
 }
 
 /// What a finished command left behind.
-struct ProcessResult {
-  int exit_code = -1;  ///< -1: killed by a signal
-  std::string out, err;
-};
 
-/// `s` quoted for the shell.
-inline std::string q(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
 
-/// Runs `command` (a shell command line) with stdout and stderr captured in files of `dir`.
-inline ProcessResult runProcess(const std::string& command, const fs::path& dir) {
-  static int counter = 0;
-  const fs::path out = dir / ("stdout-" + std::to_string(++counter) + ".txt");
-  const fs::path err = dir / ("stderr-" + std::to_string(counter) + ".txt");
-  const std::string full = command + " >" + out.string() + " 2>" + err.string() + " </dev/null";
-  const int status = std::system(full.c_str());
-  ProcessResult r;
-  if (status != -1 && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
-  r.out = readFile(out);
-  r.err = readFile(err);
-  return r;
-}
-
-/// Non-empty lines of a text.
-inline std::vector<std::string> lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);)
-    if (!line.empty()) out.push_back(line);
-  return out;
-}
 
 /// Counts the occurrences of `needle` in `text`.
 inline std::size_t count(const std::string& text, const std::string& needle) {

@@ -1,9 +1,11 @@
-// Helpers of the enrolment and CLI tests: temporary folders, generated datasets (objrec_datagen), file and CSV
-// reading, and running a tool as a separate process.
+// Helpers of the enrolment and CLI tests: generated datasets (objrec_datagen), file and CSV reading; temporary
+// folders and processes come from tests/support.
 #pragma once
 
 #include "objrec/datagen/dataset.hpp"
 #include "objrec/datagen/presets.hpp"
+
+#include "../../support/files_and_processes.hpp"
 
 #include <sys/wait.h>
 
@@ -18,27 +20,13 @@
 namespace objrec::test {
 
 namespace fs = std::filesystem;
+using testsupport::lines;
+using testsupport::ProcessResult;
+using testsupport::q;
+using testsupport::readFile;
+using testsupport::runProcess;
+using testsupport::TempDir;
 
-/// A fresh folder under the system temp dir, removed with everything in it when the object goes out of scope.
-class TempDir {
- public:
-  explicit TempDir(const std::string& tag) {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("objrec-enrolment-" + tag + "-" + std::to_string(rd()) + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-  std::string operator/(const std::string& sub) const { return (path_ / sub).string(); }
-
- private:
-  fs::path path_;
-};
 
 /// A small dataset spec: `objects` from the catalogue, `views` views of `frames` frames each, `queries`
 /// isolated queries of enrolled objects, no unknown objects and no scenes. Generates in well under a second.
@@ -60,10 +48,6 @@ inline std::string makeDataset(const datagen::DatasetSpec& spec, const std::stri
   return dir;
 }
 
-inline std::string readFile(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 inline void writeFile(const fs::path& p, const std::string& text) {
   std::ofstream out(p, std::ios::binary);
@@ -86,14 +70,6 @@ inline std::vector<std::vector<std::string>> readCsv(const fs::path& p) {
   return rows;
 }
 
-/// Non-empty lines of a text.
-inline std::vector<std::string> lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);)
-    if (!line.empty()) out.push_back(line);
-  return out;
-}
 
 /// A PLY file of `n` NaN points.
 inline void writeNanPly(const fs::path& p, int n) {
@@ -103,31 +79,5 @@ inline void writeNanPly(const fs::path& p, int n) {
   writeFile(p, s.str());
 }
 
-/// What a finished process left behind.
-struct ProcessResult {
-  int exit_code = -1;  ///< -1: killed by a signal (a crash)
-  std::string out, err;
-};
-
-/// Runs `command` (a shell command line) with stdout and stderr captured in files of `dir`.
-inline ProcessResult runProcess(const std::string& command, const fs::path& dir) {
-  static int counter = 0;
-  const fs::path out = dir / ("stdout-" + std::to_string(++counter) + ".txt");
-  const fs::path err = dir / ("stderr-" + std::to_string(counter) + ".txt");
-  const std::string full = command + " >" + out.string() + " 2>" + err.string() + " </dev/null";
-  const int status = std::system(full.c_str());
-  ProcessResult r;
-  if (status != -1 && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
-  r.out = readFile(out);
-  r.err = readFile(err);
-  return r;
-}
-
-/// `s` quoted for the shell.
-inline std::string q(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
 
 }  // namespace objrec::test
