@@ -43,6 +43,7 @@ ojson candidate(const CandidateScore& c) {
   j["fitness"] = num(c.fitness, kScoreDecimals);
   j["coverage"] = num(c.coverage, kScoreDecimals);
   j["score"] = num(c.score, kScoreDecimals);
+  j["identity_score"] = num(c.identity_score, kScoreDecimals);
   j["pose"] = pose(c.T_sensor_object);
   return j;
 }

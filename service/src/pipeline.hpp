@@ -143,6 +143,10 @@ DepthBuffer sceneDepthFor(const Scene& scene, const ClusterFeatures& cluster, co
 /// The decision score of a verification under params.decide_by.
 double decisionScore(const Verification& v, const ScoringParams& params);
 
+/// The score that chooses between objects: the combined score with params.identity_coverage_weight (the decision
+/// score when decide_by is not combined).
+double identityScore(const Verification& v, const ScoringParams& params);
+
 /// A refined pose with its verification and decision score.
 struct ScoredPose {
   Alignment alignment;

@@ -67,6 +67,20 @@ bool better(const Hypothesis& a, const Hypothesis& b) {
   return a.view->data.id < b.view->data.id;
 }
 
+// Objects compete by the identity score of their best pose, and each object's poses by the decision score
+// (see ScoringParams::identity_coverage_weight). Afterwards front() is the winner and each object's hypotheses
+// are together, best pose first.
+void rank(std::vector<Hypothesis>& hypotheses, const ScoringParams& scoring) {
+  std::sort(hypotheses.begin(), hypotheses.end(), better);
+  std::map<const ObjectModel*, double> identity;  // of each object's best pose (the first one seen)
+  for (const Hypothesis& h : hypotheses) identity.emplace(h.object, pipeline::identityScore(h.verification, scoring));
+  std::stable_sort(hypotheses.begin(), hypotheses.end(), [&](const Hypothesis& a, const Hypothesis& b) {
+    const double ia = identity.at(a.object), ib = identity.at(b.object);
+    if (ia != ib) return ia > ib;
+    return a.object->name < b.object->name;
+  });
+}
+
 // A cluster's answer plus what the grouping step needs: the winning object and its alignment.
 struct ClusterOutcome {
   ClusterResult result;
@@ -195,14 +209,14 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
     result.timings.icp_ms += icp_ms[h];
     result.timings.verify_ms += verify_ms[h];
   }
-  std::sort(hypotheses.begin(), hypotheses.end(), better);
+  rank(hypotheses, params.scoring);
   {
     // The winner of the screening gets the full ICP and is verified again.
     Hypothesis& best = hypotheses.front();
     static_cast<pipeline::ScoredPose&>(best) =
         pipeline::refineAndScore(cluster, scene_index, scene_depth, *best.object, best.alignment, params, params.icp.max_points,
                                  params.icp.max_iterations, &result.timings.icp_ms, &result.timings.verify_ms);
-    std::sort(hypotheses.begin(), hypotheses.end(), better);
+    rank(hypotheses, params.scoring);
   }
   if (params.alternatives.enabled) {
     // The winner's near-symmetric twins (a mug with its handle hidden, a spanner end for end): RANSAC may have
@@ -212,7 +226,7 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
     if (auto twin = pipeline::bestTwin(cluster, scene_index, scene_depth, *best.object, best, params,
                                        &result.timings.icp_ms, &result.timings.verify_ms))
       static_cast<pipeline::ScoredPose&>(best) = *twin;
-    std::sort(hypotheses.begin(), hypotheses.end(), better);
+    rank(hypotheses, params.scoring);
   }
 
   // Decision: the best hypothesis, if its score clears the threshold; else the cluster is unknown.
@@ -227,6 +241,7 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
     c.fitness = h.verification.fitness;
     c.coverage = h.verification.coverage;
     c.score = h.score;
+    c.identity_score = pipeline::identityScore(h.verification, params.scoring);
     c.T_sensor_object = (T_sensor_work * h.alignment.T_object_work.inverse()).cast<double>();
     result.candidates.push_back(c);
   }

@@ -90,16 +90,21 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
   return v;
 }
 
+namespace {
+double combined(const Verification& v, double w) { return std::pow(v.fitness, 1.0 - w) * std::pow(v.coverage, w); }
+}  // namespace
+
 double decisionScore(const Verification& v, const ScoringParams& params) {
   switch (params.decide_by) {
     case ScoreKind::Fitness: return v.fitness;
     case ScoreKind::Coverage: return v.coverage;
-    case ScoreKind::Combined: {
-      const double w = params.coverage_weight;
-      return std::pow(v.fitness, 1.0 - w) * std::pow(v.coverage, w);
-    }
+    case ScoreKind::Combined: return combined(v, params.coverage_weight);
   }
   return v.fitness;
+}
+
+double identityScore(const Verification& v, const ScoringParams& params) {
+  return params.decide_by == ScoreKind::Combined ? combined(v, params.identity_coverage_weight) : decisionScore(v, params);
 }
 
 }  // namespace objrec::pipeline

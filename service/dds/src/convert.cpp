@@ -243,6 +243,7 @@ void fillResult(RecognitionResultMsg& out, const RecognitionOutput& o, Arena& ar
       cands[k].fitness = s.fitness;
       cands[k].coverage = s.coverage;
       cands[k].score = s.score;
+      cands[k].identity_score = s.identity_score;
       cands[k].T_sensor_object = toPose(s.T_sensor_object);
     }
     setSequence(d.candidates, cands, c.candidates.size());
@@ -292,6 +293,7 @@ RecognitionOutput fromWire(const RecognitionResultMsg& m) {
       cs.fitness = s.fitness;
       cs.coverage = s.coverage;
       cs.score = s.score;
+      cs.identity_score = s.identity_score;
       cs.T_sensor_object = poseFromWire(s.T_sensor_object);
       c.candidates.push_back(std::move(cs));
     }

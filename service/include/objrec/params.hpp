@@ -109,6 +109,13 @@ struct ScoringParams {
   /// is unexplained) while fitness does not, so it weighs less: 1/3 keeps 30-40 % occluded objects at 89 %
   /// true positives where sqrt(fitness * coverage) kept 63 %, with the same unknown rejection (benchmark preset).
   float coverage_weight = 1.0f / 3.0f;
+  /// w of the identity score, fitness^(1-w) * coverage^w, that chooses between objects (the pose of each object
+  /// is still chosen by the decision score). Occlusion hides model surface but never adds cluster points that
+  /// the right model cannot explain, so between objects the unexplained cluster points weigh most; coverage still
+  /// parts a small cluster that fits inside two models. 0.1 kept 93.5 % of 30-40 % occluded objects where the
+  /// decision score kept 87.9 %, with the same unknown rejection (the winner is still accepted by its decision
+  /// score). Used only when decide_by is combined.
+  float identity_coverage_weight = 0.1f;
   float accept_threshold = 0.8f;   ///< below this the cluster is "unknown", [0, 1]
 };
 

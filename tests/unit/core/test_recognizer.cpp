@@ -1,4 +1,4 @@
-// The whole recogniser on rendered objects: identities and poses, scenes with several objects, determinism
+// The whole recogniser on rendered objects: identities and poses, occluded identities, scenes with several objects, determinism
 // across thread counts, the library swap of live enrolment, and every bad input.
 #include "objrec/error.hpp"
 #include "objrec/pose.hpp"
@@ -199,6 +199,57 @@ TEST(Recognizer, BadInputGetsANamedError) {
   RequestOptions bad_box;
   bad_box.crop_box = Aabb{Eigen::Vector3f(1, 1, 1), Eigen::Vector3f(0, 0, 0)};
   EXPECT_EQ(codeOf([&] { rec.recognize(q, bad_box); }), ErrorCode::InvalidInput);
+}
+
+// The seed's occlusion protocol: every point within a radius of `centre` removed, the radius taking `share`.
+PointCloud occludeAround(const PointCloud& cloud, const Eigen::Vector3f& centre, double share) {
+  std::vector<float> d;
+  for (const auto& p : cloud.points) d.push_back((p - centre).norm());
+  std::vector<float> sorted = d;
+  const std::size_t k = std::size_t(share * double(sorted.size()));
+  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(k), sorted.end());
+  PointCloud out;
+  for (std::size_t i = 0; i < d.size(); ++i)
+    if (d[i] >= sorted[k]) out.points.push_back(cloud.points[i]);
+  out.width = std::uint32_t(out.points.size());
+  return out;
+}
+
+// Occlusion hides part of an object's surface but adds no points that its model cannot explain. A drill with its
+// handle hidden is still a drill, though a bottle's surface is covered better by its body: objects compete by the
+// identity score, which weighs the unexplained cluster points most.
+TEST(Recognizer, OccludedObjectsKeepTheirIdentity) {
+  Config c;
+  std::vector<ModelViewData> views;
+  for (const char* shape : {"drill", "bottle", "hammer", "wrench"}) {
+    auto v = renderViews(shape, 8, c.recognition, c.enrolment, std::int64_t(views.size()) + 1);
+    views.insert(views.end(), v.begin(), v.end());
+  }
+  const auto lib = ModelLibrary::build(std::move(views), c.recognition, 2);
+  RecognitionParams by_decision_score = c.recognition;
+  by_decision_score.scoring.identity_coverage_weight = by_decision_score.scoring.coverage_weight;
+  const Recognizer rec(c.recognition, lib), rec_decision(by_decision_score, lib);
+  int right = 0, right_decision = 0, n = 0;
+  for (float az = 0; az < 360; az += 45) {
+    const PointCloud full = renderQuery("drill", cameraAt(az, 30.f), "stereo", 20 + n);
+    for (int quarter = 0; quarter < 4; ++quarter, ++n) {
+      const PointCloud q = occludeAround(full, full.points[full.points.size() * std::size_t(quarter) / 4], 0.35);
+      const auto out = rec.recognize(q);
+      const auto out_decision = rec_decision.recognize(q);
+      ASSERT_FALSE(out.clusters.empty());
+      ASSERT_FALSE(out_decision.clusters.empty());
+      const ClusterResult& r = out.clusters[0];
+      right += r.best_candidate == "drill";
+      right_decision += out_decision.clusters[0].best_candidate == "drill";
+      // Candidates come in the order of the identity score; the winner is accepted by its decision score.
+      for (std::size_t k = 1; k < r.candidates.size(); ++k)
+        EXPECT_GE(r.candidates[k - 1].identity_score, r.candidates[k].identity_score);
+      EXPECT_EQ(r.score, r.candidates.at(0).score);
+      EXPECT_EQ(r.valid, r.score >= c.recognition.scoring.accept_threshold);
+    }
+  }
+  EXPECT_GE(right, n * 9 / 10) << "of " << n << " drills with 35 % hidden";
+  EXPECT_GT(right, right_decision + 3) << "choosing objects by the decision score confuses more drills with bottles";
 }
 
 TEST(Recognizer, AnEmptyLibraryAnswersWithAReason) {
