@@ -119,7 +119,7 @@ class Ros2Images : public ::testing::Test {
   static void TearDownTestSuite() { delete table_; }
   void SetUp() override { startService({}); }
   void startService(std::vector<std::string> extra) {
-    const int domain = testDomain(kDomainBase);
+    domain = testDomain(kDomainBase);
     ServiceOptions o;
     o.db = table_->dir / "models.db";
     o.domain = domain;
@@ -168,8 +168,19 @@ class Ros2Images : public ::testing::Test {
     }
   }
 
+  /// The next answer: it comes, carries this header and names every placed object at its pose.
+  void expectAnswer(std::int32_t sec, std::uint32_t nanosec, const std::string& frame_id) {
+    RosCameraNode::Array out;
+    ASSERT_TRUE(node->take(out, 30s)) << service->log();
+    EXPECT_EQ(out.sec, sec);
+    EXPECT_EQ(out.nanosec, nanosec);
+    EXPECT_EQ(out.frame_id, frame_id);
+    expectObjects(out);
+  }
+
   static TableScene* table_;
   Watchdog watchdog{std::chrono::minutes(3)};
+  int domain = 0;
   std::unique_ptr<ServiceProcess> service;
   std::unique_ptr<RosCameraNode> node;
 };
@@ -178,12 +189,7 @@ TableScene* Ros2Images::table_ = nullptr;
 
 TEST_F(Ros2Images, AStereoSetOfOneStampIsRecognisedWithTheLeftHeader) {
   publishStereo(1700000100, 42u, table_->scene.right);
-  RosCameraNode::Array out;
-  ASSERT_TRUE(node->take(out, 30s)) << service->log();
-  EXPECT_EQ(out.sec, 1700000100);
-  EXPECT_EQ(out.nanosec, 42u);
-  EXPECT_EQ(out.frame_id, "left_optical");
-  expectObjects(out);
+  expectAnswer(1700000100, 42u, "left_optical");
 }
 
 TEST_F(Ros2Images, MismatchedStampsAreNeverCombined) {
@@ -217,6 +223,13 @@ TEST_F(Ros2Images, AtMostEightIncompleteSetsWaitAndTheOldestIsDropped) {
   ASSERT_TRUE(node->take(out, 30s)) << service->log();
   EXPECT_EQ(out.sec, 1700000601);
   EXPECT_EQ(count(service->log(), "event=ros_images_dropped"), 10u) << service->log();
+  // The status topic counts them too.
+  Client client(clientOptions(domain));
+  std::this_thread::sleep_for(1500ms);  // let the status topic catch up
+  const auto status = client.status(3s);
+  ASSERT_TRUE(status);
+  EXPECT_EQ(status->ros_image_sets, 1u);
+  EXPECT_EQ(status->ros_image_sets_dropped, 10u);
   ASSERT_EQ(service->stop(), 0);
   EXPECT_EQ(count(service->log(), "ros_image_sets=1 ros_image_sets_dropped=10"), 1u) << service->log();
   service.reset();
@@ -228,12 +241,22 @@ TEST_F(Ros2Images, ADepthSetWithIntensityIsRecognisedWithTheDepthHeader) {
   node->publish(kIntensity, RosImage(s.left, "depth_optical", 1700000300, 5u));
   node->publish(kDepthInfo, RosCameraInfo(s.calib.left, "depth_optical", 1700000300, 5u));
   node->publish(kDepth, RosImage(s.depth, "depth_optical", 1700000300, 5u));
+  expectAnswer(1700000300, 5u, "depth_optical");
+}
+
+TEST_F(Ros2Images, ADepthSetWhoseIntensityNeverComesIsRecognisedFromDepthAlone) {
+  // The node advertises intensity but sends none: each depth set waits for it until eight newer sets are pending,
+  // then is recognised from its depth image alone instead of being dropped.
+  const auto& s = table_->scene;
+  for (std::uint32_t i = 0; i < 9; ++i) {
+    node->publish(kDepthInfo, RosCameraInfo(s.calib.left, "depth_optical", 1700000700, i));
+    node->publish(kDepth, RosImage(s.depth, "depth_optical", 1700000700, i));
+  }
+  expectAnswer(1700000700, 0u, "depth_optical");
   RosCameraNode::Array out;
-  ASSERT_TRUE(node->take(out, 30s)) << service->log();
-  EXPECT_EQ(out.sec, 1700000300);
-  EXPECT_EQ(out.nanosec, 5u);
-  EXPECT_EQ(out.frame_id, "depth_optical");
-  expectObjects(out);
+  EXPECT_FALSE(node->take(out, 1s)) << "the eight newer sets still wait for their intensity";
+  EXPECT_EQ(count(service->log(), "event=ros_depth_without_intensity stamp=1700000700.000000000"), 1u) << service->log();
+  EXPECT_EQ(count(service->log(), "event=ros_images_dropped"), 0u) << service->log();
 }
 
 TEST_F(Ros2Images, ARightImageOfAnotherSizeGetsAnEmptyArrayAndTheServiceGoesOn) {

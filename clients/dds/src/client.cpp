@@ -573,6 +573,8 @@ struct Client::Impl {
       s.deadline_exceeded = m->deadline_exceeded;
       s.invalid_input = m->invalid_input;
       s.ros_clouds = m->ros_clouds;
+      s.ros_image_sets = m->ros_image_sets;
+      s.ros_image_sets_dropped = m->ros_image_sets_dropped;
       s.latency_p50_ms = m->latency_p50_ms;
       s.latency_p95_ms = m->latency_p95_ms;
       s.latency_p99_ms = m->latency_p99_ms;

@@ -89,6 +89,9 @@ struct RosImageSet {
     }
     return m;
   }
+  /// A depth set pushed out without its intensity image (a driver that advertises intensity but does not send
+  /// it): recognised from the depth image alone rather than dropped.
+  bool usableWithoutIntensity() const { return !stereo && images[kDepthImage] && infos[kDepthInfo]; }
   /// The header of the output: the left or the depth image's.
   const dds::HeaderMsg& header() const { return (*images[stereo ? kLeftImage : kDepthImage])->header; }
 };
@@ -184,12 +187,12 @@ struct Server::Impl {
   std::thread enrolment_thread;
   std::map<std::string, std::string> published_catalogue;  // object -> signature of what was published
   // The ROS 2 image sets waiting for their last message (dispatcher thread only).
-  ExactTimeSync<RosImageSet> stereo_sync{options.ros_pending_sets, [](const Stamp& t, const RosImageSet& s) { logDrop(t, s); }};
-  ExactTimeSync<RosImageSet> depth_sync{options.ros_pending_sets, [](const Stamp& t, const RosImageSet& s) { logDrop(t, s); }};
+  ExactTimeSync<RosImageSet> stereo_sync{options.ros_pending_sets, [this](const Stamp& t, const RosImageSet& s) { onDrop(t, s); }};
+  ExactTimeSync<RosImageSet> depth_sync{options.ros_pending_sets, [this](const Stamp& t, const RosImageSet& s) { onDrop(t, s); }};
 
   // ---- figures for the status topic ------------------------------------------------------------------------
   std::atomic<std::uint64_t> served{0}, failed{0}, overloaded{0}, deadline_exceeded{0}, invalid_input{0}, ros_clouds{0},
-      ros_image_sets{0};
+      ros_image_sets{0}, ros_image_sets_dropped{0};
   std::atomic<std::uint32_t> in_flight{0};
   LatencyStats latency;
 
@@ -214,7 +217,8 @@ struct Server::Impl {
   void onRosClouds();
   void onRosImages();
   void queueRosImages(RosImageSet set);
-  static void logDrop(const Stamp& t, const RosImageSet& s) {
+  void onDrop(const Stamp& t, const RosImageSet& s) {
+    ++ros_image_sets_dropped;
     spdlog::warn("event=ros_images_dropped kind={} stamp={}.{:09d} missing={}: incomplete set, newer sets arrived",
                  s.stereo ? "stereo" : "depth", t.sec, t.nanosec, s.missing());
   }
@@ -437,6 +441,7 @@ void Server::Impl::onRosImages() {
     if (!s.stereo) s.needs_intensity = intensity_matched;
     return s.complete();
   };
+  auto usable = [](const RosImageSet& s) { return s.usableWithoutIntensity(); };
   for (int i = 0; i < kImageSlots; ++i) {
     const bool stereo = i == kLeftImage || i == kRightImage;
     for (;;) {
@@ -447,8 +452,8 @@ void Server::Impl::onRosImages() {
         s.stereo = stereo;
         s.images[i] = std::move(m);  // a repeated stamp replaces the earlier message
       };
-      auto set = (stereo ? stereo_sync : depth_sync).add(t, fill, complete);
-      if (set) queueRosImages(std::move(*set));
+      for (RosImageSet& set : (stereo ? stereo_sync : depth_sync).add(t, fill, complete, usable))
+        queueRosImages(std::move(set));
     }
   }
   for (int i = 0; i < kInfoSlots; ++i) {
@@ -461,13 +466,18 @@ void Server::Impl::onRosImages() {
         s.stereo = stereo;
         s.infos[i] = std::move(m);
       };
-      auto set = (stereo ? stereo_sync : depth_sync).add(t, fill, complete);
-      if (set) queueRosImages(std::move(*set));
+      for (RosImageSet& set : (stereo ? stereo_sync : depth_sync).add(t, fill, complete, usable))
+        queueRosImages(std::move(set));
     }
   }
 }
 
 void Server::Impl::queueRosImages(RosImageSet set) {
+  if (!set.complete()) {
+    const auto& h = set.header();
+    spdlog::warn("event=ros_depth_without_intensity stamp={}.{:09d}: its {} image never came, recognising the depth "
+                 "image alone", h.stamp.sec, h.stamp.nanosec, dds::topics::kRosDepthIntensity);
+  }
   Job job;
   job.ros_images.emplace(std::move(set));
   job.received = Clock::now();
@@ -517,6 +527,8 @@ void Server::Impl::publishStatus() {
   s.deadline_exceeded = deadline_exceeded.load();
   s.invalid_input = invalid_input.load();
   s.ros_clouds = ros_clouds.load();
+  s.ros_image_sets = ros_image_sets.load();
+  s.ros_image_sets_dropped = ros_image_sets_dropped.load();
   const auto p = latency.percentiles();
   s.latency_p50_ms = p.p50;
   s.latency_p95_ms = p.p95;
@@ -941,7 +953,7 @@ void Server::Impl::shutdown() {
   spdlog::info("event=stopped served={} failed={} overloaded={} deadline_exceeded={} invalid_input={} ros_clouds={} "
                "ros_image_sets={} ros_image_sets_dropped={}",
                served.load(), failed.load(), overloaded.load(), deadline_exceeded.load(), invalid_input.load(),
-               ros_clouds.load(), ros_image_sets.load(), stereo_sync.dropped() + depth_sync.dropped());
+               ros_clouds.load(), ros_image_sets.load(), ros_image_sets_dropped.load());
   // 5. The database is closed when the Server is destroyed (ModelStore, the first member created).
 }
 
