@@ -90,6 +90,15 @@ std::set<std::int64_t> viewIds(const ObjectModel& object) {
   return ids;
 }
 
+// Everything nearSymmetries reads: an object is reused from the previous library only when these are unchanged.
+std::vector<double> symmetryInputs(const RecognitionParams& r) {
+  const IcpParams& i = r.icp;
+  const AlternativeParams& a = r.alternatives;
+  return {double(i.max_iterations), i.max_correspondence_distance, i.convergence_translation, i.convergence_rotation_deg,
+          double(i.max_points), double(i.screening_points), double(i.screening_iterations), double(a.enabled),
+          a.min_overlap, a.max_overlap, double(a.max_per_object), r.scoring.inlier_distance};
+}
+
 }  // namespace
 
 std::shared_ptr<const ModelLibrary> ModelLibrary::build(std::vector<ModelViewData> views,
@@ -101,6 +110,7 @@ std::shared_ptr<const ModelLibrary> ModelLibrary::build(std::vector<ModelViewDat
   std::shared_ptr<ModelLibrary> lib(new ModelLibrary());
   lib->params_ = params;
   lib->proximity_distance_ = proximity;
+  lib->symmetry_inputs_ = symmetryInputs(recognition);
   lib->catalogue_version_ = catalogue_version;
   std::sort(views.begin(), views.end(), [](const ModelViewData& a, const ModelViewData& b) {
     return std::tie(a.object, a.name, a.id) < std::tie(b.object, b.name, b.id);
@@ -124,7 +134,8 @@ std::shared_ptr<const ModelLibrary> ModelLibrary::build(std::vector<ModelViewDat
       const ObjectModel* old = previous->findObject(names[o]);
       // Ids are assigned by the database and never reused, so an equal id set means unchanged views.
       if (old && !ids.count(0) && viewIds(*old) == ids &&
-          descriptorSignature(previous->params_) == descriptorSignature(params) && previous->proximity_distance_ == proximity) {
+          descriptorSignature(previous->params_) == descriptorSignature(params) && previous->proximity_distance_ == proximity &&
+          previous->symmetry_inputs_ == lib->symmetry_inputs_) {
         objects[o] = previous->objects_[previous->object_by_name_.at(names[o])];
         return;
       }

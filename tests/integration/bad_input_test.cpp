@@ -30,7 +30,7 @@ class BadInput : public ::testing::Test {
     expected_object = readQueries(dataset).front().object;
   }
   void TearDown() override {
-    if (service && service->running()) EXPECT_EQ(service->stop(), 0) << service->log();
+    expectCleanStop(service);
   }
 
   void expectServing(Client& client) {

@@ -34,7 +34,7 @@ class DdsCli : public ::testing::Test {
     ASSERT_TRUE(probe.waitForService(20s)) << service->log();
   }
   void TearDown() override {
-    if (service && service->running()) EXPECT_EQ(service->stop(), 0) << service->log();
+    expectCleanStop(service);
   }
   std::string dds() const { return " --domain " + std::to_string(domain) + " --interface lo"; }
   ProcessResult enroll(const std::string& args) {

@@ -38,7 +38,7 @@ class LiveEnrolment : public ::testing::Test {
     service = std::make_unique<ServiceProcess>(ServiceOptions{tmp / "models.db", domain, 2, 16, {}, tmp / "service.log"});
   }
   void TearDown() override {
-    if (service && service->running()) EXPECT_EQ(service->stop(), 0) << service->log();
+    expectCleanStop(service);
   }
   Query queryOf(const std::string& object) {
     for (const Query& q : readQueries(dataset))
@@ -128,8 +128,11 @@ TEST_F(LiveEnrolment, RecognitionsDuringEnrolmentSeeWholeObjectsAndAnswersAfterT
   for (const Seen& s : seen) {
     // Only versions that existed: before the first add or one of the adds (never a state in between).
     EXPECT_TRUE(s.version >= v0 && s.version <= applied.back().version) << s.version;
-    for (const Applied& a : applied)
-      if (s.sent > a.replied) EXPECT_GE(s.version, a.version) << "a request sent after an enrolment reply missed it";
+    for (const Applied& a : applied) {
+      if (s.sent > a.replied) {
+        EXPECT_GE(s.version, a.version) << "a request sent after an enrolment reply missed it";
+      }
+    }
     if (s.hammer_view >= 0) {
       // The view it matched was enrolled at or before the version the answer was computed against.
       bool known = false;

@@ -52,8 +52,9 @@ TEST_F(Lifecycle, SigtermAnswersEveryRequestInFlightAndExitsCleanly) {
     ASSERT_EQ(f.wait_for(30s), std::future_status::ready);
     const RecognitionReply r = f.get();
     ++statuses[r.status];
-    if (r.status == ReplyStatus::Overloaded)
+    if (r.status == ReplyStatus::Overloaded) {
       EXPECT_NE(r.message.find("shutting down"), std::string::npos) << r.message;
+    }
   }
   // Every request got the service's answer: results for what ran, OVERLOADED ("shutting down") for the rest;
   // none was left to the client's own timeout or lost with the service.

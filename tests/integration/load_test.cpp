@@ -31,7 +31,7 @@ class Load : public ::testing::Test {
     }
   }
   void TearDown() override {
-    if (service && service->running()) EXPECT_EQ(service->stop(), 0) << service->log();
+    expectCleanStop(service);
   }
 
   TempDir tmp{"load"};
@@ -55,8 +55,9 @@ TEST_F(Load, AFullQueueAnswersOverloadedAndEveryRequestOnce) {
     const RecognitionReply r = f.get();
     ++statuses[r.status];
     ids.insert(r.request_id);
-    if (r.status == ReplyStatus::Overloaded)
+    if (r.status == ReplyStatus::Overloaded) {
       EXPECT_NE(r.message.find("overloaded"), std::string::npos) << r.message;
+    }
   }
   EXPECT_EQ(ids.size(), std::size_t(kRequests));
   // One worker, one queue slot: at most two run, the others are refused at once.

@@ -36,7 +36,7 @@ class Recognition : public ::testing::Test {
     service = std::make_unique<ServiceProcess>(ServiceOptions{tmp / "models.db", domain, 2, 16, {}, tmp / "service.log"});
   }
   void TearDown() override {
-    if (service && service->running()) EXPECT_EQ(service->stop(), 0) << service->log();
+    expectCleanStop(service);
   }
 
   TempDir tmp{"recognition"};

@@ -66,7 +66,7 @@ class RecordReplay : public ::testing::Test {
     ASSERT_TRUE(probe.waitForService(20s)) << service->log();
   }
   void TearDown() override {
-    if (service && service->running()) EXPECT_EQ(service->stop(), 0) << service->log();
+    expectCleanStop(service);
   }
   std::string dds() const { return " --domain " + std::to_string(domain) + " --interface lo"; }
   ProcessResult replay(const std::string& args) {

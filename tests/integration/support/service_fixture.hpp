@@ -29,6 +29,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <random>
 #include <sstream>
 #include <string>
@@ -233,6 +234,12 @@ class ServiceProcess {
   pid_t pid_ = 0;
   int exit_status_ = 0;
 };
+
+/// For a fixture's TearDown: a service still running at the end of a test must stop cleanly on SIGTERM.
+inline void expectCleanStop(const std::unique_ptr<ServiceProcess>& service) {
+  if (!service || !service->running()) return;
+  EXPECT_EQ(service->stop(), 0) << service->log();
+}
 
 /// Client options for a service on `domain` on loopback.
 inline ClientOptions clientOptions(int domain, const std::string& client_id = "") {

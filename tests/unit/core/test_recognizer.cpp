@@ -140,6 +140,12 @@ TEST(Recognizer, ASwappedLibraryIsUsedByTheNextRequest) {
   EXPECT_EQ(smaller->objects().size(), kShapes.size() - 1);
   // Unchanged objects are shared with the previous library, not rebuilt.
   EXPECT_EQ(smaller->findObject("mug"), library()->findObject("mug"));
+  // ... unless what their near-symmetries were computed from has changed.
+  RecognitionParams fewer_twins = c.recognition;
+  fewer_twins.alternatives.max_per_object = 1;
+  const auto rebuilt = ModelLibrary::build(without_hammer, fewer_twins, 5, library());
+  EXPECT_NE(rebuilt->findObject("mug"), library()->findObject("mug"));
+  EXPECT_LE(rebuilt->findObject("mug")->near_symmetries.size(), 1u);
   rec.setLibrary(smaller);
   const auto out = rec.recognize(q);
   EXPECT_EQ(out.catalogue_version, 4u);
