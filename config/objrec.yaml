@@ -124,8 +124,8 @@ recognition:
     decide_by: combined
     # w of combined; low because occlusion lowers coverage, not fitness (range 0 .. 1)
     coverage_weight: 0.3333333
-    # w of the identity score that chooses between objects (occlusion hides model surface, never adds cluster points) (range 0 .. 1)
-    identity_coverage_weight: 0.1
+    # between objects, model surface with no sensor return in its direction counts this much (seen-past surface 1) (range 0 .. 1)
+    unobserved_weight: 0.25
     # below this score the cluster is 'unknown' (range 0 .. 1)
     accept_threshold: 0.8
   # Sanity limits for every input cloud.

@@ -106,8 +106,8 @@ void visitConfig(Config& c, V& v) {
                 EnumNames<ScoreKind>{{"fitness", ScoreKind::Fitness}, {"coverage", ScoreKind::Coverage}, {"combined", ScoreKind::Combined}},
                 "fitness | coverage | combined (= fitness^(1-w) * coverage^w)", "fitness, coverage or combined");
   v.field("coverage_weight", sc.coverage_weight, "", Range{0, 1}, "w of combined; low because occlusion lowers coverage, not fitness");
-  v.field("identity_coverage_weight", sc.identity_coverage_weight, "", Range{0, 1},
-          "w of the identity score that chooses between objects (occlusion hides model surface, never adds cluster points)");
+  v.field("unobserved_weight", sc.unobserved_weight, "", Range{0, 1},
+          "between objects, model surface with no sensor return in its direction counts this much (seen-past surface 1)");
   v.field("accept_threshold", sc.accept_threshold, "", Range{0, 1}, "below this score the cluster is 'unknown'");
   v.end();
 

@@ -102,6 +102,8 @@ class DepthBuffer;
 struct Verification {
   double fitness = 0;    ///< paper 003 eq. 1: cluster points with a model point within delta_th / cluster points
   double coverage = 0;   ///< visible model points with a scene point within delta_th / visible model points
+  /// the same with visible model points where the sensor returned nothing weighted by unobserved_weight
+  double identity_coverage = 0;
   int inliers = 0;
   double rmse = 0;
   int visible = 0;       ///< model points seen from the sensor and not hidden by the scene
@@ -143,8 +145,7 @@ DepthBuffer sceneDepthFor(const Scene& scene, const ClusterFeatures& cluster, co
 /// The decision score of a verification under params.decide_by.
 double decisionScore(const Verification& v, const ScoringParams& params);
 
-/// The score that chooses between objects: the combined score with params.identity_coverage_weight (the decision
-/// score when decide_by is not combined).
+/// The score that chooses between objects: the decision score with identity_coverage in place of coverage.
 double identityScore(const Verification& v, const ScoringParams& params);
 
 /// A refined pose with its verification and decision score.

@@ -68,7 +68,7 @@ bool better(const Hypothesis& a, const Hypothesis& b) {
 }
 
 // Objects compete by the identity score of their best pose, and each object's poses by the decision score
-// (see ScoringParams::identity_coverage_weight). Afterwards front() is the winner and each object's hypotheses
+// (see ScoringParams::unobserved_weight). Afterwards front() is the winner and each object's hypotheses
 // are together, best pose first.
 void rank(std::vector<Hypothesis>& hypotheses, const ScoringParams& scoring) {
   std::sort(hypotheses.begin(), hypotheses.end(), better);

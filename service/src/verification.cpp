@@ -73,7 +73,7 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
   }
   // Each visible point counts with the cosine of its viewing angle: a sensor samples a surface in proportion
   // to it, and drops grazing surfaces first, so a missing grazing patch is weak evidence against the model.
-  double explained = 0, seen = 0;
+  double explained = 0, seen = 0, seen_past = 0;
   for (std::uint32_t i : facing) {
     std::int64_t c;
     float r;
@@ -84,27 +84,34 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
     const double w = std::max(0.f, -(R * object.fused.normals[i]).dot(ray));
     ++v.visible;
     seen += w;
-    if (scene_index.anyWithin(model_work[i], delta)) explained += w;
+    if (scene_index.anyWithin(model_work[i], delta))
+      explained += w;
+    else if (std::isfinite(scene_depth.depth(c)))
+      seen_past += w;  // the sensor has a return behind this point: the surface is not there
   }
   v.coverage = seen > 0 ? explained / seen : 0.0;
+  const double unobserved = seen - explained - seen_past;
+  const double against = explained + seen_past + double(params.unobserved_weight) * unobserved;
+  v.identity_coverage = against > 0 ? explained / against : 0.0;
   return v;
 }
-
-namespace {
-double combined(const Verification& v, double w) { return std::pow(v.fitness, 1.0 - w) * std::pow(v.coverage, w); }
-}  // namespace
 
 double decisionScore(const Verification& v, const ScoringParams& params) {
   switch (params.decide_by) {
     case ScoreKind::Fitness: return v.fitness;
     case ScoreKind::Coverage: return v.coverage;
-    case ScoreKind::Combined: return combined(v, params.coverage_weight);
+    case ScoreKind::Combined: {
+      const double w = params.coverage_weight;
+      return std::pow(v.fitness, 1.0 - w) * std::pow(v.coverage, w);
+    }
   }
   return v.fitness;
 }
 
 double identityScore(const Verification& v, const ScoringParams& params) {
-  return params.decide_by == ScoreKind::Combined ? combined(v, params.identity_coverage_weight) : decisionScore(v, params);
+  Verification tolerant = v;
+  tolerant.coverage = v.identity_coverage;
+  return decisionScore(tolerant, params);
 }
 
 }  // namespace objrec::pipeline

@@ -109,13 +109,16 @@ struct ScoringParams {
   /// is unexplained) while fitness does not, so it weighs less: 1/3 keeps 30-40 % occluded objects at 89 %
   /// true positives where sqrt(fitness * coverage) kept 63 %, with the same unknown rejection (benchmark preset).
   float coverage_weight = 1.0f / 3.0f;
-  /// w of the identity score, fitness^(1-w) * coverage^w, that chooses between objects (the pose of each object
-  /// is still chosen by the decision score). Occlusion hides model surface but never adds cluster points that
-  /// the right model cannot explain, so between objects the unexplained cluster points weigh most; coverage still
-  /// parts a small cluster that fits inside two models. 0.1 kept 93.5 % of 30-40 % occluded objects where the
-  /// decision score kept 87.9 %, with the same unknown rejection (the winner is still accepted by its decision
-  /// score). Used only when decide_by is combined.
-  float identity_coverage_weight = 0.1f;
+  /// Between objects, visible model surface in a direction where the sensor returned nothing (occluded by
+  /// something that left no points, dropped out, cut by the crop) counts this much against a model, where
+  /// surface that the sensor saw past counts 1. Occlusion then does not hand the cluster to a wrong object whose
+  /// surface it happens to cover better (a drill with its handle hidden is not a bottle). The winner is still
+  /// accepted by its decision score. On the benchmark 0.25 names 93.2 % of 30-40 % occluded objects right where 1
+  /// (the decision score) names 87.9 %, with the same unknown rejection; 0 drops identity without occlusion to
+  /// 97.1 % (a cluster fits inside a large model whose surface beyond it has no return). Weighing fitness more
+  /// instead (fitness^0.9 * coverage^0.1) did as well under occlusion but took books in table-top scenes for the
+  /// cereal box their clusters fit inside.
+  float unobserved_weight = 0.25f;
   float accept_threshold = 0.8f;   ///< below this the cluster is "unknown", [0, 1]
 };
 

@@ -35,7 +35,7 @@ struct CandidateScore {
   double fitness = 0;      ///< paper 003 eq. 1 after ICP
   double coverage = 0;     ///< share of the model surface, as seen from the sensor, explained by the cluster
   double score = 0;        ///< what the decision uses (ScoringParams::decide_by)
-  double identity_score = 0;  ///< what chooses between objects (ScoringParams::identity_coverage_weight)
+  double identity_score = 0;  ///< what chooses between objects (ScoringParams::unobserved_weight)
   Eigen::Isometry3d T_sensor_object = Eigen::Isometry3d::Identity();
 };
 

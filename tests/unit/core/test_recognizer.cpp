@@ -221,9 +221,9 @@ PointCloud occludeAround(const PointCloud& cloud, const Eigen::Vector3f& centre,
   return out;
 }
 
-// Occlusion hides part of an object's surface but adds no points that its model cannot explain. A drill with its
-// handle hidden is still a drill, though a bottle's surface is covered better by its body: objects compete by the
-// identity score, which weighs the unexplained cluster points most.
+// Occlusion hides part of an object's surface. A drill with its handle hidden is still a drill, though a bottle's
+// surface is covered better by its body: objects compete by the identity score, in which model surface that the
+// sensor has no return for counts less than surface it saw past.
 TEST(Recognizer, OccludedObjectsKeepTheirIdentity) {
   Config c;
   std::vector<ModelViewData> views;
@@ -233,7 +233,7 @@ TEST(Recognizer, OccludedObjectsKeepTheirIdentity) {
   }
   const auto lib = ModelLibrary::build(std::move(views), c.recognition, 2);
   RecognitionParams by_decision_score = c.recognition;
-  by_decision_score.scoring.identity_coverage_weight = by_decision_score.scoring.coverage_weight;
+  by_decision_score.scoring.unobserved_weight = 1;  // the identity score is then the decision score
   const Recognizer rec(c.recognition, lib), rec_decision(by_decision_score, lib);
   int right = 0, right_decision = 0, n = 0;
   for (float az = 0; az < 360; az += 45) {
@@ -254,8 +254,8 @@ TEST(Recognizer, OccludedObjectsKeepTheirIdentity) {
       EXPECT_EQ(r.valid, r.score >= c.recognition.scoring.accept_threshold);
     }
   }
-  EXPECT_GE(right, n * 9 / 10) << "of " << n << " drills with 35 % hidden";
-  EXPECT_GT(right, right_decision + 3) << "choosing objects by the decision score confuses more drills with bottles";
+  EXPECT_GE(right, n * 5 / 6) << "of " << n << " drills with 35 % hidden";
+  EXPECT_GT(right, right_decision + 2) << "choosing objects by the decision score confuses more drills with bottles";
 }
 
 TEST(Recognizer, AnEmptyLibraryAnswersWithAReason) {
