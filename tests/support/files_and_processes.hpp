@@ -16,22 +16,27 @@ namespace objrec::testsupport {
 
 namespace fs = std::filesystem;
 
-/// A fresh folder under the system temp dir, removed with everything in it when the object goes out of scope.
+/// A fresh folder under the system temp dir, removed with everything in it when the object goes out of scope
+/// (write permission is restored first: tests make it read-only).
 class TempDir {
  public:
-  explicit TempDir(const std::string& tag) {
+  explicit TempDir(const std::string& tag = "tmp") {
     std::random_device rd;
     path_ = fs::temp_directory_path() / ("objrec-test-" + tag + "-" + std::to_string(rd()) + std::to_string(rd()));
     fs::create_directories(path_);
   }
   ~TempDir() {
     std::error_code ec;
+    fs::permissions(path_, fs::perms::owner_all, fs::perm_options::add, ec);
     fs::remove_all(path_, ec);
   }
   TempDir(const TempDir&) = delete;
   TempDir& operator=(const TempDir&) = delete;
   const fs::path& path() const { return path_; }
-  std::string operator/(const std::string& sub) const { return (path_ / sub).string(); }
+  std::string str() const { return path_.string(); }
+  /// The path of `name` inside the folder.
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+  std::string operator/(const std::string& name) const { return file(name); }
 
  private:
   fs::path path_;

@@ -3,6 +3,8 @@
 
 #include "objrec/cloud.hpp"
 
+#include "../../support/files_and_processes.hpp"
+
 #include <Eigen/Core>
 
 #include <algorithm>
@@ -19,32 +21,9 @@
 
 namespace objrec::datagen::test {
 
-/// A fresh folder under the system temp dir, removed when the object goes out of scope.
-class TempDir {
- public:
-  explicit TempDir(const std::string& tag) {
-    std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() / ("objrec-datagen-" + tag + "-" + std::to_string(rd()) + std::to_string(rd()));
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::filesystem::path& path() const { return path_; }
-  std::string str() const { return path_.string(); }
-  std::string operator/(const std::string& sub) const { return (path_ / sub).string(); }
+using testsupport::TempDir;
 
- private:
-  std::filesystem::path path_;
-};
-
-inline std::string readFile(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using testsupport::readFile;
 
 inline void writeFile(const std::filesystem::path& p, const std::string& text) {
   std::ofstream out(p, std::ios::binary);

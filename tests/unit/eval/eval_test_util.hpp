@@ -3,6 +3,8 @@
 
 #include "objrec/cloud.hpp"
 
+#include "../../support/files_and_processes.hpp"
+
 #include <Eigen/Geometry>
 
 #include <atomic>
@@ -80,27 +82,6 @@ inline Points3f transformed(const Points3f& pts, const Eigen::Isometry3d& T) {
   return out;
 }
 
-/// A fresh temporary folder, removed when the object goes away.
-class TempDir {
- public:
-  explicit TempDir(const std::string& name) {
-    static std::atomic<int> counter{0};
-    path_ = std::filesystem::temp_directory_path() /
-            ("objrec_eval_" + name + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::filesystem::path& path() const { return path_; }
-  std::string str() const { return path_.string(); }
-
- private:
-  std::filesystem::path path_;
-};
+using testsupport::TempDir;
 
 }  // namespace objrec::eval::test

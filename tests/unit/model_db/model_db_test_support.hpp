@@ -4,6 +4,8 @@
 
 #include "objrec/model_db.hpp"
 
+#include "../../support/files_and_processes.hpp"
+
 #include <sqlite3.h>
 
 #include <poll.h>
@@ -29,27 +31,7 @@ namespace objrec::test {
 
 // ---- temp directory ---------------------------------------------------------------------------------------
 
-/// A fresh directory under the system temp dir, removed (recursively) at the end.
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (std::filesystem::temp_directory_path() / "objrec_model_db_XXXXXX").string();
-    if (!mkdtemp(pattern.data())) throw std::runtime_error("mkdtemp failed: " + std::string(std::strerror(errno)));
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::permissions(path_, std::filesystem::perms::owner_all, std::filesystem::perm_options::add, ec);
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::filesystem::path& path() const { return path_; }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  std::filesystem::path path_;
-};
+using testsupport::TempDir;
 
 // ---- deterministic views ----------------------------------------------------------------------------------
 
