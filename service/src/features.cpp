@@ -418,13 +418,16 @@ void computeViewDescriptors(ModelViewData& view, const FeatureParams& params) {
   view.descriptor_signature = descriptorSignature(params);
 }
 
+Eigen::Matrix3f principalAxes(const Points3f& points, const Eigen::Vector3f& centre) {
+  Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
+  for (const auto& p : points) cov += (p - centre) * (p - centre).transpose();
+  return Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f>(cov).eigenvectors();
+}
+
 Eigen::Vector3f principalExtents(const Points3f& points) {
   if (points.size() < 2) return Eigen::Vector3f::Zero();
   const Eigen::Vector3f c = centroid(points);
-  Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
-  for (const auto& p : points) cov += (p - c) * (p - c).transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> es(cov);
-  const Eigen::Matrix3f axes = es.eigenvectors();
+  const Eigen::Matrix3f axes = principalAxes(points, c);
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
   Eigen::Vector3f hi = -lo;
   for (const auto& p : points) {

@@ -6,7 +6,6 @@
 #include "pipeline.hpp"
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
 #include <algorithm>
@@ -369,10 +368,6 @@ Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, c
   return out;
 }
 
-}  // namespace objrec::pipeline
-
-namespace objrec::pipeline {
-
 std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const IcpParams& icp,
                                               const AlternativeParams& params, float inlier_distance) {
   std::vector<Eigen::Isometry3f> out;
@@ -380,9 +375,7 @@ std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const I
   // Candidates: turns by multiples of 60 degrees about the model's principal axes through its centroid, each
   // refined by ICP of the model against itself. Axes and centre need not be exact: the ICP finds the true ones.
   const Eigen::Vector3f c = centroid(object.fused.points);
-  Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
-  for (const auto& p : object.fused.points) cov += (p - c) * (p - c).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> axes(cov);
+  const Eigen::Matrix3f axes = principalAxes(object.fused.points, c);
   ClusterFeatures self;
   self.cloud = object.fused;
   struct Found {
@@ -394,7 +387,7 @@ std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const I
     for (int step = 1; step < 6; ++step) {
       Alignment start;
       start.valid = true;
-      start.T_object_work.linear() = Eigen::AngleAxisf(float(step * M_PI / 3), axes.eigenvectors().col(a)).toRotationMatrix();
+      start.T_object_work.linear() = Eigen::AngleAxisf(float(step * M_PI / 3), axes.col(a)).toRotationMatrix();
       start.T_object_work.translation() = c - start.T_object_work.linear() * c;
       const Alignment fit = icpRefine(self, object, start, icp, icp.max_points, icp.max_iterations, inlier_distance);
       const float turn = Eigen::AngleAxisf(fit.T_object_work.linear()).angle();
@@ -425,10 +418,6 @@ std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const I
   return out;
 }
 
-}  // namespace objrec::pipeline
-
-namespace objrec::pipeline {
-
 ScoredPose refineAndScore(const ClusterFeatures& cluster, const PointIndex& scene_index, const DepthBuffer& scene_depth,
                           const ObjectModel& object, const Alignment& start, const RecognitionParams& params, int points,
                           int iterations, double* icp_ms, double* verify_ms) {
@@ -445,6 +434,7 @@ ScoredPose refineAndScore(const ClusterFeatures& cluster, const PointIndex& scen
   p.verification = verify(cluster, scene_index, object, p.alignment.T_object_work, scene_depth, params.scoring,
                           params.features.voxel_size);
   p.score = decisionScore(p.verification, params.scoring);
+  p.identity_score = identityScore(p.verification, params.scoring);
   *verify_ms += ms(t0);
   return p;
 }

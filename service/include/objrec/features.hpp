@@ -76,6 +76,9 @@ std::string descriptorSignature(const FeatureParams& params);
 /// the global descriptor. Used at enrolment, and by the library for views whose descriptors are stale.
 void computeViewDescriptors(ModelViewData& view, const FeatureParams& params);
 
+/// Principal axes of a point set about `centre`: the covariance's eigenvectors as columns, least spread first.
+Eigen::Matrix3f principalAxes(const Points3f& points, const Eigen::Vector3f& centre);
+
 /// Principal extents of a point set [m], largest first (the box of the points in their PCA frame).
 Eigen::Vector3f principalExtents(const Points3f& points);
 
