@@ -148,15 +148,16 @@ double decisionScore(const Verification& v, const ScoringParams& params);
 /// The score that chooses between objects: the decision score with identity_coverage in place of coverage.
 double identityScore(const Verification& v, const ScoringParams& params);
 
-/// A refined pose with its verification and decision score.
+/// A refined pose with its verification, decision score and identity score.
 struct ScoredPose {
   Alignment alignment;
   Verification verification;
   double score = 0;
+  double identity_score = 0;
 };
 
-/// ICP from `start` (`points` cluster points for `iterations`; none when 0), then verification and decision
-/// score. Adds the time spent to `icp_ms` and `verify_ms`.
+/// ICP from `start` (`points` cluster points for `iterations`; none when 0), then verification and both
+/// scores. Adds the time spent to `icp_ms` and `verify_ms`.
 ScoredPose refineAndScore(const ClusterFeatures& cluster, const PointIndex& scene_index, const DepthBuffer& scene_depth,
                           const ObjectModel& object, const Alignment& start, const RecognitionParams& params, int points,
                           int iterations, double* icp_ms, double* verify_ms);

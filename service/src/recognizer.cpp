@@ -70,10 +70,10 @@ bool better(const Hypothesis& a, const Hypothesis& b) {
 // Objects compete by the identity score of their best pose, and each object's poses by the decision score
 // (see ScoringParams::unobserved_weight). Afterwards front() is the winner and each object's hypotheses
 // are together, best pose first.
-void rank(std::vector<Hypothesis>& hypotheses, const ScoringParams& scoring) {
+void rank(std::vector<Hypothesis>& hypotheses) {
   std::sort(hypotheses.begin(), hypotheses.end(), better);
   std::map<const ObjectModel*, double> identity;  // of each object's best pose (the first one seen)
-  for (const Hypothesis& h : hypotheses) identity.emplace(h.object, pipeline::identityScore(h.verification, scoring));
+  for (const Hypothesis& h : hypotheses) identity.emplace(h.object, h.identity_score);
   std::stable_sort(hypotheses.begin(), hypotheses.end(), [&](const Hypothesis& a, const Hypothesis& b) {
     const double ia = identity.at(a.object), ib = identity.at(b.object);
     if (ia != ib) return ia > ib;
@@ -209,14 +209,14 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
     result.timings.icp_ms += icp_ms[h];
     result.timings.verify_ms += verify_ms[h];
   }
-  rank(hypotheses, params.scoring);
+  rank(hypotheses);
   {
     // The winner of the screening gets the full ICP and is verified again.
     Hypothesis& best = hypotheses.front();
     static_cast<pipeline::ScoredPose&>(best) =
         pipeline::refineAndScore(cluster, scene_index, scene_depth, *best.object, best.alignment, params, params.icp.max_points,
                                  params.icp.max_iterations, &result.timings.icp_ms, &result.timings.verify_ms);
-    rank(hypotheses, params.scoring);
+    rank(hypotheses);
   }
   if (params.alternatives.enabled) {
     // The winner's near-symmetric twins (a mug with its handle hidden, a spanner end for end): RANSAC may have
@@ -226,7 +226,7 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
     if (auto twin = pipeline::bestTwin(cluster, scene_index, scene_depth, *best.object, best, params,
                                        &result.timings.icp_ms, &result.timings.verify_ms))
       static_cast<pipeline::ScoredPose&>(best) = *twin;
-    rank(hypotheses, params.scoring);
+    rank(hypotheses);
   }
 
   // Decision: the best hypothesis, if its score clears the threshold; else the cluster is unknown.
@@ -241,7 +241,7 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
     c.fitness = h.verification.fitness;
     c.coverage = h.verification.coverage;
     c.score = h.score;
-    c.identity_score = pipeline::identityScore(h.verification, params.scoring);
+    c.identity_score = h.identity_score;
     c.T_sensor_object = (T_sensor_work * h.alignment.T_object_work.inverse()).cast<double>();
     result.candidates.push_back(c);
   }
