@@ -56,6 +56,13 @@ inline std::vector<std::string> lines(const std::string& text) {
   return out;
 }
 
+/// `s` quoted for the shell.
+inline std::string q(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
 /// What a finished process left behind.
 struct ProcessResult {
   int exit_code = -1;  ///< -1: killed by a signal (a crash)
@@ -67,20 +74,13 @@ inline ProcessResult runProcess(const std::string& command, const fs::path& dir)
   static int counter = 0;
   const fs::path out = dir / ("stdout-" + std::to_string(++counter) + ".txt");
   const fs::path err = dir / ("stderr-" + std::to_string(counter) + ".txt");
-  const std::string full = command + " >" + out.string() + " 2>" + err.string() + " </dev/null";
+  const std::string full = command + " >" + q(out.string()) + " 2>" + q(err.string()) + " </dev/null";
   const int status = std::system(full.c_str());
   ProcessResult r;
   if (status != -1 && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
   r.out = readFile(out);
   r.err = readFile(err);
   return r;
-}
-
-/// `s` quoted for the shell.
-inline std::string q(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
 }
 
 }  // namespace objrec::testsupport

@@ -9,40 +9,20 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <cstdlib>
 #include <fstream>
 #include <sstream>
-#include <sys/wait.h>
 
 namespace objrec::eval {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct ProcessResult {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string q(const std::string& s) { return "'" + s + "'"; }
+using testsupport::ProcessResult;
+using testsupport::q;
+using testsupport::readFile;
 
 ProcessResult run(const fs::path& dir, const std::string& exe, const std::string& args) {
-  static int n = 0;
-  const fs::path out = dir / ("out" + std::to_string(++n)), err = dir / ("err" + std::to_string(n));
-  const std::string cmd = q(exe) + " " + args + " >" + q(out.string()) + " 2>" + q(err.string()) + " </dev/null";
-  const int status = std::system(cmd.c_str());
-  ProcessResult r;
-  if (status != -1 && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
+  return testsupport::runProcess(q(exe) + " " + args, dir);
 }
 
 ProcessResult eval(const fs::path& dir, const std::string& args) { return run(dir, OBJREC_EVAL_EXE, args); }
@@ -71,7 +51,7 @@ TEST(eval_cli, RunsADatasetEndToEndWithOcclusionAndPlots) {
   EXPECT_NE(r.err.find("4/4 queries"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("level 0.30-0.40: TPR"), std::string::npos) << r.err;
 
-  std::istringstream csv(slurp(out / "pred.csv"));
+  std::istringstream csv(readFile(out / "pred.csv"));
   std::string line;
   std::getline(csv, line);
   EXPECT_EQ(line, kPredictionsHeader);
@@ -83,7 +63,7 @@ TEST(eval_cli, RunsADatasetEndToEndWithOcclusionAndPlots) {
   EXPECT_GE(rows, 8u);  // at least one row per query and level
   EXPECT_GE(occluded, 4u);
 
-  const auto report = nlohmann::json::parse(slurp(out / "report.json"));
+  const auto report = nlohmann::json::parse(readFile(out / "report.json"));
   EXPECT_EQ(report["dataset"]["queries"], 4);
   EXPECT_EQ(report["levels"].size(), 2u);
   EXPECT_EQ(report["settings"]["catalogue_version"], 4);
