@@ -2,8 +2,8 @@
 // with the same library calls the service makes (ModelDatabase::open read-only -> loadAllViews ->
 // ModelLibrary::build -> Recognizer::recognize), and writes the seed's evaluation (paper 003 section V).
 //
-//   objrec-eval --db FILE --dataset DIR --predictions OUT.csv --report OUT.json [--plots DIR]
-//               [--occlude LO:HI[,LO:HI...]] [--seed N] [--config FILE] [--threads N] [--compare-exhaustive]
+//   objrec-eval --db FILE --dataset DIR --predictions OUT.csv --report OUT.json [--outcomes OUT.csv]
+//               [--plots DIR] [--occlude LO:HI[,LO:HI...]] [--seed N] [--config FILE] [--threads N] [--compare-exhaustive]
 //               [--no-crop] [--remove-plane] [-v]
 //   objrec-eval [--config FILE] --print-config
 //
@@ -12,6 +12,8 @@
 //             `unknown` row for a query with none; occluded variants have the id <id>@occl<LO>-<HI>.
 //   OUT.json  confusion matrix, TPR/FPR, ROC, precision-recall, identity accuracy, unknown rejection, pose errors
 //             (symmetry-aware RRE, RTE, ADD), latency percentiles, all per occlusion level, with definitions.
+//   --outcomes  id,level,object,predicted,outcome,score,rre_deg,rte_m,add_m,add_threshold_m,pose_correct -- one
+//             row per ground-truth row and level: which queries failed, and how.
 //   DIR       roc.png, precision_recall.png, confusion.png, confusion_<level>.png.
 //
 // The dataset's crop_box hint (dataset.json) is passed as the request's crop box unless --no-crop; --remove-plane
@@ -48,7 +50,7 @@ using objrec::Error;
 using objrec::ErrorCode;
 
 struct Options {
-  std::string db, dataset, predictions, report, plots, occlude, config;
+  std::string db, dataset, predictions, report, outcomes, plots, occlude, config;
   std::optional<int> threads;
   std::uint64_t seed = 1;
   bool compare_exhaustive = false;
@@ -180,6 +182,7 @@ int run(const Options& o, const objrec::Config& config) {
   objrec::eval::OutputPaths paths;
   paths.predictions_csv = o.predictions;
   paths.report_json = o.report;
+  paths.outcomes_csv = o.outcomes;
   paths.plots_dir = o.plots;
   const auto written = objrec::eval::writeOutputs(result, paths, options.accept_threshold);
 
@@ -216,6 +219,8 @@ int main(int argc, char** argv) {
   app.add_option("--dataset", o.dataset, "dataset folder: models/, queries/, queries.csv, optional dataset.json");
   app.add_option("--predictions", o.predictions, "predictions CSV to write");
   app.add_option("--report", o.report, "report JSON to write");
+  app.add_option("--outcomes", o.outcomes,
+                 "per-instance outcomes CSV to write (outcome, score and pose error of every ground-truth row)");
   app.add_option("--plots", o.plots, "folder for roc.png, precision_recall.png, confusion*.png (created)");
   app.add_option("--occlude", o.occlude,
                  "also run occluded copies of every query, removed share in LO:HI, comma-separated ranges "

@@ -122,6 +122,7 @@ EvalResult runEvaluation(const Dataset& dataset, const RecognizeFn& recognize, c
 
   // 3. Metrics and the report.
   const std::vector<std::string> objects = dataset.objectNames();
+  result.metrics_options = options.metrics;
   result.metrics = computeMetrics(result.records, result.geometry, objects, options.occlusion, options.metrics);
   if (exhaustive)
     result.exhaustive_metrics =

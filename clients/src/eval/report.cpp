@@ -12,6 +12,8 @@
 namespace objrec::eval {
 
 const char* const kPredictionsHeader = "id,object,tx,ty,tz,qx,qy,qz,qw,fitness,score,latency_ms";
+const char* const kOutcomesHeader =
+    "id,level,object,predicted,outcome,score,rre_deg,rte_m,add_m,add_threshold_m,pose_correct";
 
 namespace {
 
@@ -130,6 +132,33 @@ std::string predictionsCsv(const std::vector<QueryRecord>& records) {
 
 void writePredictionsCsv(const std::string& path, const std::vector<QueryRecord>& records) {
   writeAtomically(path, predictionsCsv(records));
+}
+
+std::string outcomesCsv(const std::vector<QueryRecord>& records, const std::map<std::string, ObjectGeometry>& geometry,
+                        double add_threshold_share) {
+  std::ostringstream out;
+  out << kOutcomesHeader << "\n";
+  for (const auto& rec : records) {
+    const QueryMatch match = matchQuery(rec, geometry, add_threshold_share);
+    for (const auto& inst : match.instances) {
+      out << csvField(rec.id) << "," << csvField(rec.level) << "," << csvField(inst.true_object) << ","
+          << csvField(inst.predicted) << "," << toString(inst.outcome) << ",";
+      if (inst.detection >= 0) out << fixed(rec.detections[static_cast<std::size_t>(inst.detection)].score, 4);
+      if (inst.pose)
+        out << "," << fixed(inst.pose->rre_deg, 3) << "," << fixed(inst.pose->rte_m, 6) << ","
+            << fixed(inst.pose->add_m, 6) << "," << fixed(inst.pose->add_threshold_m, 6) << ","
+            << (inst.pose->correct ? 1 : 0);
+      else
+        out << ",,,,,";
+      out << "\n";
+    }
+  }
+  return out.str();
+}
+
+void writeOutcomesCsv(const std::string& path, const std::vector<QueryRecord>& records,
+                      const std::map<std::string, ObjectGeometry>& geometry, double add_threshold_share) {
+  writeAtomically(path, outcomesCsv(records, geometry, add_threshold_share));
 }
 
 void writeJsonFile(const std::string& path, const ojson& json) { writeAtomically(path, json.dump(2) + "\n"); }

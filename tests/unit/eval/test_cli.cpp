@@ -46,7 +46,8 @@ TEST(eval_cli, RunsADatasetEndToEndWithOcclusionAndPlots) {
   const fs::path out = tmp.path() / "out";
   const ProcessResult r = eval(tmp.path(), "--db " + q(db) + " --dataset " + q(data) + " --predictions " +
                                      q((out / "pred.csv").string()) + " --report " + q((out / "report.json").string()) +
-                                     " --plots " + q((out / "plots").string()) + " --occlude 0.3:0.4 --seed 3");
+                                     " --outcomes " + q((out / "outcomes.csv").string()) + " --plots " +
+                                     q((out / "plots").string()) + " --occlude 0.3:0.4 --seed 3");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("4/4 queries"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("level 0.30-0.40: TPR"), std::string::npos) << r.err;
@@ -62,6 +63,14 @@ TEST(eval_cli, RunsADatasetEndToEndWithOcclusionAndPlots) {
   }
   EXPECT_GE(rows, 8u);  // at least one row per query and level
   EXPECT_GE(occluded, 4u);
+
+  // One outcome row per ground-truth row and level: 4 queries of one object each, twice.
+  std::istringstream outcomes(readFile(out / "outcomes.csv"));
+  std::getline(outcomes, line);
+  EXPECT_EQ(line, kOutcomesHeader);
+  std::size_t outcome_rows = 0;
+  while (std::getline(outcomes, line)) ++outcome_rows;
+  EXPECT_EQ(outcome_rows, 8u);
 
   const auto report = nlohmann::json::parse(readFile(out / "report.json"));
   EXPECT_EQ(report["dataset"]["queries"], 4);

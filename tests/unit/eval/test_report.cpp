@@ -1,4 +1,4 @@
-// Writers: predictions CSV (columns, rows, the `unknown` row, occluded ids), report JSON (sections, key order,
+// Writers: predictions CSV (columns, rows, the `unknown` row, occluded ids), outcomes CSV, report JSON (sections, key order,
 // rounding, nulls), and the PNG plots (written, legible size, not blank).
 #include "objrec/eval/report.hpp"
 
@@ -95,6 +95,29 @@ TEST(eval_predictions_csv, WritesAFile) {
   ss << in.rdbuf();
   EXPECT_EQ(ss.str(), predictionsCsv(sampleRecords()));
   EXPECT_FALSE(fs::exists(path + ".tmp"));
+}
+
+TEST(eval_outcomes_csv, OneRowPerGroundTruthRowWithItsOutcomeAndPoseError) {
+  std::map<std::string, ObjectGeometry> geometry{{"box", buildObjectGeometry("box", test::boxSurface(0.04, 0.06, 0.1, 0.004))}};
+  std::vector<QueryRecord> records = sampleRecords();
+  // q1's box gets a ground-truth pose: the detection is 2 cm off along x, beyond 10 % of the diameter.
+  Eigen::Isometry3d T_truth = records[0].detections[0].T_sensor_object;
+  T_truth.translation().x() += 0.02;
+  records[0].truth[0].pose = toPoseTQ(T_truth);
+  const auto l = lines(outcomesCsv(records, geometry));
+  ASSERT_EQ(l.size(), 6u);  // q1, q2, q3, and the scene's two rows
+  EXPECT_EQ(l[0], kOutcomesHeader);
+  EXPECT_EQ(l[0], "id,level,object,predicted,outcome,score,rre_deg,rte_m,add_m,add_threshold_m,pose_correct");
+  EXPECT_EQ(l[1].rfind("q1,none,box,box,correct,0.8123,0.000,0.020000,0.020000,", 0), 0u) << l[1];
+  EXPECT_EQ(l[1].substr(l[1].size() - 2), ",0") << "2 cm is more than 10 % of a 12 cm box";
+  EXPECT_EQ(l[2], "q2,none,unknown,unknown,true_reject,0.3300,,,,,");
+  EXPECT_EQ(l[3], "\"q,3@occl0.30-0.40\",0.30-0.40,box,unknown,false_reject,,,,,,");
+  EXPECT_EQ(l[4].rfind("scene,none,box,box,correct,", 0), 0u) << l[4];
+  EXPECT_EQ(l[5].rfind("scene,none,box,box,correct,", 0), 0u) << l[5];
+  // Within the threshold the pose is correct.
+  records[0].truth[0].pose = toPoseTQ(records[0].detections[0].T_sensor_object);
+  const std::string row = lines(outcomesCsv(records, geometry))[1];
+  EXPECT_EQ(row.substr(row.size() - 2), ",1") << row;
 }
 
 ReportInputs inputsFor(const EvaluationMetrics& metrics, const std::map<std::string, ObjectGeometry>& geometry) {

@@ -59,6 +59,7 @@ struct EvalResult {
   std::map<std::string, ObjectGeometry> geometry;
   EvaluationMetrics metrics;
   std::optional<EvaluationMetrics> exhaustive_metrics;
+  MetricsOptions metrics_options;                ///< the options the metrics were computed with
   nlohmann::ordered_json report;
 };
 
@@ -85,10 +86,11 @@ QueryRecord toRecord(const RecognitionOutput& output, const QueryEntry& query);
 struct OutputPaths {
   std::string predictions_csv;
   std::string report_json;
+  std::string outcomes_csv;
   std::string plots_dir;
 };
 
-/// Writes the predictions CSV, the report JSON and the plots. Returns the files written.
+/// Writes the predictions CSV, the report JSON, the outcomes CSV and the plots. Returns the files written.
 std::vector<std::string> writeOutputs(const EvalResult& result, const OutputPaths& paths,
                                       std::optional<double> accept_threshold);
 

@@ -7,6 +7,12 @@
 //     fitness and score of its best rejected cluster (0 when there was none or the recogniser failed);
 //   - occluded variants carry the id `<id>@occl<lo>-<hi>`, e.g. `q0042@occl0.30-0.40`;
 //   - translation with 6 decimals (um), quaternion 7, fitness/score 4, latency 3 (us).
+//
+// Outcomes CSV (--outcomes), header `id,level,object,predicted,outcome,score,rre_deg,rte_m,add_m,add_threshold_m,
+// pose_correct`: one row per ground-truth row and level, after matching, so that a failing query can be found and
+// replayed. `outcome` is one of correct, wrong_identity, false_reject, true_reject, false_accept; `score` is the
+// matched detection's (empty when none); the pose columns are filled for correct rows with a ground-truth pose
+// (symmetry-aware, as in the report), pose_correct is 1 or 0 there.
 #pragma once
 
 #include "objrec/eval/metrics.hpp"
@@ -27,6 +33,15 @@ extern const char* const kPredictionsHeader;
 std::string predictionsCsv(const std::vector<QueryRecord>& records);
 /// Writes the predictions CSV (via a temporary file renamed into place). Throws Error(Io).
 void writePredictionsCsv(const std::string& path, const std::vector<QueryRecord>& records);
+
+/// The outcomes CSV header line (without newline).
+extern const char* const kOutcomesHeader;
+/// The outcomes CSV as text; `geometry` gives the pose errors (objects missing from it get none).
+std::string outcomesCsv(const std::vector<QueryRecord>& records, const std::map<std::string, ObjectGeometry>& geometry,
+                        double add_threshold_share = 0.1);
+/// Writes the outcomes CSV (via a temporary file renamed into place). Throws Error(Io).
+void writeOutcomesCsv(const std::string& path, const std::vector<QueryRecord>& records,
+                      const std::map<std::string, ObjectGeometry>& geometry, double add_threshold_share = 0.1);
 
 /// The report's `definitions` section: what every rate means, in words.
 nlohmann::ordered_json definitionsJson();
