@@ -114,6 +114,12 @@ recognition:
     max_per_object: 4
     # an alternative replaces the winner only when it scores this much higher (range 0 .. 1)
     margin: 0.005
+    # share of the model every twelfth of a turn about a near-symmetry's axis keeps, for a near-revolution axis (range 0 .. 1)
+    revolution_min_overlap: 0.8
+    # turns of the winning pose about a near-revolution axis (a mug's body) verified in this step; 0 = off [deg] (range 0 .. 120)
+    sweep_step_deg: 20
+    # turns within this score of the best fit alike; the answer is the middle of their arc (range 0 .. 1)
+    sweep_tolerance: 0.005
   # Fitness (paper 003 eq. 1), coverage, and the decision.
   scoring:
     # delta_th of eq. 1 [m] (range 0.0005 .. 0.2)

@@ -96,6 +96,12 @@ void visitConfig(Config& c, V& v) {
   v.field("max_overlap", al.max_overlap, "", Range{0, 1}, "at or above this the rotation is an exact symmetry and is not tried");
   v.field("max_per_object", al.max_per_object, "", Range{0, 100}, "near-symmetries kept per object, most overlapping first");
   v.field("margin", al.margin, "", Range{0, 1}, "an alternative replaces the winner only when it scores this much higher");
+  v.field("revolution_min_overlap", al.revolution_min_overlap, "", Range{0, 1},
+          "share of the model every twelfth of a turn about a near-symmetry's axis keeps, for a near-revolution axis");
+  v.field("sweep_step_deg", al.sweep_step_deg, "deg", Range{0, 120},
+          "turns of the winning pose about a near-revolution axis (a mug's body) verified in this step; 0 = off");
+  v.field("sweep_tolerance", al.sweep_tolerance, "", Range{0, 1},
+          "turns within this score of the best fit alike; the answer is the middle of their arc");
   v.end();
 
   v.begin("scoring", "Fitness (paper 003 eq. 1), coverage, and the decision.");

@@ -80,6 +80,8 @@ std::shared_ptr<const ObjectModel> makeObject(const std::string& name, std::vect
   object->index = std::move(index);
   object->near_symmetries =
       pipeline::nearSymmetries(*object, recognition.icp, recognition.alternatives, recognition.scoring.inlier_distance);
+  object->near_revolution =
+      pipeline::nearRevolutionAxis(*object, recognition.alternatives, recognition.scoring.inlier_distance);
   return object;
 }
 
@@ -90,13 +92,13 @@ std::set<std::int64_t> viewIds(const ObjectModel& object) {
   return ids;
 }
 
-// Everything nearSymmetries reads: an object is reused from the previous library only when these are unchanged.
+// Everything nearSymmetries and nearRevolutionAxis read: an object is reused from the previous library only when these are unchanged.
 std::vector<double> symmetryInputs(const RecognitionParams& r) {
   const IcpParams& i = r.icp;
   const AlternativeParams& a = r.alternatives;
   return {double(i.max_iterations), i.max_correspondence_distance, i.convergence_translation, i.convergence_rotation_deg,
           double(i.max_points), double(i.screening_points), double(i.screening_iterations), double(a.enabled),
-          a.min_overlap, a.max_overlap, double(a.max_per_object), r.scoring.inlier_distance};
+          a.min_overlap, a.max_overlap, double(a.max_per_object), a.revolution_min_overlap, r.scoring.inlier_distance};
 }
 
 }  // namespace

@@ -96,6 +96,12 @@ Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, c
 std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const IcpParams& icp,
                                               const AlternativeParams& params, float inlier_distance);
 
+/// The axis of `object`'s near-revolution, if it has one: a near-symmetry that is a turn about an axis, where
+/// every twelfth of a turn about it maps at least params.revolution_min_overlap of the model onto itself and not all of
+/// them reach max_overlap. Reads object.near_symmetries; needs the object's index.
+std::optional<RevolutionAxis> nearRevolutionAxis(const ObjectModel& object, const AlternativeParams& params,
+                                                 float inlier_distance);
+
 class DepthBuffer;
 
 /// How well an aligned model explains the cluster and the cluster explains the model.
@@ -168,6 +174,16 @@ ScoredPose refineAndScore(const ClusterFeatures& cluster, const PointIndex& scen
 std::optional<ScoredPose> bestTwin(const ClusterFeatures& cluster, const PointIndex& scene_index,
                                    const DepthBuffer& scene_depth, const ObjectModel& object, const ScoredPose& pose,
                                    const RecognitionParams& params, double* icp_ms, double* verify_ms);
+
+/// For an object with a near-revolution axis: `pose` turned about the axis in steps of
+/// params.alternatives.sweep_step_deg and each turn verified. The turns within sweep_tolerance of the best form
+/// an arc (the hidden handle could be anywhere on it); the middle of the arc, refined by the full ICP, is
+/// returned when it differs from `pose` and still scores within the tolerance. Nothing when every turn fits
+/// alike. Adds the time spent to `icp_ms` and `verify_ms`.
+std::optional<ScoredPose> middleOfEqualTurns(const ClusterFeatures& cluster, const PointIndex& scene_index,
+                                             const DepthBuffer& scene_depth, const ObjectModel& object,
+                                             const ScoredPose& pose, const RecognitionParams& params, double* icp_ms,
+                                             double* verify_ms);
 
 /// Least-squares rigid transform mapping `src` onto `dst` (Kabsch/Umeyama without scale).
 Eigen::Isometry3f rigidFromPairs(const Points3f& src, const Points3f& dst);

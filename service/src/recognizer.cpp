@@ -226,6 +226,10 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
     if (auto twin = pipeline::bestTwin(cluster, scene_index, scene_depth, *best.object, best, params,
                                        &result.timings.icp_ms, &result.timings.verify_ms))
       static_cast<pipeline::ScoredPose&>(best) = *twin;
+    // A mug whose handle is hidden fits a whole arc of turns about its body's axis equally: answer the middle.
+    if (auto middle = pipeline::middleOfEqualTurns(cluster, scene_index, scene_depth, *best.object, best, params,
+                                                    &result.timings.icp_ms, &result.timings.verify_ms))
+      static_cast<pipeline::ScoredPose&>(best) = *middle;
     rank(hypotheses);
   }
 

@@ -368,6 +368,27 @@ Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, c
   return out;
 }
 
+namespace {
+
+// Share of (a spread subset of) the model that D maps onto the model.
+float selfOverlap(const ObjectModel& object, const Eigen::Isometry3f& D, float inlier_distance) {
+  const PointIndex& model = *object.index->fused;
+  const std::size_t stride = std::max<std::size_t>(1, object.fused.size() / 400);
+  std::size_t hit = 0, n = 0;
+  for (std::size_t i = 0; i < object.fused.size(); i += stride, ++n) hit += model.anyWithin(D * object.fused.points[i], inlier_distance);
+  return float(hit) / float(std::max<std::size_t>(n, 1));
+}
+
+// The turn by `angle` [rad] about `axis`, as a transform of the object frame.
+Eigen::Isometry3f turnAbout(const RevolutionAxis& axis, float angle) {
+  Eigen::Isometry3f R = Eigen::Isometry3f::Identity();
+  R.linear() = Eigen::AngleAxisf(angle, axis.direction).toRotationMatrix();
+  R.translation() = axis.point - R.linear() * axis.point;
+  return R;
+}
+
+}  // namespace
+
 std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const IcpParams& icp,
                                               const AlternativeParams& params, float inlier_distance) {
   std::vector<Eigen::Isometry3f> out;
@@ -396,14 +417,7 @@ std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const I
       found.push_back({fit.T_object_work, fit.fitness});
     }
   std::stable_sort(found.begin(), found.end(), [](const Found& x, const Found& y) { return x.overlap > y.overlap; });
-  // Share of (a spread subset of) the model that D maps onto the model.
-  const PointIndex& model = *object.index->fused;
-  const std::size_t stride = std::max<std::size_t>(1, object.fused.size() / 400);
-  const auto overlap = [&](const Eigen::Isometry3f& D) {
-    std::size_t hit = 0, n = 0;
-    for (std::size_t i = 0; i < object.fused.size(); i += stride, ++n) hit += model.anyWithin(D * object.fused.points[i], inlier_distance);
-    return float(hit) / float(std::max<std::size_t>(n, 1));
-  };
+  const auto overlap = [&](const Eigen::Isometry3f& D) { return selfOverlap(object, D, inlier_distance); };
   // Two twins are one when they differ by little, or by an exact symmetry (a bottle flipped about any
   // horizontal axis).
   for (const Found& f : found) {
@@ -416,6 +430,30 @@ std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const I
     if (!same && int(out.size()) < params.max_per_object) out.push_back(f.S);
   }
   return out;
+}
+
+std::optional<RevolutionAxis> nearRevolutionAxis(const ObjectModel& object, const AlternativeParams& params,
+                                                 float inlier_distance) {
+  // A near-symmetry that is a turn about some axis is a candidate; it is a revolution axis when every twelfth
+  // of a full turn about it keeps most of the model, yet not all of them are exact.
+  for (const Eigen::Isometry3f& S : object.near_symmetries) {
+    const Eigen::AngleAxisf turn(S.linear());
+    if (turn.angle() < 1e-3f) continue;
+    RevolutionAxis axis;
+    axis.direction = turn.axis().normalized();
+    // The screw axis of S (Chasles): through (t_perp + cot(angle / 2) u x t) / 2, t_perp = t less its part along u.
+    const Eigen::Vector3d u = axis.direction.cast<double>(), t = S.translation().cast<double>();
+    const Eigen::Vector3d t_perp = t - u.dot(t) * u;
+    axis.point = (0.5 * (t_perp + u.cross(t) / std::tan(0.5 * double(turn.angle())))).cast<float>();
+    bool all_overlap = true, all_exact = true;
+    for (int k = 1; k < 12 && all_overlap; ++k) {
+      const float o = selfOverlap(object, turnAbout(axis, float(k * M_PI / 6)), inlier_distance);
+      all_overlap = o >= params.revolution_min_overlap;
+      all_exact = all_exact && o >= params.max_overlap;
+    }
+    if (all_overlap && !all_exact) return axis;
+  }
+  return std::nullopt;
 }
 
 ScoredPose refineAndScore(const ClusterFeatures& cluster, const PointIndex& scene_index, const DepthBuffer& scene_depth,
@@ -469,6 +507,41 @@ std::optional<ScoredPose> bestTwin(const ClusterFeatures& cluster, const PointIn
                        params.icp.max_iterations, icp_ms, verify_ms);
   if (top->score <= pose.score + margin) return std::nullopt;
   return top;
+}
+
+std::optional<ScoredPose> middleOfEqualTurns(const ClusterFeatures& cluster, const PointIndex& scene_index,
+                                             const DepthBuffer& scene_depth, const ObjectModel& object,
+                                             const ScoredPose& pose, const RecognitionParams& params, double* icp_ms,
+                                             double* verify_ms) {
+  const AlternativeParams& alt = params.alternatives;
+  if (!object.near_revolution || !(alt.sweep_step_deg > 0)) return std::nullopt;
+  const int n = std::max(3, int(std::lround(360.0 / alt.sweep_step_deg)));
+  const float step = float(2 * M_PI / n);
+  // Turn k moves the model by k * step about its axis; turn 0 is the pose itself.
+  std::vector<double> score(std::size_t(n), pose.score);
+  for (int k = 1; k < n; ++k) {
+    Alignment turned = pose.alignment;
+    turned.T_object_work = turnAbout(*object.near_revolution, float(k) * step) * pose.alignment.T_object_work;
+    score[std::size_t(k)] = refineAndScore(cluster, scene_index, scene_depth, object, turned, params, 0, 0, icp_ms, verify_ms).score;
+  }
+  const int best = int(std::max_element(score.begin(), score.end()) - score.begin());  // the first of equal maxima
+  const double floor = score[std::size_t(best)] - alt.sweep_tolerance;
+  const auto at = [&](int k) { return score[std::size_t(((k % n) + n) % n)]; };
+  int lo = best, hi = best;
+  while (hi - lo + 1 < n && at(hi + 1) >= floor) ++hi;
+  while (hi - lo + 1 < n && at(lo - 1) >= floor) --lo;
+  if (hi - lo + 1 >= n) return std::nullopt;  // every turn fits alike: the view cannot tell, keep the pose
+  const float middle = 0.5f * float(lo + hi) * step;
+  if (std::abs(std::remainder(middle, float(2 * M_PI))) < 0.5f * step) return std::nullopt;  // already there
+  Alignment start = pose.alignment;
+  start.T_object_work = turnAbout(*object.near_revolution, middle) * pose.alignment.T_object_work;
+  // The ICP may slide a turn that fits off it (towards a better-constrained neighbour): keep the better of the two.
+  const ScoredPose turned = refineAndScore(cluster, scene_index, scene_depth, object, start, params, 0, 0, icp_ms, verify_ms);
+  const ScoredPose refined = refineAndScore(cluster, scene_index, scene_depth, object, start, params,
+                                            params.icp.max_points, params.icp.max_iterations, icp_ms, verify_ms);
+  const ScoredPose& centred = refined.score >= turned.score ? refined : turned;
+  if (centred.score < floor) return std::nullopt;
+  return centred;
 }
 
 }  // namespace objrec::pipeline

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -55,6 +56,13 @@ struct ModelView {
   std::shared_ptr<const ViewIndex> index;
 };
 
+/// A line in the object's frame about which every turn maps most of the model onto itself, though not all of it:
+/// the axis of a mug's body, whose handle alone breaks the symmetry.
+struct RevolutionAxis {
+  Eigen::Vector3f point = Eigen::Vector3f::Zero();       ///< a point on the axis (object frame) [m]
+  Eigen::Vector3f direction = Eigen::Vector3f::UnitZ();  ///< unit vector (object frame)
+};
+
 /// An object: its views plus the fused model in the object's frame.
 struct ObjectModel {
   std::string name;
@@ -65,6 +73,9 @@ struct ObjectModel {
   /// Rotations S (object frame) that map much of the model onto itself without being exact symmetries: the
   /// poses T and T * S^-1 a partial view may not tell apart (see AlternativeParams).
   std::vector<Eigen::Isometry3f> near_symmetries;
+  /// Set when the object nearly revolves about an axis: a view that hides what breaks the symmetry (the handle)
+  /// leaves the turn about it open, and the recogniser answers the middle of the turns that fit (AlternativeParams).
+  std::optional<RevolutionAxis> near_revolution;
   std::shared_ptr<const ObjectIndex> index;
 };
 

@@ -95,6 +95,15 @@ struct AlternativeParams {
   float max_overlap = 0.97f;  ///< at or above this it is an exact symmetry (the can's axis): every pose scores alike
   int max_per_object = 4;     ///< near-symmetries kept per object, most overlapping first (more did not help)
   float margin = 0.005f;      ///< an alternative replaces the winner only when its score is higher by this much
+  /// A near-symmetry's axis is a near-revolution axis when every twelfth of a turn about it maps at least this
+  /// share of the model onto itself (a mug's body: 0.85; a hammer's handle or a box's face: under 0.75).
+  float revolution_min_overlap = 0.8f;
+  /// Objects with a near-revolution axis (ObjectModel::near_revolution): the winning pose is turned about it in
+  /// steps of this many degrees and each turn verified; 0 turns the sweep off.
+  float sweep_step_deg = 20.f;
+  /// Turns scoring within this of the best fit equally well (the handle is hidden somewhere behind the body); the
+  /// answer is the middle of that arc, the turn least wrong wherever the handle is.
+  float sweep_tolerance = 0.005f;
 };
 
 /// Which number decides between objects and against the threshold.

@@ -227,6 +227,74 @@ TEST(Registration, AWrongNearSymmetricTwinGivesWayToTheTruePose) {
   EXPECT_GT(verify_ms, 0.0);
 }
 
+TEST(Registration, AMugNearlyRevolvesAboutItsBodysAxisAndAHammerDoesNot) {
+  const Fixture& f = fixture();
+  const ObjectModel& mug = *f.library->findObject("mug");
+  ASSERT_TRUE(mug.near_revolution) << "every turn about the body's axis keeps all but the handle";
+  EXPECT_GT(std::abs(mug.near_revolution->direction.z()), 0.99f) << mug.near_revolution->direction.transpose();
+  // The shape is centred on its bounding box, handle included, so the body's axis lies on the side away from
+  // the handle (-x), by about half the handle's reach.
+  EXPECT_LT(mug.near_revolution->point.x(), -0.01f);
+  EXPECT_NEAR(mug.near_revolution->point.y(), 0.f, 0.005f);
+  // Both have near-symmetries, but no turn keeps most of them at every angle.
+  EXPECT_FALSE(f.library->findObject("hammer")->near_revolution);
+  EXPECT_FALSE(f.library->findObject("drill")->near_revolution);
+}
+
+TEST(Registration, AHiddenHandleIsPlacedInTheMiddleOfTheTurnsThatFit) {
+  const Fixture& f = fixture();
+  const RecognitionParams& p = f.config.recognition;
+  const ObjectModel& mug = *f.library->findObject("mug");
+  ASSERT_TRUE(mug.near_revolution);
+  const auto turned = [&](const Eigen::Isometry3f& T_object_work, float deg) {
+    Eigen::Isometry3f R = Eigen::Isometry3f::Identity();
+    R.linear() = Eigen::AngleAxisf(deg * float(M_PI) / 180.f, mug.near_revolution->direction).toRotationMatrix();
+    R.translation() = mug.near_revolution->point - R.linear() * mug.near_revolution->point;
+    return R * T_object_work;
+  };
+  double icp_ms = 0, verify_ms = 0;
+  const auto scored = [&](const Described& d, const Eigen::Isometry3f& T_object_work) {
+    pipeline::Alignment start;
+    start.valid = true;
+    start.T_object_work = T_object_work;
+    return pipeline::refineAndScore(d.cluster, *d.scene_index, *d.depth, mug, start, p, 0, 0, &icp_ms, &verify_ms);
+  };
+  const auto error_deg = [](const pipeline::ScoredPose& s, const Eigen::Isometry3f& T_true) {
+    return rotationErrorDeg(s.alignment.T_object_work.inverse().rotation().cast<double>(), T_true.rotation().cast<double>());
+  };
+  {
+    // Seen from the side opposite the handle: the handle may be anywhere within about 30 degrees of the back.
+    const Eigen::Isometry3f T_true = cameraAt(180.f, 5.f);
+    const Described d = describe(renderQuery("mug", T_true), p);
+    const pipeline::ScoredPose truth = scored(d, T_true.inverse());
+    for (float start_deg : {-25.f, 25.f}) {
+      const pipeline::ScoredPose edge = scored(d, turned(T_true.inverse(), start_deg));
+      EXPECT_NEAR(edge.score, truth.score, 0.01) << start_deg << ": the view does not tell these turns apart";
+      EXPECT_GT(error_deg(edge, T_true), 20.0);
+      const auto middle = pipeline::middleOfEqualTurns(d.cluster, *d.scene_index, *d.depth, mug, edge, p, &icp_ms, &verify_ms);
+      ASSERT_TRUE(middle) << start_deg;
+      EXPECT_LT(error_deg(*middle, T_true), 12.0) << start_deg << ", score " << middle->score;
+      EXPECT_GE(middle->score, edge.score - p.alternatives.sweep_tolerance) << start_deg;
+    }
+  }
+  {
+    // With the handle in sight there is one turn that fits: the true pose stays where it is.
+    const Eigen::Isometry3f T_true = cameraAt(30.f, 45.f);
+    const Described d = describe(renderQuery("mug", T_true), p);
+    const pipeline::ScoredPose truth = scored(d, T_true.inverse());
+    const auto middle = pipeline::middleOfEqualTurns(d.cluster, *d.scene_index, *d.depth, mug, truth, p, &icp_ms, &verify_ms);
+    if (middle) {
+      EXPECT_LT(error_deg(*middle, T_true), 6.0);
+    }
+  }
+  RecognitionParams off = p;
+  off.alternatives.sweep_step_deg = 0;
+  const Described d = describe(renderQuery("mug", cameraAt(180.f, 5.f)), p);
+  EXPECT_FALSE(pipeline::middleOfEqualTurns(d.cluster, *d.scene_index, *d.depth, mug,
+                                            scored(d, turned(cameraAt(180.f, 5.f).inverse(), 25.f)), off, &icp_ms, &verify_ms));
+  EXPECT_GT(verify_ms, 0.0);
+}
+
 TEST(Registration, ProximityGridRespectsDistanceAndNormals) {
   Points3f pts, normals;
   for (int i = 0; i < 20; ++i)
