@@ -116,7 +116,7 @@ recognition:
     margin: 0.005
     # share of the model every twelfth of a turn about a near-symmetry's axis keeps, for a near-revolution axis (range 0 .. 1)
     revolution_min_overlap: 0.8
-    # turns of the winning pose about a near-revolution axis (a mug's body) verified in this step; 0 = off [deg] (range 0 .. 120)
+    # turns of the winning pose about a near-revolution axis (a mug's body) verified in about this step (rounded to divide the full turn); 0 = off, else at least 1 [deg] (range 0 .. 120)
     sweep_step_deg: 20
     # turns within this score of the best fit alike; the answer is the middle of their arc (range 0 .. 1)
     sweep_tolerance: 0.005

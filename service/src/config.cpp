@@ -7,9 +7,6 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 
 namespace objrec {
 
@@ -99,7 +96,8 @@ void visitConfig(Config& c, V& v) {
   v.field("revolution_min_overlap", al.revolution_min_overlap, "", Range{0, 1},
           "share of the model every twelfth of a turn about a near-symmetry's axis keeps, for a near-revolution axis");
   v.field("sweep_step_deg", al.sweep_step_deg, "deg", Range{0, 120},
-          "turns of the winning pose about a near-revolution axis (a mug's body) verified in this step; 0 = off");
+          "turns of the winning pose about a near-revolution axis (a mug's body) verified in about this step "
+          "(rounded to divide the full turn); 0 = off, else at least 1");
   v.field("sweep_tolerance", al.sweep_tolerance, "", Range{0, 1},
           "turns within this score of the best fit alike; the answer is the middle of their arc");
   v.end();
@@ -156,16 +154,13 @@ void validateConfig(const Config& config) {
     throw Error(ErrorCode::Config, "'recognition.features.normal_radius' must be at least 2 * voxel_size");
   if (r.preprocess.cluster_tolerance <= r.preprocess.voxel_size)
     throw Error(ErrorCode::Config, "'recognition.preprocess.cluster_tolerance' must exceed preprocess.voxel_size");
+  const float sweep = r.alternatives.sweep_step_deg;
+  if (sweep != 0.f && sweep < 1.f)
+    throw Error(ErrorCode::Config, "'recognition.alternatives.sweep_step_deg' must be 0 (off) or at least 1");
 }
 
 Config parseConfig(const std::string& yaml, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    throw Error(ErrorCode::Config, source + ": not valid YAML: " + e.what());
-  }
-  if (root && !root.IsNull() && !root.IsMap()) throw Error(ErrorCode::Config, source + ": the top level must be a mapping");
+  const YAML::Node root = config_table::parseRoot(yaml, source);
   Config config;
   // `stereo:` is objrec_stereo's section, read and checked by that library.
   config_table::Reader reader(root, source, " (see objrec-eval print-config)", {"stereo"});
@@ -179,16 +174,7 @@ Config parseConfig(const std::string& yaml, const std::string& source) {
   return config;
 }
 
-Config loadConfig(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    if (!std::filesystem::exists(path)) throw Error(ErrorCode::NotFound, "config file '" + path + "' does not exist");
-    throw Error(ErrorCode::Io, "config file '" + path + "' cannot be read");
-  }
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parseConfig(ss.str(), path);
-}
+Config loadConfig(const std::string& path) { return parseConfig(config_table::readConfigFile(path), path); }
 
 std::string configToYaml(const Config& config, bool documented) {
   Config copy = config;

@@ -175,11 +175,12 @@ std::optional<ScoredPose> bestTwin(const ClusterFeatures& cluster, const PointIn
                                    const DepthBuffer& scene_depth, const ObjectModel& object, const ScoredPose& pose,
                                    const RecognitionParams& params, double* icp_ms, double* verify_ms);
 
-/// For an object with a near-revolution axis: `pose` turned about the axis in steps of
-/// params.alternatives.sweep_step_deg and each turn verified. The turns within sweep_tolerance of the best form
-/// an arc (the hidden handle could be anywhere on it); the middle of the arc, refined by the full ICP, is
-/// returned when it differs from `pose` and still scores within the tolerance. Nothing when every turn fits
-/// alike. Adds the time spent to `icp_ms` and `verify_ms`.
+/// For an object with a near-revolution axis: `pose` turned about the axis in steps of about
+/// params.alternatives.sweep_step_deg, each turn verified. The turns within sweep_tolerance of the best form an
+/// arc (the hidden handle could be anywhere on it), and its middle is returned: refined by the full ICP when that
+/// stays within half a step of it, else as turned. Nothing when every turn fits alike, when `pose` is already in
+/// the middle, or when the arc does not hold `pose` and its middle does not score `margin` higher. Adds the time
+/// spent to `icp_ms` and `verify_ms`.
 std::optional<ScoredPose> middleOfEqualTurns(const ClusterFeatures& cluster, const PointIndex& scene_index,
                                              const DepthBuffer& scene_depth, const ObjectModel& object,
                                              const ScoredPose& pose, const RecognitionParams& params, double* icp_ms,

@@ -2,6 +2,8 @@
 
 #include "objrec/error.hpp"
 
+#include <Eigen/SVD>
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -22,6 +24,22 @@ PoseTQ toPoseTQ(const Eigen::Isometry3d& T) {
   pose.q = Eigen::Quaterniond(T.rotation()).normalized();
   if (pose.q.w() < 0) pose.q.coeffs() *= -1.0;  // one canonical sign, so outputs compare run to run
   return pose;
+}
+
+Eigen::Isometry3d rotationAbout(const Eigen::Vector3d& axis, double angle, const Eigen::Vector3d& point) {
+  Eigen::Isometry3d S = Eigen::Isometry3d::Identity();
+  S.linear() = Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
+  S.translation() = point - S.linear() * point;
+  return S;
+}
+
+std::pair<Eigen::Vector3d, Eigen::Vector3d> rotationAxisOf(const Eigen::Isometry3d& S, const Eigen::Vector3d& near) {
+  const Eigen::AngleAxisd aa(S.linear());
+  const Eigen::Vector3d axis = aa.axis().normalized();
+  // Points x with S x = x up to a slide along the axis: (I - R) x = t in the least-squares sense.
+  const Eigen::Matrix3d A = Eigen::Matrix3d::Identity() - S.linear();
+  const Eigen::Vector3d x = A.jacobiSvd(Eigen::ComputeFullU | Eigen::ComputeFullV).solve(S.translation());
+  return {axis, x + axis * axis.dot(near - x)};
 }
 
 double rotationErrorDeg(const Eigen::Matrix3d& R_est, const Eigen::Matrix3d& R_gt) {

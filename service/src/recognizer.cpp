@@ -227,9 +227,17 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
                                        &result.timings.icp_ms, &result.timings.verify_ms))
       static_cast<pipeline::ScoredPose&>(best) = *twin;
     // A mug whose handle is hidden fits a whole arc of turns about its body's axis equally: answer the middle.
+    pipeline::checkDeadline(deadline, "turns about a near-revolution axis");
     if (auto middle = pipeline::middleOfEqualTurns(cluster, scene_index, scene_depth, *best.object, best, params,
-                                                    &result.timings.icp_ms, &result.timings.verify_ms))
+                                                    &result.timings.icp_ms, &result.timings.verify_ms)) {
       static_cast<pipeline::ScoredPose&>(best) = *middle;
+      // The middle may score a little below the object's other poses, which were only screened: it stays the
+      // object's answer, so they go.
+      const ObjectModel* object = best.object;
+      hypotheses.erase(std::remove_if(hypotheses.begin() + 1, hypotheses.end(),
+                                      [&](const Hypothesis& h) { return h.object == object; }),
+                       hypotheses.end());
+    }
     rank(hypotheses);
   }
 

@@ -3,6 +3,7 @@
 #include "model_index.hpp"
 #include "objrec/error.hpp"
 #include "objrec/features.hpp"
+#include "objrec/pose.hpp"
 #include "pipeline.hpp"
 
 #include <Eigen/Cholesky>
@@ -373,18 +374,14 @@ namespace {
 // Share of (a spread subset of) the model that D maps onto the model.
 float selfOverlap(const ObjectModel& object, const Eigen::Isometry3f& D, float inlier_distance) {
   const PointIndex& model = *object.index->fused;
-  const std::size_t stride = std::max<std::size_t>(1, object.fused.size() / 400);
-  std::size_t hit = 0, n = 0;
-  for (std::size_t i = 0; i < object.fused.size(); i += stride, ++n) hit += model.anyWithin(D * object.fused.points[i], inlier_distance);
-  return float(hit) / float(std::max<std::size_t>(n, 1));
+  std::size_t hit = 0;
+  for (std::uint32_t i : object.index->samples) hit += model.anyWithin(D * object.fused.points[i], inlier_distance);
+  return float(hit) / float(std::max<std::size_t>(object.index->samples.size(), 1));
 }
 
 // The turn by `angle` [rad] about `axis`, as a transform of the object frame.
-Eigen::Isometry3f turnAbout(const RevolutionAxis& axis, float angle) {
-  Eigen::Isometry3f R = Eigen::Isometry3f::Identity();
-  R.linear() = Eigen::AngleAxisf(angle, axis.direction).toRotationMatrix();
-  R.translation() = axis.point - R.linear() * axis.point;
-  return R;
+Eigen::Isometry3f turnAbout(const RevolutionAxis& axis, double angle) {
+  return Eigen::Isometry3f(rotationAbout(axis.direction.cast<double>(), angle, axis.point.cast<double>()).cast<float>());
 }
 
 }  // namespace
@@ -439,15 +436,14 @@ std::optional<RevolutionAxis> nearRevolutionAxis(const ObjectModel& object, cons
   for (const Eigen::Isometry3f& S : object.near_symmetries) {
     const Eigen::AngleAxisf turn(S.linear());
     if (turn.angle() < 1e-3f) continue;
+    const auto [direction, point] =
+        rotationAxisOf(S.cast<double>(), centroid(object.fused.points).cast<double>());
     RevolutionAxis axis;
-    axis.direction = turn.axis().normalized();
-    // The screw axis of S (Chasles): through (t_perp + cot(angle / 2) u x t) / 2, t_perp = t less its part along u.
-    const Eigen::Vector3d u = axis.direction.cast<double>(), t = S.translation().cast<double>();
-    const Eigen::Vector3d t_perp = t - u.dot(t) * u;
-    axis.point = (0.5 * (t_perp + u.cross(t) / std::tan(0.5 * double(turn.angle())))).cast<float>();
+    axis.direction = direction.cast<float>();
+    axis.point = point.cast<float>();
     bool all_overlap = true, all_exact = true;
     for (int k = 1; k < 12 && all_overlap; ++k) {
-      const float o = selfOverlap(object, turnAbout(axis, float(k * M_PI / 6)), inlier_distance);
+      const float o = selfOverlap(object, turnAbout(axis, k * M_PI / 6), inlier_distance);
       all_overlap = o >= params.revolution_min_overlap;
       all_exact = all_exact && o >= params.max_overlap;
     }
@@ -514,34 +510,45 @@ std::optional<ScoredPose> middleOfEqualTurns(const ClusterFeatures& cluster, con
                                              const ScoredPose& pose, const RecognitionParams& params, double* icp_ms,
                                              double* verify_ms) {
   const AlternativeParams& alt = params.alternatives;
-  if (!object.near_revolution || !(alt.sweep_step_deg > 0)) return std::nullopt;
-  const int n = std::max(3, int(std::lround(360.0 / alt.sweep_step_deg)));
-  const float step = float(2 * M_PI / n);
+  if (!object.near_revolution || !(alt.sweep_step_deg >= 1)) return std::nullopt;
+  const int n = std::max(3, int(std::lround(360.0 / std::min(alt.sweep_step_deg, 120.f))));
+  const double step = 2 * M_PI / n;
   // Turn k moves the model by k * step about its axis; turn 0 is the pose itself.
-  std::vector<double> score(std::size_t(n), pose.score);
-  for (int k = 1; k < n; ++k) {
-    Alignment turned = pose.alignment;
-    turned.T_object_work = turnAbout(*object.near_revolution, float(k) * step) * pose.alignment.T_object_work;
-    score[std::size_t(k)] = refineAndScore(cluster, scene_index, scene_depth, object, turned, params, 0, 0, icp_ms, verify_ms).score;
-  }
-  const int best = int(std::max_element(score.begin(), score.end()) - score.begin());  // the first of equal maxima
-  const double floor = score[std::size_t(best)] - alt.sweep_tolerance;
-  const auto at = [&](int k) { return score[std::size_t(((k % n) + n) % n)]; };
+  const auto turned = [&](double angle) {
+    Alignment a = pose.alignment;
+    a.T_object_work = turnAbout(*object.near_revolution, angle) * pose.alignment.T_object_work;
+    return a;
+  };
+  std::vector<ScoredPose> turns(std::size_t(n), pose);
+  for (int k = 1; k < n; ++k)
+    turns[std::size_t(k)] = refineAndScore(cluster, scene_index, scene_depth, object, turned(k * step), params, 0, 0, icp_ms, verify_ms);
+  const auto score = [&](int k) { return turns[std::size_t(((k % n) + n) % n)].score; };
+  int best = 0;  // the first of equal maxima
+  for (int k = 1; k < n; ++k)
+    if (score(k) > score(best)) best = k;
+  const double floor = score(best) - alt.sweep_tolerance;
   int lo = best, hi = best;
-  while (hi - lo + 1 < n && at(hi + 1) >= floor) ++hi;
-  while (hi - lo + 1 < n && at(lo - 1) >= floor) --lo;
+  while (hi - lo + 1 < n && score(hi + 1) >= floor) ++hi;
+  while (hi - lo + 1 < n && score(lo - 1) >= floor) --lo;
   if (hi - lo + 1 >= n) return std::nullopt;  // every turn fits alike: the view cannot tell, keep the pose
-  const float middle = 0.5f * float(lo + hi) * step;
-  if (std::abs(std::remainder(middle, float(2 * M_PI))) < 0.5f * step) return std::nullopt;  // already there
-  Alignment start = pose.alignment;
-  start.T_object_work = turnAbout(*object.near_revolution, middle) * pose.alignment.T_object_work;
-  // The ICP may slide a turn that fits off it (towards a better-constrained neighbour): keep the better of the two.
-  const ScoredPose turned = refineAndScore(cluster, scene_index, scene_depth, object, start, params, 0, 0, icp_ms, verify_ms);
-  const ScoredPose refined = refineAndScore(cluster, scene_index, scene_depth, object, start, params,
+  // The middle is (lo + hi) / 2 turns: at turn 0 the pose is already there.
+  if (((lo + hi) % (2 * n) + 2 * n) % (2 * n) == 0) return std::nullopt;
+  // An arc that does not hold the pose is another fit, not a better place on the same one: like a twin, it
+  // must score higher by the margin.
+  const bool holds_pose = (lo <= 0 && 0 <= hi) || (lo <= n && n <= hi);  // lo > -n, hi < 2n
+  ScoredPose middle = (lo + hi) % 2 == 0
+                          ? turns[std::size_t((((lo + hi) / 2) % n + n) % n)]
+                          : refineAndScore(cluster, scene_index, scene_depth, object, turned(0.5 * (lo + hi) * step),
+                                           params, 0, 0, icp_ms, verify_ms);
+  // The full ICP mends a small error of the axis; if it slides off the middle (towards a better-constrained
+  // neighbour) it undoes the point of this step, so its result counts only when it stays within half a step.
+  const ScoredPose refined = refineAndScore(cluster, scene_index, scene_depth, object, middle.alignment, params,
                                             params.icp.max_points, params.icp.max_iterations, icp_ms, verify_ms);
-  const ScoredPose& centred = refined.score >= turned.score ? refined : turned;
-  if (centred.score < floor) return std::nullopt;
-  return centred;
+  const Eigen::Isometry3f slide = refined.alignment.T_object_work * middle.alignment.T_object_work.inverse();
+  if (refined.score >= middle.score && Eigen::AngleAxisf(slide.linear()).angle() < 0.5 * step) middle = refined;
+  if (middle.score < floor) return std::nullopt;
+  if (!holds_pose && middle.score <= pose.score + alt.margin) return std::nullopt;
+  return middle;
 }
 
 }  // namespace objrec::pipeline

@@ -76,13 +76,6 @@ std::vector<std::uint32_t> voxelSubset(const Points3f& points, const Vector3f& o
   return out;
 }
 
-Isometry3d rotationAbout(const Vector3d& axis, double angle, const Vector3d& center) {
-  Isometry3d S = Isometry3d::Identity();
-  S.linear() = Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
-  S.translation() = center - S.linear() * center;
-  return S;
-}
-
 double rotationAngleDeg(const Matrix3d& R) { return rotationErrorDeg(R, Matrix3d::Identity()); }
 
 /// A vector perpendicular to `a` (unit).
@@ -196,16 +189,6 @@ class SymmetrySearch {
 /// group with rotations of order <= 12 differ by at least 30 degrees.
 constexpr double kSameElementDeg = 15.0;
 
-/// Axis and a point on it of a rotation-like rigid transform (the point nearest to `near`).
-std::pair<Vector3d, Vector3d> axisOf(const Isometry3d& S, const Vector3d& near) {
-  const Eigen::AngleAxisd aa(S.linear());
-  const Vector3d axis = aa.axis().normalized();
-  const Matrix3d A = Matrix3d::Identity() - S.linear();
-  const Vector3d x = A.jacobiSvd(Eigen::ComputeFullU | Eigen::ComputeFullV).solve(S.translation());
-  const Vector3d p = x + axis * axis.dot(near - x);
-  return {axis, p};
-}
-
 /// A discrete symmetry has a finite order n <= max_order, so its angle is a multiple of 360/n degrees. Returns
 /// the transform with its angle snapped to the nearest such multiple (same axis and fixed point), or nothing
 /// when the angle is more than `tol_deg` away from every one (a refinement that drifted into a near-identity).
@@ -222,7 +205,7 @@ std::optional<Isometry3d> snapToFiniteOrder(const Isometry3d& S, const Vector3d&
       }
     }
   if (best_err > tol_deg) return std::nullopt;
-  const auto [axis, point] = axisOf(S, center);
+  const auto [axis, point] = rotationAxisOf(S, center);
   const Vector3d signed_axis = axis.dot(aa.axis()) < 0 ? Vector3d(-axis) : axis;
   return rotationAbout(signed_axis, best * kDeg, point);
 }
@@ -233,7 +216,7 @@ std::optional<Isometry3d> snapToFiniteOrder(const Isometry3d& S, const Vector3d&
 std::optional<Isometry3d> withAngleOf(const Isometry3d& S, const Isometry3d& S0, const Vector3d& center) {
   const Eigen::AngleAxisd a(S.linear()), a0(S0.linear());
   if (std::abs(a.angle() - a0.angle()) > 5 * kDeg) return std::nullopt;
-  auto [axis, point] = axisOf(S, center);
+  auto [axis, point] = rotationAxisOf(S, center);
   if (axis.dot(a0.axis()) < 0) axis = -axis;
   if (axis.dot(a0.axis()) < std::cos(10 * kDeg)) return std::nullopt;
   return rotationAbout(axis, a0.angle(), point);
@@ -246,7 +229,7 @@ std::vector<Isometry3d> cyclicPowers(const Isometry3d& S, const Vector3d& center
   int order = 1;
   for (int n = 2; n <= max_order && order == 1; ++n)
     if (std::abs(angle * n / 360.0 - std::round(angle * n / 360.0)) < 1e-6) order = n;
-  const auto [axis, point] = axisOf(S, center);
+  const auto [axis, point] = rotationAxisOf(S, center);
   std::vector<Isometry3d> out;
   for (int m = 1; m < order; ++m) out.push_back(rotationAbout(axis, 2 * kPi * m / order, point));
   return out;
@@ -334,7 +317,7 @@ SymmetryGroup detectSymmetry(const KdTree3& tree, const Points3f& test, const Ve
     if (search.residual(rotationAbout(axis0, 60 * kDeg, center), loose, kScreen) > loose) return std::nullopt;
     Vector3d axis = axis0, point = center;
     const Isometry3d S0 = rotationAbout(axis0, kPi, center);
-    if (const auto S = withAngleOf(search.refine(S0), S0, center)) std::tie(axis, point) = axisOf(*S, center);
+    if (const auto S = withAngleOf(search.refine(S0), S0, center)) std::tie(axis, point) = rotationAxisOf(*S, center);
     if (axis.dot(axis0) < 0) axis = -axis;
     if (!search.continuousAbout(axis, point, params.continuous_step_deg)) return std::nullopt;
     return std::make_pair(axis, point);
@@ -433,7 +416,7 @@ SymmetryGroup detectSymmetry(const KdTree3& tree, const Points3f& test, const Ve
     if (all_equal) {
       // Equal moments and yet a body of revolution about a non-principal axis (e.g. a cylinder of height
       // sqrt(3) radius): continuous after all.
-      if (auto c = continuousAxis(axisOf(S, center).first)) return continuousGroup(*c);
+      if (auto c = continuousAxis(rotationAxisOf(S, center).first)) return continuousGroup(*c);
     }
     // The element joins only if, with its powers and all products, the set stays a group of symmetries.
     tryExtendGroup(elements, S, search, params.max_order, 48);

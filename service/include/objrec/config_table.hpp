@@ -13,6 +13,8 @@
 #include <Eigen/Core>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <initializer_list>
 #include <iomanip>
 #include <limits>
@@ -271,5 +273,30 @@ class Validator {
   std::string prefix_;
   std::vector<std::string> stack_;
 };
+
+/// Parses a config file's text: the root node, which must be a mapping (or empty). Throws Error(Config) naming
+/// `source`.
+inline YAML::Node parseRoot(const std::string& yaml, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    throw Error(ErrorCode::Config, source + ": not valid YAML: " + e.what());
+  }
+  if (root && !root.IsNull() && !root.IsMap()) throw Error(ErrorCode::Config, source + ": the top level must be a mapping");
+  return root;
+}
+
+/// The text of a config file. Throws Error(NotFound) when it does not exist, Error(Io) when it cannot be read.
+inline std::string readConfigFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) {
+    if (!std::filesystem::exists(path)) throw Error(ErrorCode::NotFound, "config file '" + path + "' does not exist");
+    throw Error(ErrorCode::Io, "config file '" + path + "' cannot be read");
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
 
 }  // namespace objrec::config_table

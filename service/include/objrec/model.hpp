@@ -112,7 +112,7 @@ class ModelLibrary {
   std::size_t missing_descriptors_ = 0;
   FeatureParams params_;
   float proximity_distance_ = 0.f;
-  std::vector<double> symmetry_inputs_;  ///< what the objects' near_symmetries were computed from
+  std::vector<double> symmetry_inputs_;  ///< what near_symmetries and near_revolution were computed from
 };
 
 }  // namespace objrec

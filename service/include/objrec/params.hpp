@@ -98,11 +98,13 @@ struct AlternativeParams {
   /// A near-symmetry's axis is a near-revolution axis when every twelfth of a turn about it maps at least this
   /// share of the model onto itself (a mug's body: 0.85; a hammer's handle or a box's face: under 0.75).
   float revolution_min_overlap = 0.8f;
-  /// Objects with a near-revolution axis (ObjectModel::near_revolution): the winning pose is turned about it in
-  /// steps of this many degrees and each turn verified; 0 turns the sweep off.
+  /// Objects with a near-revolution axis (ObjectModel::near_revolution, found only when `enabled`): the winning
+  /// pose is turned about it in steps of about this many degrees (rounded to divide the full turn) and each turn
+  /// verified; 0 turns the sweep off, else at least 1.
   float sweep_step_deg = 20.f;
   /// Turns scoring within this of the best fit equally well (the handle is hidden somewhere behind the body); the
-  /// answer is the middle of that arc, the turn least wrong wherever the handle is.
+  /// answer is the middle of that arc, the turn least wrong wherever the handle is. An arc away from the winning
+  /// pose replaces it only when it scores `margin` higher, as a twin does.
   float sweep_tolerance = 0.005f;
 };
 

@@ -8,9 +8,6 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 
 namespace objrec::stereo {
 
@@ -60,13 +57,7 @@ void validateStereoParams(const StereoParams& params) {
 }
 
 StereoParams parseStereoParams(const std::string& yaml, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    throw Error(ErrorCode::Config, source + ": not valid YAML: " + e.what());
-  }
-  if (root && !root.IsNull() && !root.IsMap()) throw Error(ErrorCode::Config, source + ": the top level must be a mapping");
+  const YAML::Node root = config_table::parseRoot(yaml, source);
   YAML::Node section = root;
   if (root && root.IsMap() && root["stereo"]) section = root["stereo"];
   else if (root && root.IsMap() && (root["recognition"] || root["enrolment"])) section = YAML::Node();  // a main config without the section
@@ -84,14 +75,7 @@ StereoParams parseStereoParams(const std::string& yaml, const std::string& sourc
 }
 
 StereoParams loadStereoParams(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    if (!std::filesystem::exists(path)) throw Error(ErrorCode::NotFound, "config file '" + path + "' does not exist");
-    throw Error(ErrorCode::Io, "config file '" + path + "' cannot be read");
-  }
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parseStereoParams(ss.str(), path);
+  return parseStereoParams(config_table::readConfigFile(path), path);
 }
 
 std::string stereoParamsToYaml(const StereoParams& params, bool documented) {

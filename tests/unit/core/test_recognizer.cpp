@@ -128,6 +128,33 @@ TEST(Recognizer, SameAnswerWhateverTheThreadCount) {
   }
 }
 
+TEST(Recognizer, AMugWithItsHandleHiddenIsTurnedToTheMiddleOfTheTurnsThatFit) {
+  // Seen from the side away from its handle (+x), a mug fits every turn that keeps the handle behind its body;
+  // the answer is the middle of them, so it is never more than half that arc off.
+  Config c;
+  const Recognizer rec(c.recognition, library());
+  RecognitionParams no_sweep = c.recognition;
+  no_sweep.alternatives.sweep_step_deg = 0;
+  const Recognizer plain(no_sweep, library());
+  double worst = 0, worst_plain = 0;
+  for (float az : {165.f, 180.f, 195.f})
+    for (float el : {10.f, 20.f}) {  // from level it also looks the same upside down
+      const Eigen::Isometry3f T_true = cameraAt(az, el);
+      const PointCloud q = renderQuery("mug", T_true);
+      const auto error_deg = [&](const ClusterResult& r) {
+        return rotationErrorDeg(r.T_sensor_object.rotation(), T_true.cast<double>().rotation());
+      };
+      const ClusterResult r = rec.recognize(q).clusters.at(0);
+      const ClusterResult r_plain = plain.recognize(q).clusters.at(0);
+      ASSERT_EQ(r.object, "mug") << az << " " << el;
+      EXPECT_TRUE(r.valid) << r.reason;
+      worst = std::max(worst, error_deg(r));
+      if (r_plain.object == "mug") worst_plain = std::max(worst_plain, error_deg(r_plain));
+    }
+  EXPECT_LT(worst, 20.0) << "measured: 15 deg at worst, 85 deg without the sweep";
+  EXPECT_GT(worst_plain, worst);
+}
+
 TEST(Recognizer, ASwappedLibraryIsUsedByTheNextRequest) {
   Config c;
   Recognizer rec(c.recognition, library());
@@ -146,6 +173,11 @@ TEST(Recognizer, ASwappedLibraryIsUsedByTheNextRequest) {
   const auto rebuilt = ModelLibrary::build(without_hammer, fewer_twins, 5, library());
   EXPECT_NE(rebuilt->findObject("mug"), library()->findObject("mug"));
   EXPECT_LE(rebuilt->findObject("mug")->near_symmetries.size(), 1u);
+  RecognitionParams stricter = c.recognition;
+  stricter.alternatives.revolution_min_overlap = 0.95f;  // the mug's body keeps 0.85-0.9 of it
+  const auto strict = ModelLibrary::build(without_hammer, stricter, 5, library());
+  ASSERT_TRUE(library()->findObject("mug")->near_revolution);
+  EXPECT_FALSE(strict->findObject("mug")->near_revolution);
   rec.setLibrary(smaller);
   const auto out = rec.recognize(q);
   EXPECT_EQ(out.catalogue_version, 4u);

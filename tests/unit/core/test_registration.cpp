@@ -236,8 +236,10 @@ TEST(Registration, AMugNearlyRevolvesAboutItsBodysAxisAndAHammerDoesNot) {
   // the handle (-x), by about half the handle's reach.
   EXPECT_LT(mug.near_revolution->point.x(), -0.01f);
   EXPECT_NEAR(mug.near_revolution->point.y(), 0.f, 0.005f);
-  // Both have near-symmetries, but no turn keeps most of them at every angle.
-  EXPECT_FALSE(f.library->findObject("hammer")->near_revolution);
+  // The hammer has near-symmetries (its handle is a cylinder), but no turn keeps most of it at every angle.
+  const ObjectModel& hammer = *f.library->findObject("hammer");
+  EXPECT_FALSE(hammer.near_symmetries.empty());
+  EXPECT_FALSE(hammer.near_revolution);
   EXPECT_FALSE(f.library->findObject("drill")->near_revolution);
 }
 
@@ -247,17 +249,17 @@ TEST(Registration, AHiddenHandleIsPlacedInTheMiddleOfTheTurnsThatFit) {
   const ObjectModel& mug = *f.library->findObject("mug");
   ASSERT_TRUE(mug.near_revolution);
   const auto turned = [&](const Eigen::Isometry3f& T_object_work, float deg) {
-    Eigen::Isometry3f R = Eigen::Isometry3f::Identity();
-    R.linear() = Eigen::AngleAxisf(deg * float(M_PI) / 180.f, mug.near_revolution->direction).toRotationMatrix();
-    R.translation() = mug.near_revolution->point - R.linear() * mug.near_revolution->point;
-    return R * T_object_work;
+    const Eigen::Isometry3d R = rotationAbout(mug.near_revolution->direction.cast<double>(), deg * M_PI / 180.0,
+                                              mug.near_revolution->point.cast<double>());
+    return Eigen::Isometry3f(R.cast<float>()) * T_object_work;
   };
-  double icp_ms = 0, verify_ms = 0;
+  double icp_ms = 0, verify_ms = 0;  // middleOfEqualTurns' only
   const auto scored = [&](const Described& d, const Eigen::Isometry3f& T_object_work) {
     pipeline::Alignment start;
     start.valid = true;
     start.T_object_work = T_object_work;
-    return pipeline::refineAndScore(d.cluster, *d.scene_index, *d.depth, mug, start, p, 0, 0, &icp_ms, &verify_ms);
+    double unused_icp = 0, unused_verify = 0;
+    return pipeline::refineAndScore(d.cluster, *d.scene_index, *d.depth, mug, start, p, 0, 0, &unused_icp, &unused_verify);
   };
   const auto error_deg = [](const pipeline::ScoredPose& s, const Eigen::Isometry3f& T_true) {
     return rotationErrorDeg(s.alignment.T_object_work.inverse().rotation().cast<double>(), T_true.rotation().cast<double>());
@@ -282,10 +284,7 @@ TEST(Registration, AHiddenHandleIsPlacedInTheMiddleOfTheTurnsThatFit) {
     const Eigen::Isometry3f T_true = cameraAt(30.f, 45.f);
     const Described d = describe(renderQuery("mug", T_true), p);
     const pipeline::ScoredPose truth = scored(d, T_true.inverse());
-    const auto middle = pipeline::middleOfEqualTurns(d.cluster, *d.scene_index, *d.depth, mug, truth, p, &icp_ms, &verify_ms);
-    if (middle) {
-      EXPECT_LT(error_deg(*middle, T_true), 6.0);
-    }
+    EXPECT_FALSE(pipeline::middleOfEqualTurns(d.cluster, *d.scene_index, *d.depth, mug, truth, p, &icp_ms, &verify_ms));
   }
   RecognitionParams off = p;
   off.alternatives.sweep_step_deg = 0;
