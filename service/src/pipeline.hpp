@@ -97,8 +97,8 @@ std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const I
                                               const AlternativeParams& params, float inlier_distance);
 
 /// The axis of `object`'s near-revolution, if it has one: a near-symmetry that is a turn about an axis, where
-/// every twelfth of a turn about it maps at least params.revolution_min_overlap of the model onto itself and not all of
-/// them reach max_overlap. Reads object.near_symmetries; needs the object's index.
+/// every twelfth of a turn about it maps at least params.revolution_min_overlap of the model onto itself and not
+/// all of them reach max_overlap. Reads object.near_symmetries; needs the object's index.
 std::optional<RevolutionAxis> nearRevolutionAxis(const ObjectModel& object, const AlternativeParams& params,
                                                  float inlier_distance);
 

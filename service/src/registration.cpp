@@ -433,11 +433,11 @@ std::optional<RevolutionAxis> nearRevolutionAxis(const ObjectModel& object, cons
                                                  float inlier_distance) {
   // A near-symmetry that is a turn about some axis is a candidate; it is a revolution axis when every twelfth
   // of a full turn about it keeps most of the model, yet not all of them are exact.
+  const Eigen::Vector3d centre = centroid(object.fused.points).cast<double>();
   for (const Eigen::Isometry3f& S : object.near_symmetries) {
     const Eigen::AngleAxisf turn(S.linear());
     if (turn.angle() < 1e-3f) continue;
-    const auto [direction, point] =
-        rotationAxisOf(S.cast<double>(), centroid(object.fused.points).cast<double>());
+    const auto [direction, point] = rotationAxisOf(S.cast<double>(), centre);
     RevolutionAxis axis;
     axis.direction = direction.cast<float>();
     axis.point = point.cast<float>();
