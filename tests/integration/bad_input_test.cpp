@@ -126,10 +126,12 @@ TEST_F(BadInput, MalformedCloudsAndOptionsGetInvalidInputAndTheServiceKeepsServi
     ASSERT_TRUE(service->running()) << service->log();
     expectServing(client);
   }
-  // The service counted the refusals, and logged each with its request id.
+  // The service counted the refusals, and logged each with its request id. A reply is sent before it is
+  // counted, so the status topic may lag the last answer by one publication: wait for both counts.
   std::optional<ServiceStatusInfo> s;
   const auto end = std::chrono::steady_clock::now() + 5s;
-  while (std::chrono::steady_clock::now() < end && !(s && s->invalid_input == cases.size())) {
+  while (std::chrono::steady_clock::now() < end &&
+         !(s && s->invalid_input == cases.size() && s->served == cases.size() + 1)) {
     s = client.status(2s);
     std::this_thread::sleep_for(100ms);
   }

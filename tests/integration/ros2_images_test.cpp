@@ -247,10 +247,13 @@ TEST_F(Ros2Images, ADepthSetWithIntensityIsRecognisedWithTheDepthHeader) {
 TEST_F(Ros2Images, ADepthSetWhoseIntensityNeverComesIsRecognisedFromDepthAlone) {
   // The node advertises intensity but sends none: each depth set waits for it until eight newer sets are pending,
   // then is recognised from its depth image alone instead of being dropped.
+  // Paced like a camera: in a burst, nine small camera_infos can all arrive before the first 1.2 MB image, and
+  // then the oldest set is pushed out without its image (dropped, as it should be, but not what is tested here).
   const auto& s = table_->scene;
   for (std::uint32_t i = 0; i < 9; ++i) {
     node->publish(kDepthInfo, RosCameraInfo(s.calib.left, "depth_optical", 1700000700, i));
     node->publish(kDepth, RosImage(s.depth, "depth_optical", 1700000700, i));
+    std::this_thread::sleep_for(50ms);
   }
   expectAnswer(1700000700, 0u, "depth_optical");
   RosCameraNode::Array out;
