@@ -30,3 +30,7 @@ objrec_add_test(datagen_dataset_test SOURCES test/test_dataset.cpp LIBS objrec_d
 objrec_add_test(datagen_cli_test SOURCES test/test_cli.cpp LIBS objrec_datagen)
 target_compile_definitions(datagen_cli_test PRIVATE OBJREC_DATAGEN_EXE="$<TARGET_FILE:objrec-datagen>")
 add_dependencies(datagen_cli_test objrec-datagen)
+
+# Leave-one-scan-out dataset folders from real range scans (the Stanford .conf format), for held-out reporting.
+add_executable(objrec-realscans tools/objrec_realscans_main.cpp)
+target_link_libraries(objrec-realscans PRIVATE objrec_datagen CLI11::CLI11 nlohmann_json::nlohmann_json)
