@@ -12,6 +12,7 @@ add_library(objrec_core
   src/preprocess.cpp
   src/registration.cpp
   src/verification.cpp
+  src/acceptance.cpp
   src/recognizer.cpp
   src/view_builder.cpp
 )

@@ -34,6 +34,22 @@ ojson pose(const Eigen::Isometry3d& T) {
   return j;
 }
 
+ojson evidence(const Evidence& e) {
+  ojson j;
+  j["noise_m"] = num(e.noise_m, kMetreDecimals);
+  j["inlier_distance_m"] = num(e.inlier_distance_m, kMetreDecimals);
+  j["cluster_explained"] = num(e.cluster_explained, kScoreDecimals);
+  j["residual_m"] = num(e.residual_m, kMetreDecimals);
+  j["explained"] = num(e.explained, kScoreDecimals);
+  j["occluded"] = num(e.occluded, kScoreDecimals);
+  j["contradicted"] = num(e.contradicted, kScoreDecimals);
+  j["unobserved"] = num(e.unobserved, kScoreDecimals);
+  j["free_space"] = num(e.free_space, kScoreDecimals);
+  j["margin"] = num(e.margin, kScoreDecimals);
+  j["acceptance"] = num(e.acceptance, kScoreDecimals);
+  return j;
+}
+
 ojson candidate(const CandidateScore& c) {
   ojson j;
   j["object"] = c.object;
@@ -44,6 +60,7 @@ ojson candidate(const CandidateScore& c) {
   j["coverage"] = num(c.coverage, kScoreDecimals);
   j["score"] = num(c.score, kScoreDecimals);
   j["identity_score"] = num(c.identity_score, kScoreDecimals);
+  j["evidence"] = evidence(c.evidence);
   j["pose"] = pose(c.T_sensor_object);
   return j;
 }
@@ -81,6 +98,9 @@ ojson toJson(const ClusterResult& c) {
   j["fitness"] = num(c.fitness, kScoreDecimals);
   j["coverage"] = num(c.coverage, kScoreDecimals);
   j["score"] = num(c.score, kScoreDecimals);
+  j["combined_score"] = num(c.combined_score, kScoreDecimals);
+  j["identity_score"] = num(c.identity_score, kScoreDecimals);
+  j["evidence"] = evidence(c.evidence);
   j["inliers"] = c.inliers;
   j["rmse"] = num(c.rmse, kMetreDecimals);
   j["radius"] = num(c.radius, kMetreDecimals);

@@ -2,6 +2,8 @@
 // meaning. Reading, printing and validation all walk the same table, so the documentation cannot drift.
 #include "objrec/config.hpp"
 
+#include "objrec/acceptance.hpp"
+
 #include "objrec/config_table.hpp"
 #include "objrec/error.hpp"
 
@@ -106,12 +108,41 @@ void visitConfig(Config& c, V& v) {
   v.field("inlier_distance", sc.inlier_distance, "m", Range{0.0005, 0.2}, "delta_th of eq. 1");
   v.field("visibility_cell_voxels", sc.visibility_cell_voxels, "voxels", Range{0.5, 20}, "z-buffer cell of the visibility test");
   v.enumeration("decide_by", sc.decide_by,
-                EnumNames<ScoreKind>{{"fitness", ScoreKind::Fitness}, {"coverage", ScoreKind::Coverage}, {"combined", ScoreKind::Combined}},
-                "fitness | coverage | combined (= fitness^(1-w) * coverage^w)", "fitness, coverage or combined");
+                EnumNames<ScoreKind>{{"fitness", ScoreKind::Fitness}, {"coverage", ScoreKind::Coverage},
+                                     {"combined", ScoreKind::Combined}, {"calibrated", ScoreKind::Calibrated}},
+                "fitness | coverage | combined (= fitness^(1-w) * coverage^w) | calibrated (the acceptance model's probability)",
+                "fitness, coverage, combined or calibrated");
   v.field("coverage_weight", sc.coverage_weight, "", Range{0, 1}, "w of combined; low because occlusion lowers coverage, not fitness");
   v.field("unobserved_weight", sc.unobserved_weight, "", Range{0, 1},
           "between objects, model surface with no sensor return in its direction counts this much (seen-past surface 1)");
   v.field("accept_threshold", sc.accept_threshold, "", Range{0, 1}, "below this score the cluster is 'unknown'");
+  v.field("noise_inlier_factor", sc.noise_inlier_factor, "", Range{0.5, 20},
+          "the evidence's inlier distance is this many sigmas of the measured noise of cluster and model...");
+  v.field("min_inlier_distance", sc.min_inlier_distance, "m", Range{0.0001, 0.1}, "...at least this...");
+  v.field("max_inlier_distance", sc.max_inlier_distance, "m", Range{0.0001, 0.2}, "...and at most this");
+  v.field("noise_radius", sc.noise_radius, "m", Range{0.001, 0.2}, "neighbourhood of the plane fits that measure the noise");
+  v.end();
+
+  v.begin("acceptance",
+          "The acceptance model (decide_by: calibrated): P(right object) = 1 / (1 + exp(-(bias + sum w_k x_k))) over "
+          "the winning pose's evidence; refit with objrec-fit-acceptance.");
+  auto& ac = r.acceptance;
+  v.field("bias", ac.bias, "", Range{-1000, 1000}, "intercept");
+  {
+    static const char* const docs[kAcceptanceFeatures] = {
+        "x = -ln(1.02 - cluster_explained): cluster points on the model's surface within the noise",
+        "x = -ln(1.02 - explained): visible model surface the cluster explains",
+        "x = unobserved: visible model surface with no return in its direction",
+        "x = -ln(1.02 - free_space): explained / (explained + contradicted)",
+        "x = residual_m / noise_m: RMS distance of the explained points, in noise sigmas",
+        "x = margin: identity-score lead over the next object",
+        "x = log10(cluster points)"};
+    static std::array<std::string, kAcceptanceFeatures> keys;
+    for (std::size_t k = 0; k < kAcceptanceFeatures; ++k) {
+      keys[k] = std::string("w_") + acceptanceFeatureNames()[k];
+      v.field(keys[k].c_str(), ac.weights[k], "", Range{-1000, 1000}, docs[k]);
+    }
+  }
   v.end();
 
   v.begin("input", "Sanity limits for every input cloud.");
@@ -138,6 +169,7 @@ const char* toString(ScoreKind kind) {
     case ScoreKind::Fitness: return "fitness";
     case ScoreKind::Coverage: return "coverage";
     case ScoreKind::Combined: return "combined";
+    case ScoreKind::Calibrated: return "calibrated";
   }
   return "combined";
 }
@@ -153,6 +185,8 @@ void validateConfig(const Config& config) {
     throw Error(ErrorCode::Config, "'recognition.features.normal_radius' must be at least 2 * voxel_size");
   if (r.preprocess.cluster_tolerance <= r.preprocess.voxel_size)
     throw Error(ErrorCode::Config, "'recognition.preprocess.cluster_tolerance' must exceed preprocess.voxel_size");
+  if (r.scoring.min_inlier_distance > r.scoring.max_inlier_distance)
+    throw Error(ErrorCode::Config, "'recognition.scoring.min_inlier_distance' must not exceed max_inlier_distance");
   const float sweep = r.alternatives.sweep_step_deg;
   if (sweep != 0.f && sweep < 1.f)
     throw Error(ErrorCode::Config, "'recognition.alternatives.sweep_step_deg' must be 0 (off) or at least 1");

@@ -418,6 +418,36 @@ void computeViewDescriptors(ModelViewData& view, const FeatureParams& params) {
   view.descriptor_signature = descriptorSignature(params);
 }
 
+float surfaceNoise(const Points3f& points, float radius, std::size_t max_points) {
+  if (points.size() < 10 || max_points == 0) return 0.f;
+  const PointIndex index(points);
+  const std::size_t stride = std::max<std::size_t>(1, points.size() / max_points);
+  std::vector<float> residuals;
+  std::vector<std::pair<std::uint32_t, float>> nn;
+  for (std::size_t i = 0; i < points.size(); i += stride) {
+    index.within(points[i], radius, nn);
+    if (nn.size() < 6) continue;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& [j, d2] : nn) mean += points[j].cast<double>();
+    mean /= double(nn.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& [j, d2] : nn) {
+      const Eigen::Vector3d q = points[j].cast<double>() - mean;
+      cov += q * q.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+    es.computeDirect(cov);
+    const Eigen::Vector3d n = es.eigenvectors().col(0);
+    // The plane's fit absorbs part of the point's own offset: scale back by sqrt(n / (n - 3)).
+    const double k = double(nn.size());
+    residuals.push_back(float(std::abs(n.dot(points[i].cast<double>() - mean)) * std::sqrt(k / (k - 3.0))));
+  }
+  if (residuals.size() < 10) return 0.f;
+  auto mid = residuals.begin() + std::ptrdiff_t(residuals.size() / 2);
+  std::nth_element(residuals.begin(), mid, residuals.end());
+  return 1.4826f * *mid;
+}
+
 Eigen::Matrix3f principalAxes(const Points3f& points, const Eigen::Vector3f& centre) {
   Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
   for (const auto& p : points) cov += (p - centre) * (p - centre).transpose();

@@ -72,6 +72,7 @@ std::shared_ptr<const ObjectModel> makeObject(const std::string& name, std::vect
   object->fused = dropInvalidNormals(fused.points, fused.normals);
   object->extent = principalExtents(object->fused.points);
   object->diameter = diameterOf(object->fused.points);
+  object->noise = surfaceNoise(object->fused.points, recognition.scoring.noise_radius);
   auto index = std::make_shared<ObjectIndex>();
   index->fused = std::make_unique<PointIndex>(object->fused.points);
   index->near = ProximityGrid(object->fused.points, object->fused.normals, proximity_distance);

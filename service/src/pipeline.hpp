@@ -5,6 +5,7 @@
 
 #include "objrec/model.hpp"
 #include "objrec/params.hpp"
+#include "objrec/result.hpp"
 #include "objrec/search.hpp"
 
 #include <chrono>
@@ -56,12 +57,13 @@ struct ClusterFeatures {
   std::vector<std::uint32_t> score_points;  ///< evenly spread subset used to score RANSAC hypotheses
   ProximityGrid near;                       ///< "a scene point near here, same facing" (RANSAC's model side)
   OrientedPoints context;                   ///< scene points around the cluster (itself included), for ICP
+  float noise = 0;                          ///< [m] measured noise of the cluster's surface (surfaceNoise)
 };
 
 /// `scene` gives the sensor origin and the points near the cluster (within `context` metres of its box) that
 /// RANSAC's model side may count as explained: a model's parts that fell into another cluster.
 ClusterFeatures describeCluster(const ClusterIndices& cluster, const Scene& scene, const FeatureParams& features,
-                                const RansacParams& ransac, float context);
+                                const RansacParams& ransac, float context, float noise_radius);
 
 /// Candidate views for a cluster: FLANN search over the views' global descriptors, then size checks.
 /// `allowed` (may be empty = all) restricts the objects. Returned in increasing descriptor distance.
@@ -113,6 +115,7 @@ struct Verification {
   int inliers = 0;
   double rmse = 0;
   int visible = 0;       ///< model points seen from the sensor and not hidden by the scene
+  Evidence evidence;     ///< what the sensor saw, at the inlier distance its noise calls for
 };
 
 /// Z-buffer around the sensor on the plane z = 1 of the sensor frame: per cell, the smallest range seen.
@@ -138,6 +141,9 @@ class DepthBuffer {
   std::unordered_map<std::int64_t, float> cells_;
 };
 
+/// The evidence's inlier distance [m] for a cluster and a model of the given noise (ScoringParams).
+double noiseInlierDistance(float cluster_noise, float model_noise, const ScoringParams& params);
+
 /// `scene_depth` is the z-buffer of the whole filtered scene (see sceneDepthFor), so that model surface hidden
 /// behind other objects is not held against the hypothesis; `scene_index` holds the scene points that can
 /// explain the model's visible surface.
@@ -148,7 +154,8 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
 /// The scene's z-buffer with cells of `visibility_cell_voxels` voxels at the cluster's range.
 DepthBuffer sceneDepthFor(const Scene& scene, const ClusterFeatures& cluster, const ScoringParams& params, float voxel_size);
 
-/// The decision score of a verification under params.decide_by.
+/// The decision score of a verification under params.decide_by (the combined score for Calibrated: an object's
+/// poses compete by it, and only the winner is calibrated).
 double decisionScore(const Verification& v, const ScoringParams& params);
 
 /// The score that chooses between objects: the decision score with identity_coverage in place of coverage.

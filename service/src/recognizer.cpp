@@ -4,6 +4,7 @@
 #include "objrec/recognizer.hpp"
 
 #include "model_index.hpp"
+#include "objrec/acceptance.hpp"
 #include "objrec/error.hpp"
 #include "pipeline.hpp"
 
@@ -102,7 +103,8 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
   float context = 0;
   for (const auto& o : library.objects()) context = std::max(context, o->diameter);
   const pipeline::ClusterFeatures cluster =
-      pipeline::describeCluster(points, scene, params.features, params.ransac, std::min(context, 0.5f));
+      pipeline::describeCluster(points, scene, params.features, params.ransac, std::min(context, 0.5f),
+                                params.scoring.noise_radius);
   result.timings.features_ms = msSince(t);
   result.cluster_size = cluster.cloud.size();
   result.cluster_centroid = T_sensor_work * cluster.centroid;
@@ -254,6 +256,7 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
     c.coverage = h.verification.coverage;
     c.score = h.score;
     c.identity_score = h.identity_score;
+    c.evidence = h.verification.evidence;
     c.T_sensor_object = (T_sensor_work * h.alignment.T_object_work.inverse()).cast<double>();
     result.candidates.push_back(c);
   }
@@ -265,16 +268,35 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
   result.fitness = best.verification.fitness;
   result.coverage = best.verification.coverage;
   result.score = best.score;
+  result.identity_score = best.identity_score;
+  {
+    ScoringParams combined = params.scoring;
+    combined.decide_by = ScoreKind::Combined;
+    result.combined_score = pipeline::decisionScore(best.verification, combined);
+  }
+  result.evidence = best.verification.evidence;
+  // The winner's lead over the next object, by the score that chose it.
+  result.evidence.margin = result.candidates.size() > 1 ? best.identity_score - result.candidates[1].identity_score
+                                                        : best.identity_score;
+  // Every candidate's lead over the best other object (negative but for the winner), and its calibrated acceptance.
+  for (std::size_t k = 0; k < result.candidates.size(); ++k) {
+    CandidateScore& c = result.candidates[k];
+    c.evidence.margin = k == 0 ? result.evidence.margin : c.identity_score - best.identity_score;
+    c.evidence.acceptance = acceptanceProbability(params.acceptance, acceptanceFeatures(c.evidence, cluster.cloud.size()));
+    if (params.scoring.decide_by == ScoreKind::Calibrated) c.score = c.evidence.acceptance;
+  }
+  result.evidence.acceptance = result.candidates.front().evidence.acceptance;
+  if (params.scoring.decide_by == ScoreKind::Calibrated) result.score = result.evidence.acceptance;
   result.inliers = best.verification.inliers;
   result.rmse = best.verification.rmse;
   result.radius = best.alignment.radius;
-  if (best.score >= params.scoring.accept_threshold) {
+  if (result.score >= params.scoring.accept_threshold) {
     result.valid = true;
     result.object = best.object->name;
     outcome.object = best.object;
     outcome.T_object_work = best.alignment.T_object_work;
   } else {
-    result.reason = format("score %.3f is below the acceptance threshold %.3f", best.score, params.scoring.accept_threshold);
+    result.reason = format("score %.3f is below the acceptance threshold %.3f", result.score, params.scoring.accept_threshold);
   }
   return outcome;
 }

@@ -49,7 +49,7 @@ Eigen::Isometry3f rigidFromPairs(const Points3f& src, const Points3f& dst) {
 }
 
 ClusterFeatures describeCluster(const ClusterIndices& indices, const Scene& scene, const FeatureParams& features,
-                                const RansacParams& ransac, float context) {
+                                const RansacParams& ransac, float context, float noise_radius) {
   ClusterFeatures c;
   c.sensor_origin = scene.T_sensor_work.inverse().translation();
   // The cluster's points with the scene's normals (re-filtered when features use coarser voxels than the scene).
@@ -68,6 +68,7 @@ ClusterFeatures describeCluster(const ClusterIndices& indices, const Scene& scen
   c.global = globalDescriptor(c.cloud, c.fpfh);
   c.centroid = centroid(c.cloud.points);
   c.extent = principalExtents(c.cloud.points);
+  c.noise = surfaceNoise(c.cloud.points, noise_radius);
   {
     // Scene points around the cluster, with normals, for RANSAC's model side.
     Aabb box = bounds(c.cloud.points);
@@ -482,7 +483,7 @@ std::optional<ScoredPose> bestTwin(const ClusterFeatures& cluster, const PointIn
   const double margin = params.alternatives.margin;
   double min_fitness = 0;
   if (params.scoring.decide_by != ScoreKind::Coverage) {
-    const double w = params.scoring.decide_by == ScoreKind::Combined ? params.scoring.coverage_weight : 0.0;
+    const double w = params.scoring.decide_by == ScoreKind::Fitness ? 0.0 : params.scoring.coverage_weight;
     min_fitness = std::pow(std::min(1.0, pose.score + margin), 1.0 / std::max(1e-6, 1.0 - w)) - 0.05;
   }
   std::optional<ScoredPose> top;

@@ -3,6 +3,7 @@
 #include "model_index.hpp"
 #include "pipeline.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -36,31 +37,58 @@ float DepthBuffer::depth(std::int64_t cell) const {
   return it == cells_.end() ? std::numeric_limits<float>::infinity() : it->second;
 }
 
+double noiseInlierDistance(float cluster_noise, float model_noise, const ScoringParams& params) {
+  const double sigma = std::hypot(double(cluster_noise), double(model_noise));
+  return std::clamp(params.noise_inlier_factor * sigma, double(params.min_inlier_distance), double(params.max_inlier_distance));
+}
+
 Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_index, const ObjectModel& object,
                     const Eigen::Isometry3f& T_object_work, const DepthBuffer& scene_depth, const ScoringParams& params,
                     float voxel_size) {
   Verification v;
+  Evidence& e = v.evidence;
   const PointIndex& model = *object.index->fused;
   const float delta = params.inlier_distance;
   const float delta2 = delta * delta;
+  // The evidence's inlier distance follows the measured noise; a point explains a surface when it lies on its
+  // tangent plane within that, no farther from a sample than the sampling allows, its normal agreeing.
+  e.noise_m = std::hypot(double(cluster.noise), double(object.noise));
+  e.inlier_distance_m = noiseInlierDistance(cluster.noise, object.noise, params);
+  const float on_plane = float(e.inlier_distance_m);
+  const float lateral = voxel_size + on_plane;
+  const Eigen::Matrix3f R_object_work = T_object_work.linear();
 
   // Eq. 1: share of cluster points with a model point within delta_th.
-  double sum_d2 = 0;
-  for (const auto& c : cluster.cloud.points) {
+  double sum_d2 = 0, sum_plane2 = 0;
+  int on_surface = 0;
+  for (std::size_t k = 0; k < cluster.cloud.size(); ++k) {
+    const Eigen::Vector3f x = T_object_work * cluster.cloud.points[k];
     std::uint32_t m;
     float d2;
-    if (model.nearest(T_object_work * c, m, d2) && d2 <= delta2) {
+    if (!model.nearest(x, m, d2)) continue;
+    if (d2 <= delta2) {
       ++v.inliers;
       sum_d2 += d2;
+    }
+    if (d2 > lateral * lateral) continue;
+    const Eigen::Vector3f& nm = object.fused.normals[m];
+    const float off = std::abs(nm.dot(x - object.fused.points[m]));
+    if (off <= on_plane && nm.dot(R_object_work * cluster.cloud.normals[k]) > 0.5f) {
+      ++on_surface;
+      sum_plane2 += double(off) * off;
     }
   }
   v.fitness = cluster.cloud.empty() ? 0.0 : double(v.inliers) / double(cluster.cloud.size());
   v.rmse = v.inliers ? std::sqrt(sum_d2 / v.inliers) : 0.0;
+  e.cluster_explained = cluster.cloud.empty() ? 0.0 : double(on_surface) / double(cluster.cloud.size());
+  e.residual_m = on_surface ? std::sqrt(sum_plane2 / on_surface) : 0.0;
 
   // The other direction: model points facing the sensor, not hidden by the model itself nor by the scene.
   const Eigen::Isometry3f T_work_object = T_object_work.inverse();
   const Eigen::Matrix3f R = T_work_object.linear();
   const float tolerance = std::max(2.f * voxel_size, 2.f * delta);
+  const float e_tolerance = std::max(2.f * voxel_size, 2.f * on_plane);
+  const float e_near = std::hypot(0.75f * voxel_size, on_plane);
   DepthBuffer model_depth = scene_depth.emptyLike();
   std::vector<std::uint32_t> facing;
   Points3f model_work(object.fused.size());
@@ -74,25 +102,47 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
   // Each visible point counts with the cosine of its viewing angle: a sensor samples a surface in proportion
   // to it, and drops grazing surfaces first, so a missing grazing patch is weak evidence against the model.
   double explained = 0, seen = 0, seen_past = 0;
+  double ex = 0, occ = 0, con = 0, unobs = 0;
   for (std::uint32_t i : facing) {
     std::int64_t c;
     float r;
     if (!model_depth.locate(model_work[i], c, r)) continue;
     if (r > model_depth.depth(c) + tolerance) continue;  // behind the model's own front surface
-    if (scene_depth.depth(c) < r - tolerance) continue;  // something in the scene is in front of it
     const Eigen::Vector3f ray = (model_work[i] - cluster.sensor_origin) / r;
     const double w = std::max(0.f, -(R * object.fused.normals[i]).dot(ray));
+    const float scene_range = scene_depth.depth(c);
+    // The evidence: explained, occluded, contradicted or unobserved (Evidence).
+    if (scene_index.anyWithin(model_work[i], e_near))
+      ex += w;
+    else if (scene_range < r - e_tolerance)
+      occ += w;
+    else if (scene_range > r + e_tolerance && std::isfinite(scene_range))
+      con += w;
+    else if (std::isfinite(scene_range))
+      ex += w;  // a return at this depth, within the cell: the surface is there, sampled a little aside
+    else
+      unobs += w;
+    // Today's coverage and identity coverage, at the fixed inlier distance.
+    if (scene_range < r - tolerance) continue;  // something in the scene is in front of it
     ++v.visible;
     seen += w;
     if (scene_index.anyWithin(model_work[i], delta))
       explained += w;
-    else if (std::isfinite(scene_depth.depth(c)))
+    else if (std::isfinite(scene_range))
       seen_past += w;  // the sensor has a return behind this point: the surface is not there
   }
   v.coverage = seen > 0 ? explained / seen : 0.0;
   const double unobserved = seen - explained - seen_past;
   const double against = explained + seen_past + double(params.unobserved_weight) * unobserved;
   v.identity_coverage = against > 0 ? explained / against : 0.0;
+  const double total = ex + occ + con + unobs;
+  if (total > 0) {
+    e.explained = ex / total;
+    e.occluded = occ / total;
+    e.contradicted = con / total;
+    e.unobserved = unobs / total;
+  }
+  e.free_space = ex + con > 0 ? ex / (ex + con) : 0.0;
   return v;
 }
 
@@ -100,6 +150,7 @@ double decisionScore(const Verification& v, const ScoringParams& params) {
   switch (params.decide_by) {
     case ScoreKind::Fitness: return v.fitness;
     case ScoreKind::Coverage: return v.coverage;
+    case ScoreKind::Calibrated:  // poses compete by the combined score; the winner is then calibrated
     case ScoreKind::Combined: {
       const double w = params.coverage_weight;
       return std::pow(v.fitness, 1.0 - w) * std::pow(v.coverage, w);

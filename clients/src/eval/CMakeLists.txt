@@ -25,3 +25,9 @@ if(TARGET objrec_model_db AND TARGET objrec_cli_common)
   add_executable(objrec-eval eval_main.cpp)
   target_link_libraries(objrec-eval PRIVATE objrec_eval objrec_model_db objrec_cli_common spdlog::spdlog)
 endif()
+
+# objrec-fit-acceptance: fits the acceptance model's coefficients to objrec-eval --evidence files.
+if(TARGET objrec_cli_common)
+  add_executable(objrec-fit-acceptance fit_acceptance_main.cpp)
+  target_link_libraries(objrec-fit-acceptance PRIVATE objrec_core objrec_cli_common)
+endif()

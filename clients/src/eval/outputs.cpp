@@ -21,6 +21,10 @@ std::vector<std::string> writeOutputs(const EvalResult& result, const OutputPath
     writeOutcomesCsv(paths.outcomes_csv, result.records, result.geometry, result.metrics_options.add_threshold_share);
     written.push_back(paths.outcomes_csv);
   }
+  if (!paths.evidence_csv.empty()) {
+    writeEvidenceCsv(paths.evidence_csv, result.records, result.geometry, result.metrics_options.add_threshold_share);
+    written.push_back(paths.evidence_csv);
+  }
   if (!paths.plots_dir.empty())
     for (auto& p : writePlots(paths.plots_dir, result.metrics, accept_threshold)) written.push_back(p);
   return written;

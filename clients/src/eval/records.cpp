@@ -22,6 +22,10 @@ Detection toDetection(const ClusterResult& cluster) {
   d.fitness = cluster.fitness;
   d.coverage = cluster.coverage;
   d.score = cluster.score;
+  d.combined_score = cluster.combined_score;
+  d.identity_score = cluster.identity_score;
+  d.cluster_size = cluster.cluster_size;
+  d.evidence = cluster.evidence;
   d.reason = cluster.reason;
   return d;
 }

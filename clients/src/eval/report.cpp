@@ -156,6 +156,41 @@ std::string outcomesCsv(const std::vector<QueryRecord>& records, const std::map<
   return out.str();
 }
 
+const char* const kEvidenceHeader =
+    "id,level,object,candidate,identity_right,outcome,pose_correct,cluster_size,fitness,coverage,combined_score,"
+    "identity_score,score,noise_m,inlier_distance_m,cluster_explained,residual_m,explained,occluded,contradicted,"
+    "unobserved,free_space,margin,acceptance";
+
+std::string evidenceCsv(const std::vector<QueryRecord>& records, const std::map<std::string, ObjectGeometry>& geometry,
+                        double add_threshold_share) {
+  std::ostringstream out;
+  out << kEvidenceHeader << "\n";
+  for (const auto& rec : records) {
+    const QueryMatch match = matchQuery(rec, geometry, add_threshold_share);
+    for (const auto& inst : match.instances) {
+      if (inst.detection < 0) continue;  // no cluster: nothing was measured
+      const Detection& d = rec.detections[static_cast<std::size_t>(inst.detection)];
+      const std::string candidate = d.candidateLabel();
+      const Evidence& e = d.evidence;
+      out << csvField(rec.id) << "," << csvField(rec.level) << "," << csvField(inst.true_object) << ","
+          << csvField(candidate) << "," << (inst.enrolled && candidate == inst.true_object ? 1 : 0) << ","
+          << toString(inst.outcome) << "," << (inst.pose ? (inst.pose->correct ? "1" : "0") : "") << ","
+          << d.cluster_size << "," << fixed(d.fitness, 4) << "," << fixed(d.coverage, 4) << ","
+          << fixed(d.combined_score, 4) << "," << fixed(d.identity_score, 4) << "," << fixed(d.score, 4) << ","
+          << fixed(e.noise_m, 6) << "," << fixed(e.inlier_distance_m, 6) << "," << fixed(e.cluster_explained, 4) << ","
+          << fixed(e.residual_m, 6) << "," << fixed(e.explained, 4) << "," << fixed(e.occluded, 4) << ","
+          << fixed(e.contradicted, 4) << "," << fixed(e.unobserved, 4) << "," << fixed(e.free_space, 4) << ","
+          << fixed(e.margin, 4) << "," << fixed(e.acceptance, 4) << "\n";
+    }
+  }
+  return out.str();
+}
+
+void writeEvidenceCsv(const std::string& path, const std::vector<QueryRecord>& records,
+                      const std::map<std::string, ObjectGeometry>& geometry, double add_threshold_share) {
+  writeAtomically(path, evidenceCsv(records, geometry, add_threshold_share));
+}
+
 void writeOutcomesCsv(const std::string& path, const std::vector<QueryRecord>& records,
                       const std::map<std::string, ObjectGeometry>& geometry, double add_threshold_share) {
   writeAtomically(path, outcomesCsv(records, geometry, add_threshold_share));

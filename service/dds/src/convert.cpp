@@ -173,6 +173,27 @@ StageTimingsMsg toMsg(const StageTimings& t) {
   return {t.preprocess_ms, t.features_ms, t.shortlist_ms, t.ransac_ms, t.icp_ms, t.verify_ms, t.total_ms};
 }
 
+EvidenceMsg toMsg(const Evidence& e) {
+  return {e.noise_m, e.inlier_distance_m, e.cluster_explained, e.residual_m, e.explained, e.occluded,
+          e.contradicted, e.unobserved, e.free_space, e.margin, e.acceptance};
+}
+
+Evidence fromMsg(const EvidenceMsg& m) {
+  Evidence e;
+  e.noise_m = m.noise_m;
+  e.inlier_distance_m = m.inlier_distance_m;
+  e.cluster_explained = m.cluster_explained;
+  e.residual_m = m.residual_m;
+  e.explained = m.explained;
+  e.occluded = m.occluded;
+  e.contradicted = m.contradicted;
+  e.unobserved = m.unobserved;
+  e.free_space = m.free_space;
+  e.margin = m.margin;
+  e.acceptance = m.acceptance;
+  return e;
+}
+
 StageTimings fromMsg(const StageTimingsMsg& m) {
   StageTimings t;
   t.preprocess_ms = m.preprocess_ms;
@@ -245,8 +266,12 @@ void fillResult(RecognitionResultMsg& out, const RecognitionOutput& o, Arena& ar
       cands[k].score = s.score;
       cands[k].identity_score = s.identity_score;
       cands[k].T_sensor_object = toPose(s.T_sensor_object);
+      cands[k].evidence = toMsg(s.evidence);
     }
     setSequence(d.candidates, cands, c.candidates.size());
+    d.combined_score = c.combined_score;
+    d.identity_score = c.identity_score;
+    d.evidence = toMsg(c.evidence);
   }
   setSequence(out.detections, dets, o.clusters.size());
   out.input_points = o.input_points;
@@ -295,8 +320,12 @@ RecognitionOutput fromWire(const RecognitionResultMsg& m) {
       cs.score = s.score;
       cs.identity_score = s.identity_score;
       cs.T_sensor_object = poseFromWire(s.T_sensor_object);
+      cs.evidence = fromMsg(s.evidence);
       c.candidates.push_back(std::move(cs));
     }
+    c.combined_score = d.combined_score;
+    c.identity_score = d.identity_score;
+    c.evidence = fromMsg(d.evidence);
     o.clusters.push_back(std::move(c));
   }
   o.input_points = std::size_t(m.input_points);

@@ -76,6 +76,12 @@ std::string descriptorSignature(const FeatureParams& params);
 /// the global descriptor. Used at enrolment, and by the library for views whose descriptors are stale.
 void computeViewDescriptors(ModelViewData& view, const FeatureParams& params);
 
+/// Noise of a sampled surface [m], as a standard deviation: for at most `max_points` evenly spread points, the
+/// distance to the plane fitted to their neighbours within `radius`; the median of those (x 1.4826, so that it
+/// estimates sigma for Gaussian noise), so that edges and corners, where no plane fits, do not count. 0 when
+/// fewer than 10 points have enough neighbours. The recogniser sets its inlier distances from it.
+float surfaceNoise(const Points3f& points, float radius, std::size_t max_points = 300);
+
 /// Principal axes of a point set about `centre`: the covariance's eigenvectors as columns, least spread first.
 Eigen::Matrix3f principalAxes(const Points3f& points, const Eigen::Vector3f& centre);
 

@@ -70,6 +70,7 @@ struct ObjectModel {
   OrientedPoints fused;          ///< all views merged and voxel-filtered, object frame
   Eigen::Vector3f extent = Eigen::Vector3f::Zero();  ///< sorted principal extents [m], largest first
   float diameter = 0.f;          ///< [m] largest distance between two model points
+  float noise = 0.f;             ///< [m] measured noise of the fused model's surface (surfaceNoise)
   /// Rotations S (object frame) that map much of the model onto itself without being exact symmetries: the
   /// poses T and T * S^-1 a partial view may not tell apart (see AlternativeParams).
   std::vector<Eigen::Isometry3f> near_symmetries;

@@ -11,6 +11,7 @@
 
 #include <Eigen/Geometry>
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -108,8 +109,9 @@ struct AlternativeParams {
   float sweep_tolerance = 0.005f;
 };
 
-/// Which number decides between objects and against the threshold.
-enum class ScoreKind { Fitness, Coverage, Combined };
+/// Which number decides against the threshold: the seed's fitness, coverage, their combination, or the
+/// calibrated probability of the acceptance model (AcceptanceParams).
+enum class ScoreKind { Fitness, Coverage, Combined, Calibrated };
 
 /// Fitness (paper 003 eq. 1) and the two-sided verification, and the decision.
 struct ScoringParams {
@@ -131,6 +133,21 @@ struct ScoringParams {
   /// cereal box their clusters fit inside.
   float unobserved_weight = 0.25f;
   float accept_threshold = 0.8f;   ///< below this the cluster is "unknown", [0, 1]
+  /// The evidence (objrec::Evidence) is judged at an inlier distance scaled from the measured noise of the cluster
+  /// and the model, sigma = sqrt(sigma_cluster^2 + sigma_model^2): noise_inlier_factor x sigma, within
+  /// [min_inlier_distance, max_inlier_distance]. A constant cannot serve sensors whose noise differs by 5x.
+  float noise_inlier_factor = 3.0f;
+  float min_inlier_distance = 0.002f;  ///< [m]
+  float max_inlier_distance = 0.012f;  ///< [m]
+  float noise_radius = 0.01f;          ///< [m] neighbourhood of the local plane fits that measure the noise
+};
+
+/// The acceptance model (objrec/acceptance.hpp): P(right object) = sigma(bias + weights . features), features in
+/// the order of acceptanceFeatureNames(). Fitted by objrec-fit-acceptance on objrec-eval --evidence files of the
+/// generated tuning sets (README, "Figures"); used when scoring.decide_by is calibrated.
+struct AcceptanceParams {
+  double bias = 0;
+  std::array<double, 7> weights{0, 0, 0, 0, 0, 0, 0};
 };
 
 /// The whole recognition pipeline.
@@ -142,6 +159,7 @@ struct RecognitionParams {
   IcpParams icp;
   AlternativeParams alternatives;
   ScoringParams scoring;
+  AcceptanceParams acceptance;
   InputLimits input;
   int threads = 1;  ///< worker threads for one request; results do not depend on it. 0 = all cores
 };

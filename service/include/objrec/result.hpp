@@ -26,6 +26,23 @@ struct StageTimings {
   double total_ms = 0;
 };
 
+/// What the sensor saw of an aligned model, the evidence for and against it (the hypothesis verification of Papazov
+/// & Burschka 2010 and Aldoma et al. 2012). Each visible model point (facing the sensor, in front of the model's own
+/// surface) is explained (a scene point lies on it), occluded (a scene point lies in front of it), contradicted (the
+/// sensor saw past it: its return on that ray lies farther) or unobserved (no return in that direction). Only
+/// contradicted surface is evidence against the object: a sensor that saw a third of it saw nothing against the rest.
+/// The four shares are of the visible surface weighted by the cosine of the viewing angle, and sum to 1.
+struct Evidence {
+  double noise_m = 0;            ///< measured noise of the cluster and the model together, as a sigma [m]
+  double inlier_distance_m = 0;  ///< the inlier distance used below, scaled from noise_m (ScoringParams)
+  double cluster_explained = 0;  ///< share of cluster points on the model's surface within inlier_distance_m
+  double residual_m = 0;         ///< RMS distance of those points to the model's surface [m]
+  double explained = 0, occluded = 0, contradicted = 0, unobserved = 0;
+  double free_space = 0;         ///< explained / (explained + contradicted): 1 when nothing seen contradicts the model
+  double margin = 0;             ///< identity-score lead over the next object (of the winning candidate)
+  double acceptance = 0;         ///< calibrated probability that this is the right object (AcceptanceParams)
+};
+
 /// One scored hypothesis, kept for diagnostics and for ROC analysis.
 struct CandidateScore {
   std::string object;
@@ -36,6 +53,7 @@ struct CandidateScore {
   double coverage = 0;     ///< share of the model surface, as seen from the sensor, explained by the cluster
   double score = 0;        ///< what the decision uses (ScoringParams::decide_by)
   double identity_score = 0;  ///< what chooses between objects (ScoringParams::unobserved_weight)
+  Evidence evidence;
   Eigen::Isometry3d T_sensor_object = Eigen::Isometry3d::Identity();
 };
 
@@ -50,7 +68,10 @@ struct ClusterResult {
   Eigen::Isometry3d T_sensor_object = Eigen::Isometry3d::Identity();  ///< p_sensor = T * p_object
   double fitness = 0;          ///< paper 003 eq. 1: share of cluster points with a model point within delta_th
   double coverage = 0;         ///< share of the visible model surface with a cluster point within delta_th
-  double score = 0;            ///< the decision score, compared with the threshold
+  double score = 0;            ///< the decision score, compared with the threshold (ScoringParams::decide_by)
+  double combined_score = 0;   ///< fitness^(1-w) x coverage^w, whatever decide_by is (the score before calibration)
+  double identity_score = 0;   ///< what chose the object among the candidates
+  Evidence evidence;           ///< what the sensor saw of the winning pose
   int inliers = 0;             ///< cluster points explained by the model (the numerator of fitness)
   double rmse = 0;             ///< [m] RMS distance of the inliers
   float radius = 0;            ///< [m] FPFH radius of the winning RANSAC alignment

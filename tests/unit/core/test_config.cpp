@@ -66,7 +66,7 @@ TEST(Config, BadKeysAndValuesAreNamed) {
   EXPECT_NE(configError("recognition:\n  scoring: {accept_threshold: 1.7}\n").find("outside its valid range"), std::string::npos);
   EXPECT_NE(configError("recognition:\n  threads: many\n").find("recognition.threads"), std::string::npos);
   EXPECT_NE(configError("recognition:\n  threads: 1.5\n").find("integer"), std::string::npos);
-  EXPECT_NE(configError("recognition:\n  scoring: {decide_by: votes}\n").find("fitness, coverage or combined"), std::string::npos);
+  EXPECT_NE(configError("recognition:\n  scoring: {decide_by: votes}\n").find("fitness, coverage, combined or calibrated"), std::string::npos);
   EXPECT_NE(configError("recognition:\n  features: {fpfh_radii: 0.02}\n").find("list"), std::string::npos);
   EXPECT_NE(configError("recognition: [1, 2]\n").find("mapping"), std::string::npos);
   EXPECT_NE(configError("recognition:\n  features: {voxel_size: 0.01, normal_radius: 0.01}\n").find("normal_radius"),

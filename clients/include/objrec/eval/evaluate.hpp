@@ -87,6 +87,7 @@ struct OutputPaths {
   std::string predictions_csv;
   std::string report_json;
   std::string outcomes_csv;
+  std::string evidence_csv;
   std::string plots_dir;
 };
 

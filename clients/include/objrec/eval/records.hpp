@@ -24,6 +24,10 @@ struct Detection {
   double fitness = 0;
   double coverage = 0;
   double score = 0;
+  double combined_score = 0;
+  double identity_score = 0;
+  std::size_t cluster_size = 0;
+  Evidence evidence;
   std::string reason;
 
   /// Accepted as an enrolled object: valid and object != "unknown".

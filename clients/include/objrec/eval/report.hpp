@@ -39,6 +39,15 @@ extern const char* const kOutcomesHeader;
 /// The outcomes CSV as text; `geometry` gives the pose errors (objects missing from it get none).
 std::string outcomesCsv(const std::vector<QueryRecord>& records, const std::map<std::string, ObjectGeometry>& geometry,
                         double add_threshold_share = 0.1);
+/// The evidence CSV header line (without newline): what the recogniser measured of each ground-truth row's
+/// matched cluster (its best candidate, accepted or not), with the row's truth, so that an acceptance model can
+/// be fitted to it (objrec-fit-acceptance) and decision rules compared.
+extern const char* const kEvidenceHeader;
+std::string evidenceCsv(const std::vector<QueryRecord>& records, const std::map<std::string, ObjectGeometry>& geometry,
+                        double add_threshold_share = 0.1);
+void writeEvidenceCsv(const std::string& path, const std::vector<QueryRecord>& records,
+                      const std::map<std::string, ObjectGeometry>& geometry, double add_threshold_share = 0.1);
+
 /// Writes the outcomes CSV (via a temporary file renamed into place). Throws Error(Io).
 void writeOutcomesCsv(const std::string& path, const std::vector<QueryRecord>& records,
                       const std::map<std::string, ObjectGeometry>& geometry, double add_threshold_share = 0.1);

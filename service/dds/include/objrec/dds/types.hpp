@@ -32,6 +32,7 @@ using RequestOptionsMsg = objrec_msg_dds__RequestOptions_;
 using DetectionMsg = objrec_msg_dds__Detection_;
 using CandidateMsg = objrec_msg_dds__Candidate_;
 using StageTimingsMsg = objrec_msg_dds__StageTimings_;
+using EvidenceMsg = objrec_msg_dds__Evidence_;
 using EnrolmentRequestMsg = objrec_msg_dds__EnrolmentRequest_;
 using EnrolmentReplyMsg = objrec_msg_dds__EnrolmentReply_;
 using CatalogueMsg = objrec_msg_dds__Catalogue_;
