@@ -11,6 +11,7 @@ PACKAGES=(
   libsqlite3-dev sqlite3
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libembree-dev
 )
 
 SUDO=""
