@@ -14,6 +14,7 @@ function(objrec_add_test name)
 endfunction()
 
 add_subdirectory(datagen)
+add_subdirectory(scansim)
 add_subdirectory(unit/core)
 add_subdirectory(unit/model_db)
 add_subdirectory(unit/eval)

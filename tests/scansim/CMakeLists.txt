@@ -1,0 +1,19 @@
+# objrec_scansim: a second, independent dataset generator for held-out validation (real meshes -> Embree ray
+# casting -> time-of-flight / structured-light / water sensor models -> dataset folders of docs/dataset-format.md).
+# From objrec_datagen it takes only the mesh reader and the PCD writer. See README.md.
+find_package(embree 3 REQUIRED)
+
+add_library(objrec_scansim
+  src/raycaster.cpp
+  src/sensor.cpp
+  src/poses.cpp
+  src/primitives.cpp
+  src/dataset.cpp
+)
+target_include_directories(objrec_scansim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(objrec_scansim
+  PUBLIC objrec_datagen objrec_core Eigen3::Eigen
+  PRIVATE embree TBB::tbb nlohmann_json::nlohmann_json)
+
+add_executable(objrec-scansim tools/objrec_scansim_main.cpp)
+target_link_libraries(objrec-scansim PRIVATE objrec_scansim CLI11::CLI11 TBB::tbb)
