@@ -17,3 +17,11 @@ target_link_libraries(objrec_scansim
 
 add_executable(objrec-scansim tools/objrec_scansim_main.cpp)
 target_link_libraries(objrec-scansim PRIVATE objrec_scansim CLI11::CLI11 TBB::tbb)
+
+# Tests: small meshes written by the tests themselves (no --meshes folder needed); a few seconds in all.
+objrec_add_test(scansim_test
+  SOURCES test/test_raycaster.cpp test/test_sensor.cpp test/test_dataset.cpp
+  LIBS objrec_scansim objrec_eval nlohmann_json::nlohmann_json)
+objrec_add_test(scansim_cli_test SOURCES test/test_cli.cpp LIBS objrec_scansim)
+target_compile_definitions(scansim_cli_test PRIVATE OBJREC_SCANSIM_EXE="$<TARGET_FILE:objrec-scansim>")
+add_dependencies(scansim_cli_test objrec-scansim)
