@@ -45,7 +45,7 @@ float boxSurfaceDistance(const Eigen::Vector3f& p, const Eigen::Vector3f& h) {
   return outside > 0 ? outside : -inside;
 }
 
-class ScansimDataset : public ::testing::Test {
+class scansimDataset : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new test::TempDir("scansim-ds");
@@ -61,10 +61,10 @@ class ScansimDataset : public ::testing::Test {
   static test::TempDir* dir_;
   static ScanSummary summary_;
 };
-test::TempDir* ScansimDataset::dir_ = nullptr;
-ScanSummary ScansimDataset::summary_;
+test::TempDir* scansimDataset::dir_ = nullptr;
+ScanSummary scansimDataset::summary_;
 
-TEST_F(ScansimDataset, WritesTheDatasetLayout) {
+TEST_F(scansimDataset, WritesTheDatasetLayout) {
   EXPECT_EQ(summary_.model_views, 6u);
   EXPECT_EQ(summary_.queries, 12u);
   EXPECT_EQ(summary_.unknown_queries, 2u);  // round(12 x 0.143)
@@ -95,7 +95,7 @@ TEST_F(ScansimDataset, WritesTheDatasetLayout) {
   EXPECT_LE(extent, 0.3);
 }
 
-TEST_F(ScansimDataset, QueriesAndTablesAgree) {
+TEST_F(scansimDataset, QueriesAndTablesAgree) {
   const auto truth = test::readCsv(out() / "queries.csv");
   const auto meta = test::readCsv(out() / "meta.csv");
   std::size_t occluded = 0;
@@ -125,7 +125,7 @@ TEST_F(ScansimDataset, QueriesAndTablesAgree) {
   EXPECT_EQ(occluded, 4u);
 }
 
-TEST_F(ScansimDataset, CubeQueriesAndViewsLieOnTheCubeUnderTheirPoses) {
+TEST_F(scansimDataset, CubeQueriesAndViewsLieOnTheCubeUnderTheirPoses) {
   const nlohmann::json j = nlohmann::json::parse(test::readFile(out() / "dataset.json"));
   const Eigen::Vector3f half = 0.5f * Eigen::Vector3f(j["objects"]["cube"]["extent_m"][0].get<float>(),
                                                       j["objects"]["cube"]["extent_m"][1].get<float>(),
@@ -161,7 +161,7 @@ TEST_F(ScansimDataset, CubeQueriesAndViewsLieOnTheCubeUnderTheirPoses) {
   }
 }
 
-TEST_F(ScansimDataset, ObjrecsDatasetReaderReadsIt) {
+TEST_F(scansimDataset, ObjrecsDatasetReaderReadsIt) {
   const eval::Dataset ds = eval::loadDataset(out().string());
   EXPECT_EQ(ds.queries.size(), 12u);
   EXPECT_EQ(ds.instanceCount(), 12u);
@@ -177,7 +177,7 @@ TEST_F(ScansimDataset, ObjrecsDatasetReaderReadsIt) {
   EXPECT_EQ(unknown, 2u);
 }
 
-TEST_F(ScansimDataset, SameSeedGivesIdenticalFilesOnOneAndTwoThreads) {
+TEST_F(scansimDataset, SameSeedGivesIdenticalFilesOnOneAndTwoThreads) {
   const fs::path again = dir_->path() / "again";
   {
     tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
