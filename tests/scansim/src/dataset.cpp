@@ -207,7 +207,7 @@ class Generator {
     Random rng(t.seed);
     Points3f points;
     for (int f = 0; f < spec_.frames; ++f)
-      for (const SensorReturn& r : captureFrame(image, lit, sensor_, clear_, 0, rng)) {
+      for (const SensorReturn& r : filtered(captureFrame(image, lit, sensor_, clear_, 0, rng))) {
         const Eigen::Vector3f p = t.T_object_camera * r.point;
         if ((p.array() >= crop.min.array()).all() && (p.array() <= crop.max.array()).all()) points.push_back(p);
       }
@@ -215,6 +215,10 @@ class Generator {
     Result res;
     res.points = points.size();
     return res;
+  }
+
+  std::vector<SensorReturn> filtered(std::vector<SensorReturn> frame) const {
+    return spec_.model_filter == "edges" ? dropDepthEdges(frame, sensor_.camera) : frame;
   }
 
   /// Places an occluder between the camera and the object so that it hides a share in [hidden_min, hidden_max]
@@ -445,6 +449,7 @@ void validateSpec(const ScanSpec& s) {
   if (!(s.occluder_gap_min_m >= 0 && s.occluder_gap_max_m >= s.occluder_gap_min_m)) fail("occluder gap range must satisfy 0 <= min <= max");
   if (!(s.hidden_min >= 0 && s.hidden_max >= s.hidden_min && s.hidden_max < 1)) fail("hidden share range must satisfy 0 <= min <= max < 1");
   if (!(s.model_crop_margin_m >= 0)) fail("model crop margin must be >= 0");
+  if (s.model_filter != "none" && s.model_filter != "edges") fail("unknown model filter '" + s.model_filter + "' (none or edges)");
 }
 
 float meshSize(const ScanSpec& spec, const std::string& name) {
@@ -551,6 +556,7 @@ ScanSummary generateScanDataset(const ScanSpec& spec, const std::string& out_dir
   g["occluder_gap_m"] = {num(spec.occluder_gap_min_m), num(spec.occluder_gap_max_m)};
   g["hidden_share"] = {num(spec.hidden_min), num(spec.hidden_max)};
   g["model_crop_margin_m"] = num(spec.model_crop_margin_m);
+  g["model_filter"] = spec.model_filter;
   g["sensor"] = sensorJson(gen.sensor());
   g["query_water"] = waterJson(gen.water());
   g["model_water"] = "none";

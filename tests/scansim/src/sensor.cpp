@@ -240,6 +240,32 @@ std::vector<std::uint8_t> projectorVisibility(const Scene& scene, const RangeIma
   return lit;
 }
 
+std::vector<SensorReturn> dropDepthEdges(const std::vector<SensorReturn>& frame, const Camera& camera, float max_span_m,
+                                         int min_neighbours) {
+  const int w = camera.width, h = camera.height;
+  std::vector<float> range(camera.pixels(), kInf);
+  for (const SensorReturn& r : frame)
+    if (r.pixel < range.size()) range[r.pixel] = r.point.norm();
+  std::vector<SensorReturn> out;
+  for (const SensorReturn& r : frame) {
+    const int u = int(r.pixel % std::uint32_t(w)), v = int(r.pixel / std::uint32_t(w));
+    const float own = range[r.pixel];
+    float lo = own, hi = own;
+    int neighbours = 0;
+    for (int dv = -1; dv <= 1; ++dv)
+      for (int du = -1; du <= 1; ++du) {
+        const int uu = u + du, vv = v + dv;
+        if ((du == 0 && dv == 0) || uu < 0 || vv < 0 || uu >= w || vv >= h) continue;
+        const float x = range[std::size_t(vv) * std::size_t(w) + std::size_t(uu)];
+        if (!(x < kInf)) continue;
+        ++neighbours;
+        lo = std::min(lo, x), hi = std::max(hi, x);
+      }
+    if (neighbours >= min_neighbours && hi - lo <= max_span_m) out.push_back(r);
+  }
+  return out;
+}
+
 std::vector<SensorReturn> captureFrame(const RangeImage& image, const std::vector<std::uint8_t>& lit, const SensorModel& sensor,
                                        const WaterLevel& water, int silhouette_label, Random& rng) {
   std::vector<SensorReturn> out;

@@ -36,6 +36,7 @@ TEST(scansimCli, BadInputFailsWithAMessageAndAnExitCode) {
       {"--out " + dir.file("a") + " --sensor lidar" + meshes, "unknown sensor 'lidar'", 2},
       {"--out " + dir.file("a") + " --water murky" + meshes, "murky", 2},
       {"--out " + dir.file("a") + " --occluder-fraction 1.5" + meshes, "occluder fraction", 2},
+      {"--out " + dir.file("a") + " --model-filter smooth" + meshes, "unknown model filter 'smooth'", 2},
       {"--out " + dir.file("a") + small, "--meshes DIR is required", 2},
       {"--out " + dir.file("a") + small + " --meshes " + dir.file("nowhere"), "fetch-meshes.sh", 3},
       {"--out " + dir.file("a") + " --preset tiny --objects cube,teapot --unknown rod" + meshes, "teapot", 3},

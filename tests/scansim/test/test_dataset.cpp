@@ -213,6 +213,23 @@ TEST(scansimDatasetErrors, MissingMeshesAndBadSettingsAreNamed) {
   for (const auto& name : presetNames()) EXPECT_NO_THROW(validateSpec(presetSpec(name))) << name;
 }
 
+TEST(scansimDatasetErrors, TheModelFilterThinsTheModelViewsOnly) {
+  test::TempDir dir("scansim-filter");
+  test::writeTestMeshes(dir.path() / "meshes");
+  ScanSpec s = smallSpec(dir.path() / "meshes");
+  s.objects = {"slab"};
+  s.unknown = {};
+  s.queries = 2;
+  s.views = 1;
+  generateScanDataset(s, dir.file("raw"));
+  s.model_filter = "edges";
+  generateScanDataset(s, dir.file("edges"));
+  const auto raw = loadCloud(dir.file("raw/models/slab/view_00.pcd")), edges = loadCloud(dir.file("edges/models/slab/view_00.pcd"));
+  EXPECT_LT(edges.points.size(), raw.points.size());
+  EXPECT_GT(edges.points.size(), raw.points.size() / 2);
+  EXPECT_EQ(test::readFile(dir.path() / "raw" / "queries" / "q0001.pcd"), test::readFile(dir.path() / "edges" / "queries" / "q0001.pcd"));
+}
+
 TEST(scansimDatasetErrors, StructuredWaterDatasetWithOccludersOnly) {
   test::TempDir dir("scansim-sw");
   test::writeTestMeshes(dir.path() / "meshes");

@@ -68,6 +68,22 @@ TEST(scansimSensor, TofMixedPixelsLieBetweenForegroundAndBackground) {
   EXPECT_GT(double(between), 0.97 * double(mixed));
 }
 
+TEST(scansimSensor, TheDepthEdgeFilterRemovesMixedPixelsAndKeepsSurfaces) {
+  const Shape box(unitBox());
+  const Scene scene(std::vector<Placement>{wallAt(box, 1.2f, 1), cubeAt(box, {0.f, 0.f, 0.6f}, 0.1f, 0)});
+  const SensorModel tof = sensorModel("tof");
+  const RangeImage img = castImage(scene, tof.camera);
+  Random rng(3);
+  const auto raw = captureFrame(img, {}, tof, waterLevel("none"), 0, rng);
+  const auto kept = dropDepthEdges(raw, tof.camera);
+  std::size_t mixed_before = 0, mixed_after = 0, surface_before = 0, surface_after = 0;
+  for (const auto& r : raw) (r.kind == ReturnKind::Mixed ? mixed_before : surface_before)++;
+  for (const auto& r : kept) (r.kind == ReturnKind::Mixed ? mixed_after : surface_after)++;
+  EXPECT_GT(mixed_before, 100u);
+  EXPECT_LT(double(mixed_after), 0.05 * double(mixed_before));
+  EXPECT_GT(double(surface_after), 0.98 * double(surface_before));
+}
+
 TEST(scansimSensor, StructuredDepthsLieOnTheDisparityGrid) {
   const Shape box(unitBox());
   const Scene scene(std::vector<Placement>{wallAt(box, 1.3f)});

@@ -40,7 +40,7 @@ std::string joined(const std::vector<std::string>& v) {
 int main(int argc, char** argv) {
   CLI::App app{"objrec-scansim: ray cast real meshes with a ToF or structured-light sensor model into a held-out "
                "recognition dataset (models/, queries/, queries.csv, dataset.json, meta.csv)"};
-  std::string out, preset = "heldout", meshes, objects, unknown, sensor, water;
+  std::string out, preset = "heldout", meshes, objects, unknown, sensor, water, model_filter;
   std::optional<int> views, frames, queries, threads;
   std::optional<double> unknown_fraction, occluder_fraction;
   std::optional<std::uint64_t> seed;
@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   app.add_option("--unknown", unknown, "objects seen only in queries, labelled 'unknown' (comma-separated; 'none' for none)");
   app.add_option("--sensor", sensor, "tof (default) | structured");
   app.add_option("--water", water, "none (default) | water1 | water2 | water3: water between camera and object in the queries");
+  app.add_option("--model-filter", model_filter, "none (default) | edges: drop depth-edge (mixed) pixels from the model views' frames");
   app.add_option("--views", views, "model views per enrolled object (default 8)");
   app.add_option("--frames", frames, "noisy frames accumulated per model view (default 3)");
   app.add_option("--queries", queries, "queries, known and unknown objects together (default 448)");
@@ -77,6 +78,7 @@ int main(int argc, char** argv) {
     if (!unknown.empty()) spec.unknown = unknown == "none" ? std::vector<std::string>{} : splitList(unknown);
     if (!sensor.empty()) spec.sensor = sensor;
     if (!water.empty()) spec.water = water;
+    if (!model_filter.empty()) spec.model_filter = model_filter;
     if (views) spec.views = *views;
     if (frames) spec.frames = *frames;
     if (queries) spec.queries = *queries;

@@ -37,6 +37,9 @@ struct ScanSpec {
   float occluder_gap_min_m = 0.05f, occluder_gap_max_m = 0.25f;  ///< in front of the object's nearest point
   float hidden_min = 0.10f, hidden_max = 0.50f;                   ///< share of the object's pixels the occluder hides
   float model_crop_margin_m = 0.02f;  ///< model views keep the points within the object's box + this margin
+  /// Model views: "none" keeps every return of the sensor model; "edges" runs each frame through dropDepthEdges
+  /// first (an enrolment station's flying-pixel filter). Queries are never filtered.
+  std::string model_filter = "none";
 };
 
 struct ScanSummary {

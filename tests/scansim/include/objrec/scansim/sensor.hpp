@@ -86,4 +86,10 @@ std::vector<SensorReturn> captureFrame(const RangeImage& image, const std::vecto
                                        const SensorModel& sensor, const WaterLevel& water, int silhouette_label,
                                        Random& rng);
 
+/// A depth-edge filter as a camera driver or an enrolment station applies it (not part of the sensor model): keeps a
+/// return only when at least `min_neighbours` of its 8 neighbours returned too and the measured ranges of its 3x3
+/// neighbourhood span at most `max_span_m`. Removes mixed pixels (and a one-pixel rim of true edges).
+std::vector<SensorReturn> dropDepthEdges(const std::vector<SensorReturn>& frame, const Camera& camera,
+                                         float max_span_m = 0.03f, int min_neighbours = 5);
+
 }  // namespace objrec::scansim
