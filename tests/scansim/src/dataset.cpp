@@ -126,7 +126,7 @@ void prepareOutput(const fs::path& dir, bool overwrite) {
 
 class Generator {
  public:
-  Generator(const ScanSpec& spec, std::vector<Object>& objects, fs::path out)
+  Generator(const ScanSpec& spec, const std::vector<Object>& objects, fs::path out)
       : spec_(spec), objects_(objects), out_(std::move(out)), sensor_(sensorModel(spec.sensor)),
         clear_(waterLevel("none")), water_(waterLevel(spec.water)) {
     occluders_[0] = std::make_unique<Shape>(unitBox());
@@ -345,7 +345,7 @@ class Generator {
   }
 
   const ScanSpec& spec_;
-  std::vector<Object>& objects_;
+  const std::vector<Object>& objects_;
   fs::path out_;
   SensorModel sensor_;
   WaterLevel clear_, water_;
