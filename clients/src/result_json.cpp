@@ -131,6 +131,8 @@ ojson toJson(const RecognitionOutput& out) {
   j["finite_points"] = out.finite_points;
   j["dropped_clusters"] = out.dropped_clusters;
   j["merged_clusters"] = out.merged_clusters;
+  j["depth_noise_m"] = num(out.depth_noise_m, kMetreDecimals);
+  j["smoothed"] = out.smoothed;
   j["timings"] = toJson(out.timings);
   ojson clusters = ojson::array();
   for (const auto& c : out.clusters) clusters.push_back(toJson(c));

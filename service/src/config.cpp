@@ -36,6 +36,12 @@ void visitConfig(Config& c, V& v) {
   v.field("plane_distance", p.plane_distance, "m", Range{0.001, 0.1}, "plane inlier distance");
   v.field("plane_min_share", p.plane_min_share, "", Range{0, 1}, "remove the plane only if it holds this share of the points...");
   v.field("plane_min_extent", p.plane_min_extent, "m", Range{0, 100}, "...and spans this in both directions (a box face is no table)");
+  v.field("veil_cos", p.veil_cos, "", Range{0, 1},
+          "points whose normal makes |cos| below this with their viewing ray are veils (mixed pixels) and are removed; 0 = keep");
+  v.field("smooth_min_noise", p.smooth_min_noise, "m", Range{0, 0.1},
+          "when the scene's depth noise exceeds this, points are moved along their rays onto their neighbours' plane; 0 = never");
+  v.field("smooth_neighbours", p.smooth_neighbours, "", Range{6, 1000}, "...onto the plane of this many neighbours in the image...");
+  v.field("smooth_max_radius", p.smooth_max_radius, "m", Range{0.001, 0.2}, "...no farther than this");
   v.field("cluster_tolerance", p.cluster_tolerance, "m", Range{0.001, 0.2}, "Euclidean clustering distance, > voxel_size");
   v.field("cluster_min_points", p.cluster_min_points, "", Range{3, 1e7}, "smaller clusters are noise");
   v.field("cluster_max_points", p.cluster_max_points, "", Range{3, 1e8}, "larger clusters are split off as background");
@@ -59,6 +65,8 @@ void visitConfig(Config& c, V& v) {
   v.field("max_objects", s.max_objects, "", Range{1, 100000}, "objects whose views go on to RANSAC");
   v.field("views_per_object", s.views_per_object, "", Range{1, 1000}, "nearest views of each shortlisted object");
   v.field("size_margin", s.size_margin, "", Range{0, 10}, "a cluster may exceed an object's extent by this share");
+  v.field("extent_trim", s.extent_trim, "", Range{0, 0.2},
+          "the cluster's extent is taken between these quantiles along each axis (stray points do not count)");
   v.end();
 
   v.begin("ransac", "RANSAC initial alignment from FPFH correspondences (paper 003 Algorithm 1, line 7).");

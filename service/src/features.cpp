@@ -448,24 +448,172 @@ float surfaceNoise(const Points3f& points, float radius, std::size_t max_points)
   return 1.4826f * *mid;
 }
 
+namespace {
+
+// Points in image coordinates (u, v) scaled by `scale` metres, so that a 3-D index searches the image.
+struct ImagePoints {
+  Points3f uv;      ///< (u * scale, v * scale, 0)
+  std::vector<float> depth;
+  Points3f sensor;  ///< the points in the sensor frame
+};
+
+ImagePoints toImage(const Points3f& points, const Eigen::Isometry3f& T_sensor_points, float scale) {
+  ImagePoints im;
+  for (const auto& p : points) {
+    const Eigen::Vector3f s = T_sensor_points * p;
+    const float z = s.z() > 1e-4f ? s.z() : 1e-4f;
+    im.uv.emplace_back(s.x() / z * scale, s.y() / z * scale, 0.f);
+    im.depth.push_back(s.z());
+    im.sensor.push_back(s);
+  }
+  return im;
+}
+
+// Least-squares plane z = a + b u + c v over `idx`, refitted twice on the neighbours within `gate` of the last
+// fit (or 2.5 x its residuals' spread, if wider). `use` and `res` are scratch buffers. Returns false when it
+// cannot be fitted; `at` is the fitted depth at `uv0`.
+bool fitDepthPlane(const ImagePoints& im, const std::vector<std::uint32_t>& idx, const Eigen::Vector2f& uv0, float gate,
+                   float& at, std::vector<char>& use, std::vector<float>& res) {
+  use.assign(idx.size(), 1);
+  res.resize(idx.size());
+  Eigen::Vector3d abc = Eigen::Vector3d::Zero();
+  for (int pass = 0; pass < 3; ++pass) {
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d b = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      if (!use[k]) continue;
+      const Eigen::Vector3d row(1.0, im.uv[idx[k]].x() - uv0.x(), im.uv[idx[k]].y() - uv0.y());
+      A += row * row.transpose();
+      b += row * double(im.depth[idx[k]]);
+      ++n;
+    }
+    if (n < 6) return false;
+    const Eigen::Vector3d next = A.ldlt().solve(b);
+    if (!next.allFinite()) return false;
+    abc = next;
+    if (pass == 2) break;
+    double sum2 = 0;
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      res[k] = float(std::abs(abc[0] + abc[1] * (im.uv[idx[k]].x() - uv0.x()) + abc[2] * (im.uv[idx[k]].y() - uv0.y()) -
+                              im.depth[idx[k]]));
+      if (use[k]) sum2 += double(res[k]) * res[k];
+    }
+    const float keep = std::max(gate, 2.5f * float(std::sqrt(sum2 / n)));
+    for (std::size_t k = 0; k < idx.size(); ++k) use[k] = res[k] <= keep;
+  }
+  at = float(abc[0]);
+  return true;
+}
+
+}  // namespace
+
+float depthNoise(const Points3f& points, const Eigen::Isometry3f& T_sensor_points, int neighbours, std::size_t max_points) {
+  if (points.size() < std::size_t(std::max(neighbours, 10)) || max_points == 0) return 0.f;
+  const ImagePoints im = toImage(points, T_sensor_points, 1000.f);
+  const PointIndex index(im.uv);
+  const std::size_t stride = std::max<std::size_t>(1, points.size() / max_points);
+  std::vector<std::uint32_t> nn(static_cast<std::size_t>(neighbours));
+  std::vector<float> d2(static_cast<std::size_t>(neighbours)), spreads;
+  for (std::size_t i = 0; i < points.size(); i += stride) {
+    const int got = index.knn(im.uv[i], neighbours, nn.data(), d2.data());
+    if (got < 6) continue;
+    // Least-squares plane z = a + b u + c v over the neighbourhood, and the spread of its residuals.
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d b = Eigen::Vector3d::Zero();
+    for (int k = 0; k < got; ++k) {
+      const std::uint32_t j = nn[std::size_t(k)];
+      const Eigen::Vector3d row(1.0, im.uv[j].x() - im.uv[i].x(), im.uv[j].y() - im.uv[i].y());
+      A += row * row.transpose();
+      b += row * double(im.depth[j]);
+    }
+    const Eigen::Vector3d abc = A.ldlt().solve(b);
+    if (!abc.allFinite()) continue;
+    double sum2 = 0;
+    for (int k = 0; k < got; ++k) {
+      const std::uint32_t j = nn[std::size_t(k)];
+      const double r = abc[0] + abc[1] * (im.uv[j].x() - im.uv[i].x()) + abc[2] * (im.uv[j].y() - im.uv[i].y()) - im.depth[j];
+      sum2 += r * r;
+    }
+    spreads.push_back(float(std::sqrt(sum2 / double(got - 3))));
+  }
+  if (spreads.size() < 10) return 0.f;
+  // Neighbourhoods across an edge, a veil of mixed pixels or a thin part seen from its side spread far more than
+  // the noise, and can be most of a small object's: the lower quartile is what smooth surfaces give (x 1.12, the
+  // lower quartile of the spread of 16 Gaussian residuals in units of their sigma).
+  auto q = spreads.begin() + std::ptrdiff_t(spreads.size() / 10);
+  std::nth_element(spreads.begin(), q, spreads.end());
+  return 1.36f * *q;
+}
+
+Points3f smoothAlongRays(const Points3f& points, const Eigen::Isometry3f& T_sensor_points, int neighbours,
+                         float max_footprint, float sigma) {
+  Points3f out = points;
+  if (points.size() < 6 || neighbours < 6) return out;
+  const ImagePoints im = toImage(points, T_sensor_points, 1.f);
+  const PointIndex index(im.uv);
+  const Eigen::Isometry3f T_points_sensor = T_sensor_points.inverse();
+  std::vector<std::uint32_t> nn(static_cast<std::size_t>(neighbours)), idx;
+  std::vector<float> d2(static_cast<std::size_t>(neighbours)), res;
+  std::vector<char> use;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const float reach = max_footprint / std::max(im.depth[i], 1e-3f);
+    const int got = index.knn(im.uv[i], neighbours, nn.data(), d2.data());
+    idx.clear();
+    for (int k = 0; k < got; ++k)
+      if (d2[std::size_t(k)] <= reach * reach) idx.push_back(nn[std::size_t(k)]);
+    float at;
+    if (!fitDepthPlane(im, idx, im.uv[i].head<2>(), 3.f * sigma, at, use, res) || !(at > 1e-3f)) continue;
+    if (std::abs(at - im.depth[i]) > 4.f * sigma) continue;  // an edge or a stray point: leave it
+    out[i] = T_points_sensor * (im.sensor[i] * (at / im.depth[i]));
+  }
+  return out;
+}
+
+std::vector<char> markVeilPoints(const Points3f& points, const Points3f& normals, const Eigen::Vector3f& sensor,
+                                 float min_cos) {
+  std::vector<char> veil(points.size(), 0);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!normals[i].allFinite()) continue;
+    const Eigen::Vector3f ray = points[i] - sensor;
+    const float len = ray.norm();
+    if (len > 0 && std::abs(normals[i].dot(ray)) < min_cos * len) veil[i] = 1;
+  }
+  return veil;
+}
+
 Eigen::Matrix3f principalAxes(const Points3f& points, const Eigen::Vector3f& centre) {
   Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
   for (const auto& p : points) cov += (p - centre) * (p - centre).transpose();
   return Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f>(cov).eigenvectors();
 }
 
-Eigen::Vector3f principalExtents(const Points3f& points) {
+Eigen::Vector3f principalExtents(const Points3f& points, float trim) {
   if (points.size() < 2) return Eigen::Vector3f::Zero();
   const Eigen::Vector3f c = centroid(points);
   const Eigen::Matrix3f axes = principalAxes(points, c);
-  Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
-  Eigen::Vector3f hi = -lo;
-  for (const auto& p : points) {
-    const Eigen::Vector3f q = axes.transpose() * (p - c);
-    lo = lo.cwiseMin(q);
-    hi = hi.cwiseMax(q);
+  Eigen::Vector3f ext;
+  if (trim <= 0) {
+    Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
+    Eigen::Vector3f hi = -lo;
+    for (const auto& p : points) {
+      const Eigen::Vector3f q = axes.transpose() * (p - c);
+      lo = lo.cwiseMin(q);
+      hi = hi.cwiseMax(q);
+    }
+    ext = hi - lo;
+  } else {
+    // Quantiles along each axis: a few stray points (backscatter, mixed pixels) do not stretch the box.
+    std::vector<float> along(points.size());
+    const auto cut = std::size_t(std::floor(std::min(trim, 0.49f) * float(points.size())));
+    for (int a = 0; a < 3; ++a) {
+      for (std::size_t i = 0; i < points.size(); ++i) along[i] = axes.col(a).dot(points[i] - c);
+      std::nth_element(along.begin(), along.begin() + std::ptrdiff_t(cut), along.end());
+      const float lo = along[cut];
+      std::nth_element(along.begin(), along.end() - 1 - std::ptrdiff_t(cut), along.end());
+      ext[a] = along[points.size() - 1 - cut] - lo;
+    }
   }
-  Eigen::Vector3f ext = hi - lo;
   std::sort(ext.data(), ext.data() + 3, std::greater<float>());
   return ext;
 }

@@ -25,11 +25,13 @@ void checkDeadline(const Deadline& deadline, const char* stage);
 struct Scene {
   Points3f points;                   ///< voxel-filtered, outliers removed (the plane, if removed, is not here)
   Points3f normals;                  ///< of `points`, towards the sensor (NaN where undefined); see addSceneNormals
-  Points3f occluders;                ///< every filtered point incl. the plane: what can hide a model's surface
+  Points3f plane;                    ///< the removed dominant plane (a table): it can hide a model's surface too
   Eigen::Isometry3f T_sensor_work = Eigen::Isometry3f::Identity();
   float voxel_size = 0;              ///< [m] of `points`
   std::size_t input_points = 0;
   std::size_t finite_points = 0;
+  float depth_noise = 0;             ///< [m] measured along the rays (smoothNoisySurfaces)
+  bool smoothed = false;
 };
 
 /// Conversion to the work frame, crop box, voxel grid, statistical outlier removal, optional plane removal
@@ -38,6 +40,13 @@ Scene prepareScene(const PointCloud& cloud, const PreprocessParams& params, cons
 
 /// Normals of the scene's points, oriented towards the sensor: computed once per request for every cluster.
 void addSceneNormals(Scene& scene, const FeatureParams& features);
+
+/// Removes veil points (mixed pixels along the viewing rays, PreprocessParams::veil_cos). Needs the normals.
+void removeVeils(Scene& scene, const PreprocessParams& params);
+
+/// Measures the scene's depth noise and, above params.smooth_min_noise, moves every point along its ray onto its
+/// neighbours' plane and recomputes the normals (PreprocessParams). Sets scene.depth_noise and scene.smoothed.
+void smoothNoisySurfaces(Scene& scene, const PreprocessParams& params, const FeatureParams& features);
 
 /// A cluster: indices into Scene::points.
 using ClusterIndices = std::vector<std::uint32_t>;
@@ -61,9 +70,10 @@ struct ClusterFeatures {
 };
 
 /// `scene` gives the sensor origin and the points near the cluster (within `context` metres of its box) that
-/// RANSAC's model side may count as explained: a model's parts that fell into another cluster.
+/// RANSAC's model side may count as explained: a model's parts that fell into another cluster. The cluster's
+/// extent is measured between the `extent_trim` and 1 - `extent_trim` quantiles (ShortlistParams).
 ClusterFeatures describeCluster(const ClusterIndices& cluster, const Scene& scene, const FeatureParams& features,
-                                const RansacParams& ransac, float context, float noise_radius);
+                                const RansacParams& ransac, float context, float noise_radius, float extent_trim);
 
 /// Candidate views for a cluster: FLANN search over the views' global descriptors, then size checks.
 /// `allowed` (may be empty = all) restricts the objects. Returned in increasing descriptor distance.

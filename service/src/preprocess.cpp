@@ -105,18 +105,43 @@ Scene prepareScene(const PointCloud& cloud, const PreprocessParams& params, cons
   for (std::size_t i = 0; i < points.size(); ++i) tested[i] = !is_plane[i];
   const std::vector<char> outlier = markStatisticalOutliers(points, params.outlier_mean_k, params.outlier_stddev,
                                                             tested, kOutlierStatisticPoints);
-  Points3f plane;
   for (std::size_t i = 0; i < points.size(); ++i) {
-    if (is_plane[i]) plane.push_back(points[i]);
+    if (is_plane[i]) scene.plane.push_back(points[i]);
     else if (!outlier[i]) scene.points.push_back(points[i]);
   }
-  scene.occluders = scene.points;  // what hides parts of a model from the sensor: the objects and the table
-  scene.occluders.insert(scene.occluders.end(), plane.begin(), plane.end());
   return scene;
 }
 
 void addSceneNormals(Scene& scene, const FeatureParams& features) {
   scene.normals = estimateNormals(scene.points, features.normal_radius, scene.T_sensor_work.inverse().translation());
+}
+
+void removeVeils(Scene& scene, const PreprocessParams& params) {
+  if (params.veil_cos <= 0 || scene.points.empty()) return;
+  const std::vector<char> veil =
+      markVeilPoints(scene.points, scene.normals, scene.T_sensor_work.inverse().translation(), params.veil_cos);
+  Points3f points, normals;
+  for (std::size_t i = 0; i < scene.points.size(); ++i)
+    if (!veil[i]) {
+      points.push_back(scene.points[i]);
+      normals.push_back(scene.normals[i]);
+    }
+  scene.points.swap(points);
+  scene.normals.swap(normals);
+}
+
+void smoothNoisySurfaces(Scene& scene, const PreprocessParams& params, const FeatureParams& features) {
+  if (scene.points.size() < 10) return;
+  const float sigma = depthNoise(scene.points, scene.T_sensor_work);
+  scene.depth_noise = sigma;
+  if (params.smooth_min_noise <= 0 || sigma <= params.smooth_min_noise) return;
+  scene.smoothed = true;
+  // The slab a noisy surface was collapses onto the surface: filter again, so that its density is uniform.
+  scene.points = voxelFilter(
+      smoothAlongRays(scene.points, scene.T_sensor_work, params.smooth_neighbours, params.smooth_max_radius, sigma),
+      scene.voxel_size);
+  // The normals of the smoothed surface, at the features' scale as every other normal.
+  addSceneNormals(scene, features);
 }
 
 namespace {

@@ -104,7 +104,7 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
   for (const auto& o : library.objects()) context = std::max(context, o->diameter);
   const pipeline::ClusterFeatures cluster =
       pipeline::describeCluster(points, scene, params.features, params.ransac, std::min(context, 0.5f),
-                                params.scoring.noise_radius);
+                                params.scoring.noise_radius, params.shortlist.extent_trim);
   result.timings.features_ms = msSince(t);
   result.cluster_size = cluster.cloud.size();
   result.cluster_centroid = T_sensor_work * cluster.centroid;
@@ -397,13 +397,17 @@ RecognitionOutput Recognizer::recognize(const PointCloud& cloud, const RequestOp
   pipeline::Scene scene = pipeline::prepareScene(cloud, params.preprocess, params.input);
   out.input_points = scene.input_points;
   out.finite_points = scene.finite_points;
+  pipeline::addSceneNormals(scene, params.features);  // once for all clusters
+  pipeline::smoothNoisySurfaces(scene, params.preprocess, params.features);
+  pipeline::removeVeils(scene, params.preprocess);
+  out.depth_noise_m = scene.depth_noise;
+  out.smoothed = scene.smoothed;
   const std::vector<pipeline::ClusterIndices> clusters = pipeline::extractClusters(scene, params.preprocess, &out.dropped_clusters);
   std::vector<Points3f> cluster_points;
   for (const auto& c : clusters) {
     cluster_points.emplace_back();
     for (std::uint32_t i : c) cluster_points.back().push_back(scene.points[i]);
   }
-  if (!clusters.empty()) pipeline::addSceneNormals(scene, params.features);  // once for all clusters
   out.timings.preprocess_ms = msSince(t);
   pipeline::checkDeadline(options.deadline, "cluster extraction");
 

@@ -49,7 +49,7 @@ Eigen::Isometry3f rigidFromPairs(const Points3f& src, const Points3f& dst) {
 }
 
 ClusterFeatures describeCluster(const ClusterIndices& indices, const Scene& scene, const FeatureParams& features,
-                                const RansacParams& ransac, float context, float noise_radius) {
+                                const RansacParams& ransac, float context, float noise_radius, float extent_trim) {
   ClusterFeatures c;
   c.sensor_origin = scene.T_sensor_work.inverse().translation();
   // The cluster's points with the scene's normals (re-filtered when features use coarser voxels than the scene).
@@ -67,7 +67,7 @@ ClusterFeatures describeCluster(const ClusterIndices& indices, const Scene& scen
   c.fpfh = describeSurface(c.cloud, features, std::size_t(std::max(features.max_cluster_keypoints, 3)));
   c.global = globalDescriptor(c.cloud, c.fpfh);
   c.centroid = centroid(c.cloud.points);
-  c.extent = principalExtents(c.cloud.points);
+  c.extent = principalExtents(c.cloud.points, extent_trim);
   c.noise = surfaceNoise(c.cloud.points, noise_radius);
   {
     // Scene points around the cluster, with normals, for RANSAC's model side.

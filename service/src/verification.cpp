@@ -172,7 +172,9 @@ namespace objrec::pipeline {
 DepthBuffer sceneDepthFor(const Scene& scene, const ClusterFeatures& cluster, const ScoringParams& params, float voxel_size) {
   const float range = (cluster.centroid - cluster.sensor_origin).norm();
   DepthBuffer buffer(scene.T_sensor_work, params.visibility_cell_voxels * voxel_size / std::max(range, 0.05f));
-  for (const auto& p : scene.occluders) buffer.insert(p);
+  // What hides parts of a model from the sensor: the objects and the table.
+  for (const auto& p : scene.points) buffer.insert(p);
+  for (const auto& p : scene.plane) buffer.insert(p);
   return buffer;
 }
 

@@ -84,6 +84,8 @@ objrec::eval::QueryDiagnostics diagnose(const objrec::RecognitionOutput& out, co
   }
   d.shortlist_size = views;
   d.values["clusters"] = static_cast<double>(out.clusters.size());
+  d.values["depth_noise_m"] = out.depth_noise_m;
+  d.values["smoothed"] = out.smoothed ? 1.0 : 0.0;
   d.values["merged_clusters"] = static_cast<double>(out.merged_clusters);
   d.values["dropped_clusters"] = static_cast<double>(out.dropped_clusters);
   d.values["shortlist_views"] = views;

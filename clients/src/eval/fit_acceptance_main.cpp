@@ -2,7 +2,8 @@
 // writes its coefficients and threshold into a config file.
 //
 //   objrec-fit-acceptance --evidence A.csv [--evidence B.csv ...] [--validate C.csv ...]
-//                         [--unknown-rejection 0.97] [--l2 0.01] [--config IN.yaml] [--write OUT.yaml]
+//                         [--unknown-rejection 0.97] [--l2 0.01] [--features a,b,...] [--config IN.yaml]
+//                         [--write OUT.yaml]
 //
 // A row is positive when its cluster's best candidate is the true object (identity_right = 1), negative when
 // the object is not enrolled or another object won. Logistic regression by Newton's method with an L2 penalty on
@@ -108,8 +109,12 @@ struct Fit {
 
 double probability(const Fit& fit, const Row& r) { return objrec::acceptanceProbability(fit.params, r.x); }
 
-Fit fitLogistic(const std::vector<Row>& rows, double l2) {
+Fit fitLogistic(std::vector<Row> rows, double l2, const std::vector<bool>& use) {
   constexpr int d = int(objrec::kAcceptanceFeatures);
+  // A feature left out is held at 0, so its weight stays 0.
+  for (Row& r : rows)
+    for (int k = 0; k < d; ++k)
+      if (!use[std::size_t(k)]) r.x[std::size_t(k)] = 0;
   // Standardise, so that the penalty treats every feature alike; map back at the end.
   Eigen::VectorXd mean = Eigen::VectorXd::Zero(d), sd = Eigen::VectorXd::Zero(d);
   for (const Row& r : rows)
@@ -198,12 +203,14 @@ int main(int argc, char** argv) {
   app.footer(objrec::cli::exitCodeHelp());
   std::vector<std::string> train, validate;
   double unknown_rejection = 0.97, l2 = 0.01;
-  std::string config_in, write;
+  std::string config_in, write, features;
   app.add_option("--evidence", train, "evidence CSV to fit on (objrec-eval --evidence); repeat for several")->required();
   app.add_option("--validate", validate, "evidence CSV to report on only (never fitted)");
   app.add_option("--unknown-rejection", unknown_rejection, "share of the training files' unknown rows to reject")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--l2", l2, "L2 penalty on the standardised weights, per row")->check(CLI::Range(0.0, 100.0));
+  app.add_option("--features", features, "comma-separated features to use (default: all of them; names as the "
+                 "w_ keys without the prefix)");
   app.add_option("--config", config_in, "config to start from (default: the documented defaults)");
   app.add_option("--write", write, "write the config with the fitted model (decide_by: calibrated) to this file");
   return objrec::cli::run(app, argc, argv, [&]() -> int {
@@ -212,7 +219,14 @@ int main(int argc, char** argv) {
       for (Row& r : readEvidence(f)) rows.push_back(std::move(r));
     for (const auto& f : validate)
       for (Row& r : readEvidence(f)) held.push_back(std::move(r));
-    Fit fit = fitLogistic(rows, l2);
+    std::vector<bool> use(objrec::kAcceptanceFeatures, features.empty());
+    for (const std::string& name : objrec::cli::splitList(features)) {
+      std::size_t k = 0;
+      while (k < objrec::kAcceptanceFeatures && name != objrec::acceptanceFeatureNames()[k]) ++k;
+      if (k == objrec::kAcceptanceFeatures) throw Error(ErrorCode::InvalidInput, "--features: unknown feature '" + name + "'");
+      use[k] = true;
+    }
+    Fit fit = fitLogistic(rows, l2, use);
     fit.threshold = thresholdFor(fit, rows, unknown_rejection);
     report("train", fit, rows);
     if (!held.empty()) report("validate", fit, held);

@@ -280,6 +280,8 @@ void fillResult(RecognitionResultMsg& out, const RecognitionOutput& o, Arena& ar
   out.merged_clusters = o.merged_clusters;
   out.catalogue_version = o.catalogue_version;
   out.timings = toMsg(o.timings);
+  out.depth_noise_m = o.depth_noise_m;
+  out.smoothed = o.smoothed;
 }
 
 RecognitionOutput fromWire(const RecognitionResultMsg& m) {
@@ -334,6 +336,8 @@ RecognitionOutput fromWire(const RecognitionResultMsg& m) {
   o.merged_clusters = std::size_t(m.merged_clusters);
   o.catalogue_version = m.catalogue_version;
   o.timings = fromMsg(m.timings);
+  o.depth_noise_m = m.depth_noise_m;
+  o.smoothed = m.smoothed;
   o.frame_id = str(m.header.frame_id);
   return o;
 }

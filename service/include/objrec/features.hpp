@@ -82,10 +82,34 @@ void computeViewDescriptors(ModelViewData& view, const FeatureParams& params);
 /// fewer than 10 points have enough neighbours. The recogniser sets its inlier distances from it.
 float surfaceNoise(const Points3f& points, float radius, std::size_t max_points = 300);
 
+/// Depth noise of a range sensor's points [m], as a sigma, measured along the viewing rays: for at most
+/// `max_points` evenly spread points, the residual spread of the plane z = a + b u + c v fitted to their
+/// `neighbours` nearest in the image (u = x / z, v = y / z of the sensor frame; `T_sensor_points` maps the points
+/// there); the lower quartile of those, so that edges and veils do not count. Unlike surfaceNoise it does not
+/// saturate when the noise is as large as a neighbourhood: the neighbours are chosen by direction, not by
+/// distance. 0 when fewer than 10 neighbourhoods could be fitted.
+float depthNoise(const Points3f& points, const Eigen::Isometry3f& T_sensor_points, int neighbours = 16,
+                 std::size_t max_points = 400);
+
+/// Moves every point along its viewing ray onto the plane z = a + b u + c v fitted (robustly, twice reweighted)
+/// to its `neighbours` nearest in the image no farther than `max_footprint` metres at its depth: smoothing of the
+/// depth image, for sensors whose noise lies along the ray (stereo, time of flight, turbid water); k neighbours
+/// divide the noise by about sqrt(k). `sigma` is the depth noise (depthNoise); neighbours farther than 3 sigma from
+/// the fit (another surface) do not count, and a point farther than 4 sigma from it stays where it is.
+Points3f smoothAlongRays(const Points3f& points, const Eigen::Isometry3f& T_sensor_points, int neighbours,
+                         float max_footprint, float sigma);
+
+/// Veils: the mixed pixels a range sensor returns between an object's edge and what lies behind it line up along
+/// the viewing rays, so their normals are nearly perpendicular to the ray. Marks (1) the points whose normal is
+/// finite and within `min_cos` of perpendicular to the ray from `sensor` (|cos| < min_cos), as PCL's ShadowPoints.
+std::vector<char> markVeilPoints(const Points3f& points, const Points3f& normals, const Eigen::Vector3f& sensor,
+                                 float min_cos);
+
 /// Principal axes of a point set about `centre`: the covariance's eigenvectors as columns, least spread first.
 Eigen::Matrix3f principalAxes(const Points3f& points, const Eigen::Vector3f& centre);
 
-/// Principal extents of a point set [m], largest first (the box of the points in their PCA frame).
-Eigen::Vector3f principalExtents(const Points3f& points);
+/// Principal extents of a point set [m], largest first (the box of the points in their PCA frame). With `trim`
+/// > 0, the box between the trim and 1 - trim quantiles along each axis, so that stray points do not count.
+Eigen::Vector3f principalExtents(const Points3f& points, float trim = 0.f);
 
 }  // namespace objrec

@@ -32,6 +32,19 @@ struct PreprocessParams {
   float plane_distance = 0.007f;      ///< [m] plane inlier distance (a 6 mm spanner flat on a table must stay above it)
   float plane_min_share = 0.15f;      ///< the plane is removed only if it holds at least this share of points...
   float plane_min_extent = 0.4f;      ///< [m] ...and spans this in both directions (a box face is not a table)
+  /// Veils: mixed pixels between an edge and what lies behind it line up along the viewing rays. Points whose
+  /// normal makes |cos| below this with their ray are removed before clustering (PCL's ShadowPoints test;
+  /// 0.1 = within 6 degrees of perpendicular); 0 keeps them. Off by default: on the generated tuning sets 0.1 cost
+  /// 0.6 points of identity (1.4 at 30-40 % occlusion) and gained nothing under turbid noise.
+  float veil_cos = 0.f;
+  /// Noisy surfaces: when the scene's depth noise (sigma, measured along the rays) exceeds smooth_min_noise,
+  /// every point is moved along its ray onto the plane of its smooth_neighbours nearest neighbours in the image
+  /// (no farther than smooth_max_radius), which divides the noise by about their square root. A turbid-water or
+  /// long-range cloud is then a surface, not a slab, to describe and verify. smooth_min_noise 0 = never. Thin
+  /// parts (a screwdriver's shaft) lose detail, hence the threshold: the stereo benchmark's 2-3 mm stay as they are.
+  float smooth_min_noise = 0.004f;    ///< [m]
+  int smooth_neighbours = 32;
+  float smooth_max_radius = 0.03f;    ///< [m]
   float cluster_tolerance = 0.02f;    ///< [m] Euclidean clustering distance, > voxel_size
   int cluster_min_points = 60;        ///< smaller clusters are noise
   int cluster_max_points = 500000;
@@ -58,6 +71,9 @@ struct ShortlistParams {
   int max_objects = 5;      ///< objects whose views go on to RANSAC (nearest by their best view)
   int views_per_object = 4; ///< nearest views of each of those objects
   float size_margin = 0.25f;  ///< a cluster may exceed an object's extent by this share before it is ruled out
+  /// The cluster's extent is measured between the extent_trim and 1 - extent_trim quantiles along each principal
+  /// axis: backscatter in front of an object, or a veil of mixed pixels behind its edge, does not stretch it.
+  float extent_trim = 0.02f;
 };
 
 /// RANSAC initial alignment from FPFH correspondences with pre-rejection (paper 003 Algorithm 1 line 7).

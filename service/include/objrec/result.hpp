@@ -92,6 +92,8 @@ struct RecognitionOutput {
   std::size_t dropped_clusters = 0;     ///< clusters beyond max_clusters
   std::size_t merged_clusters = 0;      ///< clusters merged into a detection whose model explains them
   std::uint64_t catalogue_version = 0;  ///< catalogue the answer was computed against
+  double depth_noise_m = 0;             ///< the scene's depth noise measured along the rays (sigma) [m]
+  bool smoothed = false;                ///< the scene was smoothed along the rays (PreprocessParams::smooth_min_noise)
   StageTimings timings;                 ///< whole request
   std::string frame_id;                 ///< frame of the poses (the input's sensor frame)
 };
