@@ -167,6 +167,8 @@ void visitConfig(Config& c, V& v) {
   v.field("register_to_object", e.register_to_object, "", {}, "align a new view to the object's enrolled views first");
   v.field("register_min_fitness", e.register_min_fitness, "", Range{0, 1}, "registration below this fitness is refused");
   v.field("min_points", e.min_points, "", Range{3, 1e7}, "a view with fewer points after filtering is refused");
+  v.field("veil_cos", e.veil_cos, "", Range{0, 1},
+          "with a known viewpoint, points whose normal makes |cos| below this with their ray are veils and are removed; 0 = keep");
   v.end();
 }
 

@@ -188,6 +188,9 @@ struct EnrolmentParams {
   bool register_to_object = false;  ///< align a new view to the object's enrolled views before storing it
   float register_min_fitness = 0.6f;  ///< registration below this fitness is refused
   int min_points = 100;           ///< a view with fewer points after filtering is refused
+  /// Veils (mixed pixels along the rays behind an edge) are removed from a view whose viewpoint is known: points
+  /// whose normal makes |cos| below this with the ray from the viewpoint (PreprocessParams::veil_cos); 0 keeps them.
+  float veil_cos = 0.f;
 };
 
 /// Everything a config file holds.

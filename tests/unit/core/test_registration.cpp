@@ -50,7 +50,7 @@ Described describe(const PointCloud& q, const RecognitionParams& p) {
   pipeline::addSceneNormals(d.scene, p.features);
   const auto clusters = pipeline::extractClusters(d.scene, p.preprocess, nullptr);
   EXPECT_FALSE(clusters.empty());
-  d.cluster = pipeline::describeCluster(clusters.at(0), d.scene, p.features, p.ransac, 0.3f, p.scoring.noise_radius);
+  d.cluster = pipeline::describeCluster(clusters.at(0), d.scene, p.features, p.ransac, 0.3f, p.scoring.noise_radius, p.shortlist.extent_trim);
   d.scene_index = std::make_unique<PointIndex>(d.scene.points);
   d.depth = std::make_unique<pipeline::DepthBuffer>(pipeline::sceneDepthFor(d.scene, d.cluster, p.scoring, p.features.voxel_size));
   return d;
