@@ -214,11 +214,6 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_in, "config to start from (default: the documented defaults)");
   app.add_option("--write", write, "write the config with the fitted model (decide_by: calibrated) to this file");
   return objrec::cli::run(app, argc, argv, [&]() -> int {
-    std::vector<Row> rows, held;
-    for (const auto& f : train)
-      for (Row& r : readEvidence(f)) rows.push_back(std::move(r));
-    for (const auto& f : validate)
-      for (Row& r : readEvidence(f)) held.push_back(std::move(r));
     std::vector<bool> use(objrec::kAcceptanceFeatures, features.empty());
     for (const std::string& name : objrec::cli::splitList(features)) {
       std::size_t k = 0;
@@ -226,6 +221,11 @@ int main(int argc, char** argv) {
       if (k == objrec::kAcceptanceFeatures) throw Error(ErrorCode::InvalidInput, "--features: unknown feature '" + name + "'");
       use[k] = true;
     }
+    std::vector<Row> rows, held;
+    for (const auto& f : train)
+      for (Row& r : readEvidence(f)) rows.push_back(std::move(r));
+    for (const auto& f : validate)
+      for (Row& r : readEvidence(f)) held.push_back(std::move(r));
     Fit fit = fitLogistic(rows, l2, use);
     fit.threshold = thresholdFor(fit, rows, unknown_rejection);
     report("train", fit, rows);

@@ -175,5 +175,110 @@ TEST(Features, PrincipalExtentsOfABox) {
   EXPECT_NEAR(e[2], 0.05f, 1e-4f);
 }
 
+TEST(Features, PrincipalExtentsTrimIgnoresStrayPoints) {
+  Points3f pts;
+  for (int i = 0; i <= 40; ++i)
+    for (int j = 0; j <= 20; ++j) pts.emplace_back(i * 0.005f, j * 0.005f, 0.f);
+  for (int k = 0; k < 5; ++k) pts.emplace_back(0.1f, 0.05f, 0.3f + 0.01f * k);  // a few mixed pixels far behind
+  const Eigen::Vector3f raw = principalExtents(pts);
+  const Eigen::Vector3f trimmed = principalExtents(pts, 0.02f);
+  EXPECT_GT(raw[0], 0.3f) << "the stray points stretch the untrimmed box";
+  EXPECT_NEAR(trimmed[0], 0.2f, 0.02f);
+  EXPECT_NEAR(trimmed[1], 0.1f, 0.02f);
+}
+
+// A 0.3 m x 0.3 m plane 0.8 m in front of a sensor at the origin looking along +z, sampled on a 1.5 mrad grid of
+// rays, each point moved along its ray by Gaussian depth noise of `sigma`.
+Points3f noisyPlaneAlongRays(float sigma, std::uint32_t seed, float tilt = 0.3f) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> noise(0.f, sigma);
+  Points3f pts;
+  for (int i = -100; i <= 100; ++i)
+    for (int j = -100; j <= 100; ++j) {
+      const Eigen::Vector3f ray = Eigen::Vector3f(i * 0.0015f, j * 0.0015f, 1.f).normalized();
+      // Plane z = 0.8 + tilt * x: the ray's depth where it meets it.
+      const float t = 0.8f / (ray.z() - tilt * ray.x());
+      pts.push_back(ray * (t + noise(rng)));
+    }
+  return pts;
+}
+
+double depthRms(const Points3f& pts, float tilt = 0.3f) {
+  double sum = 0;
+  for (const auto& p : pts) {
+    const Eigen::Vector3f ray = p.normalized();
+    const double t = 0.8 / (ray.z() - tilt * ray.x());
+    sum += (p.norm() - t) * (p.norm() - t);
+  }
+  return std::sqrt(sum / pts.size());
+}
+
+TEST(Features, DepthNoiseMeasuresTheSigmaAlongTheRays) {
+  for (float sigma : {0.002f, 0.005f, 0.01f}) {
+    const Points3f pts = noisyPlaneAlongRays(sigma, 7);
+    const float measured = depthNoise(pts, Eigen::Isometry3f::Identity());
+    EXPECT_NEAR(measured, sigma, 0.25f * sigma) << "sigma " << sigma;
+  }
+  // Surface noise saturates once the noise is as large as its neighbourhood; depth noise keeps growing.
+  EXPECT_GT(depthNoise(noisyPlaneAlongRays(0.02f, 8), Eigen::Isometry3f::Identity()), 0.014f);
+}
+
+TEST(Features, SmoothingAlongTheRaysDividesTheNoiseAndKeepsADepthStep) {
+  const float sigma = 0.006f;
+  Points3f pts = noisyPlaneAlongRays(sigma, 9);
+  // A second surface 10 cm behind the right half: smoothing must not blend the two across the step.
+  for (auto& p : pts)
+    if (p.x() > 0.05f) p *= (p.norm() + 0.1f) / p.norm();
+  const Points3f smooth = smoothAlongRays(pts, Eigen::Isometry3f::Identity(), 32, 0.03f, sigma);
+  ASSERT_EQ(smooth.size(), pts.size());
+  Points3f front_raw, front_smooth, back_smooth;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const Eigen::Vector3f dir = (smooth[i] - pts[i]).normalized();
+    if ((smooth[i] - pts[i]).norm() > 1e-6f) {
+      EXPECT_GT(std::abs(dir.dot(pts[i].normalized())), 0.999f) << "moved off its ray";
+    }
+    if (pts[i].x() < 0.03f) {
+      front_raw.push_back(pts[i]);
+      front_smooth.push_back(smooth[i]);
+    }
+  }
+  const double raw_rms = depthRms(front_raw), smooth_rms = depthRms(front_smooth);
+  EXPECT_NEAR(raw_rms, sigma, 0.1 * sigma);
+  EXPECT_LT(smooth_rms, raw_rms / 2.5) << "32 neighbours should divide the noise by about 5";
+  // No point lands in the 10 cm gap between the surfaces.
+  int in_gap = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const Eigen::Vector3f ray = smooth[i].normalized();
+    const double front = 0.8 / (ray.z() - 0.3 * ray.x());
+    const double d = smooth[i].norm() - front;
+    in_gap += d > 0.03 && d < 0.07;
+  }
+  EXPECT_LT(in_gap, int(pts.size() / 200));
+}
+
+TEST(Features, VeilPointsLieAlongTheRays) {
+  // A plane facing the sensor, and a veil of mixed pixels that runs along the rays from its edge.
+  Points3f pts, normals;
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 20; ++j) {
+      pts.emplace_back(i * 0.004f, j * 0.004f, 0.6f);
+      normals.emplace_back(0.f, 0.f, -1.f);
+    }
+  const std::size_t surface = pts.size();
+  for (int k = 1; k <= 20; ++k)
+    for (int j = 0; j < 20; ++j) {
+      const Eigen::Vector3f on_edge(0.08f, j * 0.004f, 0.6f);
+      pts.push_back(on_edge * (1.f + 0.01f * k));           // along the ray through the edge
+      normals.emplace_back(Eigen::Vector3f(1.f, 0.f, -0.08f / 0.6f).normalized());  // perpendicular to it
+    }
+  normals.emplace_back(std::nanf(""), 0.f, 0.f);
+  pts.emplace_back(0.f, 0.f, 0.6f);
+  const std::vector<char> veil = markVeilPoints(pts, normals, Eigen::Vector3f::Zero(), 0.1f);
+  ASSERT_EQ(veil.size(), pts.size());
+  for (std::size_t i = 0; i < surface; ++i) EXPECT_FALSE(veil[i]) << i;
+  for (std::size_t i = surface; i + 1 < pts.size(); ++i) EXPECT_TRUE(veil[i]) << i;
+  EXPECT_FALSE(veil.back()) << "a point without a normal is not judged";
+}
+
 }  // namespace
 }  // namespace objrec

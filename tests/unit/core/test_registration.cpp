@@ -166,6 +166,58 @@ TEST(Registration, VerificationSeparatesTheTruePoseFromWrongOnes) {
   EXPECT_LT(pipeline::decisionScore(at(*f.library->findObject("mug"), T_true), ScoringParams{}), 0.5);
 }
 
+TEST(Registration, EvidenceSaysWhatTheSensorSawOfTheModel) {
+  const Fixture& f = fixture();
+  const RecognitionParams& p = f.config.recognition;
+  const Eigen::Isometry3f T_true = cameraAt(100.f, 40.f);
+  const ObjectModel& hammer = *f.library->findObject("hammer");
+  const auto at = [&](const Described& d, const Eigen::Isometry3f& T_camera_object) {
+    return pipeline::verify(d.cluster, *d.scene_index, hammer, T_camera_object.inverse(), *d.depth, p.scoring,
+                            p.features.voxel_size).evidence;
+  };
+  const PointCloud whole = renderQuery("hammer", T_true);
+  const Described full = describe(whole, p);
+  const Evidence right = at(full, T_true);
+  EXPECT_GT(right.cluster_explained, 0.95);
+  EXPECT_GT(right.explained, 0.8);
+  EXPECT_LT(right.contradicted, 0.05);
+  EXPECT_GT(right.free_space, 0.95);
+  EXPECT_GT(right.inlier_distance_m, 0.0);
+  EXPECT_LT(right.residual_m, right.inlier_distance_m);
+  const double shares = right.explained + right.occluded + right.contradicted + right.unobserved;
+  EXPECT_NEAR(shares, 1.0, 1e-6);
+
+  // The model 2 cm nearer the sensor than the points: the sensor saw through its surface.
+  Eigen::Isometry3f nearer = T_true;
+  nearer.translation() -= 0.02f * T_true.translation().normalized();
+  const Evidence seen_through = at(full, nearer);
+  EXPECT_GT(seen_through.contradicted, 0.5);
+  EXPECT_LT(seen_through.free_space, 0.5);
+  // 2 cm farther: the points hide the model's surface, which is then occluded, not contradicted.
+  Eigen::Isometry3f farther = T_true;
+  farther.translation() += 0.02f * T_true.translation().normalized();
+  const Evidence hidden = at(full, farther);
+  EXPECT_GT(hidden.occluded, 0.5);
+  EXPECT_LT(hidden.contradicted, 0.2);
+
+  // Half the cluster removed (the seed's occlusion by removal): the rest still lies on the model, the missing half
+  // is surface with no return in its direction, and nothing contradicts the model.
+  PointCloud half;
+  half.frame_id = whole.frame_id;
+  half.sensor_origin = whole.sensor_origin;
+  std::vector<float> xs;
+  for (const auto& q : whole.points) xs.push_back(q.x());
+  std::nth_element(xs.begin(), xs.begin() + xs.size() / 2, xs.end());
+  for (const auto& q : whole.points)
+    if (q.x() < xs[xs.size() / 2]) half.points.push_back(q);
+  half.width = std::uint32_t(half.points.size());
+  const Evidence occluded = at(describe(half, p), T_true);
+  EXPECT_GT(occluded.cluster_explained, 0.95);
+  EXPECT_LT(occluded.explained, right.explained - 0.2);
+  EXPECT_GT(occluded.unobserved, right.unobserved + 0.2);
+  EXPECT_LT(occluded.contradicted, 0.05);
+}
+
 TEST(Registration, NearSymmetriesMapMuchOfTheModelOntoItself) {
   const Fixture& f = fixture();
   const RecognitionParams& p = f.config.recognition;

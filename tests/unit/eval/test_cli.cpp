@@ -47,7 +47,8 @@ TEST(eval_cli, RunsADatasetEndToEndWithOcclusionAndPlots) {
   const ProcessResult r = eval(tmp.path(), "--db " + q(db) + " --dataset " + q(data) + " --predictions " +
                                      q((out / "pred.csv").string()) + " --report " + q((out / "report.json").string()) +
                                      " --outcomes " + q((out / "outcomes.csv").string()) + " --plots " +
-                                     q((out / "plots").string()) + " --occlude 0.3:0.4 --seed 3");
+                                     q((out / "plots").string()) + " --evidence " + q((out / "evidence.csv").string()) +
+                                     " --occlude 0.3:0.4 --seed 3");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("4/4 queries"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("level 0.30-0.40: TPR"), std::string::npos) << r.err;
@@ -82,6 +83,41 @@ TEST(eval_cli, RunsADatasetEndToEndWithOcclusionAndPlots) {
             nlohmann::json({"cereal_box", "mug", "unknown"}));
   for (const char* png : {"roc.png", "precision_recall.png", "confusion.png", "confusion_0.30-0.40.png"})
     EXPECT_GT(fs::file_size(out / "plots" / png), 5000u) << png;
+
+  // The evidence of every scored cluster, and the acceptance model fitted to it and written into a config that
+  // objrec-eval then reads.
+  std::istringstream evidence(readFile(out / "evidence.csv"));
+  std::getline(evidence, line);
+  EXPECT_EQ(line.rfind("id,level,object,candidate,identity_right,", 0), 0u) << line;
+  for (const char* column : {",cluster_explained,", ",explained,", ",occluded,", ",contradicted,", ",unobserved,",
+                             ",free_space,", ",margin,", ",acceptance,"})
+    EXPECT_NE(line.find(column), std::string::npos) << column;
+  std::size_t evidence_rows = 0;
+  while (std::getline(evidence, line)) ++evidence_rows;
+  EXPECT_GE(evidence_rows, 6u);
+  const fs::path fitted = out / "fitted.yaml";
+  const ProcessResult fit = run(tmp.path(), OBJREC_FIT_EXE, "--evidence " + q((out / "evidence.csv").string()) +
+                                                                " --l2 1 --write " + q(fitted.string()));
+  ASSERT_EQ(fit.exit_code, 0) << fit.err;
+  const std::string yaml = readFile(fitted);
+  EXPECT_NE(yaml.find("decide_by: calibrated"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("w_fit:"), std::string::npos);
+  const ProcessResult reread = eval(tmp.path(), "--config " + q(fitted.string()) + " --print-config");
+  ASSERT_EQ(reread.exit_code, 0) << reread.err;
+  EXPECT_NE(reread.out.find("decide_by: calibrated"), std::string::npos);
+}
+
+TEST(eval_cli, FitAcceptanceNamesWhatIsWrongWithItsInput) {
+  test::TempDir tmp("cli_fit");
+  const int invalid = exitCodeFor(ErrorCode::InvalidInput), not_found = exitCodeFor(ErrorCode::NotFound);
+  ProcessResult r = run(tmp.path(), OBJREC_FIT_EXE, "--evidence " + q((tmp.path() / "none.csv").string()));
+  EXPECT_EQ(r.exit_code, not_found) << r.err;
+  std::ofstream(tmp.path() / "predictions.csv") << "id,object,score\nq1,mug,0.9\n";
+  r = run(tmp.path(), OBJREC_FIT_EXE, "--evidence " + q((tmp.path() / "predictions.csv").string()));
+  EXPECT_EQ(r.exit_code, invalid);
+  EXPECT_NE(r.err.find("no column 'level'"), std::string::npos) << r.err;
+  r = run(tmp.path(), OBJREC_FIT_EXE, "--evidence x.csv --features fit,nonsense");
+  EXPECT_EQ(r.exit_code, invalid);
 }
 
 TEST(eval_cli, BadInputsExitWithTheirCodes) {
@@ -107,6 +143,38 @@ TEST(eval_cli, BadInputsExitWithTheirCodes) {
   r = eval(tmp.path(), "--print-config");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("accept_threshold"), std::string::npos);
+}
+
+// Real range scans, leave one scan out: every Stanford bunny scan is queried against views built from the
+// other nine (objrec-realscans, objrec-enroll import, objrec-eval, as the held-out benchmark runs them).
+TEST(eval_cli, EveryRealBunnyScanIsRecognisedFromTheOtherScans) {
+  const fs::path conf = fs::path(OBJREC_SHARED_DATA) / "stanford_bunny" / "bun.conf";
+  if (!fs::exists(conf)) GTEST_SKIP() << "no " << conf << " (../shared/data is absent)";
+  test::TempDir tmp("cli_realscans");
+  const fs::path folds = tmp.path() / "folds";
+  ProcessResult r = run(tmp.path(), OBJREC_REALSCANS_EXE, "--conf " + q(conf.string()) + " --object bunny --range 0.6 --out " +
+                                                              q(folds.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  int fold_count = 0;
+  for (const auto& fold : fs::directory_iterator(folds)) {
+    ++fold_count;
+    const std::string name = fold.path().filename().string(), db = (tmp.path() / (name + ".db")).string();
+    r = run(tmp.path(), OBJREC_ENROLL_EXE, "--db " + q(db) + " import --dataset " + q(fold.path().string()));
+    ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
+    const fs::path outcomes = tmp.path() / (name + ".outcomes.csv");
+    r = eval(tmp.path(), "--db " + q(db) + " --dataset " + q(fold.path().string()) + " --predictions " +
+                             q((tmp.path() / (name + ".csv")).string()) + " --report " +
+                             q((tmp.path() / (name + ".json")).string()) + " --outcomes " + q(outcomes.string()));
+    ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
+    std::istringstream rows(readFile(outcomes));
+    std::string line;
+    std::getline(rows, line);
+    ASSERT_EQ(line, kOutcomesHeader);
+    ASSERT_TRUE(std::getline(rows, line)) << name;
+    EXPECT_NE(line.find(",bunny,bunny,correct,"), std::string::npos) << name << ": " << line;
+    EXPECT_EQ(line.substr(line.rfind(',') + 1), "1") << name << ": pose not correct: " << line;
+  }
+  EXPECT_EQ(fold_count, 10);
 }
 
 }  // namespace
