@@ -14,6 +14,13 @@ add_library(objrec_core
   src/verification.cpp
   src/acceptance.cpp
   src/recognizer.cpp
+  src/stages/describe.cpp
+  src/stages/shortlist.cpp
+  src/stages/align.cpp
+  src/stages/select.cpp
+  src/stages/refine.cpp
+  src/stages/resolve.cpp
+  src/stages/decide.cpp
   src/view_builder.cpp
 )
 target_include_directories(objrec_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

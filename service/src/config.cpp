@@ -57,6 +57,7 @@ void visitConfig(Config& c, V& v) {
   v.field("max_cluster_keypoints", f.max_cluster_keypoints, "", Range{3, 1e6}, "cluster keypoints kept: the most distinctive of twice as many");
   v.field("fpfh_max_neighbours", f.fpfh_max_neighbours, "", Range{4, 1e6}, "neighbours per SPFH at most (denser neighbourhoods are thinned)");
   v.floats("fpfh_radii", f.fpfh_radii, "m", Range{0.001, 0.5}, "FPFH radius set (paper 003 Table III; test05 used 5 and 15 mm)");
+  v.field("max_context", f.max_context, "m", Range{0.01, 10}, "scene points this far around a cluster at most may hold parts of its object");
   v.end();
 
   v.begin("shortlist", "Candidate views for RANSAC: FLANN over per-view global descriptors plus size checks.");
@@ -93,6 +94,8 @@ void visitConfig(Config& c, V& v) {
   v.field("screening_iterations", i.screening_iterations, "", Range{0, 1000}, "iterations of the screening ICP");
   v.field("refine_candidates", i.refine_candidates, "", Range{1, 1000}, "best objects (by RANSAC score) refined and verified");
   v.field("hypotheses_per_object", i.hypotheses_per_object, "", Range{1, 100}, "distinct RANSAC poses refined per object");
+  v.field("distinct_rotation_deg", i.distinct_rotation_deg, "deg", Range{0, 180}, "poses of one object closer than this rotation...");
+  v.field("distinct_translation", i.distinct_translation, "m", Range{0, 1}, "...and this translation are one pose");
   v.end();
 
   v.begin("alternatives", "Near-symmetric twins of the winning pose (hidden mug handle, spanner end for end), found by registering each model to itself.");
@@ -101,6 +104,8 @@ void visitConfig(Config& c, V& v) {
   v.field("min_overlap", al.min_overlap, "", Range{0, 1}, "share of the model a rotation maps onto itself, to count as a near-symmetry");
   v.field("max_overlap", al.max_overlap, "", Range{0, 1}, "at or above this the rotation is an exact symmetry and is not tried");
   v.field("max_per_object", al.max_per_object, "", Range{0, 100}, "near-symmetries kept per object, most overlapping first");
+  v.field("distinct_rotation_deg", al.distinct_rotation_deg, "deg", Range{0, 180}, "near-symmetries closer than this rotation...");
+  v.field("distinct_translation", al.distinct_translation, "m", Range{0, 1}, "...and this translation are one");
   v.field("margin", al.margin, "", Range{0, 1}, "an alternative replaces the winner only when it scores this much higher");
   v.field("revolution_min_overlap", al.revolution_min_overlap, "", Range{0, 1},
           "share of the model every twelfth of a turn about a near-symmetry's axis keeps, for a near-revolution axis");

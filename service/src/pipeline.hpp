@@ -55,6 +55,19 @@ using ClusterIndices = std::vector<std::uint32_t>;
 /// broken by position, so the order is deterministic).
 std::vector<ClusterIndices> extractClusters(const Scene& scene, const PreprocessParams& params, std::size_t* dropped);
 
+/// Adds the time from its construction to its destruction to `total` [ms]: the one way stages are timed.
+class StageClock {
+ public:
+  explicit StageClock(double& total) : total_(total), start_(std::chrono::steady_clock::now()) {}
+  ~StageClock() { total_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count(); }
+  StageClock(const StageClock&) = delete;
+  StageClock& operator=(const StageClock&) = delete;
+
+ private:
+  double& total_;
+  std::chrono::steady_clock::time_point start_;
+};
+
 /// A cluster ready for matching: work-frame points, normals towards the sensor, FPFH and global descriptor.
 struct ClusterFeatures {
   OrientedPoints cloud;                 ///< work frame
@@ -180,28 +193,28 @@ struct ScoredPose {
 };
 
 /// ICP from `start` (`points` cluster points for `iterations`; none when 0), then verification and both
-/// scores. Adds the time spent to `icp_ms` and `verify_ms`.
+/// scores. Adds the time spent to `timings` (icp_ms, verify_ms).
 ScoredPose refineAndScore(const ClusterFeatures& cluster, const PointIndex& scene_index, const DepthBuffer& scene_depth,
                           const ObjectModel& object, const Alignment& start, const RecognitionParams& params, int points,
-                          int iterations, double* icp_ms, double* verify_ms);
+                          int iterations, StageTimings& timings);
 
 /// The best twin of `pose` under `object.near_symmetries`: each is screened by the short ICP and verified, the
 /// best is refined by the full ICP. Returned only when it scores higher than `pose` by params.alternatives.margin.
-/// Adds the time spent to `icp_ms` and `verify_ms`.
+/// Adds the time spent to `timings`.
 std::optional<ScoredPose> bestTwin(const ClusterFeatures& cluster, const PointIndex& scene_index,
                                    const DepthBuffer& scene_depth, const ObjectModel& object, const ScoredPose& pose,
-                                   const RecognitionParams& params, double* icp_ms, double* verify_ms);
+                                   const RecognitionParams& params, StageTimings& timings);
 
 /// For an object with a near-revolution axis: `pose` turned about the axis in steps of about
 /// params.alternatives.sweep_step_deg, each turn verified. The turns within sweep_tolerance of the best form an
 /// arc (the hidden handle could be anywhere on it), and its middle is returned: refined by the full ICP when that
 /// stays within half a step of it, else as turned. Nothing when every turn fits alike, when `pose` is already in
 /// the middle, or when the arc does not hold `pose` and its middle does not score `margin` higher. Adds the time
-/// spent to `icp_ms` and `verify_ms`.
+/// spent to `timings`.
 std::optional<ScoredPose> middleOfEqualTurns(const ClusterFeatures& cluster, const PointIndex& scene_index,
                                              const DepthBuffer& scene_depth, const ObjectModel& object,
-                                             const ScoredPose& pose, const RecognitionParams& params, double* icp_ms,
-                                             double* verify_ms);
+                                             const ScoredPose& pose, const RecognitionParams& params,
+                                             StageTimings& timings);
 
 /// Least-squares rigid transform mapping `src` onto `dst` (Kabsch/Umeyama without scale).
 Eigen::Isometry3f rigidFromPairs(const Points3f& src, const Points3f& dst);

@@ -4,19 +4,13 @@
 #include "objrec/recognizer.hpp"
 
 #include "model_index.hpp"
-#include "objrec/acceptance.hpp"
 #include "objrec/error.hpp"
 #include "pipeline.hpp"
-
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
+#include "stages/stages.hpp"
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cstdio>
-#include <map>
-#include <set>
 #include <sstream>
 #include <thread>
 
@@ -28,60 +22,6 @@ using Clock = std::chrono::steady_clock;
 
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-// splitmix64: independent, reproducible random streams per (cluster, view, radius).
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
-
-// Runs fn(i) for i in [0, n) on up to `threads` threads; each i writes only its own output slot, so the
-// result does not depend on the thread count.
-template <class Fn>
-void parallelFor(std::size_t n, int threads, Fn&& fn) {
-  if (threads <= 1 || n <= 1) {
-    for (std::size_t i = 0; i < n; ++i) fn(i);
-    return;
-  }
-  tbb::task_arena arena(threads);
-  arena.execute([&] { tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) { fn(i); }); });
-}
-
-std::string format(const char* fmt, double a, double b) {
-  char buf[160];
-  std::snprintf(buf, sizeof buf, fmt, a, b);
-  return buf;
-}
-
-// One refined and verified hypothesis: a scored pose of one view's object.
-struct Hypothesis : pipeline::ScoredPose {
-  const ObjectModel* object = nullptr;
-  const ModelView* view = nullptr;
-};
-
-// Higher score first; ties by fitness, then names and ids, so the winner never depends on evaluation order.
-bool better(const Hypothesis& a, const Hypothesis& b) {
-  if (a.score != b.score) return a.score > b.score;
-  if (a.verification.fitness != b.verification.fitness) return a.verification.fitness > b.verification.fitness;
-  if (a.object->name != b.object->name) return a.object->name < b.object->name;
-  return a.view->data.id < b.view->data.id;
-}
-
-// Objects compete by the identity score of their best pose, and each object's poses by the decision score
-// (see ScoringParams::unobserved_weight). Afterwards front() is the winner and each object's hypotheses
-// are together, best pose first.
-void rank(std::vector<Hypothesis>& hypotheses) {
-  std::sort(hypotheses.begin(), hypotheses.end(), better);
-  std::map<const ObjectModel*, double> identity;  // of each object's best pose (the first one seen)
-  for (const Hypothesis& h : hypotheses) identity.emplace(h.object, h.identity_score);
-  std::stable_sort(hypotheses.begin(), hypotheses.end(), [&](const Hypothesis& a, const Hypothesis& b) {
-    const double ia = identity.at(a.object), ib = identity.at(b.object);
-    if (ia != ib) return ia > ib;
-    return a.object->name < b.object->name;
-  });
-}
-
 // A cluster's answer plus what the grouping step needs: the winning object and its alignment.
 struct ClusterOutcome {
   ClusterResult result;
@@ -89,215 +29,26 @@ struct ClusterOutcome {
   Eigen::Isometry3f T_object_work = Eigen::Isometry3f::Identity();
 };
 
+// Section IV for one cluster: the stages of stages/stages.hpp, in order, until one ends the cluster.
 ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::size_t cluster_index, const pipeline::Scene& scene,
                                 const PointIndex& scene_index, const ModelLibrary& library,
                                 const RecognitionParams& params, const std::vector<const ObjectModel*>& allowed,
                                 const pipeline::Deadline& deadline) {
+  pipeline::ClusterJob job(points, cluster_index, scene, scene_index, library, params, allowed, deadline);
   ClusterOutcome outcome;
-  ClusterResult& result = outcome.result;
-  const Eigen::Isometry3f T_sensor_work = scene.T_sensor_work;
-
-  // Cluster features (Algorithm 1, line 5): voxel grid, normals towards the sensor, FPFH at each radius.
-  // The seed's centroid shift (lines 1-2) is implicit: the rigid fits below centre both point sets.
-  auto t = Clock::now();
-  float context = 0;
-  for (const auto& o : library.objects()) context = std::max(context, o->diameter);
-  const pipeline::ClusterFeatures cluster =
-      pipeline::describeCluster(points, scene, params.features, params.ransac, std::min(context, 0.5f),
-                                params.scoring.noise_radius, params.shortlist.extent_trim);
-  result.timings.features_ms = msSince(t);
-  result.cluster_size = cluster.cloud.size();
-  result.cluster_centroid = T_sensor_work * cluster.centroid;
-  {
-    Points3f in_sensor = cluster.cloud.points;
-    transformInPlace(in_sensor, T_sensor_work);
-    result.cluster_box = bounds(in_sensor);
-  }
-  if (cluster.cloud.size() < 3) {
-    result.reason = "cluster has too few points with normals";
-    return outcome;
-  }
-  pipeline::checkDeadline(deadline, "feature extraction");
-
-  // Shortlist: global descriptor search plus size checks, instead of every view of the database.
-  t = Clock::now();
-  const std::vector<const ModelView*> candidates = pipeline::shortlistViews(cluster, library, params.shortlist, allowed);
-  result.timings.shortlist_ms = msSince(t);
-  result.shortlist_size = int(candidates.size());
-  for (const ModelView* v : candidates) result.shortlist_objects.push_back(v->data.object);
-  std::sort(result.shortlist_objects.begin(), result.shortlist_objects.end());
-  result.shortlist_objects.erase(std::unique(result.shortlist_objects.begin(), result.shortlist_objects.end()),
-                                 result.shortlist_objects.end());
-  if (candidates.empty()) {
-    result.reason = "no enrolled view is compatible with this cluster (size or descriptor)";
-    return outcome;
-  }
-
-  // Algorithm 1, lines 4-11: for each candidate view and radius, a RANSAC initial alignment. (The seed keeps
-  // the radius with the best one-sided fitness per view; here every alignment competes below on its two-sided
-  // score, which picks poses better.)
-  t = Clock::now();
-  const std::size_t radii = params.features.fpfh_radii.size();
-  std::vector<pipeline::Alignment> per_task(candidates.size() * radii);
-  parallelFor(per_task.size(), params.threads, [&](std::size_t task) {
-    pipeline::checkDeadline(deadline, "RANSAC alignment");
-    const ModelView& view = *candidates[task / radii];
-    const std::size_t r = task % radii;
-    const std::uint64_t seed = mix(params.ransac.seed ^ mix(cluster_index * 1000003ull + std::uint64_t(view.data.id)) ^ mix(r));
-    per_task[task] = pipeline::ransacAlign(cluster, r, view, *library.findObject(view.data.object), params.ransac,
-                                           params.scoring.inlier_distance, seed);
-  });
-  result.timings.ransac_ms = msSince(t);
-  pipeline::checkDeadline(deadline, "RANSAC alignment");
-
-  // Algorithm 2: objects compete with their best alignments. The best few objects are refined by ICP
-  // (Algorithm 1, line 12) against the object's fused model and verified in both directions, each with up to
-  // `hypotheses_per_object` distinct poses: a flipped twin of the right pose often scores as well in RANSAC.
-  struct Seedling {
-    const ModelView* view;
-    pipeline::Alignment alignment;
-  };
-  std::map<const ObjectModel*, std::vector<Seedling>> by_object;
-  for (std::size_t task = 0; task < per_task.size(); ++task)
-    if (per_task[task].valid) {
-      const ModelView* view = candidates[task / radii];
-      by_object[library.findObject(view->data.object)].push_back({view, per_task[task]});
-    }
-  const auto stronger = [](const Seedling& a, const Seedling& b) {
-    if (a.alignment.score != b.alignment.score) return a.alignment.score > b.alignment.score;
-    if (a.view->data.id != b.view->data.id) return a.view->data.id < b.view->data.id;
-    return a.alignment.radius < b.alignment.radius;
-  };
-  std::vector<std::vector<Seedling>> objects_ranked;
-  for (auto& [object, seeds] : by_object) {
-    std::sort(seeds.begin(), seeds.end(), stronger);
-    std::vector<Seedling> distinct;
-    for (const Seedling& s : seeds) {
-      bool same = false;
-      for (const Seedling& d : distinct) {
-        const Eigen::Isometry3f delta = s.alignment.T_object_work * d.alignment.T_object_work.inverse();
-        same = same || (Eigen::AngleAxisf(delta.linear()).angle() < 0.17f && delta.translation().norm() < 0.01f);
+  if (pipeline::describe(job) && pipeline::shortlist(job)) {
+    pipeline::align(job);
+    if (pipeline::selectPoses(job)) {
+      pipeline::refine(job);
+      pipeline::resolveAmbiguity(job);
+      pipeline::decide(job);
+      if (job.result.valid) {
+        outcome.object = job.hypotheses.front().object;
+        outcome.T_object_work = job.hypotheses.front().alignment.T_object_work;
       }
-      if (!same) distinct.push_back(s);
-      if (int(distinct.size()) >= std::max(1, params.icp.hypotheses_per_object)) break;
     }
-    objects_ranked.push_back(std::move(distinct));
   }
-  std::sort(objects_ranked.begin(), objects_ranked.end(),
-            [&](const auto& a, const auto& b) { return stronger(a.front(), b.front()); });
-  if (objects_ranked.size() > std::size_t(std::max(1, params.icp.refine_candidates)))
-    objects_ranked.resize(std::size_t(params.icp.refine_candidates));
-  std::vector<Seedling> ranked;
-  for (const auto& seeds : objects_ranked) ranked.insert(ranked.end(), seeds.begin(), seeds.end());
-  if (ranked.empty()) {
-    result.reason = "RANSAC found no alignment with any candidate view";
-    return outcome;
-  }
-
-  const pipeline::DepthBuffer scene_depth =
-      pipeline::sceneDepthFor(scene, cluster, params.scoring, params.features.voxel_size);
-  std::vector<Hypothesis> hypotheses(ranked.size());
-  std::vector<double> icp_ms(ranked.size()), verify_ms(ranked.size());
-  parallelFor(ranked.size(), params.threads, [&](std::size_t h) {
-    pipeline::checkDeadline(deadline, "ICP refinement");
-    Hypothesis& hyp = hypotheses[h];
-    hyp.view = ranked[h].view;
-    hyp.object = library.findObject(hyp.view->data.object);
-    static_cast<pipeline::ScoredPose&>(hyp) =
-        pipeline::refineAndScore(cluster, scene_index, scene_depth, *hyp.object, ranked[h].alignment, params,
-                                 params.icp.screening_points, params.icp.screening_iterations, &icp_ms[h], &verify_ms[h]);
-  });
-  for (std::size_t h = 0; h < ranked.size(); ++h) {
-    result.timings.icp_ms += icp_ms[h];
-    result.timings.verify_ms += verify_ms[h];
-  }
-  rank(hypotheses);
-  {
-    // The winner of the screening gets the full ICP and is verified again.
-    Hypothesis& best = hypotheses.front();
-    static_cast<pipeline::ScoredPose&>(best) =
-        pipeline::refineAndScore(cluster, scene_index, scene_depth, *best.object, best.alignment, params, params.icp.max_points,
-                                 params.icp.max_iterations, &result.timings.icp_ms, &result.timings.verify_ms);
-    rank(hypotheses);
-  }
-  if (params.alternatives.enabled) {
-    // The winner's near-symmetric twins (a mug with its handle hidden, a spanner end for end): RANSAC may have
-    // found the wrong one of two poses that fit this view almost equally.
-    pipeline::checkDeadline(deadline, "near-symmetric twins");
-    Hypothesis& best = hypotheses.front();
-    if (auto twin = pipeline::bestTwin(cluster, scene_index, scene_depth, *best.object, best, params,
-                                       &result.timings.icp_ms, &result.timings.verify_ms))
-      static_cast<pipeline::ScoredPose&>(best) = *twin;
-    // A mug whose handle is hidden fits a whole arc of turns about its body's axis equally: answer the middle.
-    pipeline::checkDeadline(deadline, "turns about a near-revolution axis");
-    if (auto middle = pipeline::middleOfEqualTurns(cluster, scene_index, scene_depth, *best.object, best, params,
-                                                    &result.timings.icp_ms, &result.timings.verify_ms)) {
-      static_cast<pipeline::ScoredPose&>(best) = *middle;
-      // The middle may score a little below the object's other poses, which were only screened: it stays the
-      // object's answer, so they go.
-      const ObjectModel* object = best.object;
-      hypotheses.erase(std::remove_if(hypotheses.begin() + 1, hypotheses.end(),
-                                      [&](const Hypothesis& h) { return h.object == object; }),
-                       hypotheses.end());
-    }
-    rank(hypotheses);
-  }
-
-  // Decision: the best hypothesis, if its score clears the threshold; else the cluster is unknown.
-  std::set<const ObjectModel*> listed;
-  for (const Hypothesis& h : hypotheses) {
-    if (!listed.insert(h.object).second) continue;  // one candidate per object: its best pose
-    CandidateScore c;
-    c.object = h.object->name;
-    c.view_id = h.view->data.id;
-    c.view_name = h.view->data.name;
-    c.radius = h.alignment.radius;
-    c.fitness = h.verification.fitness;
-    c.coverage = h.verification.coverage;
-    c.score = h.score;
-    c.identity_score = h.identity_score;
-    c.evidence = h.verification.evidence;
-    c.T_sensor_object = (T_sensor_work * h.alignment.T_object_work.inverse()).cast<double>();
-    result.candidates.push_back(c);
-  }
-  const Hypothesis& best = hypotheses.front();
-  result.best_candidate = best.object->name;
-  result.view_id = best.view->data.id;
-  result.view_name = best.view->data.name;
-  result.T_sensor_object = result.candidates.front().T_sensor_object;
-  result.fitness = best.verification.fitness;
-  result.coverage = best.verification.coverage;
-  result.score = best.score;
-  result.identity_score = best.identity_score;
-  {
-    ScoringParams combined = params.scoring;
-    combined.decide_by = ScoreKind::Combined;
-    result.combined_score = pipeline::decisionScore(best.verification, combined);
-  }
-  result.evidence = best.verification.evidence;
-  // The winner's lead over the next object, by the score that chose it.
-  result.evidence.margin = result.candidates.size() > 1 ? best.identity_score - result.candidates[1].identity_score
-                                                        : best.identity_score;
-  // Every candidate's lead over the best other object (negative but for the winner), and its calibrated acceptance.
-  for (std::size_t k = 0; k < result.candidates.size(); ++k) {
-    CandidateScore& c = result.candidates[k];
-    c.evidence.margin = k == 0 ? result.evidence.margin : c.identity_score - best.identity_score;
-    c.evidence.acceptance = acceptanceProbability(params.acceptance, acceptanceFeatures(c.evidence, cluster.cloud.size()));
-    if (params.scoring.decide_by == ScoreKind::Calibrated) c.score = c.evidence.acceptance;
-  }
-  result.evidence.acceptance = result.candidates.front().evidence.acceptance;
-  if (params.scoring.decide_by == ScoreKind::Calibrated) result.score = result.evidence.acceptance;
-  result.inliers = best.verification.inliers;
-  result.rmse = best.verification.rmse;
-  result.radius = best.alignment.radius;
-  if (result.score >= params.scoring.accept_threshold) {
-    result.valid = true;
-    result.object = best.object->name;
-    outcome.object = best.object;
-    outcome.T_object_work = best.alignment.T_object_work;
-  } else {
-    result.reason = format("score %.3f is below the acceptance threshold %.3f", result.score, params.scoring.accept_threshold);
-  }
+  outcome.result = std::move(job.result);
   return outcome;
 }
 
@@ -430,13 +181,10 @@ RecognitionOutput Recognizer::recognize(const PointCloud& cloud, const RequestOp
   for (ClusterOutcome& o : outcomes) {
     ClusterResult& r = o.result;
     r.timings.preprocess_ms = out.timings.preprocess_ms / double(clusters.size());
-    r.timings.total_ms = r.timings.preprocess_ms + r.timings.features_ms + r.timings.shortlist_ms + r.timings.ransac_ms +
-                         r.timings.icp_ms + r.timings.verify_ms;
-    out.timings.features_ms += r.timings.features_ms;
-    out.timings.shortlist_ms += r.timings.shortlist_ms;
-    out.timings.ransac_ms += r.timings.ransac_ms;
-    out.timings.icp_ms += r.timings.icp_ms;
-    out.timings.verify_ms += r.timings.verify_ms;
+    r.timings.total_ms = r.timings.stagesMs();
+    StageTimings stages = r.timings;
+    stages.preprocess_ms = stages.total_ms = 0;  // the request's own
+    out.timings += stages;
     out.clusters.push_back(std::move(r));
   }
   out.timings.total_ms = msSince(t_start);

@@ -422,7 +422,8 @@ std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const I
     bool same = false;
     for (const Eigen::Isometry3f& kept : out) {
       const Eigen::Isometry3f D = f.S * kept.inverse();
-      same = same || (Eigen::AngleAxisf(D.linear()).angle() < 15.f * float(M_PI) / 180.f && D.translation().norm() < 0.01f) ||
+      same = same || (Eigen::AngleAxisf(D.linear()).angle() < params.distinct_rotation_deg * float(M_PI) / 180.f &&
+                      D.translation().norm() < params.distinct_translation) ||
              overlap(D) >= params.max_overlap;
     }
     if (!same && int(out.size()) < params.max_per_object) out.push_back(f.S);
@@ -455,29 +456,24 @@ std::optional<RevolutionAxis> nearRevolutionAxis(const ObjectModel& object, cons
 
 ScoredPose refineAndScore(const ClusterFeatures& cluster, const PointIndex& scene_index, const DepthBuffer& scene_depth,
                           const ObjectModel& object, const Alignment& start, const RecognitionParams& params, int points,
-                          int iterations, double* icp_ms, double* verify_ms) {
-  using Clock = std::chrono::steady_clock;
-  const auto ms = [](Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
+                          int iterations, StageTimings& timings) {
   ScoredPose p;
   p.alignment = start;
-  auto t0 = Clock::now();
   if (iterations > 0) {
+    const StageClock clock(timings.icp_ms);
     p.alignment = icpRefine(cluster, object, start, params.icp, points, iterations, params.scoring.inlier_distance);
-    *icp_ms += ms(t0);
   }
-  t0 = Clock::now();
+  const StageClock clock(timings.verify_ms);
   p.verification = verify(cluster, scene_index, object, p.alignment.T_object_work, scene_depth, params.scoring,
                           params.features.voxel_size);
   p.score = decisionScore(p.verification, params.scoring);
   p.identity_score = identityScore(p.verification, params.scoring);
-  *verify_ms += ms(t0);
   return p;
 }
 
 std::optional<ScoredPose> bestTwin(const ClusterFeatures& cluster, const PointIndex& scene_index,
                                    const DepthBuffer& scene_depth, const ObjectModel& object, const ScoredPose& pose,
-                                   const RecognitionParams& params, double* icp_ms, double* verify_ms) {
-  using Clock = std::chrono::steady_clock;
+                                   const RecognitionParams& params, StageTimings& timings) {
   // The combined score is at most fitness^(1-w): a twin whose screening fitness cannot lift it above the
   // current score is not verified (the slack allows for the screening subset's sampling).
   const double margin = params.alternatives.margin;
@@ -491,25 +487,27 @@ std::optional<ScoredPose> bestTwin(const ClusterFeatures& cluster, const PointIn
     // A cluster point that lands on model point p under T_object_work lands on model point S p under the twin.
     Alignment start = pose.alignment;
     start.T_object_work = S * pose.alignment.T_object_work;
-    const auto t0 = Clock::now();
-    const Alignment screened = icpRefine(cluster, object, start, params.icp, params.icp.screening_points,
-                                         params.icp.screening_iterations, params.scoring.inlier_distance);
-    *icp_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    Alignment screened;
+    {
+      const StageClock clock(timings.icp_ms);
+      screened = icpRefine(cluster, object, start, params.icp, params.icp.screening_points,
+                           params.icp.screening_iterations, params.scoring.inlier_distance);
+    }
     if (screened.fitness < min_fitness) continue;
-    const ScoredPose twin = refineAndScore(cluster, scene_index, scene_depth, object, screened, params, 0, 0, icp_ms, verify_ms);
+    const ScoredPose twin = refineAndScore(cluster, scene_index, scene_depth, object, screened, params, 0, 0, timings);
     if (!top || twin.score > top->score) top = twin;  // the first of equal scores: a fixed order
   }
   if (!top || top->score <= pose.score + margin) return std::nullopt;
   top = refineAndScore(cluster, scene_index, scene_depth, object, top->alignment, params, params.icp.max_points,
-                       params.icp.max_iterations, icp_ms, verify_ms);
+                       params.icp.max_iterations, timings);
   if (top->score <= pose.score + margin) return std::nullopt;
   return top;
 }
 
 std::optional<ScoredPose> middleOfEqualTurns(const ClusterFeatures& cluster, const PointIndex& scene_index,
                                              const DepthBuffer& scene_depth, const ObjectModel& object,
-                                             const ScoredPose& pose, const RecognitionParams& params, double* icp_ms,
-                                             double* verify_ms) {
+                                             const ScoredPose& pose, const RecognitionParams& params,
+                                             StageTimings& timings) {
   const AlternativeParams& alt = params.alternatives;
   if (!object.near_revolution || !(alt.sweep_step_deg >= 1)) return std::nullopt;
   const int n = std::max(3, int(std::lround(360.0 / std::min(alt.sweep_step_deg, 120.f))));
@@ -522,7 +520,7 @@ std::optional<ScoredPose> middleOfEqualTurns(const ClusterFeatures& cluster, con
   };
   std::vector<ScoredPose> turns(std::size_t(n), pose);
   for (int k = 1; k < n; ++k)
-    turns[std::size_t(k)] = refineAndScore(cluster, scene_index, scene_depth, object, turned(k * step), params, 0, 0, icp_ms, verify_ms);
+    turns[std::size_t(k)] = refineAndScore(cluster, scene_index, scene_depth, object, turned(k * step), params, 0, 0, timings);
   const auto score = [&](int k) { return turns[std::size_t(((k % n) + n) % n)].score; };
   int best = 0;  // the first of equal maxima
   for (int k = 1; k < n; ++k)
@@ -540,11 +538,11 @@ std::optional<ScoredPose> middleOfEqualTurns(const ClusterFeatures& cluster, con
   ScoredPose middle = (lo + hi) % 2 == 0
                           ? turns[std::size_t((((lo + hi) / 2) % n + n) % n)]
                           : refineAndScore(cluster, scene_index, scene_depth, object, turned(0.5 * (lo + hi) * step),
-                                           params, 0, 0, icp_ms, verify_ms);
+                                           params, 0, 0, timings);
   // The full ICP mends a small error of the axis; if it slides off the middle (towards a better-constrained
   // neighbour) it undoes the point of this step, so its result counts only when it stays within half a step.
   const ScoredPose refined = refineAndScore(cluster, scene_index, scene_depth, object, middle.alignment, params,
-                                            params.icp.max_points, params.icp.max_iterations, icp_ms, verify_ms);
+                                            params.icp.max_points, params.icp.max_iterations, timings);
   const Eigen::Isometry3f slide = refined.alignment.T_object_work * middle.alignment.T_object_work.inverse();
   if (refined.score >= middle.score && Eigen::AngleAxisf(slide.linear()).angle() < 0.5 * step) middle = refined;
   if (middle.score < floor) return std::nullopt;

@@ -63,6 +63,9 @@ struct FeatureParams {
   /// benchmark one radius of 20 mm with 4 views per object beat {15, 25} mm with 2 views per object at half the
   /// RANSAC cost (README, "Tuning").
   std::vector<float> fpfh_radii{0.02f};
+  /// [m] scene points within the largest model's diameter of a cluster, but no farther than this, may hold parts of
+  /// its object (RANSAC and ICP count them); it bounds the work when one enrolled object is very large.
+  float max_context = 0.5f;
 };
 
 /// Candidate selection before RANSAC: a global descriptor per view, searched with FLANN, plus size checks.
@@ -100,6 +103,10 @@ struct IcpParams {
   int screening_iterations = 12;  ///< iterations of the screening ICP
   int refine_candidates = 3;   ///< objects (best by RANSAC score) whose hypotheses are refined and verified
   int hypotheses_per_object = 2;  ///< distinct RANSAC poses refined per object (a flipped twin often ties)
+  /// Two RANSAC poses of one object are the same pose when they differ by less than this rotation and this
+  /// translation: the second is not refined.
+  float distinct_rotation_deg = 10.f;
+  float distinct_translation = 0.01f;  ///< [m]
 };
 
 /// Alternative poses from an object's own near-symmetries. A partial view of a mug with its handle hidden, or of a
@@ -111,6 +118,9 @@ struct AlternativeParams {
   float min_overlap = 0.5f;   ///< share of the model a rotation maps onto the model, for it to be a near-symmetry
   float max_overlap = 0.97f;  ///< at or above this it is an exact symmetry (the can's axis): every pose scores alike
   int max_per_object = 4;     ///< near-symmetries kept per object, most overlapping first (more did not help)
+  /// Two near-symmetries closer than this rotation and translation [m] are one (the other is dropped).
+  float distinct_rotation_deg = 15.f;
+  float distinct_translation = 0.01f;
   float margin = 0.005f;      ///< an alternative replaces the winner only when its score is higher by this much
   /// A near-symmetry's axis is a near-revolution axis when every twelfth of a turn about it maps at least this
   /// share of the model onto itself (a mug's body: 0.85; a hammer's handle or a box's face: under 0.75).

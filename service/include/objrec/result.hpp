@@ -24,6 +24,20 @@ struct StageTimings {
   double icp_ms = 0;         ///< ICP refinement of the best hypotheses
   double verify_ms = 0;      ///< fitness and coverage of the refined hypotheses
   double total_ms = 0;
+
+  /// Adds every stage's time of `other` (total_ms too).
+  StageTimings& operator+=(const StageTimings& other) {
+    preprocess_ms += other.preprocess_ms;
+    features_ms += other.features_ms;
+    shortlist_ms += other.shortlist_ms;
+    ransac_ms += other.ransac_ms;
+    icp_ms += other.icp_ms;
+    verify_ms += other.verify_ms;
+    total_ms += other.total_ms;
+    return *this;
+  }
+  /// The sum of the stages' times.
+  double stagesMs() const { return preprocess_ms + features_ms + shortlist_ms + ransac_ms + icp_ms + verify_ms; }
 };
 
 /// What the sensor saw of an aligned model, the evidence for and against it (the hypothesis verification of Papazov

@@ -251,17 +251,17 @@ TEST(Registration, AWrongNearSymmetricTwinGivesWayToTheTruePose) {
     pipeline::Alignment start;
     start.valid = true;
     start.T_object_work = T_object_work;
-    double icp_ms = 0, verify_ms = 0;  // not bestTwin's: those are checked below
+    StageTimings unused;  // not bestTwin's: those are checked below
     return pipeline::refineAndScore(d.cluster, *d.scene_index, *d.depth, mug, start, p, p.icp.max_points,
-                                    p.icp.max_iterations, &icp_ms, &verify_ms);
+                                    p.icp.max_iterations, unused);
   };
   const auto error_deg = [&](const pipeline::ScoredPose& s) {
     return rotationErrorDeg(s.alignment.T_object_work.inverse().rotation().cast<double>(), T_true.rotation().cast<double>());
   };
-  double icp_ms = 0, verify_ms = 0;
+  StageTimings timings;
   const pipeline::ScoredPose truth = refined(T_true.inverse());
   ASSERT_LT(error_deg(truth), 3.0);
-  EXPECT_FALSE(pipeline::bestTwin(d.cluster, *d.scene_index, *d.depth, mug, truth, p, &icp_ms, &verify_ms))
+  EXPECT_FALSE(pipeline::bestTwin(d.cluster, *d.scene_index, *d.depth, mug, truth, p, timings))
       << "no twin of the true pose scores higher";
   int flips = 0;
   for (const Eigen::Isometry3f& S : mug.near_symmetries) {
@@ -269,14 +269,14 @@ TEST(Registration, AWrongNearSymmetricTwinGivesWayToTheTruePose) {
     const pipeline::ScoredPose wrong = refined(S * truth.alignment.T_object_work);
     if (error_deg(wrong) < 10.0) continue;  // the ICP slid back to the truth
     ++flips;
-    const auto twin = pipeline::bestTwin(d.cluster, *d.scene_index, *d.depth, mug, wrong, p, &icp_ms, &verify_ms);
+    const auto twin = pipeline::bestTwin(d.cluster, *d.scene_index, *d.depth, mug, wrong, p, timings);
     ASSERT_TRUE(twin) << "the upside-down twin (score " << wrong.score << ") is not replaced";
     EXPECT_LT(error_deg(*twin), 3.0);
     EXPECT_GT(twin->score, wrong.score + p.alternatives.margin);
   }
   EXPECT_GE(flips, 1);
-  EXPECT_GT(icp_ms, 0.0);
-  EXPECT_GT(verify_ms, 0.0);
+  EXPECT_GT(timings.icp_ms, 0.0);
+  EXPECT_GT(timings.verify_ms, 0.0);
 }
 
 TEST(Registration, AMugNearlyRevolvesAboutItsBodysAxisAndAHammerDoesNot) {
@@ -305,13 +305,13 @@ TEST(Registration, AHiddenHandleIsPlacedInTheMiddleOfTheTurnsThatFit) {
                                               mug.near_revolution->point.cast<double>());
     return Eigen::Isometry3f(R.cast<float>()) * T_object_work;
   };
-  double icp_ms = 0, verify_ms = 0;  // middleOfEqualTurns' only
+  StageTimings timings;  // middleOfEqualTurns' only
   const auto scored = [&](const Described& d, const Eigen::Isometry3f& T_object_work) {
     pipeline::Alignment start;
     start.valid = true;
     start.T_object_work = T_object_work;
-    double unused_icp = 0, unused_verify = 0;
-    return pipeline::refineAndScore(d.cluster, *d.scene_index, *d.depth, mug, start, p, 0, 0, &unused_icp, &unused_verify);
+    StageTimings unused;
+    return pipeline::refineAndScore(d.cluster, *d.scene_index, *d.depth, mug, start, p, 0, 0, unused);
   };
   const auto error_deg = [](const pipeline::ScoredPose& s, const Eigen::Isometry3f& T_true) {
     return rotationErrorDeg(s.alignment.T_object_work.inverse().rotation().cast<double>(), T_true.rotation().cast<double>());
@@ -325,7 +325,7 @@ TEST(Registration, AHiddenHandleIsPlacedInTheMiddleOfTheTurnsThatFit) {
       const pipeline::ScoredPose edge = scored(d, turned(T_true.inverse(), start_deg));
       EXPECT_NEAR(edge.score, truth.score, 0.01) << start_deg << ": the view does not tell these turns apart";
       EXPECT_GT(error_deg(edge, T_true), 20.0);
-      const auto middle = pipeline::middleOfEqualTurns(d.cluster, *d.scene_index, *d.depth, mug, edge, p, &icp_ms, &verify_ms);
+      const auto middle = pipeline::middleOfEqualTurns(d.cluster, *d.scene_index, *d.depth, mug, edge, p, timings);
       ASSERT_TRUE(middle) << start_deg;
       EXPECT_LT(error_deg(*middle, T_true), 12.0) << start_deg << ", score " << middle->score;
       EXPECT_GE(middle->score, edge.score - p.alternatives.sweep_tolerance) << start_deg;
@@ -336,14 +336,14 @@ TEST(Registration, AHiddenHandleIsPlacedInTheMiddleOfTheTurnsThatFit) {
     const Eigen::Isometry3f T_true = cameraAt(30.f, 45.f);
     const Described d = describe(renderQuery("mug", T_true), p);
     const pipeline::ScoredPose truth = scored(d, T_true.inverse());
-    EXPECT_FALSE(pipeline::middleOfEqualTurns(d.cluster, *d.scene_index, *d.depth, mug, truth, p, &icp_ms, &verify_ms));
+    EXPECT_FALSE(pipeline::middleOfEqualTurns(d.cluster, *d.scene_index, *d.depth, mug, truth, p, timings));
   }
   RecognitionParams off = p;
   off.alternatives.sweep_step_deg = 0;
   const Described d = describe(renderQuery("mug", cameraAt(180.f, 5.f)), p);
   EXPECT_FALSE(pipeline::middleOfEqualTurns(d.cluster, *d.scene_index, *d.depth, mug,
-                                            scored(d, turned(cameraAt(180.f, 5.f).inverse(), 25.f)), off, &icp_ms, &verify_ms));
-  EXPECT_GT(verify_ms, 0.0);
+                                            scored(d, turned(cameraAt(180.f, 5.f).inverse(), 25.f)), off, timings));
+  EXPECT_GT(timings.verify_ms, 0.0);
 }
 
 TEST(Registration, ProximityGridRespectsDistanceAndNormals) {
