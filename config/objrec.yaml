@@ -28,6 +28,14 @@ recognition:
     plane_min_share: 0.15
     # ...and spans this in both directions (a box face is no table) [m] (range 0 .. 100)
     plane_min_extent: 0.4
+    # points whose normal makes |cos| below this with their viewing ray are veils (mixed pixels) and are removed; 0 = keep (range 0 .. 1)
+    veil_cos: 0
+    # when the scene's depth noise exceeds this, points are moved along their rays onto their neighbours' plane; 0 = never [m] (range 0 .. 0.1)
+    smooth_min_noise: 0.004
+    # ...onto the plane of this many neighbours in the image... (range 6 .. 1000)
+    smooth_neighbours: 32
+    # ...no farther than this [m] (range 0.001 .. 0.2)
+    smooth_max_radius: 0.03
     # Euclidean clustering distance, > voxel_size [m] (range 0.001 .. 0.2)
     cluster_tolerance: 0.02
     # smaller clusters are noise (range 3 .. 1e+07)
@@ -52,6 +60,8 @@ recognition:
     fpfh_max_neighbours: 48
     # FPFH radius set (paper 003 Table III; test05 used 5 and 15 mm) [m] (range 0.001 .. 0.5)
     fpfh_radii: [0.02]
+    # scene points this far around a cluster at most may hold parts of its object [m] (range 0.01 .. 10)
+    max_context: 0.5
   # Candidate views for RANSAC: FLANN over per-view global descriptors plus size checks.
   shortlist:
     # false = every view is a candidate (the seed's exhaustive loop)
@@ -62,6 +72,8 @@ recognition:
     views_per_object: 4
     # a cluster may exceed an object's extent by this share (range 0 .. 10)
     size_margin: 0.25
+    # the cluster's extent is taken between these quantiles along each axis (stray points do not count) (range 0 .. 0.2)
+    extent_trim: 0.02
   # RANSAC initial alignment from FPFH correspondences (paper 003 Algorithm 1, line 7).
   ransac:
     # hypotheses per view and radius (range 1 .. 1e+07)
@@ -102,6 +114,10 @@ recognition:
     refine_candidates: 3
     # distinct RANSAC poses refined per object (range 1 .. 100)
     hypotheses_per_object: 2
+    # poses of one object closer than this rotation... [deg] (range 0 .. 180)
+    distinct_rotation_deg: 10
+    # ...and this translation are one pose [m] (range 0 .. 1)
+    distinct_translation: 0.01
   # Near-symmetric twins of the winning pose (hidden mug handle, spanner end for end), found by registering each model to itself.
   alternatives:
     # screen the winning pose under each near-symmetry of its object
@@ -112,6 +128,10 @@ recognition:
     max_overlap: 0.97
     # near-symmetries kept per object, most overlapping first (range 0 .. 100)
     max_per_object: 4
+    # near-symmetries closer than this rotation... [deg] (range 0 .. 180)
+    distinct_rotation_deg: 15
+    # ...and this translation are one [m] (range 0 .. 1)
+    distinct_translation: 0.01
     # an alternative replaces the winner only when it scores this much higher (range 0 .. 1)
     margin: 0.005
     # share of the model every twelfth of a turn about a near-symmetry's axis keeps, for a near-revolution axis (range 0 .. 1)
@@ -126,14 +146,42 @@ recognition:
     inlier_distance: 0.005
     # z-buffer cell of the visibility test [voxels] (range 0.5 .. 20)
     visibility_cell_voxels: 1.5
-    # fitness | coverage | combined (= fitness^(1-w) * coverage^w)
-    decide_by: combined
+    # fitness | coverage | combined (= fitness^(1-w) * coverage^w) | calibrated (the acceptance model's probability)
+    decide_by: calibrated
     # w of combined; low because occlusion lowers coverage, not fitness (range 0 .. 1)
     coverage_weight: 0.3333333
     # between objects, model surface with no sensor return in its direction counts this much (seen-past surface 1) (range 0 .. 1)
     unobserved_weight: 0.25
     # below this score the cluster is 'unknown' (range 0 .. 1)
-    accept_threshold: 0.8
+    accept_threshold: 0.707
+    # the evidence's inlier distance is this many sigmas of the measured noise of cluster and model... (range 0.5 .. 20)
+    noise_inlier_factor: 3
+    # ...at least this... [m] (range 0.0001 .. 0.1)
+    min_inlier_distance: 0.002
+    # ...and at most this [m] (range 0.0001 .. 0.2)
+    max_inlier_distance: 0.012
+    # neighbourhood of the plane fits that measure the noise [m] (range 0.001 .. 0.2)
+    noise_radius: 0.01
+  # The acceptance model (decide_by: calibrated): P(right object) = 1 / (1 + exp(-(bias + sum w_k x_k))) over the winning pose's evidence; refit with objrec-fit-acceptance.
+  acceptance:
+    # intercept (range -1000 .. 1000)
+    bias: 0.7794967
+    # x = -ln(1.02 - cluster_explained): cluster points on the model's surface within the noise (range -1000 .. 1000)
+    w_fit: 0.9750128
+    # x = -ln(1.02 - explained): visible model surface the cluster explains (range -1000 .. 1000)
+    w_surface: 0
+    # x = unobserved: visible model surface with no return in its direction (range -1000 .. 1000)
+    w_unobserved: -6.992158
+    # x = -ln(1.02 - free_space): explained / (explained + contradicted) (range -1000 .. 1000)
+    w_free_space: 0
+    # x = residual_m / noise_m: RMS distance of the explained points, in noise sigmas (10 if none) (range -1000 .. 1000)
+    w_residual: -3.487334
+    # x = margin: identity-score lead over the next object (lone_margin if none was scored) (range -1000 .. 1000)
+    w_margin: 9.690441
+    # x = log10(cluster points) (range -1000 .. 1000)
+    w_size: 0
+    # the margin the model is given when no other object was scored (range 0 .. 1)
+    lone_margin: 0.1
   # Sanity limits for every input cloud.
   input:
     # larger clouds are refused (range 1 .. 1e+09)
@@ -154,6 +202,8 @@ enrolment:
   register_min_fitness: 0.6
   # a view with fewer points after filtering is refused (range 3 .. 1e+07)
   min_points: 100
+  # with a known viewpoint, points whose normal makes |cos| below this with their ray are veils and are removed; 0 = keep (range 0 .. 1)
+  veil_cos: 0
 # Stereo pairs and depth images -> organized cloud in the world frame (objrec_stereo).
 stereo:
   # Dense matching of the rectified pair (ROS stereo_image_proc names; paper 003 Table I).

@@ -11,6 +11,11 @@ const std::array<const char*, kAcceptanceFeatures>& acceptanceFeatureNames() {
   return names;
 }
 
+const std::array<int, kAcceptanceFeatures>& acceptanceFeatureSigns() {
+  static const std::array<int, kAcceptanceFeatures> signs{+1, +1, -1, +1, -1, +1, +1};
+  return signs;
+}
+
 AcceptanceVector acceptanceFeatures(const Evidence& e, std::size_t cluster_size) {
   // Shares near 1 matter most (0.99 against 0.95 is the difference between a known and a look-alike): log-odds
   // like transforms spread them; the 0.02 keeps them finite.
@@ -19,7 +24,8 @@ AcceptanceVector acceptanceFeatures(const Evidence& e, std::size_t cluster_size)
           near_one(e.explained),
           std::clamp(e.unobserved, 0.0, 1.0),
           near_one(e.free_space),
-          e.noise_m > 1e-5 ? std::min(e.residual_m / e.noise_m, 10.0) : 1.0,
+          // Nothing explained: no residual to speak of, so the worst one.
+          e.cluster_explained <= 0 ? 10.0 : e.noise_m > 1e-5 ? std::min(e.residual_m / e.noise_m, 10.0) : 1.0,
           std::clamp(e.margin, -1.0, 1.0),
           std::log10(double(std::max<std::size_t>(cluster_size, 1)))};
 }

@@ -147,8 +147,8 @@ void visitConfig(Config& c, V& v) {
         "x = -ln(1.02 - explained): visible model surface the cluster explains",
         "x = unobserved: visible model surface with no return in its direction",
         "x = -ln(1.02 - free_space): explained / (explained + contradicted)",
-        "x = residual_m / noise_m: RMS distance of the explained points, in noise sigmas",
-        "x = margin: identity-score lead over the next object",
+        "x = residual_m / noise_m: RMS distance of the explained points, in noise sigmas (10 if none)",
+        "x = margin: identity-score lead over the next object (lone_margin if none was scored)",
         "x = log10(cluster points)"};
     static std::array<std::string, kAcceptanceFeatures> keys;
     for (std::size_t k = 0; k < kAcceptanceFeatures; ++k) {
@@ -156,6 +156,7 @@ void visitConfig(Config& c, V& v) {
       v.field(keys[k].c_str(), ac.weights[k], "", Range{-1000, 1000}, docs[k]);
     }
   }
+  v.field("lone_margin", ac.lone_margin, "", Range{0, 1}, "the margin the model is given when no other object was scored");
   v.end();
 
   v.begin("input", "Sanity limits for every input cloud.");

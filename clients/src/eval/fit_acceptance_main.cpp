@@ -226,7 +226,21 @@ int main(int argc, char** argv) {
       for (Row& r : readEvidence(f)) rows.push_back(std::move(r));
     for (const auto& f : validate)
       for (Row& r : readEvidence(f)) held.push_back(std::move(r));
-    Fit fit = fitLogistic(rows, l2, use);
+    // Refit without any feature whose weight comes out with the wrong sign (acceptanceFeatureSigns).
+    Fit fit;
+    for (;;) {
+      fit = fitLogistic(rows, l2, use);
+      bool dropped = false;
+      for (std::size_t k = 0; k < objrec::kAcceptanceFeatures; ++k) {
+        const int sign = objrec::acceptanceFeatureSigns()[k];
+        if (use[k] && sign != 0 && fit.params.weights[k] * sign < 0) {
+          std::printf("dropped %s: its weight %.4g has the wrong sign\n", objrec::acceptanceFeatureNames()[k], fit.params.weights[k]);
+          use[k] = false;
+          dropped = true;
+        }
+      }
+      if (!dropped) break;
+    }
     fit.threshold = thresholdFor(fit, rows, unknown_rejection);
     report("train", fit, rows);
     if (!held.empty()) report("validate", fit, held);

@@ -21,14 +21,20 @@ namespace objrec {
 ///   surface      -ln(1.02 - explained)          visible model surface that the cluster explains
 ///   unobserved   unobserved                     visible model surface with no return in its direction
 ///   free_space   -ln(1.02 - free_space)         explained / (explained + contradicted)
-///   residual     residual_m / noise_m           how tightly the explained points lie, in noise sigmas
-///   margin       margin                         identity-score lead over the next object
+///   residual     residual_m / noise_m           how tightly the explained points lie, in noise sigmas (10 if none)
+///   margin       margin                         identity-score lead over the next object (0 if none was scored)
 ///   size         log10(cluster points)
 constexpr std::size_t kAcceptanceFeatures = 7;
 using AcceptanceVector = std::array<double, kAcceptanceFeatures>;
 
 /// Names of the features, in order (also the config keys of their weights, prefixed "w_").
 const std::array<const char*, kAcceptanceFeatures>& acceptanceFeatureNames();
+
+/// The sign each weight must have for the model to make sense beyond the data it was fitted on (+1: more of it is
+/// evidence for the object, -1: against it, 0: either); objrec-fit-acceptance drops a feature whose fitted weight
+/// has the wrong sign. Without this, a cluster unlike any in the tuning sets (nothing explained, so no residual)
+/// could score high on the intercept alone.
+const std::array<int, kAcceptanceFeatures>& acceptanceFeatureSigns();
 
 AcceptanceVector acceptanceFeatures(const Evidence& evidence, std::size_t cluster_size);
 

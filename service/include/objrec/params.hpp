@@ -143,7 +143,9 @@ enum class ScoreKind { Fitness, Coverage, Combined, Calibrated };
 struct ScoringParams {
   float inlier_distance = 0.005f;  ///< [m] delta_th of eq. 1: a cluster point is explained within this distance
   float visibility_cell_voxels = 1.5f;  ///< z-buffer cell for "model surface seen from the sensor", in voxels at the cluster's range
-  ScoreKind decide_by = ScoreKind::Combined;
+  /// The calibrated acceptance model decides by default: on held-out sensors and objects (README, "Figures") it
+  /// accepts more occluded known objects than the combined score at 0.8 did, which rejected most of them.
+  ScoreKind decide_by = ScoreKind::Calibrated;
   /// w of combined = fitness^(1-w) * coverage^w. Coverage falls with occlusion (the hidden part of the model
   /// is unexplained) while fitness does not, so it weighs less: 1/3 keeps 30-40 % occluded objects at 89 %
   /// true positives where sqrt(fitness * coverage) kept 63 %, with the same unknown rejection (benchmark preset).
@@ -158,7 +160,10 @@ struct ScoringParams {
   /// instead (fitness^0.9 * coverage^0.1) did as well under occlusion but took books in table-top scenes for the
   /// cereal box their clusters fit inside.
   float unobserved_weight = 0.25f;
-  float accept_threshold = 0.8f;   ///< below this the cluster is "unknown", [0, 1]
+  /// Below this the cluster is "unknown", [0, 1]. For calibrated, the probability at which 97 % of the tuning sets'
+  /// unknown objects are rejected (objrec-fit-acceptance --unknown-rejection 0.97: rejection measured on the data a
+  /// model was fitted to overstates it elsewhere, and 0.95 is the target on held-out data); for combined, 0.8.
+  float accept_threshold = 0.707f;
   /// The evidence (objrec::Evidence) is judged at an inlier distance scaled from the measured noise of the cluster
   /// and the model, sigma = sqrt(sigma_cluster^2 + sigma_model^2): noise_inlier_factor x sigma, within
   /// [min_inlier_distance, max_inlier_distance]. A constant cannot serve sensors whose noise differs by 5x.
@@ -171,9 +176,19 @@ struct ScoringParams {
 /// The acceptance model (objrec/acceptance.hpp): P(right object) = sigma(bias + weights . features), features in
 /// the order of acceptanceFeatureNames(). Fitted by objrec-fit-acceptance on objrec-eval --evidence files of the
 /// generated tuning sets (README, "Figures"); used when scoring.decide_by is calibrated.
+/// Defaults: fitted on the 8 tuning sets (benchmark and wide presets, stereo and turbid1-3 noise, every occlusion
+/// level) with objrec-fit-acceptance --unknown-rejection 0.97 --l2 0.01. Surface, free space and size came out with
+/// the wrong sign (acceptanceFeatureSigns) and were dropped. What remains: the identity margin, unexplained-but-
+/// visible surface and the residual in noise sigmas weigh most; a look-alike fits the cluster, but leaves more of
+/// its own surface unobserved and fits it less tightly.
 struct AcceptanceParams {
-  double bias = 0;
-  std::array<double, 7> weights{0, 0, 0, 0, 0, 0, 0};
+  double bias = 0.7794967;
+  ///                              fit     surface  unobserved  free_space  residual   margin  size
+  std::array<double, 7> weights{0.9750128, 0.0, -6.992158, 0.0, -3.487334, 9.690441, 0.0};
+  /// The margin the model is given when no other object was scored (a one-object database, a shortlist of one):
+  /// nothing was measured, so a value between the unknown objects' typical margin (0.06) and the right objects'
+  /// (0.18) on the tuning sets, their 75th and 25th percentiles.
+  double lone_margin = 0.1;
 };
 
 /// The whole recognition pipeline.

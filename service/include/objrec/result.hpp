@@ -53,7 +53,7 @@ struct Evidence {
   double residual_m = 0;         ///< RMS distance of those points to the model's surface [m]
   double explained = 0, occluded = 0, contradicted = 0, unobserved = 0;
   double free_space = 0;         ///< explained / (explained + contradicted): 1 when nothing seen contradicts the model
-  double margin = 0;             ///< identity-score lead over the next object (of the winning candidate)
+  double margin = 0;             ///< identity-score lead over the next object (of the winning candidate); 0 if none was scored
   double acceptance = 0;         ///< calibrated probability that this is the right object (AcceptanceParams)
 };
 

@@ -43,14 +43,16 @@ void decide(ClusterJob& job) {
   combined.decide_by = ScoreKind::Combined;
   result.combined_score = decisionScore(best.verification, combined);
   result.evidence = best.verification.evidence;
-  // The winner's lead over the next object, by the score that chose it.
-  result.evidence.margin = result.candidates.size() > 1 ? best.identity_score - result.candidates[1].identity_score
-                                                        : best.identity_score;
+  // The winner's lead over the next object, by the score that chose it; 0 when no other object was scored (a
+  // one-object database, or a shortlist of one): then nothing was measured about its identity.
+  result.evidence.margin = result.candidates.size() > 1 ? best.identity_score - result.candidates[1].identity_score : 0.0;
   // Every candidate's lead over the best other object (negative but for the winner), and its calibrated acceptance.
   for (std::size_t k = 0; k < result.candidates.size(); ++k) {
     CandidateScore& c = result.candidates[k];
     c.evidence.margin = k == 0 ? result.evidence.margin : c.identity_score - best.identity_score;
-    c.evidence.acceptance = acceptanceProbability(params.acceptance, acceptanceFeatures(c.evidence, job.cluster.cloud.size()));
+    Evidence for_model = c.evidence;
+    if (result.candidates.size() == 1) for_model.margin = params.acceptance.lone_margin;
+    c.evidence.acceptance = acceptanceProbability(params.acceptance, acceptanceFeatures(for_model, job.cluster.cloud.size()));
     if (params.scoring.decide_by == ScoreKind::Calibrated) c.score = c.evidence.acceptance;
   }
   result.evidence.acceptance = result.candidates.front().evidence.acceptance;

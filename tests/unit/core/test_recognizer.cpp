@@ -82,7 +82,11 @@ TEST(Recognizer, ObjectsThatAreNotEnrolledAreUnknown) {
   for (const char* shape : {"torus", "ball"}) {
     const auto out = rec.recognize(renderQuery(shape, cameraAt(45.f, 30.f)));
     ASSERT_FALSE(out.clusters.empty());
-    EXPECT_FALSE(out.clusters[0].valid) << shape << " taken for " << out.clusters[0].object;
+    const ClusterResult& r = out.clusters[0];
+    EXPECT_FALSE(r.valid) << shape << " taken for " << r.object << " at score " << r.score << " (fit "
+                          << r.evidence.cluster_explained << ", unobserved " << r.evidence.unobserved << ", residual "
+                          << r.evidence.residual_m / std::max(1e-9, r.evidence.noise_m) << " sigma, margin "
+                          << r.evidence.margin << ", candidates " << r.candidates.size() << ")";
     EXPECT_EQ(out.clusters[0].object, kUnknownObject);
     EXPECT_NE(out.clusters[0].reason.find("below the acceptance threshold"), std::string::npos) << out.clusters[0].reason;
   }
