@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <functional>
 #include <limits>
 
@@ -141,6 +142,56 @@ TEST_F(BadInput, MalformedCloudsAndOptionsGetInvalidInputAndTheServiceKeepsServi
   ASSERT_EQ(service->stop(), 0);
   const std::string log = service->log();
   EXPECT_EQ(count(log, "status=INVALID_INPUT"), cases.size()) << log;
+}
+
+// Resident memory of a process [bytes] (VmRSS), 0 when unknown.
+std::size_t residentBytes(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string key;
+  while (in >> key) {
+    if (key == "VmRSS:") {
+      std::size_t kib = 0;
+      in >> kib;
+      return kib * 1024;
+    }
+    in.ignore(1 << 20, '\n');
+  }
+  return 0;
+}
+
+// A cloud of `points` points spread over a 1 m cube (what it shows does not matter: it is never read).
+PointCloud bigCloud(std::size_t points) {
+  PointCloud c;
+  c.points.resize(points);
+  for (std::size_t i = 0; i < points; ++i)
+    c.points[i] = Eigen::Vector3f(float(i % 1000) * 1e-3f, float((i / 1000) % 1000) * 1e-3f, 0.5f + float(i % 7) * 1e-3f);
+  c.width = std::uint32_t(points);
+  return c;
+}
+
+// Samples above the service's cap are dropped by Cyclone before the service allocates them: no reply (the client
+// times out), no growth of the service's memory, and the next normal request is answered.
+TEST_F(BadInput, SamplesAboveTheCapAreDroppedUnreadAndTheServiceKeepsServing) {
+  service.reset();  // the fixture's, uncapped
+  service = std::make_unique<ServiceProcess>(
+      ServiceOptions{tmp / "models.db", domain, 2, 16, {"--max-sample-mib", "4"}, tmp / "service-capped.log"});
+  Client client(clientOptions(domain));
+  ASSERT_TRUE(client.waitForService(20s)) << service->log();
+  expectServing(client);
+  const std::size_t rss_before = residentBytes(service->pid());
+  ASSERT_GT(rss_before, 0u);
+  // 4 M points: a 64 MiB sample, sixteen times the cap; twice, so that a leak would show.
+  const PointCloud huge = bigCloud(4'000'000);
+  for (int k = 0; k < 2; ++k) {
+    const RecognitionReply r = client.recognize(huge, {}, 4s);
+    EXPECT_EQ(r.status, ReplyStatus::Timeout) << toString(r.status) << ": " << r.message;
+  }
+  expectServing(client);
+  const std::size_t rss_after = residentBytes(service->pid());
+  EXPECT_LT(rss_after, rss_before + (16u << 20)) << "RSS " << rss_before << " -> " << rss_after;
+  ASSERT_TRUE(service->running());
+  ASSERT_EQ(service->stop(), 0);
+  EXPECT_NE(service->log().find("max_sample_mib=4.0"), std::string::npos) << service->log();
 }
 
 }  // namespace

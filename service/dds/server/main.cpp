@@ -100,6 +100,10 @@ int main(int argc, char** argv) {
   app.add_option("--threads-per-request", o.threads_per_request,
                  "threads of one recognition (recognition.threads; 0 = all cores)")->capture_default_str();
   app.add_flag("!--no-ros", o.ros, "do not serve the ROS 2 topics (/objrec/points, the stereo and depth image topics, /objrec/detections)");
+  double max_sample_mib = 0;
+  app.add_option("--max-sample-mib", max_sample_mib,
+                 "samples larger than this [MiB] are dropped by Cyclone before they are read (0 = from "
+                 "recognition.input.max_points: 32 bytes a point plus 8 MiB)")->capture_default_str();
   app.add_option("--service-id", o.service_id, "name in the status topic (default host:pid)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
   app.footer("Exit codes: 0 clean shutdown, 2 bad option, 3 database not found, 4 database error, 5 DDS error, "
@@ -116,6 +120,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   o.queue_capacity = std::size_t(queue);
+  if (!(max_sample_mib >= 0)) {
+    spdlog::error("--max-sample-mib must be >= 0");
+    return 2;
+  }
+  o.dds.max_sample_bytes = std::size_t(max_sample_mib * 1024 * 1024);
 
   SignalWatcher signals;  // before any thread exists, so that every thread inherits the blocked mask
   signals.start();

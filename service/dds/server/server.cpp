@@ -256,8 +256,14 @@ void Server::Impl::start() {
   store.load();
   recognizer = std::make_unique<Recognizer>(params, store.library());
 
-  // 2. Domain (objrec's Cyclone configuration) and participant.
+  // 2. Domain (objrec's Cyclone configuration) and participant. Samples above what the input limits allow are
+  // dropped by Cyclone at their first fragment, so that a huge request is never allocated: a PointCloud2 of
+  // max_points at 32 bytes a point (x, y, z, rgb, intensity and padding) plus 8 MiB for the rest of the request.
+  if (options.dds.max_sample_bytes == 0)
+    options.dds.max_sample_bytes = std::size_t(params.input.max_points) * 32u + (8u << 20);
   domain = dds::Domain::acquire(options.dds);
+  spdlog::info("event=limits max_sample_mib={:.1f} (larger samples are dropped unread)",
+               double(options.dds.max_sample_bytes) / (1024.0 * 1024.0));
   participant = dds::Participant(domain);
 
   // 3. Topics.

@@ -71,6 +71,7 @@ std::string cycloneConfigXml(const DdsSettings& s, bool use_min_receive, bool us
   x += std::string("<SocketReceiveBufferSize ") + (use_min_receive ? "min" : "max") + "=\"" + bytes(s.socket_buffer_bytes) + "\"/>";
   x += std::string("<SocketSendBufferSize ") + (use_min_send ? "min" : "max") + "=\"" + bytes(s.socket_buffer_bytes) + "\"/>";
   x += "<Watermarks><WhcHigh>" + bytes(s.whc_high_bytes) + "</WhcHigh></Watermarks>";
+  if (s.max_sample_bytes > 0) x += "<MaxSampleSize>" + bytes(s.max_sample_bytes) + "</MaxSampleSize>";
   x += "</Internal></Domain></CycloneDDS>";
   return x;
 }

@@ -6,6 +6,7 @@
 //   General/MaxMessageSize 65500B, General/FragmentSize 65000B   fewer, larger UDP datagrams
 //   Internal/SocketReceiveBufferSize, SocketSendBufferSize        min=<socket_buffer> when the kernel allows it
 //   Internal/Watermarks/WhcHigh <whc_high>                         a writer may have a whole cloud unacknowledged
+//   Internal/MaxSampleSize <max_sample>                             (when set) larger samples are dropped unread
 // Socket buffers: Linux caps SO_RCVBUF / SO_SNDBUF at net.core.rmem_max / wmem_max, and Cyclone refuses to
 // create the domain when a `min=` cannot be met. So the kernel limits are read first: where one is lower than
 // `socket_buffer_bytes` the buffer is requested with `max=` instead (take what the kernel gives) and a warning
@@ -33,6 +34,9 @@ struct DdsSettings {
   std::size_t socket_buffer_bytes = 4u << 20;   ///< requested socket send and receive buffer [bytes]
   std::size_t whc_high_bytes = 16u << 20;       ///< writer history high watermark [bytes]
   int max_participants_per_host = 40;           ///< loopback mode: participant indices probed by unicast discovery
+  /// Internal/MaxSampleSize [bytes]: Cyclone discards a larger sample when its first fragment arrives, before
+  /// anything is allocated for it (and refuses to send one). 0 = Cyclone's default (2 GiB).
+  std::size_t max_sample_bytes = 0;
 };
 
 /// Kernel socket buffer limits (net.core.rmem_max / wmem_max) [bytes]; 0 when unknown.
