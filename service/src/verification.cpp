@@ -111,8 +111,12 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
     const Eigen::Vector3f ray = (model_work[i] - cluster.sensor_origin) / r;
     const double w = std::max(0.f, -(R * object.fused.normals[i]).dot(ray));
     const float scene_range = scene_depth.depth(c);
+    // One nearest-neighbour query answers both radii below (the evidence's and delta_th).
+    std::uint32_t nearest_scene;
+    float d2_scene;
+    const bool any_scene = scene_index.nearest(model_work[i], nearest_scene, d2_scene);
     // The evidence: explained, occluded, contradicted or unobserved (Evidence).
-    if (scene_index.anyWithin(model_work[i], e_near))
+    if (any_scene && d2_scene <= e_near * e_near)
       ex += w;
     else if (scene_range < r - e_tolerance)
       occ += w;
@@ -126,7 +130,7 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
     if (scene_range < r - tolerance) continue;  // something in the scene is in front of it
     ++v.visible;
     seen += w;
-    if (scene_index.anyWithin(model_work[i], delta))
+    if (any_scene && d2_scene <= delta2)
       explained += w;
     else if (std::isfinite(scene_range))
       seen_past += w;  // the sensor has a return behind this point: the surface is not there
