@@ -469,34 +469,45 @@ ImagePoints toImage(const Points3f& points, const Eigen::Isometry3f& T_sensor_po
   return im;
 }
 
-// Least-squares plane z = a + b u + c v over `idx`, refitted twice on the neighbours within `gate` of the last
-// fit (or 2.5 x its residuals' spread, if wider). `use` and `res` are scratch buffers. Returns false when it
-// cannot be fitted; `at` is the fitted depth at `uv0`.
+// The depth of plane `abc` (z = a + b u + c v, u and v relative to `uv0`) at point `j`, minus the point's depth.
+double depthPlaneOffset(const Eigen::Vector3d& abc, const ImagePoints& im, std::uint32_t j, const Eigen::Vector2f& uv0) {
+  return abc[0] + abc[1] * (im.uv[j].x() - uv0.x()) + abc[2] * (im.uv[j].y() - uv0.y()) - im.depth[j];
+}
+
+// Least-squares plane z = a + b u + c v (u, v relative to `uv0`) over the points idx[k] with use[k] set (all of
+// them when `use` is empty). False when fewer than 6 points count or the fit is not finite.
+bool solveDepthPlane(const ImagePoints& im, const std::uint32_t* idx, std::size_t n, const std::vector<char>& use,
+                     const Eigen::Vector2f& uv0, Eigen::Vector3d& abc, int& used) {
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  used = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!use.empty() && !use[k]) continue;
+    const Eigen::Vector3d row(1.0, im.uv[idx[k]].x() - uv0.x(), im.uv[idx[k]].y() - uv0.y());
+    A += row * row.transpose();
+    b += row * double(im.depth[idx[k]]);
+    ++used;
+  }
+  if (used < 6) return false;
+  abc = A.ldlt().solve(b);
+  return abc.allFinite();
+}
+
+// solveDepthPlane over `idx`, refitted twice on the neighbours within `gate` of the last fit (or 2.5 x its
+// residuals' spread, if wider). `use` and `res` are scratch buffers. Returns false when it cannot be fitted; `at`
+// is the fitted depth at `uv0`.
 bool fitDepthPlane(const ImagePoints& im, const std::vector<std::uint32_t>& idx, const Eigen::Vector2f& uv0, float gate,
                    float& at, std::vector<char>& use, std::vector<float>& res) {
   use.assign(idx.size(), 1);
   res.resize(idx.size());
   Eigen::Vector3d abc = Eigen::Vector3d::Zero();
   for (int pass = 0; pass < 3; ++pass) {
-    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d b = Eigen::Vector3d::Zero();
     int n = 0;
-    for (std::size_t k = 0; k < idx.size(); ++k) {
-      if (!use[k]) continue;
-      const Eigen::Vector3d row(1.0, im.uv[idx[k]].x() - uv0.x(), im.uv[idx[k]].y() - uv0.y());
-      A += row * row.transpose();
-      b += row * double(im.depth[idx[k]]);
-      ++n;
-    }
-    if (n < 6) return false;
-    const Eigen::Vector3d next = A.ldlt().solve(b);
-    if (!next.allFinite()) return false;
-    abc = next;
+    if (!solveDepthPlane(im, idx.data(), idx.size(), use, uv0, abc, n)) return false;
     if (pass == 2) break;
     double sum2 = 0;
     for (std::size_t k = 0; k < idx.size(); ++k) {
-      res[k] = float(std::abs(abc[0] + abc[1] * (im.uv[idx[k]].x() - uv0.x()) + abc[2] * (im.uv[idx[k]].y() - uv0.y()) -
-                              im.depth[idx[k]]));
+      res[k] = float(std::abs(depthPlaneOffset(abc, im, idx[k], uv0)));
       if (use[k]) sum2 += double(res[k]) * res[k];
     }
     const float keep = std::max(gate, 2.5f * float(std::sqrt(sum2 / n)));
@@ -517,30 +528,22 @@ float depthNoise(const Points3f& points, const Eigen::Isometry3f& T_sensor_point
   std::vector<float> d2(static_cast<std::size_t>(neighbours)), spreads;
   for (std::size_t i = 0; i < points.size(); i += stride) {
     const int got = index.knn(im.uv[i], neighbours, nn.data(), d2.data());
-    if (got < 6) continue;
-    // Least-squares plane z = a + b u + c v over the neighbourhood, and the spread of its residuals.
-    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d b = Eigen::Vector3d::Zero();
-    for (int k = 0; k < got; ++k) {
-      const std::uint32_t j = nn[std::size_t(k)];
-      const Eigen::Vector3d row(1.0, im.uv[j].x() - im.uv[i].x(), im.uv[j].y() - im.uv[i].y());
-      A += row * row.transpose();
-      b += row * double(im.depth[j]);
-    }
-    const Eigen::Vector3d abc = A.ldlt().solve(b);
-    if (!abc.allFinite()) continue;
+    // The plane over the neighbourhood, and the spread of its residuals.
+    const Eigen::Vector2f uv0 = im.uv[i].head<2>();
+    Eigen::Vector3d abc;
+    int used = 0;
+    if (got < 6 || !solveDepthPlane(im, nn.data(), std::size_t(got), {}, uv0, abc, used)) continue;
     double sum2 = 0;
     for (int k = 0; k < got; ++k) {
-      const std::uint32_t j = nn[std::size_t(k)];
-      const double r = abc[0] + abc[1] * (im.uv[j].x() - im.uv[i].x()) + abc[2] * (im.uv[j].y() - im.uv[i].y()) - im.depth[j];
+      const double r = depthPlaneOffset(abc, im, nn[std::size_t(k)], uv0);
       sum2 += r * r;
     }
     spreads.push_back(float(std::sqrt(sum2 / double(got - 3))));
   }
   if (spreads.size() < 10) return 0.f;
   // Neighbourhoods across an edge, a veil of mixed pixels or a thin part seen from its side spread far more than
-  // the noise, and can be most of a small object's: the lower quartile is what smooth surfaces give (x 1.12, the
-  // lower quartile of the spread of 16 Gaussian residuals in units of their sigma).
+  // the noise, and can be most of a small object's: a low percentile (the 10th) is what smooth surfaces give,
+  // scaled by 1.36 back to the sigma of Gaussian noise (test DepthNoiseMeasuresTheSigmaAlongTheRays checks it).
   auto q = spreads.begin() + std::ptrdiff_t(spreads.size() / 10);
   std::nth_element(spreads.begin(), q, spreads.end());
   return 1.36f * *q;
@@ -580,6 +583,16 @@ std::vector<char> markVeilPoints(const Points3f& points, const Points3f& normals
     if (len > 0 && std::abs(normals[i].dot(ray)) < min_cos * len) veil[i] = 1;
   }
   return veil;
+}
+
+OrientedPoints dropMarked(const Points3f& points, const Points3f& normals, const std::vector<char>& marked) {
+  OrientedPoints out;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (marked[i]) continue;
+    out.points.push_back(points[i]);
+    out.normals.push_back(normals[i]);
+  }
+  return out;
 }
 
 Eigen::Matrix3f principalAxes(const Points3f& points, const Eigen::Vector3f& centre) {

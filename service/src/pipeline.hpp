@@ -45,8 +45,9 @@ void addSceneNormals(Scene& scene, const FeatureParams& features);
 void removeVeils(Scene& scene, const PreprocessParams& params);
 
 /// Measures the scene's depth noise and, above params.smooth_min_noise, moves every point along its ray onto its
-/// neighbours' plane and recomputes the normals (PreprocessParams). Sets scene.depth_noise and scene.smoothed.
-void smoothNoisySurfaces(Scene& scene, const PreprocessParams& params, const FeatureParams& features);
+/// neighbours' plane and filters the scene again (PreprocessParams). Sets scene.depth_noise and scene.smoothed.
+/// Runs before addSceneNormals: the normals are those of the smoothed surface.
+void smoothNoisySurfaces(Scene& scene, const PreprocessParams& params);
 
 /// A cluster: indices into Scene::points.
 using ClusterIndices = std::vector<std::uint32_t>;

@@ -120,17 +120,12 @@ void removeVeils(Scene& scene, const PreprocessParams& params) {
   if (params.veil_cos <= 0 || scene.points.empty()) return;
   const std::vector<char> veil =
       markVeilPoints(scene.points, scene.normals, scene.T_sensor_work.inverse().translation(), params.veil_cos);
-  Points3f points, normals;
-  for (std::size_t i = 0; i < scene.points.size(); ++i)
-    if (!veil[i]) {
-      points.push_back(scene.points[i]);
-      normals.push_back(scene.normals[i]);
-    }
-  scene.points.swap(points);
-  scene.normals.swap(normals);
+  OrientedPoints kept = dropMarked(scene.points, scene.normals, veil);
+  scene.points.swap(kept.points);
+  scene.normals.swap(kept.normals);
 }
 
-void smoothNoisySurfaces(Scene& scene, const PreprocessParams& params, const FeatureParams& features) {
+void smoothNoisySurfaces(Scene& scene, const PreprocessParams& params) {
   if (scene.points.size() < 10) return;
   const float sigma = depthNoise(scene.points, scene.T_sensor_work);
   scene.depth_noise = sigma;
@@ -140,8 +135,6 @@ void smoothNoisySurfaces(Scene& scene, const PreprocessParams& params, const Fea
   scene.points = voxelFilter(
       smoothAlongRays(scene.points, scene.T_sensor_work, params.smooth_neighbours, params.smooth_max_radius, sigma),
       scene.voxel_size);
-  // The normals of the smoothed surface, at the features' scale as every other normal.
-  addSceneNormals(scene, features);
 }
 
 namespace {

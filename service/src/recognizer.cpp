@@ -148,8 +148,8 @@ RecognitionOutput Recognizer::recognize(const PointCloud& cloud, const RequestOp
   pipeline::Scene scene = pipeline::prepareScene(cloud, params.preprocess, params.input);
   out.input_points = scene.input_points;
   out.finite_points = scene.finite_points;
+  pipeline::smoothNoisySurfaces(scene, params.preprocess);
   pipeline::addSceneNormals(scene, params.features);  // once for all clusters
-  pipeline::smoothNoisySurfaces(scene, params.preprocess, params.features);
   pipeline::removeVeils(scene, params.preprocess);
   out.depth_noise_m = scene.depth_noise;
   out.smoothed = scene.smoothed;

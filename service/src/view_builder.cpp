@@ -36,15 +36,9 @@ ModelViewData buildView(const std::vector<PointCloud>& frames, const Eigen::Vect
   Points3f normals = estimateNormals(points, features.normal_radius, viewpoint);
   if (enrolment.veil_cos > 0 && viewpoint.allFinite()) {
     // Mixed pixels behind the view's edges are no surface of the object.
-    const std::vector<char> veil = markVeilPoints(points, normals, viewpoint, enrolment.veil_cos);
-    Points3f kept, kept_normals;
-    for (std::size_t i = 0; i < points.size(); ++i)
-      if (!veil[i]) {
-        kept.push_back(points[i]);
-        kept_normals.push_back(normals[i]);
-      }
-    points.swap(kept);
-    normals.swap(kept_normals);
+    OrientedPoints kept = dropMarked(points, normals, markVeilPoints(points, normals, viewpoint, enrolment.veil_cos));
+    points.swap(kept.points);
+    normals.swap(kept.normals);
   }
   view.cloud = dropInvalidNormals(points, normals);
   if (view.cloud.size() < std::size_t(enrolment.min_points))

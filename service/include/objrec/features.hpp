@@ -85,7 +85,7 @@ float surfaceNoise(const Points3f& points, float radius, std::size_t max_points 
 /// Depth noise of a range sensor's points [m], as a sigma, measured along the viewing rays: for at most
 /// `max_points` evenly spread points, the residual spread of the plane z = a + b u + c v fitted to their
 /// `neighbours` nearest in the image (u = x / z, v = y / z of the sensor frame; `T_sensor_points` maps the points
-/// there); the lower quartile of those, so that edges and veils do not count. Unlike surfaceNoise it does not
+/// there); their 10th percentile (scaled to a sigma), so that edges and veils do not count. Unlike surfaceNoise it does not
 /// saturate when the noise is as large as a neighbourhood: the neighbours are chosen by direction, not by
 /// distance. 0 when fewer than 10 neighbourhoods could be fitted.
 float depthNoise(const Points3f& points, const Eigen::Isometry3f& T_sensor_points, int neighbours = 16,
@@ -104,6 +104,9 @@ Points3f smoothAlongRays(const Points3f& points, const Eigen::Isometry3f& T_sens
 /// finite and within `min_cos` of perpendicular to the ray from `sensor` (|cos| < min_cos), as PCL's ShadowPoints.
 std::vector<char> markVeilPoints(const Points3f& points, const Points3f& normals, const Eigen::Vector3f& sensor,
                                  float min_cos);
+
+/// The points and normals whose entry in `marked` is 0 (markVeilPoints' output, for instance), in order.
+OrientedPoints dropMarked(const Points3f& points, const Points3f& normals, const std::vector<char>& marked);
 
 /// Principal axes of a point set about `centre`: the covariance's eigenvectors as columns, least spread first.
 Eigen::Matrix3f principalAxes(const Points3f& points, const Eigen::Vector3f& centre);
