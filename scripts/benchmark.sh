@@ -2,9 +2,10 @@
 # Reproduces the recogniser's figures in the README: renders the benchmark datasets, enrols them, runs
 # objrec-eval and prints a summary table. Everything lands in out/bench/ (reports, predictions, plots).
 #
-#   bash scripts/benchmark.sh            # all runs (about 90 min on 2 cores)
+#   bash scripts/benchmark.sh            # all runs (not timed end to end since the held-out sets were added)
 #   bash scripts/benchmark.sh quick      # the 100-view benchmark with occlusion levels only (about 5 min)
-#   bash scripts/benchmark.sh heldout    # the tuning sets and the held-out sets side by side only (about 60 min)
+#   bash scripts/benchmark.sh heldout    # the tuning sets and the held-out sets side by side only (not timed end
+#                                        # to end; each held-out set takes 5-10 min at four occlusion levels)
 #
 # Tuned against held out: every threshold and weight of the recogniser was chosen on the tuning sets (objrec-datagen:
 # the benchmark preset with stereo and turbid1-3 noise). The held-out sets share neither objects nor noise model with

@@ -22,7 +22,7 @@ namespace objrec {
 ///   unobserved   unobserved                     visible model surface with no return in its direction
 ///   free_space   -ln(1.02 - free_space)         explained / (explained + contradicted)
 ///   residual     residual_m / noise_m           how tightly the explained points lie, in noise sigmas (10 if none)
-///   margin       margin                         identity-score lead over the next object (0 if none was scored)
+///   margin       margin                         identity-score lead over the next object (AcceptanceParams::lone_margin if none was scored)
 ///   size         log10(cluster points)
 constexpr std::size_t kAcceptanceFeatures = 7;
 using AcceptanceVector = std::array<double, kAcceptanceFeatures>;
