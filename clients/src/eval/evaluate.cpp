@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <ostream>
 
 namespace objrec::eval {
@@ -21,7 +22,16 @@ std::map<std::string, ObjectGeometry> loadGeometries(const Dataset& dataset, con
                                                      bool use_symmetry_hints, const CloudLoader& load) {
   std::map<std::string, ObjectGeometry> out;
   for (const auto& [name, views] : dataset.models) {
-    ObjectGeometry g = buildObjectGeometry(name, loadModelPoints(dataset, name, load), params);
+    // A dataset may give the object's true surface; the model views hold what a sensor returned of it.
+    const std::filesystem::path reference = std::filesystem::path(dataset.root) / "reference" / (name + ".pcd");
+    std::error_code ec;
+    const bool has_reference = std::filesystem::is_regular_file(reference, ec);
+    ObjectGeometry g = buildObjectGeometry(
+        name,
+        has_reference ? (load ? load(reference.string(), InputLimits{}) : loadCloud(reference.string())).points
+                      : loadModelPoints(dataset, name, load),
+        params);
+    if (has_reference) g.points_source = "reference/" + name + ".pcd";
     const auto& objects = dataset.hints.contains("objects") ? dataset.hints["objects"] : nlohmann::json();
     if (objects.is_object() && objects.contains(name) && objects[name].is_object() &&
         objects[name].contains("symmetry") && objects[name]["symmetry"].is_string()) {
@@ -60,7 +70,8 @@ EvalResult runEvaluation(const Dataset& dataset, const RecognizeFn& recognize, c
   if (log) {
     for (const auto& [name, g] : result.geometry) {
       *log << "objrec-eval: object " << name << ": " << g.input_points << " model points, diameter "
-           << g.diameter << " m, symmetry " << g.symmetry.describe() << " (" << g.symmetry_source << ")";
+           << g.diameter << " m (" << g.points_source << "), symmetry " << g.symmetry.describe() << " ("
+           << g.symmetry_source << ")";
       if (g.symmetry_source != "detected") *log << ", detected: " << g.detected.describe();
       *log << "\n";
     }

@@ -365,6 +365,7 @@ ojson objectJson(const ObjectGeometry& g, double add_threshold_share) {
   j["name"] = g.name;
   j["model_points"] = g.input_points;
   j["reference_points"] = g.points.size();
+  j["points_source"] = g.points_source;
   j["diameter_m"] = num(g.diameter, 6);
   j["point_spacing_m"] = num(g.spacing, 6);
   j["add_threshold_m"] = num(add_threshold_share * g.diameter, 6);

@@ -60,4 +60,41 @@ double meshArea(const Mesh& mesh) {
   return area;
 }
 
+namespace {
+
+/// splitmix64 of (seed, index) as a uniform value in [0, 1).
+double unitHash(std::uint64_t seed, std::uint64_t index) {
+  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + index + 0x632BE59BD9B4E019ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  return double(z >> 11) * (1.0 / 9007199254740992.0);
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3f> sampleMeshSurface(const Mesh& mesh, std::size_t count, std::uint64_t seed) {
+  std::vector<Eigen::Vector3f> out;
+  const double total = meshArea(mesh);
+  if (count == 0 || !(total > 0)) return out;
+  out.reserve(count + mesh.triangles.size());
+  // Each triangle's quota is its share of `count`; the fractional parts carry over, so the total is `count`.
+  double carry = 0;
+  std::uint64_t k = 0;
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector3d a = mesh.vertices[t[0]].cast<double>(), b = mesh.vertices[t[1]].cast<double>(),
+                          c = mesh.vertices[t[2]].cast<double>();
+    carry += double(count) * 0.5 * (b - a).cross(c - a).norm() / total;
+    for (; carry >= 1.0; carry -= 1.0, ++k) {
+      double u = unitHash(seed, 2 * k), v = unitHash(seed, 2 * k + 1);
+      if (u + v > 1) {  // fold the square onto the triangle: uniform barycentric coordinates
+        u = 1 - u;
+        v = 1 - v;
+      }
+      out.push_back((a + u * (b - a) + v * (c - a)).cast<float>());
+    }
+  }
+  return out;
+}
+
 }  // namespace objrec::datagen

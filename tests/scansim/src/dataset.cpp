@@ -110,12 +110,12 @@ void prepareOutput(const fs::path& dir, bool overwrite) {
   if (fs::is_directory(dir, ec) && !fs::is_empty(dir, ec)) {
     if (!overwrite)
       throw Error(ErrorCode::InvalidInput, "output folder '" + dir.string() + "' is not empty (--force replaces the dataset in it)");
-    for (const char* entry : {"models", "queries", "queries.csv", "meta.csv", "dataset.json"}) {
+    for (const char* entry : {"models", "queries", "reference", "queries.csv", "meta.csv", "dataset.json"}) {
       fs::remove_all(dir / entry, ec);
       if (ec) throw Error(ErrorCode::Io, "cannot remove '" + (dir / entry).string() + "': " + ec.message());
     }
   }
-  for (const fs::path& sub : {dir / "models", dir / "queries"}) {
+  for (const fs::path& sub : {dir / "models", dir / "queries", dir / "reference"}) {
     fs::create_directories(sub, ec);
     if (ec) throw Error(ErrorCode::Io, "cannot create output folder '" + sub.string() + "': " + ec.message());
   }
@@ -457,6 +457,9 @@ float meshSize(const ScanSpec& spec, const std::string& name) {
   return float(spec.size_min_m + (spec.size_max_m - spec.size_min_m) * u);
 }
 
+/// Points of each enrolled object's reference surface (reference/<object>.pcd).
+constexpr std::size_t kReferencePoints = 20000;
+
 ScanSummary generateScanDataset(const ScanSpec& spec, const std::string& out_dir, bool overwrite, const ProgressFn& progress) {
   const auto start = std::chrono::steady_clock::now();
   validateSpec(spec);
@@ -468,6 +471,10 @@ ScanSummary generateScanDataset(const ScanSpec& spec, const std::string& out_dir
     std::error_code ec;
     fs::create_directories(out / "models" / o.name, ec);
     if (ec) throw Error(ErrorCode::Io, "cannot create '" + (out / "models" / o.name).string() + "': " + ec.message());
+    // The object's true surface in its frame, for the evaluator's diameter and symmetries: the model views hold
+    // the sensor's mixed pixels, which stretch the one and break the others.
+    datagen::writePcdBinary((out / "reference" / (o.name + ".pcd")).string(),
+                            datagen::sampleMeshSurface(o.shape->mesh(), kReferencePoints));
   }
 
   const Generator gen(spec, objects, out);

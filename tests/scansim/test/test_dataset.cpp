@@ -5,6 +5,7 @@
 #include "objrec/cloud_io.hpp"
 #include "objrec/error.hpp"
 #include "objrec/eval/dataset.hpp"
+#include "objrec/eval/evaluate.hpp"
 #include "objrec/scansim/dataset.hpp"
 
 #include <gtest/gtest.h>
@@ -159,6 +160,23 @@ TEST_F(scansimDataset, CubeQueriesAndViewsLieOnTheCubeUnderTheirPoses) {
     EXPECT_GE(view.sensor_origin->norm(), 0.5f - 1e-3f);
     EXPECT_LE(view.sensor_origin->norm(), 0.7f + 1e-3f);
   }
+}
+
+TEST_F(scansimDataset, TheReferenceSurfaceIsTheCubeAndSetsTheEvaluatorsGeometry) {
+  const nlohmann::json j = nlohmann::json::parse(test::readFile(out() / "dataset.json"));
+  const Eigen::Vector3f extent(j["objects"]["cube"]["extent_m"][0].get<float>(),
+                               j["objects"]["cube"]["extent_m"][1].get<float>(),
+                               j["objects"]["cube"]["extent_m"][2].get<float>());
+  const PointCloud reference = loadCloud((out() / "reference" / "cube.pcd").string());
+  ASSERT_GE(reference.points.size(), 19990u);
+  for (const auto& p : reference.points) ASSERT_LT(boxSurfaceDistance(p, 0.5f * extent), 1e-4f);
+  EXPECT_FALSE(fs::exists(out() / "reference" / "rod.pcd")) << "unknown objects have no reference";
+  // The evaluator takes the diameter from it: the box's diagonal, not the views' (noisier, partial) points.
+  const eval::Dataset ds = eval::loadDataset(out().string());
+  const auto geometry = eval::loadGeometries(ds, eval::SymmetryParams{});
+  const eval::ObjectGeometry& cube = geometry.at("cube");
+  EXPECT_EQ(cube.points_source, "reference/cube.pcd");
+  EXPECT_NEAR(cube.diameter, extent.norm(), 0.01 * extent.norm());
 }
 
 TEST_F(scansimDataset, ObjrecsDatasetReaderReadsIt) {

@@ -71,7 +71,8 @@ struct SymmetryGroup {
 /// Everything the evaluation needs to know about one object's shape.
 struct ObjectGeometry {
   std::string name;
-  Points3f points;          ///< reference points (voxel-filtered union of the model views), object frame
+  Points3f points;          ///< reference points (voxel-filtered union of the model views, or the dataset's
+                            ///< reference surface), object frame
   Points3f eval_points;     ///< subset used for ADD (<= max_test_points)
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   double diameter = 0;      ///< [m] largest distance between two model points (exact on the reference points)
@@ -82,6 +83,9 @@ struct ObjectGeometry {
   SymmetryGroup detected;   ///< found from the model points
   std::string symmetry_source = "detected";  ///< "detected" or "dataset.json"
   std::string symmetry_hint;                 ///< the dataset's class name, when it gives one
+  /// Where `points` came from: "model views", or "reference/<name>.pcd" (a dataset's true surface of the object,
+  /// as objrec-scansim writes it; sensor artefacts in the views then set neither diameter nor symmetry).
+  std::string points_source = "model views";
 };
 
 /// A symmetry group from a class name, as tests/datagen writes them in dataset.json

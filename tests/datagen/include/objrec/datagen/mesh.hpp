@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -46,5 +47,11 @@ void validateMesh(const Mesh& mesh, const std::string& what);
 
 /// Surface area [m^2].
 double meshArea(const Mesh& mesh);
+
+/// `count` points spread over the mesh's surface, each triangle getting a share of them proportional to its area
+/// (stratified, so that no triangle is skipped by chance), placed by a hash of (`seed`, index): the same mesh and
+/// seed give the same points. The ground truth of an object's shape for evaluators (diameter, symmetries), free of
+/// any sensor's artefacts.
+std::vector<Eigen::Vector3f> sampleMeshSurface(const Mesh& mesh, std::size_t count, std::uint64_t seed = 1);
 
 }  // namespace objrec::datagen
