@@ -20,6 +20,8 @@ recognition:
     outlier_mean_k: 20
     # drop points farther than mean + k * stddev from their neighbours (range 0.1 .. 10)
     outlier_stddev: 2
+    # ... or farther than this multiple of the median (veils of mixed pixels); 0 = the first test only (range 0 .. 100)
+    outlier_median_ratio: 0
     # remove the dominant plane (a table) before clustering
     remove_plane: true
     # plane inlier distance [m] (range 0.001 .. 0.1)
@@ -196,6 +198,8 @@ enrolment:
   outlier_mean_k: 20
   # outlier threshold multiplier (range 0.1 .. 10)
   outlier_stddev: 2
+  # ... or farther than this multiple of the median (veils of mixed pixels); 0 = the first test only (range 0 .. 100)
+  outlier_median_ratio: 0
   # align a new view to the object's enrolled views first
   register_to_object: false
   # registration below this fitness is refused (range 0 .. 1)

@@ -32,6 +32,8 @@ void visitConfig(Config& c, V& v) {
   v.field("voxel_size", p.voxel_size, "m", Range{0.0005, 0.05}, "scene downsampling before outlier removal");
   v.field("outlier_mean_k", p.outlier_mean_k, "", Range{0, 200}, "neighbours of statistical outlier removal; 0 disables it");
   v.field("outlier_stddev", p.outlier_stddev, "", Range{0.1, 10}, "drop points farther than mean + k * stddev from their neighbours");
+  v.field("outlier_median_ratio", p.outlier_median_ratio, "", Range{0, 100},
+          "... or farther than this multiple of the median (veils of mixed pixels); 0 = the first test only");
   v.field("remove_plane", p.remove_plane, "", {}, "remove the dominant plane (a table) before clustering");
   v.field("plane_distance", p.plane_distance, "m", Range{0.001, 0.1}, "plane inlier distance");
   v.field("plane_min_share", p.plane_min_share, "", Range{0, 1}, "remove the plane only if it holds this share of the points...");
@@ -170,6 +172,8 @@ void visitConfig(Config& c, V& v) {
   v.field("voxel_size", e.voxel_size, "m", Range{0.0005, 0.05}, "must match recognition.features.voxel_size");
   v.field("outlier_mean_k", e.outlier_mean_k, "", Range{0, 200}, "statistical outlier removal on the accumulated frames; 0 disables");
   v.field("outlier_stddev", e.outlier_stddev, "", Range{0.1, 10}, "outlier threshold multiplier");
+  v.field("outlier_median_ratio", e.outlier_median_ratio, "", Range{0, 100},
+          "... or farther than this multiple of the median (veils of mixed pixels); 0 = the first test only");
   v.field("register_to_object", e.register_to_object, "", {}, "align a new view to the object's enrolled views first");
   v.field("register_min_fitness", e.register_min_fitness, "", Range{0, 1}, "registration below this fitness is refused");
   v.field("min_points", e.min_points, "", Range{3, 1e7}, "a view with fewer points after filtering is refused");

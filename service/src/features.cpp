@@ -132,7 +132,8 @@ Points3f estimateNormals(const Points3f& points, float radius, const Eigen::Vect
 }
 
 std::vector<char> markStatisticalOutliers(const Points3f& points, int mean_k, float stddev,
-                                          const std::vector<char>& tested, std::size_t max_statistic_points) {
+                                          const std::vector<char>& tested, std::size_t max_statistic_points,
+                                          float median_ratio) {
   const std::size_t n = points.size();
   std::vector<char> outlier(n, 0);
   if (mean_k <= 0 || n <= std::size_t(mean_k)) return outlier;
@@ -151,21 +152,28 @@ std::vector<char> markStatisticalOutliers(const Points3f& points, int mean_k, fl
       n <= max_statistic_points ? 1 : (n + max_statistic_points - 1) / std::max<std::size_t>(1, max_statistic_points);
   double mean = 0, sq = 0;
   std::size_t m = 0;
+  std::vector<double> sampled;
   for (std::size_t i = 0; i < n; i += stride, ++m) {
     const double d = meanDistance(i);
     mean += d;
     sq += d * d;
+    sampled.push_back(d);
   }
   mean /= double(m);
   const double variance = m > 1 ? (sq - double(m) * mean * mean) / double(m - 1) : 0.0;
-  const double limit = mean + double(stddev) * std::sqrt(std::max(variance, 0.0));
+  double limit = mean + double(stddev) * std::sqrt(std::max(variance, 0.0));
+  if (median_ratio > 0) {
+    std::nth_element(sampled.begin(), sampled.begin() + std::ptrdiff_t(sampled.size() / 2), sampled.end());
+    limit = std::min(limit, double(median_ratio) * sampled[sampled.size() / 2]);
+  }
   for (std::size_t i = 0; i < n; ++i)
     if ((tested.empty() || tested[i]) && meanDistance(i) > limit) outlier[i] = 1;
   return outlier;
 }
 
-Points3f removeStatisticalOutliers(const Points3f& points, int mean_k, float stddev) {
-  const std::vector<char> outlier = markStatisticalOutliers(points, mean_k, stddev);
+Points3f removeStatisticalOutliers(const Points3f& points, int mean_k, float stddev, float median_ratio) {
+  const std::vector<char> outlier =
+      markStatisticalOutliers(points, mean_k, stddev, {}, std::numeric_limits<std::size_t>::max(), median_ratio);
   Points3f out;
   out.reserve(points.size());
   for (std::size_t i = 0; i < points.size(); ++i)

@@ -104,7 +104,7 @@ Scene prepareScene(const PointCloud& cloud, const PreprocessParams& params, cons
   std::vector<char> tested(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) tested[i] = !is_plane[i];
   const std::vector<char> outlier = markStatisticalOutliers(points, params.outlier_mean_k, params.outlier_stddev,
-                                                            tested, kOutlierStatisticPoints);
+                                                            tested, kOutlierStatisticPoints, params.outlier_median_ratio);
   for (std::size_t i = 0; i < points.size(); ++i) {
     if (is_plane[i]) scene.plane.push_back(points[i]);
     else if (!outlier[i]) scene.points.push_back(points[i]);

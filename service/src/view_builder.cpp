@@ -28,7 +28,8 @@ ModelViewData buildView(const std::vector<PointCloud>& frames, const Eigen::Vect
 
   // Uniform sampling, then outlier removal on the uniform cloud.
   Points3f points = voxelFilter(accumulated, enrolment.voxel_size);
-  points = removeStatisticalOutliers(points, enrolment.outlier_mean_k, enrolment.outlier_stddev);
+  points = removeStatisticalOutliers(points, enrolment.outlier_mean_k, enrolment.outlier_stddev,
+                                     enrolment.outlier_median_ratio);
   ModelViewData view;
   view.voxel_size = enrolment.voxel_size;
   view.frames = int(frames.size());

@@ -24,8 +24,10 @@ Points3f estimateNormals(const Points3f& points, float radius, const Eigen::Vect
 
 /// Statistical outlier removal as pcl::StatisticalOutlierRemoval defines it: a point goes when its mean distance
 /// to its `mean_k` nearest neighbours exceeds the mean of that over all points by `stddev` standard deviations.
-/// mean_k <= 0 keeps everything.
-Points3f removeStatisticalOutliers(const Points3f& points, int mean_k, float stddev);
+/// mean_k <= 0 keeps everything. With `median_ratio` > 0, a point whose mean distance exceeds median_ratio times
+/// the median of that distance is an outlier too: a veil of mixed pixels behind an object's edges can be a fifth
+/// of a cluster, which widens the deviation until most of the veil passes the mean + stddev test.
+Points3f removeStatisticalOutliers(const Points3f& points, int mean_k, float stddev, float median_ratio = 0.f);
 
 /// The same test, marking outliers (1) instead of removing them, for the points with tested[i] != 0 only (every
 /// point when `tested` is empty), against the mean and deviation of at most `max_statistic_points` evenly spaced
@@ -33,7 +35,8 @@ Points3f removeStatisticalOutliers(const Points3f& points, int mean_k, float std
 /// scene's statistic without a search for every table point.
 std::vector<char> markStatisticalOutliers(const Points3f& points, int mean_k, float stddev,
                                           const std::vector<char>& tested = {},
-                                          std::size_t max_statistic_points = std::numeric_limits<std::size_t>::max());
+                                          std::size_t max_statistic_points = std::numeric_limits<std::size_t>::max(),
+                                          float median_ratio = 0.f);
 
 /// Drops points whose normal is not finite.
 OrientedPoints dropInvalidNormals(const Points3f& points, const Points3f& normals);

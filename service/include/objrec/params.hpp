@@ -28,6 +28,9 @@ struct PreprocessParams {
   float voxel_size = 0.004f;    ///< [m] scene downsampling before outlier removal, (0.0005, 0.05]
   int outlier_mean_k = 20;      ///< neighbours of statistical outlier removal; 0 disables it
   float outlier_stddev = 2.0f;  ///< SOR: drop points whose mean neighbour distance exceeds mean + k*stddev
+  /// ... or this multiple of its median (0 = that test only): veils of mixed pixels behind an edge, a fifth of a
+  /// close cluster, widen the deviation until most of them pass the first test.
+  float outlier_median_ratio = 0.f;
   bool remove_plane = true;     ///< remove the dominant plane (a table) before clustering
   float plane_distance = 0.007f;      ///< [m] plane inlier distance (a 6 mm spanner flat on a table must stay above it)
   float plane_min_share = 0.15f;      ///< the plane is removed only if it holds at least this share of points...
@@ -210,6 +213,7 @@ struct EnrolmentParams {
   float voxel_size = 0.004f;      ///< [m] must match features.voxel_size of recognition
   int outlier_mean_k = 20;        ///< statistical outlier removal on the accumulated frames; 0 disables
   float outlier_stddev = 2.0f;
+  float outlier_median_ratio = 0.f;  ///< ... or this multiple of its median (PreprocessParams::outlier_median_ratio)
   bool register_to_object = false;  ///< align a new view to the object's enrolled views before storing it
   float register_min_fitness = 0.6f;  ///< registration below this fitness is refused
   int min_points = 100;           ///< a view with fewer points after filtering is refused

@@ -280,5 +280,37 @@ TEST(Features, VeilPointsLieAlongTheRays) {
   EXPECT_FALSE(veil.back()) << "a point without a normal is not judged";
 }
 
+TEST(Features, TheMedianRatioRemovesAVeilThatTheDeviationTestKeeps) {
+  // A 4 mm grid (a voxel-filtered surface seen from 0.6 m) and, behind one edge, a tenth as many scattered
+  // returns spread over 30 cm along the rays of a 2-pixel band, as a time-of-flight camera's mixed pixels are
+  // (about one per millimetre of edge): they widen the deviation of the k-NN distance until mean + 2 sigma lets
+  // many of them through.
+  Points3f pts;
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j) pts.emplace_back(i * 0.004f, j * 0.004f, 0.6f);
+  const std::size_t surface = pts.size();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> along(0.005f, 0.3f), across(0.f, 0.156f), band(0.157f, 0.159f);
+  std::vector<float> behind;  // of each veil point [m]
+  for (int k = 0; k < 150; ++k) {
+    behind.push_back(along(rng));
+    pts.push_back(Eigen::Vector3f(band(rng), across(rng), 0.6f) * (1.f + behind.back() / 0.6f));
+  }
+  // Veil points more than 5 cm behind the edge that a test keeps (those nearer are close to the surface anyway).
+  const auto farVeilKept = [&](const std::vector<char>& outlier) {
+    std::size_t kept = 0;
+    for (std::size_t i = surface; i < pts.size(); ++i) kept += !outlier[i] && behind[i - surface] > 0.05f;
+    return kept;
+  };
+  const auto surfaceLost = [&](const std::vector<char>& outlier) {
+    return std::size_t(std::count(outlier.begin(), outlier.begin() + long(surface), 1));
+  };
+  const std::vector<char> deviation = markStatisticalOutliers(pts, 20, 2.f);
+  const std::vector<char> median = markStatisticalOutliers(pts, 20, 2.f, {}, pts.size(), 3.f);
+  EXPECT_GT(farVeilKept(deviation), 15u) << "the deviation test alone keeps some of the far veil";
+  EXPECT_LT(farVeilKept(median), 4u) << "the median ratio removes nearly all of it";
+  EXPECT_EQ(surfaceLost(median), surfaceLost(deviation)) << "and no more of the surface";
+}
+
 }  // namespace
 }  // namespace objrec
