@@ -11,6 +11,7 @@ add_library(objrec_stereo
   src/stereo_config.cpp
   src/rectify.cpp
   src/matcher.cpp
+  src/census_sgm.cpp
   src/reproject.cpp
   src/depth_image.cpp
   src/world_frame.cpp

@@ -3,6 +3,7 @@
 #include "objrec/stereo/stereo.hpp"
 
 #include "objrec/error.hpp"
+#include "objrec/stereo/census_sgm.hpp"
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -32,7 +33,7 @@ void checkParams(const MatcherParams& m, const PostFilterParams& f) {
   if (m.algorithm == MatcherKind::BlockMatching) {
     if (m.correlation_window_size < 5) bad("matcher.correlation_window_size", "must be at least 5 for block matching");
     if (m.prefilter_size % 2 == 0 || m.prefilter_size < 5 || m.prefilter_size > 255) bad("matcher.prefilter_size", "must be odd, 5..255");
-  } else if (m.P2 <= m.P1) {
+  } else if (m.algorithm == MatcherKind::SemiGlobal && m.P2 <= m.P1) {
     bad("matcher.P2", "must exceed P1");
   }
   if (m.prefilter_cap < 1 || m.prefilter_cap > 63) bad("matcher.prefilter_cap", "must be 1..63");
@@ -127,15 +128,29 @@ cv::Ptr<cv::StereoMatcher> createOpenCvMatcher(const MatcherParams& p) {
                                 p.disp12_max_diff, p.prefilter_cap, p.uniqueness_ratio, p.speckle_size, p.speckle_range, mode);
 }
 
+bool isCensusSgm(MatcherKind k) { return k == MatcherKind::Accurate || k == MatcherKind::Fast; }
+
 struct DisparityMatcher::Impl {
+  CensusSgmParams census;            // accurate / fast
   cv::Ptr<cv::StereoMatcher> left;
   cv::Ptr<cv::StereoMatcher> right;  // for the LR check and WLS
   cv::Ptr<cv::ximgproc::DisparityWLSFilter> wls;
 };
 
 DisparityMatcher::DisparityMatcher(const MatcherParams& matcher, const PostFilterParams& post)
+    : DisparityMatcher(matcher, post, matcher.algorithm == MatcherKind::Fast ? fastCensusSgmDefaults() : CensusSgmParams{}) {}
+
+DisparityMatcher::DisparityMatcher(const MatcherParams& matcher, const PostFilterParams& post, const CensusSgmParams& census)
     : matcher_(matcher), post_(post), impl_(std::make_unique<Impl>()) {
   checkParams(matcher_, post_);
+  if (isCensusSgm(matcher_.algorithm)) {
+    checkCensusSgmParams(census, std::string("stereo.") + toString(matcher_.algorithm) + ".");
+    if (post_.lr_check || post_.wls || post_.subpixel)
+      throw Error(ErrorCode::Config, std::string("'stereo.post' filters apply to bm and sgbm only; the ") + toString(matcher_.algorithm) +
+                                         " matcher has its own left-right check, sub-pixel step and hole filling");
+    impl_->census = census;
+    return;
+  }
   impl_->left = createOpenCvMatcher(matcher_);
   if (post_.lr_check || post_.wls) impl_->right = cv::ximgproc::createRightMatcher(impl_->left);
   if (post_.wls) {
@@ -163,7 +178,10 @@ Disparity DisparityMatcher::compute(const cv::Mat& left_in, const cv::Mat& right
   const auto& m = matcher_;
   // Step 1: crop to the ROI plus what the matcher needs around it: the search range to the left (right image),
   // half a window on every side.
-  const int half = m.correlation_window_size / 2;
+  const bool census = isCensusSgm(m.algorithm);
+  const auto& cp = impl_->census;
+  const int half = census ? (std::max(cp.census_width, cp.census_height) / 2 + cp.cost_window / 2) * cp.downscale
+                          : m.correlation_window_size / 2;
   const int reach_left = std::max(0, m.min_disparity + m.disparity_range - 1) + half;
   const int reach_right = std::max(0, -m.min_disparity) + half;
   const int x0 = std::max(0, roi.x - reach_left), x1 = std::min(full.width, roi.x + roi.width + reach_right);
@@ -175,58 +193,69 @@ Disparity DisparityMatcher::compute(const cv::Mat& left_in, const cv::Mat& right
 
   Disparity out;
   out.roi = roi;
-  // Step 2: match (stereo_image_proc: StereoBM / StereoSGBM on the rectified mono pair, 1/16 px fixed point).
-  auto t0 = std::chrono::steady_clock::now();
-  cv::Mat d16, d16_right;
-  impl_->left->compute(left8, right8, d16);
-  if (impl_->right) impl_->right->compute(right8, left8, d16_right);
-  out.match_ms = msSince(t0);
-
-  // Step 3: post-processing.
-  t0 = std::chrono::steady_clock::now();
   cv::Mat1f d;
-  if (post_.wls) {
+  if (census) {
+    // objrec's own matcher does its own post-processing; its time is all match_ms.
+    auto t0 = std::chrono::steady_clock::now();
     cv::Mat guide = cropped ? left_in(crop) : left_in;
     if (guide.depth() != CV_8U) guide.convertTo(guide, CV_8U, 1.0 / 256);
-    cv::Mat filtered;
-    impl_->wls->filter(d16, guide, filtered, d16_right, cv::Rect(), cropped ? right_in(crop) : right_in);
-    const cv::Mat conf = impl_->wls->getConfidenceMap();  // CV_32F, 0..255
-    const cv::Rect valid = impl_->wls->getROI();
-    toFloat(filtered, m.min_disparity, d);
-    cv::Mat1f confidence(d.size(), 0.f);
-    conf(valid).convertTo(confidence(valid), CV_32F, 1.0 / 255.0);
-    for (int r = 0; r < d.rows; ++r)
-      for (int c = 0; c < d.cols; ++c)
-        if (!valid.contains(cv::Point(c, r)) || confidence(r, c) < post_.min_confidence) d(r, c) = kInvalid;
-    out.confidence = confidence;
+    CensusSgmResult r = censusSgm(left8, right8, guide, m.min_disparity, m.disparity_range, cp);
+    d = r.disparity;
+    out.confidence = r.confidence;
+    out.match_ms = msSince(t0);
   } else {
-    toFloat(d16, m.min_disparity, d);
-  }
-  if (post_.lr_check) {
-    // A left pixel x whose matcher disparity is d must see, at x - d in the right map, a disparity of about -d.
-    // With WLS, holes the filter filled keep their value; matched pixels that fail the check are dropped.
-    cv::Mat1f raw, dr;
-    if (post_.wls) toFloat(d16, m.min_disparity, raw);
-    else raw = d;
-    toFloat(d16_right, -(m.min_disparity + m.disparity_range) + 1, dr);
-    // Right pixels past this column cannot search the whole range (OpenCV leaves them invalid): no evidence
-    // against the left match, so those left pixels are kept.
-    const int right_searchable = d.cols - (m.min_disparity + m.disparity_range);
-    for (int r = 0; r < d.rows; ++r) {
-      float* o = d.ptr<float>(r);
-      const float* t = raw.ptr<float>(r);
-      const float* rr = dr.ptr<float>(r);
-      for (int c = 0; c < d.cols; ++c) {
-        if (!std::isfinite(o[c]) || !std::isfinite(t[c])) continue;
-        const int xr = int(std::lround(float(c) - t[c]));
-        if (xr < 0 || xr >= d.cols) o[c] = kInvalid;
-        else if (!std::isfinite(rr[xr])) { if (xr <= right_searchable) o[c] = kInvalid; }
-        else if (std::abs(t[c] + rr[xr]) > post_.lr_max_diff) o[c] = kInvalid;
+    // Step 2: match (stereo_image_proc: StereoBM / StereoSGBM on the rectified mono pair, 1/16 px fixed point).
+    auto t0 = std::chrono::steady_clock::now();
+    cv::Mat d16, d16_right;
+    impl_->left->compute(left8, right8, d16);
+    if (impl_->right) impl_->right->compute(right8, left8, d16_right);
+    out.match_ms = msSince(t0);
+
+    // Step 3: post-processing.
+    t0 = std::chrono::steady_clock::now();
+    if (post_.wls) {
+      cv::Mat guide = cropped ? left_in(crop) : left_in;
+      if (guide.depth() != CV_8U) guide.convertTo(guide, CV_8U, 1.0 / 256);
+      cv::Mat filtered;
+      impl_->wls->filter(d16, guide, filtered, d16_right, cv::Rect(), cropped ? right_in(crop) : right_in);
+      const cv::Mat conf = impl_->wls->getConfidenceMap();  // CV_32F, 0..255
+      const cv::Rect valid = impl_->wls->getROI();
+      toFloat(filtered, m.min_disparity, d);
+      cv::Mat1f confidence(d.size(), 0.f);
+      conf(valid).convertTo(confidence(valid), CV_32F, 1.0 / 255.0);
+      for (int r = 0; r < d.rows; ++r)
+        for (int c = 0; c < d.cols; ++c)
+          if (!valid.contains(cv::Point(c, r)) || confidence(r, c) < post_.min_confidence) d(r, c) = kInvalid;
+      out.confidence = confidence;
+    } else {
+      toFloat(d16, m.min_disparity, d);
+    }
+    if (post_.lr_check) {
+      // A left pixel x whose matcher disparity is d must see, at x - d in the right map, a disparity of about -d.
+      // With WLS, holes the filter filled keep their value; matched pixels that fail the check are dropped.
+      cv::Mat1f raw, dr;
+      if (post_.wls) toFloat(d16, m.min_disparity, raw);
+      else raw = d;
+      toFloat(d16_right, -(m.min_disparity + m.disparity_range) + 1, dr);
+      // Right pixels past this column cannot search the whole range (OpenCV leaves them invalid): no evidence
+      // against the left match, so those left pixels are kept.
+      const int right_searchable = d.cols - (m.min_disparity + m.disparity_range);
+      for (int r = 0; r < d.rows; ++r) {
+        float* o = d.ptr<float>(r);
+        const float* t = raw.ptr<float>(r);
+        const float* rr = dr.ptr<float>(r);
+        for (int c = 0; c < d.cols; ++c) {
+          if (!std::isfinite(o[c]) || !std::isfinite(t[c])) continue;
+          const int xr = int(std::lround(float(c) - t[c]));
+          if (xr < 0 || xr >= d.cols) o[c] = kInvalid;
+          else if (!std::isfinite(rr[xr])) { if (xr <= right_searchable) o[c] = kInvalid; }
+          else if (std::abs(t[c] + rr[xr]) > post_.lr_max_diff) o[c] = kInvalid;
+        }
       }
     }
+    if (post_.subpixel) refineSubpixel(d, left8, right8, 3);
+    out.post_ms = msSince(t0);
   }
-  if (post_.subpixel) refineSubpixel(d, left8, right8, 3);
-  out.post_ms = msSince(t0);
 
   // Step 4: back into the full image; outside the ROI nothing is known.
   if (cropped || roi != full) {

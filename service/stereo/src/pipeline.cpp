@@ -24,7 +24,7 @@ void checkIntensity(const Image& img, const char* which) {
 }  // namespace
 
 StereoPipeline::StereoPipeline(const StereoCalibration& calib, const StereoParams& params, std::optional<WorldBox> crop_box)
-    : params_(params), rectifier_(calib), matcher_(params.matcher, params.post), crop_box_(crop_box) {
+    : params_(params), rectifier_(calib), matcher_(params.matcher, params.post, params.matcher.algorithm == MatcherKind::Fast ? params.fast : params.accurate), crop_box_(crop_box) {
   validateStereoParams(params_);
   if (params_.roi.from_crop_box && !crop_box_)
     throw Error(ErrorCode::Config, "'stereo.roi.from_crop_box' needs a crop box (recognition.preprocess.crop_min/max)");

@@ -4,6 +4,7 @@
 
 #include "objrec/config_table.hpp"
 #include "objrec/error.hpp"
+#include "objrec/stereo/census_sgm.hpp"
 #include "objrec/stereo/world_frame.hpp"
 
 #include <yaml-cpp/yaml.h>
@@ -13,7 +14,15 @@ namespace objrec::stereo {
 
 using config_table::Range;
 
-const char* toString(MatcherKind k) { return k == MatcherKind::SemiGlobal ? "sgbm" : "bm"; }
+const char* toString(MatcherKind k) {
+  switch (k) {
+    case MatcherKind::BlockMatching: return "bm";
+    case MatcherKind::SemiGlobal: return "sgbm";
+    case MatcherKind::Accurate: return "accurate";
+    case MatcherKind::Fast: return "fast";
+  }
+  return "bm";
+}
 const char* toString(SgbmMode m) {
   switch (m) {
     case SgbmMode::Sgbm: return "sgbm";
@@ -46,6 +55,13 @@ void validateStereoParams(const StereoParams& params) {
     bad("matcher.correlation_window_size", "must be at least 5 for block matching");
   if (m.disparity_range % 16 != 0) bad("matcher.disparity_range", "must be a multiple of 16 (OpenCV's matchers need it)");
   if (m.algorithm == MatcherKind::SemiGlobal && m.P2 <= m.P1) bad("matcher.P2", "must exceed P1");
+  if (m.algorithm == MatcherKind::Accurate || m.algorithm == MatcherKind::Fast) {
+    const CensusSgmParams& c = m.algorithm == MatcherKind::Fast ? params.fast : params.accurate;
+    checkCensusSgmParams(c, std::string("stereo.") + toString(m.algorithm) + ".");
+    if (params.post.lr_check || params.post.wls || params.post.subpixel)
+      bad("post", std::string("filters (lr_check, wls, subpixel) apply to bm and sgbm only; the ") + toString(m.algorithm) +
+                      " matcher has its own left-right check, sub-pixel step and hole filling");
+  }
   if (!(params.reproject.max_depth > params.reproject.min_depth)) bad("reproject.max_depth", "must exceed min_depth");
   if (!(params.depth.max_depth > params.depth.min_depth)) bad("depth.max_depth", "must exceed min_depth");
   if (params.post.min_confidence > 0 && !params.post.wls) bad("post.min_confidence", "needs post.wls (the confidence comes from it)");

@@ -1,7 +1,7 @@
 // objrec-stereo: one stereo pair -> disparity (PFM) and, optionally, the organized cloud (PCD), for inspection,
 // with the same library call (StereoPipeline::process) that the service makes for a stereo request.
 //
-//   objrec-stereo LEFT RIGHT --calib FILE [FILE2] [--matcher bm|sgbm] --disparity OUT.pfm [--cloud OUT.pcd]
+//   objrec-stereo LEFT RIGHT --calib FILE [FILE2] [--matcher bm|sgbm|accurate|fast] --disparity OUT.pfm [--cloud OUT.pcd]
 //                 [--config FILE] [--lr-check] [--wls] [--subpixel] [--roi x,y,w,h] [--print-config] [-v]
 //
 // --calib: a Middlebury 2014 calib.txt, a camera_info YAML with `left:` and `right:`, or two camera_info YAML
@@ -33,8 +33,10 @@ int main(int argc, char** argv) {
   app.add_option("RIGHT", right, "right image file");
   app.add_option("--calib", calib, "calibration: Middlebury calib.txt, a left/right camera_info YAML, or two camera_info YAMLs")
       ->expected(1, 2);
-  app.add_option("--matcher", matcher, "bm (block matching, paper 003 Table I) or sgbm (semi-global)")
-      ->check(CLI::IsMember({"bm", "sgbm"}));
+  app.add_option("--matcher", matcher,
+                 "bm (block matching, paper 003 Table I), sgbm (semi-global), accurate (census + SGM, hole filling) or fast "
+                 "(the same at half resolution)")
+      ->check(CLI::IsMember({"bm", "sgbm", "accurate", "fast"}));
   app.add_option("--disparity", disparity_out, "output disparity, float32 PFM [px], +inf = invalid");
   app.add_option("--cloud", cloud_out, "output organized cloud (.pcd or .ply), metres, left rectified frame");
   app.add_option("--config", config, "YAML with a `stereo:` section (see --print-config)");
@@ -50,6 +52,8 @@ int main(int argc, char** argv) {
     StereoParams params = config.empty() ? StereoParams{} : loadStereoParams(config);
     if (matcher == "bm") params.matcher.algorithm = MatcherKind::BlockMatching;
     if (matcher == "sgbm") params.matcher.algorithm = MatcherKind::SemiGlobal;
+    if (matcher == "accurate") params.matcher.algorithm = MatcherKind::Accurate;
+    if (matcher == "fast") params.matcher.algorithm = MatcherKind::Fast;
     params.post.lr_check = params.post.lr_check || lr;
     params.post.wls = params.post.wls || wls;
     params.post.subpixel = params.post.subpixel || subpixel;

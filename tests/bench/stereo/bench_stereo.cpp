@@ -1,6 +1,10 @@
 // Stereo benchmarks (opt-in, not run by ctest; figures and commands in docs/stereo.md):
 //   objrec-bench-stereo middlebury [DATA]  bad-pixel and depth error on ../shared/data/middlebury2014 for BM, SGBM and
 //                                          the best configuration, next to OpenCV's plain StereoBM / StereoSGBM
+//   objrec-bench-stereo pairs [DATA] [--csv]  every Middlebury pair (2014 quarter size and 2001-2006): bad-1/2/4
+//                                          (holes count as bad), density and time per pair and as medians per
+//                                          family, for objrec's matchers next to OpenCV's StereoBM (Table I) and the
+//                                          plain StereoSGBM call of issue 14, in the same process
 //   objrec-bench-stereo cloud [REPS]       640x480 rendered pair -> organized cloud, ms per stage (median of REPS)
 //   objrec-bench-stereo roi [REPS]         the same pair with matching restricted to the projected crop box
 #include "support/middlebury.hpp"
@@ -15,6 +19,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -45,7 +50,97 @@ std::vector<Config> configs() {
       {"best: sgbm w3 hh", [=](st::StereoParams& p) {
          sgbm(p); p.matcher.correlation_window_size = 3; p.matcher.P1 = 8 * 9; p.matcher.P2 = 32 * 9;
          p.matcher.sgbm_mode = st::SgbmMode::HH; }},
+      {"accurate", [](st::StereoParams& p) { p.matcher.algorithm = st::MatcherKind::Accurate; }},
+      {"fast", [](st::StereoParams& p) { p.matcher.algorithm = st::MatcherKind::Fast; }},
   };
+}
+
+// --- pairs: every Middlebury pair, objrec's matchers next to the two OpenCV references ---------------------------
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+struct PairMatcher {
+  std::string name;
+  std::function<cv::Mat1f(const tst::EvalPair&)> run;
+};
+
+// objrec's matcher (DisparityMatcher, as the pipeline calls it) over the pair's range [0, ndisp).
+cv::Mat1f objrecDisparity(const tst::EvalPair& pair, const st::StereoParams& base) {
+  st::StereoParams p = base;
+  p.matcher.disparity_range = pair.ndisp;
+  const st::CensusSgmParams& census = p.matcher.algorithm == st::MatcherKind::Fast ? p.fast : p.accurate;
+  st::DisparityMatcher m(p.matcher, p.post, census);
+  return m.compute(pair.left, pair.right).value;
+}
+
+std::vector<PairMatcher> pairMatchers() {
+  std::vector<PairMatcher> out;
+  out.push_back({"opencv StereoBM (Table I)", [](const tst::EvalPair& p) { return tst::tableIBmDisparity(p.left, p.right, p.ndisp); }});
+  out.push_back({"opencv StereoSGBM call", [](const tst::EvalPair& p) { return tst::plainSgbmDisparity(p.left, p.right, p.ndisp); }});
+  for (const char* name : {"bm (Table I)", "sgbm (Table I)", "best: sgbm w3 hh", "accurate", "fast"})
+    for (const auto& c : configs())
+      if (c.name == name) {
+        st::StereoParams p;
+        c.set(p);
+        out.push_back({std::string("objrec ") + name, [p](const tst::EvalPair& pair) { return objrecDisparity(pair, p); }});
+      }
+  return out;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+int pairs(const std::string& data, bool csv) {
+  const std::vector<tst::EvalPair> all = tst::evaluationPairs(data);
+  if (all.empty()) {
+    std::fprintf(stderr, "no Middlebury pairs under %s (middlebury2014/, middlebury_2001_2006/)\n", data.c_str());
+    return 2;
+  }
+  const auto matchers = pairMatchers();
+  struct Row { double bad1, bad2, bad4, density, ms; };
+  std::map<std::string, std::map<std::string, std::vector<Row>>> rows;  // family -> matcher -> per pair
+  std::vector<std::string> families;
+  const char* head = csv ? "%s,%s,%s,%s,%s,%s,%s,%s\n" : "%-9s %-10s %-28s %7s %7s %7s %8s %9s\n";
+  std::printf(head, "family", "pair", "matcher", "bad1", "bad2", "bad4", "density", "ms");
+  for (const auto& pair : all) {
+    if (std::find(families.begin(), families.end(), pair.family) == families.end()) families.push_back(pair.family);
+    for (const auto& m : matchers) {
+      const auto t0 = Clock::now();
+      const cv::Mat1f d = m.run(pair);
+      const double ms = msSince(t0);
+      const tst::BadPixels b = tst::scoreBadPixels(pair, d);
+      rows[pair.family][m.name].push_back({b.bad1, b.bad2, b.bad4, b.density, ms});
+      std::printf(csv ? "%s,%s,%s,%.4f,%.4f,%.4f,%.4f,%.1f\n" : "%-9s %-10s %-28s %7.3f %7.3f %7.3f %8.3f %9.1f\n", pair.family.c_str(),
+                  pair.name.c_str(), m.name.c_str(), b.bad1, b.bad2, b.bad4, b.density, ms);
+      std::fflush(stdout);
+    }
+  }
+  // Medians per family and over every pair; then, per family, on how many pairs each matcher beats the SGBM call.
+  std::printf(csv ? "\nfamily,matcher,median bad1,median bad2,median bad4,median density,median ms,pairs,bad2 below sgbm call\n"
+                  : "\n%-9s %-28s %7s %7s %7s %8s %9s %6s %s\n",
+              "family", "matcher", "bad1", "bad2", "bad4", "density", "ms", "pairs", "bad2 < sgbm call");
+  families.push_back("all");
+  for (const auto& fam : families) {
+    for (const auto& m : matchers) {
+      std::vector<Row> r, ref;
+      for (const auto& f : families) {
+        if (f == "all" || (fam != "all" && f != fam)) continue;
+        r.insert(r.end(), rows[f][m.name].begin(), rows[f][m.name].end());
+        ref.insert(ref.end(), rows[f]["opencv StereoSGBM call"].begin(), rows[f]["opencv StereoSGBM call"].end());
+      }
+      auto col = [&](double Row::*f) { std::vector<double> v; for (const auto& x : r) v.push_back(x.*f); return median(v); };
+      int better = 0;
+      for (std::size_t i = 0; i < r.size(); ++i) better += r[i].bad2 < ref[i].bad2;
+      std::printf(csv ? "%s,%s,%.4f,%.4f,%.4f,%.4f,%.1f,%zu,%d\n" : "%-9s %-28s %7.3f %7.3f %7.3f %8.3f %9.1f %6zu %d\n", fam.c_str(),
+                  m.name.c_str(), col(&Row::bad1), col(&Row::bad2), col(&Row::bad4), col(&Row::density), col(&Row::ms), r.size(), better);
+    }
+  }
+  return 0;
 }
 
 int middlebury(const std::string& data) {
@@ -158,6 +253,15 @@ int roi(int reps) {
 int main(int argc, char** argv) {
   const std::string what = argc > 1 ? argv[1] : "";
   try {
+    if (what == "pairs") {
+      std::string data = OBJREC_SHARED_DATA;
+      bool csv = false;
+      for (int i = 2; i < argc; ++i) {
+        if (std::string(argv[i]) == "--csv") csv = true;
+        else data = argv[i];
+      }
+      return pairs(data, csv);
+    }
     if (what == "middlebury") return middlebury(argc > 2 ? argv[2] : OBJREC_SHARED_DATA);
     if (what == "cloud") return cloud(argc > 2 ? std::max(1, std::atoi(argv[2])) : 30);
     if (what == "roi") return roi(argc > 2 ? std::max(1, std::atoi(argv[2])) : 30);
@@ -165,6 +269,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
   }
-  std::fprintf(stderr, "usage: %s middlebury [DATA] | cloud [REPS] | roi [REPS]\n", argv[0]);
+  std::fprintf(stderr, "usage: %s middlebury [DATA] | pairs [DATA] [--csv] | cloud [REPS] | roi [REPS]\n", argv[0]);
   return 2;
 }

@@ -1,5 +1,6 @@
 #include "support/middlebury.hpp"
 
+#include "objrec/error.hpp"
 #include "objrec/stereo/image.hpp"
 #include "objrec/stereo/pfm.hpp"
 #include "objrec/stereo/stereo.hpp"
@@ -144,6 +145,131 @@ cv::Mat1f openCvDisparity(const MiddleburyScene& s, const MatcherParams& p) {
   d16.convertTo(d, CV_32F, 1.0 / 16);
   d.setTo(std::numeric_limits<float>::infinity(), d16 < p.min_disparity * 16);
   return d;
+}
+
+namespace {
+int roundUp16(double v) { return std::max(16, int(std::ceil(v / 16.0)) * 16); }
+
+cv::Mat1f toPixels(const cv::Mat& d16, int min_disparity) {
+  cv::Mat1f d;
+  d16.convertTo(d, CV_32F, 1.0 / 16);
+  d.setTo(std::numeric_limits<float>::infinity(), d16 < min_disparity * 16);
+  return d;
+}
+
+cv::Mat grey(const cv::Mat& bgr) {
+  cv::Mat g;
+  if (bgr.channels() == 3) cv::cvtColor(bgr, g, cv::COLOR_BGR2GRAY);
+  else g = bgr;
+  return g;
+}
+}  // namespace
+
+EvalPair loadMiddlebury2001(const std::string& dir) {
+  EvalPair p;
+  p.family = "2001-2006";
+  p.name = fs::path(dir).filename().string();
+  auto read = [&](const std::string& f, int flags) {
+    cv::Mat m = cv::imread(dir + "/" + f, flags);
+    if (m.empty()) throw Error(ErrorCode::NotFound, dir + "/" + f + ": missing or unreadable");
+    return m;
+  };
+  std::string l, r, g;
+  double k = 0;
+  if (fs::exists(dir + "/view1.png")) l = "view1.png", r = "view5.png", g = "disp1.png", k = 3;        // 2005 / 2006, third size
+  else if (fs::exists(dir + "/disp2.png")) l = "imL.png", r = "imR.png", g = "disp2.png", k = 4;       // Cones, Teddy
+  else if (fs::exists(dir + "/truedisp.pgm")) l = "imL.png", r = "imR.png", g = "truedisp.pgm", k = 16;  // Tsukuba
+  else if (fs::exists(dir + "/disp2.pgm")) l = "imL.png", r = "imR.png", g = "disp2.pgm", k = 8;       // Venus
+  else throw Error(ErrorCode::NotFound, dir + ": not a known Middlebury 2001-2006 layout");
+  p.left = read(l, cv::IMREAD_COLOR);
+  p.right = read(r, cv::IMREAD_COLOR);
+  const cv::Mat gt8 = read(g, cv::IMREAD_GRAYSCALE);
+  p.gt = cv::Mat1f(gt8.size(), std::numeric_limits<float>::infinity());
+  p.scored = cv::Mat1b(gt8.size(), 0);
+  cv::Mat nonocc;
+  if (fs::exists(dir + "/nonocc.png")) nonocc = read("nonocc.png", cv::IMREAD_GRAYSCALE);
+  double max_d = 0;
+  for (int y = 0; y < gt8.rows; ++y)
+    for (int x = 0; x < gt8.cols; ++x) {
+      const int v = gt8.at<std::uint8_t>(y, x);
+      if (v == 0) continue;  // 0 = unknown
+      p.gt(y, x) = float(v / k);
+      max_d = std::max(max_d, v / k);
+      if (nonocc.empty() || nonocc.at<std::uint8_t>(y, x) > 0) p.scored(y, x) = 255;
+    }
+  p.ndisp = roundUp16(max_d + 1);
+  return p;
+}
+
+std::vector<EvalPair> evaluationPairs(const std::string& data_dir) {
+  std::vector<EvalPair> out;
+  for (const auto& name : middleburyScenes(data_dir)) {
+    const MiddleburyScene s = loadMiddlebury(data_dir + "/middlebury2014/" + name);
+    EvalPair p;
+    p.family = "2014";
+    p.name = s.name;
+    p.left = s.left;
+    p.right = s.right;
+    p.gt = s.gt;
+    p.scored = s.nonocc;
+    p.ndisp = roundUp16(s.calib.ndisp);
+    out.push_back(p);
+  }
+  const fs::path old = fs::path(data_dir) / "middlebury_2001_2006";
+  if (fs::is_directory(old)) {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(old))
+      if (e.is_directory()) names.push_back(e.path().filename().string());
+    std::sort(names.begin(), names.end());
+    for (const auto& n : names) out.push_back(loadMiddlebury2001((old / n).string()));
+  }
+  return out;
+}
+
+BadPixels scoreBadPixels(const EvalPair& p, const cv::Mat1f& d) {
+  BadPixels out;
+  std::size_t n = 0, b1 = 0, b2 = 0, b4 = 0;
+  for (int y = 0; y < d.rows; ++y)
+    for (int x = 0; x < d.cols; ++x) {
+      if (!p.scored(y, x)) continue;
+      ++n;
+      const float v = d(y, x);
+      const float e = std::isfinite(v) ? std::abs(v - p.gt(y, x)) : std::numeric_limits<float>::infinity();
+      b1 += e > 1.f;
+      b2 += e > 2.f;
+      b4 += e > 4.f;
+    }
+  const double total = double(std::max<std::size_t>(n, 1));
+  out.bad1 = double(b1) / total;
+  out.bad2 = double(b2) / total;
+  out.bad4 = double(b4) / total;
+  out.density = density(d);
+  return out;
+}
+
+cv::Mat1f plainSgbmDisparity(const cv::Mat& left, const cv::Mat& right, int ndisp) {
+  auto m = cv::StereoSGBM::create(0, ndisp, 5, 8 * 25, 32 * 25, 0, 0, 10, 90, 2, cv::StereoSGBM::MODE_SGBM_3WAY);
+  cv::Mat d16;
+  m->compute(grey(left), grey(right), d16);
+  return toPixels(d16, 0);
+}
+
+cv::Mat1f tableIBmDisparity(const cv::Mat& left, const cv::Mat& right, int ndisp) {
+  MatcherParams p;
+  p.disparity_range = ndisp;
+  auto bm = cv::StereoBM::create(p.disparity_range, p.correlation_window_size);
+  bm->setPreFilterType(cv::StereoBM::PREFILTER_XSOBEL);
+  bm->setPreFilterSize(p.prefilter_size);
+  bm->setPreFilterCap(p.prefilter_cap);
+  bm->setMinDisparity(p.min_disparity);
+  bm->setUniquenessRatio(p.uniqueness_ratio);
+  bm->setTextureThreshold(p.texture_threshold);
+  bm->setSpeckleWindowSize(p.speckle_size);
+  bm->setSpeckleRange(p.speckle_range);
+  bm->setDisp12MaxDiff(p.disp12_max_diff);
+  cv::Mat d16;
+  bm->compute(grey(left), grey(right), d16);
+  return toPixels(d16, p.min_disparity);
 }
 
 }  // namespace objrec::stereo::testing

@@ -54,4 +54,34 @@ MatcherParams middleburyMatcher(const MiddleburyScene& scene, MatcherKind kind);
 /// pixels with +inf where OpenCV marks no disparity.
 cv::Mat1f openCvDisparity(const MiddleburyScene& scene, const MatcherParams& p);
 
+/// A pair of either Middlebury family for disparity-only evaluation (issue 14): the 2014 quarter-size scenes
+/// (scored on mask0nocc's non-occluded pixels) and the 2001-2006 pairs (GT divided as their README says; scored
+/// where the GT is known, and on nonocc.png's pixels where a mask exists, i.e. Tsukuba).
+struct EvalPair {
+  std::string family;   ///< "2014" or "2001-2006"
+  std::string name;
+  cv::Mat left, right;  ///< BGR 8-bit
+  cv::Mat1f gt;         ///< left disparity [px], +inf unknown
+  cv::Mat1b scored;     ///< 255 where bad-pixel rates count
+  int ndisp = 0;        ///< search range from 0, a multiple of 16: calib.txt's ndisp (2014) or the GT's maximum
+};
+
+/// Every pair under data_dir/middlebury2014 and data_dir/middlebury_2001_2006 (2014 first, names sorted).
+std::vector<EvalPair> evaluationPairs(const std::string& data_dir);
+/// One 2001-2006 pair folder (Error when its files are not one of the known layouts).
+EvalPair loadMiddlebury2001(const std::string& pair_dir);
+
+/// Bad-pixel rates over the scored pixels, holes counted as bad, and the density over the whole image.
+struct BadPixels {
+  double bad1 = 0, bad2 = 0, bad4 = 0;
+  double density = 0;  ///< share of the image's pixels with a disparity
+};
+BadPixels scoreBadPixels(const EvalPair& pair, const cv::Mat1f& disparity);
+
+/// The plain OpenCV StereoSGBM call of issue 14 (blockSize 5, P1 = 8 * 25, P2 = 32 * 25, uniquenessRatio 10,
+/// speckle window 90 and range 2, MODE_SGBM_3WAY, everything else OpenCV's default) over [0, ndisp).
+cv::Mat1f plainSgbmDisparity(const cv::Mat& left_bgr, const cv::Mat& right_bgr, int ndisp);
+/// cv::StereoBM with Table I's parameters over [0, ndisp).
+cv::Mat1f tableIBmDisparity(const cv::Mat& left_bgr, const cv::Mat& right_bgr, int ndisp);
+
 }  // namespace objrec::stereo::testing

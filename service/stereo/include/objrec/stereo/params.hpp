@@ -12,7 +12,9 @@
 
 namespace objrec::stereo {
 
-enum class MatcherKind { BlockMatching, SemiGlobal };
+/// bm and sgbm are OpenCV's matchers; accurate and fast are objrec's census + semi-global matcher (census_sgm.hpp)
+/// with the settings of StereoParams::accurate and StereoParams::fast.
+enum class MatcherKind { BlockMatching, SemiGlobal, Accurate, Fast };
 /// OpenCV StereoSGBM modes (stereo_image_proc's sgbm_mode / fullDP).
 enum class SgbmMode { Sgbm, HH, Sgbm3Way, HH4 };
 
@@ -33,6 +35,41 @@ struct MatcherParams {
   int P1 = 200;                      ///< SGBM: penalty of a disparity step of 1 between neighbours (stereo_image_proc 200)
   int P2 = 400;                      ///< SGBM: penalty of larger steps, > P1 (stereo_image_proc 400)
 };
+
+/// objrec's census + semi-global matcher (census_sgm.hpp), used by `algorithm: accurate` and `algorithm: fast`.
+/// The search range is the matcher's (min_disparity, disparity_range); the post filters of PostFilterParams
+/// do not apply (it has its own left-right check, sub-pixel step and hole filling). The defaults are the
+/// accurate mode's, chosen on the 4 Middlebury 2014 scenes (docs/stereo.md); StereoParams::fast overrides some.
+struct CensusSgmParams {
+  int census_width = 9;       ///< [px] census window width, odd, 3..9 (width x height <= 65)
+  int census_height = 7;      ///< [px] census window height, odd, 3..9
+  int cost_window = 3;        ///< [px] Hamming costs are averaged over this square, odd, 1..9 (1 = none)
+  int paths = 8;              ///< aggregation directions: 4 (horizontal, vertical) or 8 (and diagonals)
+  int P1 = 14;                ///< penalty of a disparity step of 1 between neighbours [census bits], 0..500
+  int P2 = 80;                ///< penalty of larger steps [census bits], P1 < P2 <= 500
+  int p2_edge = 16;           ///< [grey levels] P2 shrinks as P2 * e / (e + |dI|) across an intensity step dI
+                              ///< (never below P1 + 1), so depth may jump at image edges; 0 = constant P2
+  int uniqueness_ratio = 5;   ///< [%] best aggregated cost must beat every non-neighbouring one by this margin, 0..100
+  int lr_max_diff = 1;        ///< [px] left-right check from the same cost volume; < 0 disables
+  bool subpixel = true;       ///< parabola through the aggregated costs around the winner
+  int speckle_size = 100;     ///< [px] disparity blobs smaller than this are removed before filling; 0 disables
+  float speckle_range = 2.f;  ///< [px] disparity step that still joins a speckle blob
+  bool fill_holes = true;     ///< fill every hole (background of the row, then an image-guided weighted median)
+  int fill_median_radius = 7;       ///< [px] radius of the weighted median over filled pixels, 0..50 (0 = none)
+  double fill_median_sigma = 25.5;  ///< colour sensitivity of that median (ximgproc WMF_EXP), > 0
+  int downscale = 1;          ///< 1 = match at full resolution, 2 = at half (a quarter of the pixels, half the range)
+};
+
+/// The `fast` mode's defaults: half resolution, 4 paths and a smaller census window.
+inline CensusSgmParams fastCensusSgmDefaults() {
+  CensusSgmParams p;
+  p.downscale = 2;
+  p.paths = 4;
+  p.census_width = 7;
+  p.census_height = 5;
+  p.fill_median_radius = 0;
+  return p;
+}
 
 /// What is done to the matcher's disparity before reprojection. None of it is in the seed; each option's
 /// effect on the Middlebury pairs is measured in docs/stereo.md.
@@ -100,6 +137,8 @@ struct WorldFrameParams {
 /// The whole image front end.
 struct StereoParams {
   MatcherParams matcher;
+  CensusSgmParams accurate;                         ///< algorithm: accurate
+  CensusSgmParams fast = fastCensusSgmDefaults();   ///< algorithm: fast
   PostFilterParams post;
   RoiParams roi;
   ReprojectParams reproject;

@@ -41,7 +41,8 @@ class Rectifier {
 };
 
 /// A disparity map of the left image: `value` in pixels (d = x_left - x_right in rectified coordinates),
-/// +inf where there is none. `confidence` is in [0, 1] when the WLS filter ran, else empty.
+/// +inf where there is none. `confidence` is in [0, 1] when the WLS filter ran or with the accurate / fast
+/// matchers (their cost peak ratio after the left-right check, 0 at filled-in pixels), else empty.
 struct Disparity {
   cv::Mat1f value;
   cv::Mat1f confidence;
@@ -56,6 +57,9 @@ class DisparityMatcher {
  public:
   /// Validates the parameters (Error(Config) naming the field).
   DisparityMatcher(const MatcherParams& matcher, const PostFilterParams& post = {});
+  /// The same with the settings of objrec's census + SGM matcher (used when matcher.algorithm is accurate or
+  /// fast; the two-argument form takes that mode's defaults).
+  DisparityMatcher(const MatcherParams& matcher, const PostFilterParams& post, const CensusSgmParams& census);
   ~DisparityMatcher();
   DisparityMatcher(DisparityMatcher&&) noexcept;
   DisparityMatcher& operator=(DisparityMatcher&&) noexcept;

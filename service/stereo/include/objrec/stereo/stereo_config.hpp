@@ -19,13 +19,39 @@ namespace objrec::stereo {
 template <class E>
 using EnumNames = std::initializer_list<std::pair<const char*, E>>;
 
+/// One census + SGM section (`accurate:` or `fast:`).
+template <class Range, class V>
+void visitCensusSgm(const char* name, const char* doc, CensusSgmParams& c, V& v) {
+  v.begin(name, doc);
+  v.field("census_width", c.census_width, "px", Range{3, 9}, "census window width, odd (width x height <= 65)");
+  v.field("census_height", c.census_height, "px", Range{3, 9}, "census window height, odd");
+  v.field("cost_window", c.cost_window, "px", Range{1, 9}, "Hamming costs averaged over this square, odd (1 = none)");
+  v.field("paths", c.paths, "", Range{4, 8}, "aggregation directions: 4 or 8");
+  v.field("P1", c.P1, "bits", Range{0, 500}, "penalty of a disparity step of 1, in census bits");
+  v.field("P2", c.P2, "bits", Range{0, 500}, "penalty of larger steps, in census bits, > P1");
+  v.field("p2_edge", c.p2_edge, "grey", Range{0, 255}, "P2 shrinks as P2 * e / (e + |dI|) across intensity steps; 0 = constant");
+  v.field("uniqueness_ratio", c.uniqueness_ratio, "%", Range{0, 100}, "best cost must beat every non-neighbouring cost by this margin");
+  v.field("lr_max_diff", c.lr_max_diff, "px", Range{-1, 64}, "left-right check tolerance; < 0 disables");
+  v.field("subpixel", c.subpixel, "", Range{0, 1}, "parabola through the aggregated costs around the winner");
+  v.field("speckle_size", c.speckle_size, "px", Range{0, 100000}, "disparity blobs smaller than this are removed; 0 disables");
+  v.field("speckle_range", c.speckle_range, "px", Range{0, 64}, "disparity step that still joins a speckle blob");
+  v.field("fill_holes", c.fill_holes, "", Range{0, 1}, "fill holes: background of the row, then an image-guided weighted median");
+  v.field("fill_median_radius", c.fill_median_radius, "px", Range{0, 50}, "radius of that weighted median; 0 = none");
+  v.field("fill_median_sigma", c.fill_median_sigma, "", Range{0.1, 1000}, "colour sensitivity of that median");
+  v.field("downscale", c.downscale, "", Range{1, 2}, "1 = match at full resolution, 2 = at half resolution");
+  v.end();
+}
+
 /// Visits every field of `p`. `Range` is the visitor's {lo, hi} aggregate.
 template <class Range, class V>
 void visitStereoParams(StereoParams& p, V& v) {
   auto& m = p.matcher;
   v.begin("matcher", "Dense matching of the rectified pair (ROS stereo_image_proc names; paper 003 Table I).");
-  v.enumeration("algorithm", m.algorithm, EnumNames<MatcherKind>{{"bm", MatcherKind::BlockMatching}, {"sgbm", MatcherKind::SemiGlobal}},
-                "bm = block matching (cv::StereoBM), sgbm = semi-global (cv::StereoSGBM)");
+  v.enumeration("algorithm", m.algorithm,
+                EnumNames<MatcherKind>{{"bm", MatcherKind::BlockMatching}, {"sgbm", MatcherKind::SemiGlobal}, {"accurate", MatcherKind::Accurate},
+                                       {"fast", MatcherKind::Fast}},
+                "bm = block matching (cv::StereoBM), sgbm = semi-global (cv::StereoSGBM), accurate / fast = objrec's census + "
+                "semi-global matcher with the `accurate:` / `fast:` settings");
   v.field("prefilter_size", m.prefilter_size, "px", Range{5, 255}, "BM: x-Sobel prefilter normalisation window, odd");
   v.field("prefilter_cap", m.prefilter_cap, "", Range{1, 63}, "prefiltered values are clipped to [-cap, cap]");
   v.field("correlation_window_size", m.correlation_window_size, "px", Range{1, 255}, "matching window, odd (BM: >= 5)");
@@ -42,6 +68,10 @@ void visitStereoParams(StereoParams& p, V& v) {
   v.field("P1", m.P1, "", Range{0, 1e7}, "SGBM: penalty of a disparity change of 1 between neighbours");
   v.field("P2", m.P2, "", Range{0, 1e7}, "SGBM: penalty of larger disparity changes, > P1");
   v.end();
+
+  visitCensusSgm<Range>("accurate", "algorithm: accurate: census cost, semi-global aggregation, left-right check, sub-pixel, hole filling.",
+                        p.accurate, v);
+  visitCensusSgm<Range>("fast", "algorithm: fast: the same matcher at half resolution with 4 paths (the robot's mode).", p.fast, v);
 
   auto& f = p.post;
   v.begin("post", "Disparity post-processing beyond the seed (figures in docs/stereo.md).");
