@@ -208,7 +208,7 @@ enrolment:
 stereo:
   # Dense matching of the rectified pair (ROS stereo_image_proc names; paper 003 Table I).
   matcher:
-    # bm = block matching (cv::StereoBM), sgbm = semi-global (cv::StereoSGBM)
+    # bm = block matching (cv::StereoBM), sgbm = semi-global (cv::StereoSGBM), accurate / fast = objrec's census + semi-global matcher with the `accurate:` / `fast:` settings
     algorithm: bm
     # BM: x-Sobel prefilter normalisation window, odd [px] (range 5 .. 255)
     prefilter_size: 9
@@ -236,6 +236,74 @@ stereo:
     P1: 200
     # SGBM: penalty of larger disparity changes, > P1 (range 0 .. 1e+07)
     P2: 400
+  # algorithm: accurate: census cost, semi-global aggregation, left-right check, sub-pixel, hole filling.
+  accurate:
+    # census window width, odd (width x height <= 65) [px] (range 3 .. 9)
+    census_width: 9
+    # census window height, odd [px] (range 3 .. 9)
+    census_height: 7
+    # Hamming costs averaged over this square, odd (1 = none) [px] (range 1 .. 9)
+    cost_window: 3
+    # aggregation directions: 4 or 8 (range 4 .. 8)
+    paths: 8
+    # penalty of a disparity step of 1, in census bits [bits] (range 0 .. 500)
+    P1: 14
+    # penalty of larger steps, in census bits, > P1 [bits] (range 0 .. 500)
+    P2: 80
+    # P2 shrinks as P2 * e / (e + |dI|) across intensity steps; 0 = constant [grey] (range 0 .. 255)
+    p2_edge: 16
+    # best cost must beat every non-neighbouring cost by this margin [%] (range 0 .. 100)
+    uniqueness_ratio: 5
+    # left-right check tolerance; < 0 disables [px] (range -1 .. 64)
+    lr_max_diff: 1
+    # parabola through the aggregated costs around the winner
+    subpixel: true
+    # disparity blobs smaller than this are removed; 0 disables [px] (range 0 .. 100000)
+    speckle_size: 100
+    # disparity step that still joins a speckle blob [px] (range 0 .. 64)
+    speckle_range: 2
+    # fill holes: background of the row, then an image-guided weighted median
+    fill_holes: true
+    # radius of that weighted median; 0 = none [px] (range 0 .. 50)
+    fill_median_radius: 7
+    # colour sensitivity of that median (range 0.1 .. 1000)
+    fill_median_sigma: 25.5
+    # 1 = match at full resolution, 2 = at half resolution (range 1 .. 2)
+    downscale: 1
+  # algorithm: fast: the same matcher at half resolution with 4 paths (the robot's mode).
+  fast:
+    # census window width, odd (width x height <= 65) [px] (range 3 .. 9)
+    census_width: 7
+    # census window height, odd [px] (range 3 .. 9)
+    census_height: 5
+    # Hamming costs averaged over this square, odd (1 = none) [px] (range 1 .. 9)
+    cost_window: 1
+    # aggregation directions: 4 or 8 (range 4 .. 8)
+    paths: 4
+    # penalty of a disparity step of 1, in census bits [bits] (range 0 .. 500)
+    P1: 14
+    # penalty of larger steps, in census bits, > P1 [bits] (range 0 .. 500)
+    P2: 80
+    # P2 shrinks as P2 * e / (e + |dI|) across intensity steps; 0 = constant [grey] (range 0 .. 255)
+    p2_edge: 16
+    # best cost must beat every non-neighbouring cost by this margin [%] (range 0 .. 100)
+    uniqueness_ratio: 5
+    # left-right check tolerance; < 0 disables [px] (range -1 .. 64)
+    lr_max_diff: 1
+    # parabola through the aggregated costs around the winner
+    subpixel: true
+    # disparity blobs smaller than this are removed; 0 disables [px] (range 0 .. 100000)
+    speckle_size: 100
+    # disparity step that still joins a speckle blob [px] (range 0 .. 64)
+    speckle_range: 2
+    # fill holes: background of the row, then an image-guided weighted median
+    fill_holes: true
+    # radius of that weighted median; 0 = none [px] (range 0 .. 50)
+    fill_median_radius: 0
+    # colour sensitivity of that median (range 0.1 .. 1000)
+    fill_median_sigma: 25.5
+    # 1 = match at full resolution, 2 = at half resolution (range 1 .. 2)
+    downscale: 2
   # Disparity post-processing beyond the seed (figures in docs/stereo.md).
   post:
     # match right-to-left too and drop pixels whose disparities disagree

@@ -75,25 +75,28 @@ std::vector<std::uint64_t> censusTransform(const cv::Mat& img, int cw, int ch) {
 std::vector<std::uint8_t> costVolume(const std::vector<std::uint64_t>& cl, const std::vector<std::uint64_t>& cr, int W, int H, int D,
                                      int min_d, int nbits, int box) {
   const std::size_t WD = std::size_t(W) * std::size_t(D);
-  std::vector<std::uint16_t> hsum(WD * std::size_t(H));
+  std::vector<std::uint8_t> C(WD * std::size_t(H));
+  std::vector<std::uint16_t> hsum(box > 1 ? WD * std::size_t(H) : 0);
   std::vector<std::uint8_t> raw(WD);
+  std::vector<std::uint64_t> right_rev(static_cast<std::size_t>(W));
   const int r = box / 2;
   for (int y = 0; y < H; ++y) {
     const std::uint64_t* a = &cl[std::size_t(y) * std::size_t(W)];
-    const std::uint64_t* b = &cr[std::size_t(y) * std::size_t(W)];
+    // The right row mirrored, so that the loop over disparities reads it forwards (and vectorises).
+    for (int j = 0; j < W; ++j) right_rev[std::size_t(j)] = cr[std::size_t(y) * std::size_t(W) + std::size_t(W - 1 - j)];
     for (int x = 0; x < W; ++x) {
       std::uint8_t* c = &raw[std::size_t(x) * std::size_t(D)];
       // Disparities whose right pixel x - d lies in the image: k in [k_lo, k_hi).
       const int k_lo = std::clamp(x - W + 1 - min_d, 0, D), k_hi = std::clamp(x - min_d + 1, 0, D);
       std::fill(c, c + k_lo, std::uint8_t(nbits));
       const std::uint64_t ax = a[x];
-      const int x0 = x - min_d;  // right pixel of k = 0
-      for (int k = k_lo; k < k_hi; ++k) c[k] = std::uint8_t(popcount64(ax ^ b[x0 - k]));
+      const std::uint64_t* b = right_rev.data() + (W - 1 - (x - min_d));  // b[k] = right census at x - (min_d + k)
+      for (int k = k_lo; k < k_hi; ++k) c[k] = std::uint8_t(popcount64(ax ^ b[k]));
       std::fill(c + std::max(k_lo, k_hi), c + D, std::uint8_t(nbits));
     }
-    if (box == 1) {  // no averaging: scale straight into the volume
-      std::uint16_t* h = &hsum[std::size_t(y) * WD];
-      for (std::size_t i = 0; i < WD; ++i) h[i] = raw[i];
+    if (box == 1) {  // no averaging: scaled straight into the volume
+      std::uint8_t* c = &C[std::size_t(y) * WD];
+      for (std::size_t i = 0; i < WD; ++i) c[i] = std::uint8_t(raw[i] * kCostScale);
       continue;
     }
     // Horizontal box sum, borders replicated.
@@ -108,13 +111,9 @@ std::vector<std::uint8_t> costVolume(const std::vector<std::uint64_t>& cl, const
     }
   }
   // Vertical box sum and scaling to bytes.
-  std::vector<std::uint8_t> C(WD * std::size_t(H));
-  if (box == 1) {
-    for (std::size_t i = 0; i < C.size(); ++i) C[i] = std::uint8_t(std::min(255, hsum[i] * kCostScale));
-    return C;
-  }
+  if (box == 1) return C;
   std::vector<std::uint32_t> acc(WD);
-  const std::uint32_t n = std::uint32_t(box * box);
+  const std::uint32_t recip = (std::uint32_t(kCostScale) << 16) / std::uint32_t(box * box);
   for (int y = 0; y < H; ++y) {
     std::fill(acc.begin(), acc.end(), 0u);
     for (int j = -r; j <= r; ++j) {
@@ -122,7 +121,8 @@ std::vector<std::uint8_t> costVolume(const std::vector<std::uint64_t>& cl, const
       for (std::size_t i = 0; i < WD; ++i) acc[i] += h[i];
     }
     std::uint8_t* c = &C[std::size_t(y) * WD];
-    for (std::size_t i = 0; i < WD; ++i) c[i] = std::uint8_t(std::min<std::uint32_t>(255, (acc[i] * kCostScale + n / 2) / n));
+    // acc * kCostScale / n by a 16-bit fixed-point reciprocal (an integer division does not vectorise).
+    for (std::size_t i = 0; i < WD; ++i) c[i] = std::uint8_t(std::min<std::uint32_t>(255, (acc[i] * recip + 32768u) >> 16));
   }
   return C;
 }
@@ -277,6 +277,7 @@ CensusSgmResult censusSgm(const cv::Mat& left_in, const cv::Mat& right_in, const
     cv::resize(small.confidence, out.confidence, left_in.size(), 0, 0, cv::INTER_NEAREST);
     return out;
   }
+  CV_Assert(range >= 1 && range <= 2048);  // disparity indices are kept in 11 bits
   const int W = left_in.cols, H = left_in.rows, D = range;
   const int nbits = p.census_width * p.census_height - 1;
   const auto cl = censusTransform(left_in, p.census_width, p.census_height);
@@ -289,12 +290,11 @@ CensusSgmResult censusSgm(const cv::Mat& left_in, const cv::Mat& right_in, const
   out.disparity = cv::Mat1f(H, W, kInvalid);
   out.confidence = cv::Mat1f(H, W, 0.f);
   const std::size_t WD = std::size_t(W) * std::size_t(D);
-  std::vector<int> best(static_cast<std::size_t>(W)), right_best(static_cast<std::size_t>(W));
-  std::vector<std::uint32_t> right_cost(static_cast<std::size_t>(W));
+  std::vector<int> best(static_cast<std::size_t>(W));
+  std::vector<std::int32_t> right_key(static_cast<std::size_t>(W));
   for (int y = 0; y < H; ++y) {
     const std::uint16_t* srow = &S[std::size_t(y) * WD];
-    std::fill(right_cost.begin(), right_cost.end(), std::numeric_limits<std::uint32_t>::max());
-    std::fill(right_best.begin(), right_best.end(), -1);
+    std::fill(right_key.begin(), right_key.end(), std::numeric_limits<std::int32_t>::max());
     float* drow = out.disparity.ptr<float>(y);
     float* crow = out.confidence.ptr<float>(y);
     for (int x = 0; x < W; ++x) {
@@ -304,12 +304,12 @@ CensusSgmResult censusSgm(const cv::Mat& left_in, const cv::Mat& right_in, const
       int k0 = 0;
       while (s[k0] != b16) ++k0;
       best[std::size_t(x)] = k0;
-      // The right image's winner at xr = x - d, from the same volume (ties: the smaller disparity).
-      for (int k = 0; k < D; ++k) {
-        const int xr = x - (min_disparity + k);
-        if (xr < 0 || xr >= W) continue;
-        if (s[k] < right_cost[std::size_t(xr)]) right_cost[std::size_t(xr)] = s[k], right_best[std::size_t(xr)] = k;
-      }
+      // The right image's winner at xr = x - d, from the same volume: the minimum of (cost << 11 | k) keeps the
+      // lowest cost and, among equal costs, the smaller disparity. right_key is stored mirrored (index W - 1 - xr)
+      // so that the loop walks it forwards and vectorises.
+      const int x0 = x - min_disparity, k_lo = std::clamp(x0 - W + 1, 0, D), k_hi = std::clamp(x0 + 1, 0, D);
+      std::int32_t* rk = right_key.data() + (W - 1 - x0);
+      for (int k = k_lo; k < k_hi; ++k) rk[k] = std::min(rk[k], std::int32_t(s[k]) << 11 | k);
       // Uniqueness: the best must beat every disparity that is not its neighbour by the ratio.
       std::uint16_t s16 = 0xffff;
       for (int k = 0; k < k0 - 1; ++k) s16 = std::min(s16, s[k]);
@@ -328,7 +328,8 @@ CensusSgmResult censusSgm(const cv::Mat& left_in, const cv::Mat& right_in, const
       for (int x = 0; x < W; ++x) {
         if (drow[x] == kInvalid) continue;
         const int xr = x - (min_disparity + best[std::size_t(x)]);
-        if (xr < 0 || xr >= W || right_best[std::size_t(xr)] < 0 || std::abs(right_best[std::size_t(xr)] - best[std::size_t(x)]) > p.lr_max_diff)
+        const std::int32_t key = xr >= 0 && xr < W ? right_key[std::size_t(W - 1 - xr)] : std::numeric_limits<std::int32_t>::max();
+        if (key == std::numeric_limits<std::int32_t>::max() || std::abs((key & 2047) - best[std::size_t(x)]) > p.lr_max_diff)
           drow[x] = kInvalid, crow[x] = 0.f;
       }
     }

@@ -21,6 +21,8 @@ stereo_add_test(stereo_synthetic_test SOURCES test_synthetic.cpp LIBS objrec_ste
 stereo_add_test(stereo_calibration_test SOURCES test_calibration.cpp LIBS objrec_stereo_testing)
 stereo_add_test(stereo_scene_test SOURCES test_scene.cpp LIBS objrec_stereo_testing objrec_datagen)
 target_include_directories(stereo_scene_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/core)
+# objrec's census + SGM matcher (accurate / fast): rendered pairs, config, and every Middlebury pair of ../shared/data.
+stereo_add_test(stereo_census_sgm_test SOURCES test_census_sgm.cpp LIBS objrec_stereo_testing)
 stereo_add_test(stereo_real_data_test SOURCES test_real_data.cpp test_pcl_stereo_pair.cpp LIBS objrec_stereo_testing ${PCL_LIBRARIES})
 target_include_directories(stereo_real_data_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(stereo_real_data_test PRIVATE ${PCL_DEFINITIONS})

@@ -60,13 +60,15 @@ struct CensusSgmParams {
   int downscale = 1;          ///< 1 = match at full resolution, 2 = at half (a quarter of the pixels, half the range)
 };
 
-/// The `fast` mode's defaults: half resolution, 4 paths and a smaller census window.
+/// The `fast` mode's defaults: half resolution, 4 paths, a smaller census window, no cost averaging and no
+/// weighted median (each of these costs time out of proportion to what it gains; docs/stereo.md).
 inline CensusSgmParams fastCensusSgmDefaults() {
   CensusSgmParams p;
   p.downscale = 2;
   p.paths = 4;
   p.census_width = 7;
   p.census_height = 5;
+  p.cost_window = 1;
   p.fill_median_radius = 0;
   return p;
 }
