@@ -43,8 +43,8 @@ SyntheticPair shiftedPair(float bg, float fg, double gain = 1.0, double offset =
   p.truth(square).setTo(fg);
   // left(x) = texture(x); right(x) = texture(x + d): the right pixel x - d sees left pixel x.
   cv::Mat1f back_r, front_r;
-  cv::warpAffine(back, back_r, cv::Matx23f(1, 0, bg, 0, 1, 0), size, cv::INTER_LINEAR, cv::BORDER_REFLECT);
-  cv::warpAffine(front, front_r, cv::Matx23f(1, 0, fg, 0, 1, 0), size, cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  cv::warpAffine(back, back_r, cv::Matx23f(1, 0, bg, 0, 1, 0), size, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REFLECT);
+  cv::warpAffine(front, front_r, cv::Matx23f(1, 0, fg, 0, 1, 0), size, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REFLECT);
   back.copyTo(l);
   front(square).copyTo(l(square));
   back_r.copyTo(r);
@@ -72,6 +72,13 @@ double badShare(const cv::Mat1f& d, const cv::Mat1f& truth, float tol) {
   return double(bad) / double(n);
 }
 
+double regionMedian(const cv::Mat1f& d, const cv::Rect& r) {
+  const cv::Mat1f sub = d(r);
+  std::vector<float> v(sub.begin(), sub.end());
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
 Disparity match(MatcherKind kind, const cv::Mat& l, const cv::Mat& r, int range = 48) {
   MatcherParams m;
   m.algorithm = kind;
@@ -86,8 +93,10 @@ TEST(CensusSgm, RecoversAKnownSubPixelDisparityAndADepthStep) {
   EXPECT_LT(badShare(d.value, p.truth, 1.0f), 0.01);
   // Sub-pixel: most pixels within a quarter pixel, which integer disparities could not reach for 12.5 and 30.25.
   EXPECT_LT(badShare(d.value, p.truth, 0.25f), 0.2);
-  EXPECT_NEAR(d.value(120, 170), 30.25f, 0.25f);
-  EXPECT_NEAR(d.value(20, 170), 12.5f, 0.25f);
+  // The median of each surface is its disparity to better than an integer disparity could be (0.25 and 0.5 off;
+  // the parabola is pulled towards integers, as sub-pixel fits on aggregated costs are).
+  EXPECT_NEAR(regionMedian(d.value, cv::Rect(160, 90, 50, 60)), 30.25, 0.22);
+  EXPECT_NEAR(regionMedian(d.value, cv::Rect(60, 10, 200, 40)), 12.5, 0.22);
   // Every pixel has a disparity (holes are filled), and the confidence is a share.
   EXPECT_EQ(d.valid, d.value.total());
   ASSERT_EQ(d.confidence.size(), d.value.size());
