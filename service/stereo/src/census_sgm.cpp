@@ -166,11 +166,11 @@ std::vector<std::uint16_t> aggregate(const std::vector<std::uint8_t>& C, const c
   auto buf = [&](int dir, int parity, int x) { return &L[((std::size_t(dir) * 2 + std::size_t(parity)) * std::size_t(W) + std::size_t(x)) * stride]; };
   auto mins = [&](int dir, int parity, int x) -> std::int16_t& { return M[(std::size_t(dir) * 2 + std::size_t(parity)) * std::size_t(W) + std::size_t(x)]; };
   const std::int16_t p1 = std::int16_t(P1 * kCostScale);
-  auto penalty2 = [&](int a, int b) {
-    if (p2_edge <= 0) return std::int16_t(P2 * kCostScale);
-    const int di = std::abs(a - b);
-    return std::int16_t(std::max(P1 * kCostScale + 1, P2 * kCostScale * p2_edge / (p2_edge + di)));
-  };
+  // P2 by the intensity step |dI| (0..255), tabulated once: no division per pixel and path.
+  std::int16_t p2_of_step[256];
+  for (int di = 0; di < 256; ++di)
+    p2_of_step[di] = std::int16_t(p2_edge <= 0 ? P2 * kCostScale : std::max(P1 * kCostScale + 1, P2 * kCostScale * p2_edge / (p2_edge + di)));
+  auto penalty2 = [&](int a, int b) { return p2_of_step[std::abs(a - b)]; };
   // Predecessor offsets (dx, dy) per direction and sweep; dy is 0 or "the previous row of the sweep".
   const int fdx[4] = {-1, 0, -1, 1}, fdy[4] = {0, -1, -1, -1};
   for (int sweep = 0; sweep < 2; ++sweep) {

@@ -121,6 +121,25 @@ TEST(StereoCli, WritesTheDisparityAndCloudTheLibraryComputes) {
   EXPECT_EQ(countFinite(c.points), countFinite(lib.cloud.points));
 }
 
+TEST(StereoCli, AccurateAndFastMatchersAreTheLibrarysAndRefuseTheOpenCvPostFilters) {
+  const Files& f = pairFiles();
+  for (MatcherKind kind : {MatcherKind::Fast, MatcherKind::Accurate}) {
+    SCOPED_TRACE(toString(kind));
+    const ToolRun r = stereo(f.left + " " + f.right + " --calib " + f.calib + " --matcher " + toString(kind) + " --disparity " + file("census.pfm"));
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_NE(r.output.find(std::string("\"matcher\": \"") + toString(kind) + "\""), std::string::npos) << r.output;
+    StereoParams p;
+    p.matcher.algorithm = kind;
+    const StereoFrame lib = processStereoFiles(f.left, f.right, f.rig, p);
+    const cv::Mat1f d = readPfm(file("census.pfm"));
+    ASSERT_EQ(d.size(), lib.disparity.value.size());
+    EXPECT_EQ(cv::countNonZero(d != lib.disparity.value), 0);  // the same call, deterministic
+  }
+  const ToolRun bad = stereo(f.left + " " + f.right + " --calib " + f.calib + " --matcher accurate --lr-check --disparity " + file("x.pfm"));
+  EXPECT_EQ(bad.code, 6) << bad.output;
+  EXPECT_NE(bad.output.find("bm and sgbm only"), std::string::npos) << bad.output;
+}
+
 TEST(StereoCli, MiddleburyPairWithItsCalibTxt) {
   const std::string scene = std::string(OBJREC_SHARED_DATA) + "/middlebury2014/Adirondack";
   if (!fs::exists(scene + "/calib.txt")) GTEST_SKIP() << "no " << scene << " (recorded data is optional)";
