@@ -304,3 +304,107 @@ stereo:
     marker_refine_corners: true
     # marker: a frame without the marker is an error
     required: true
+# Underwater images (seed 000): enhancement, ROI_area, ROI_colour, ROI_shape, mono cylinder pose (objrec_underwater).
+underwater:
+  # Seed 000 section 3.1: colour restoration, contrast mask on CIELAB L, CLAHE.
+  enhance:
+    # colour restoration first: none | gray_world | red_compensation
+    colour: none
+    # red_compensation strength (range 0 .. 5)
+    red_alpha: 1
+    # L_out = gain L_in - (gain - 1) median(L_in) on CIELAB L
+    contrast_mask: true
+    # the contrast mask's gain (seed 1.5) (range 1 .. 4)
+    contrast_gain: 1.5
+    # the contrast mask's median aperture, odd [px] (range 3 .. 255)
+    median_size: 15
+    # CLAHE on CIELAB L after the contrast mask
+    clahe: true
+    # CLAHE clip limit (range 0.1 .. 40)
+    clahe_clip: 2
+    # CLAHE tiles per side (range 1 .. 64)
+    clahe_tiles: 8
+  # ROI_area: hue levels whose convex hull covers less than max_area of the image.
+  area:
+    # hue quantisation levels (seed 16) (range 2 .. 180)
+    hue_levels: 16
+    # a level covering this share of the image or more is background (seed 0.5) (range 0 .. 1)
+    max_area: 0.5
+    # less saturated pixels have no hue and join no level (range 0 .. 1)
+    min_saturation: 0.1
+    # opening of each level before its hull; 0 = off [px] (range 0 .. 255)
+    open_size: 3
+    # a level with fewer pixels than this share of the image is noise (range 0 .. 1)
+    min_pixels: 0.001
+  # ROI_colour: weighted HSV distance to a target colour below a threshold.
+  colour:
+    # target hue [deg] (range 0 .. 360)
+    hue: 25
+    # target saturation (range 0 .. 1)
+    saturation: 0.6
+    # target value (range 0 .. 1)
+    value: 0.6
+    # weight of the hue difference (1 = half a turn) (range 0 .. 10)
+    hue_weight: 1
+    # weight of the saturation difference (range 0 .. 10)
+    sat_weight: 1
+    # weight of the value difference (range 0 .. 10)
+    value_weight: 0.5
+    # pixels nearer than this are the target (range 0 .. 3)
+    threshold: 0.3
+  # ROI_shape (seed 3.2): k-means on [h, s, v, |Sobel|], closing, components, contour segments, eq. 1-3.
+  shape:
+    # downscale to this width first; 0 = full size [px] (range 0 .. 100000)
+    working_width: 320
+    # k of k-means (seed 3) (range 2 .. 16)
+    clusters: 3
+    # k-means iteration cap (range 1 .. 1000)
+    kmeans_iterations: 20
+    # feature weight of hue (range 0 .. 10)
+    weight_hue: 1
+    # feature weight of saturation (range 0 .. 10)
+    weight_saturation: 1
+    # feature weight of value (range 0 .. 10)
+    weight_value: 1
+    # feature weight of the Sobel magnitude (range 0 .. 10)
+    weight_gradient: 1
+    # dilation then erosion kernel, odd; 0 = off [px] (range 0 .. 255)
+    close_size: 5
+    # smaller components (share of the image) are dropped (range 0 .. 1)
+    min_area: 0.001
+    # larger components (share of the image) are background (range 0 .. 1)
+    max_area: 0.2
+    # Douglas-Peucker tolerance of the straight segments [px] (range 0.1 .. 100)
+    segment_tolerance: 2
+    # shorter segments do not count towards min_segments [px] (range 0 .. 10000)
+    min_segment_length: 8
+    # a contour needs this many counted segments (range 0 .. 1000)
+    min_segments: 2
+    # n_h of eq. 1 over a quarter turn (range 2 .. 3600)
+    histogram_bins: 90
+    # eq. 3: valid when mean(h) < sigma_th max(h) (range 0 .. 1)
+    sigma_th: 0.03
+    # contour points this close to the border are the border [px] (range 0 .. 100)
+    border_margin: 2
+    # drop regions that touch the image border (not in the seed)
+    reject_border: false
+    # drop axis-aligned box-filling regions: text overlays, bars (not in the seed)
+    reject_overlay: false
+    # region / bounding box area at which an axis-aligned region is an overlay (range 0 .. 1)
+    overlay_fill: 0.85
+    # how close to the image axes counts as axis-aligned [deg] (range 0 .. 45)
+    overlay_angle: 3
+    # of two validated regions overlapping more (box IoU), the smaller is dropped (range 0 .. 1)
+    suppress_overlap: 0.5
+    # largest (seed) | best (highest score) | all validated regions
+    select: largest
+    # a region this much inside the exclusion mask is dropped (range 0 .. 1)
+    exclusion_overlap: 0.5
+  # Mono pose of a cylinder of known radius (seed eq. 4-5).
+  cylinder:
+    # the cylinder's radius [m] (range 0.0001 .. 100)
+    radius: 0.05
+    # tangent planes closer than this give no distance [deg] (range 0 .. 90)
+    min_angle_deg: 0.05
+  # optional mask image (255 = the vehicle's own arm) ROI_shape ignores; empty = none
+  exclusion_mask: ""

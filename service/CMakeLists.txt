@@ -30,6 +30,7 @@ target_link_libraries(objrec_core
 target_include_directories(objrec_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(objrec_core PRIVATE ${PCL_DEFINITIONS})
 add_subdirectory(stereo)
+add_subdirectory(underwater)
 
 # objrec_dds and objrec-service: the DDS adapter (links Cyclone; objrec_core does not).
 add_subdirectory(dds)

@@ -211,8 +211,8 @@ void validateConfig(const Config& config) {
 Config parseConfig(const std::string& yaml, const std::string& source) {
   const YAML::Node root = config_table::parseRoot(yaml, source);
   Config config;
-  // `stereo:` is objrec_stereo's section, read and checked by that library.
-  config_table::Reader reader(root, source, " (see objrec-eval print-config)", {"stereo"});
+  // `stereo:` is objrec_stereo's section and `underwater:` objrec_underwater's, read and checked by those libraries.
+  config_table::Reader reader(root, source, " (see objrec-eval print-config)", {"stereo", "underwater"});
   visitConfig(config, reader);
   reader.checkUnknown(root);
   try {

@@ -223,7 +223,7 @@ class Writer {
   }
   void text(const char* key, std::string& value, const char* doc) {
     comment("", {}, doc);
-    out_ << indent() << key << ": " << value << "\n";
+    out_ << indent() << key << ": " << (value.empty() ? "\"\"" : value) << "\n";  // empty: "" (a bare key would read as null)
   }
   std::string str() const { return out_.str(); }
 

@@ -1,0 +1,127 @@
+// Mono cylinder pose (seed eq. 4-5): from exact tangent lines, and end to end from a rendered cylinder image
+// (silhouette of a known cylinder through a known K -> ROI_shape -> contour lines -> pose).
+#include "objrec/underwater/underwater.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+
+using namespace objrec::underwater;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct Cylinder {
+  Eigen::Vector3d point;      // nearest axis point to the camera centre [m]
+  Eigen::Vector3d direction;  // unit
+  double radius = 0.05, length = 1.2;
+};
+
+Eigen::Matrix3d camera() {
+  Eigen::Matrix3d K;
+  K << 800, 0, 320, 0, 800, 240, 0, 0, 1;
+  return K;
+}
+
+// A cylinder whose nearest axis point is `distance` along the ray of pixel (u, v), its axis at `tilt` in the
+// plane normal to that ray.
+Cylinder makeCylinder(double distance, double u, double v, double tilt) {
+  const Eigen::Vector3d ray = (camera().inverse() * Eigen::Vector3d(u, v, 1)).normalized();
+  const Eigen::Vector3d a = ray.cross(Eigen::Vector3d::UnitY()).normalized(), b = ray.cross(a).normalized();
+  Cylinder c;
+  c.point = distance * ray;
+  c.direction = (std::cos(tilt) * a + std::sin(tilt) * b).normalized();
+  return c;
+}
+
+// The two tangent planes through the camera centre, as image lines l = K^-T n.
+std::pair<Line2, Line2> tangentLines(const Cylinder& c) {
+  const Eigen::Vector3d u = c.point.normalized(), e = c.direction.cross(u);
+  const double sb = c.radius / c.point.norm(), cb = std::sqrt(1 - sb * sb);
+  const Eigen::Matrix3d KinvT = camera().inverse().transpose();
+  return {KinvT * (cb * e + sb * u), KinvT * (cb * e - sb * u)};
+}
+
+// Renders the cylinder (finite, with its caps seen as the ends of the silhouette) in orange on a blue-green
+// background: a pixel is inside when its ray passes within the radius of the axis segment.
+cv::Mat render(const Cylinder& c, cv::Mat* truth) {
+  cv::Mat img(480, 640, CV_8UC3, cv::Scalar(120, 95, 35));
+  *truth = cv::Mat::zeros(img.size(), CV_8UC1);
+  const Eigen::Matrix3d Kinv = camera().inverse();
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) {
+      const Eigen::Vector3d r = (Kinv * Eigen::Vector3d(x, y, 1)).normalized();
+      // Closest points of the ray o + s r (o = 0) and the axis p + t d.
+      const Eigen::Vector3d& p = c.point;
+      const Eigen::Vector3d& d = c.direction;
+      const double rd = r.dot(d), den = 1 - rd * rd;
+      if (den < 1e-12) continue;
+      const double s = (r.dot(p) - rd * d.dot(p)) / den, t = (rd * r.dot(p) - d.dot(p)) / den;
+      if (s <= 0 || std::abs(t) > c.length / 2) continue;
+      if ((s * r - (p + t * d)).norm() <= c.radius) {
+        img.at<cv::Vec3b>(y, x) = cv::Vec3b(40, 120, 220);
+        truth->at<uchar>(y, x) = 255;
+      }
+    }
+  return img;
+}
+
+double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized())))) * 180.0 / kPi;
+}
+
+}  // namespace
+
+TEST(MonoPose, ExactTangentLinesGiveTheExactPose) {
+  for (double distance : {0.8, 1.5, 3.0})
+    for (double tilt : {0.0, 0.7, 2.0}) {
+      const Cylinder c = makeCylinder(distance, 300, 260, tilt);
+      const auto [l1, l2] = tangentLines(c);
+      const CylinderPose p = monoCylinderPose(l1 * 3.0, -l2, camera(), MonoCylinderParams{});  // any scale and sign
+      ASSERT_TRUE(p.valid) << p.reason;
+      EXPECT_NEAR(p.distance, distance, 1e-9);
+      EXPECT_LT(angleDeg(p.axis_direction, c.direction), 1e-6);
+      EXPECT_LT((p.axis_point - c.point).norm(), 1e-9);
+      EXPECT_LT((p.T_camera_object.translation() - c.point).norm(), 1e-9);
+      EXPECT_LT(angleDeg(p.T_camera_object.linear().col(2), c.direction), 1e-6);  // object z along the axis
+      EXPECT_NEAR(p.T_camera_object.linear().determinant(), 1.0, 1e-9);
+    }
+}
+
+TEST(MonoPose, ParallelLinesAndBadRadiusAreNotAPose) {
+  const Line2 l(0, 1, -100);
+  EXPECT_FALSE(monoCylinderPose(l, l, camera(), MonoCylinderParams{}).valid);
+  MonoCylinderParams bad;
+  bad.radius = 0;
+  const auto [l1, l2] = tangentLines(makeCylinder(1.5, 320, 240, 0.3));
+  const CylinderPose p = monoCylinderPose(l1, l2, camera(), bad);
+  EXPECT_FALSE(p.valid);
+  EXPECT_NE(p.reason.find("radius"), std::string::npos);
+}
+
+// The whole chain on rendered images at 1-2 m: distance within 3 % (the target at the clearest level)
+// and the axis within 2 degrees.
+TEST(MonoPose, RenderedCylinderGivesDistanceAndAxis) {
+  for (double distance : {1.0, 1.5, 2.0})
+    for (double tilt : {0.3, 1.2}) {
+      const Cylinder c = makeCylinder(distance, 330, 250, tilt);
+      cv::Mat truth;
+      const cv::Mat img = render(c, &truth);
+      RoiShapeParams sp;
+      sp.working_width = 0;  // full size: the line fit needs the pixels
+      const RoiShapeResult r = roiShape(img, sp);
+      std::string why;
+      for (const auto& d : r.rejected) why += " [" + d.reason + ", area " + std::to_string(d.area) + "]";
+      ASSERT_EQ(r.detections.size(), 1u) << "distance " << distance << " tilt " << tilt << ", rejected:" << why;
+      const auto lines = cylinderContourLines(r.detections[0], img);
+      ASSERT_TRUE(lines.has_value());
+      MonoCylinderParams mp;
+      mp.radius = c.radius;
+      const CylinderPose p = monoCylinderPose(lines->first, lines->second, camera(), mp);
+      ASSERT_TRUE(p.valid) << p.reason;
+      EXPECT_NEAR(p.distance / distance, 1.0, 0.03) << "distance " << distance << " tilt " << tilt;
+      EXPECT_LT(angleDeg(p.axis_direction, c.direction), 2.0) << "distance " << distance << " tilt " << tilt;
+    }
+}
