@@ -309,7 +309,7 @@ underwater:
   # Seed 000 section 3.1: colour restoration, contrast mask on CIELAB L, CLAHE.
   enhance:
     # colour restoration first: none | gray_world | red_compensation
-    colour: none
+    colour: red_compensation
     # red_compensation strength (range 0 .. 5)
     red_alpha: 1
     # L_out = gain L_in - (gain - 1) median(L_in) on CIELAB L
@@ -357,7 +357,7 @@ underwater:
     # downscale to this width first; 0 = full size [px] (range 0 .. 100000)
     working_width: 320
     # k of k-means (seed 3) (range 2 .. 16)
-    clusters: 3
+    clusters: 4
     # k-means iteration cap (range 1 .. 1000)
     kmeans_iterations: 20
     # feature weight of hue (range 0 .. 10)
@@ -371,7 +371,7 @@ underwater:
     # dilation then erosion kernel, odd; 0 = off [px] (range 0 .. 255)
     close_size: 5
     # smaller components (share of the image) are dropped (range 0 .. 1)
-    min_area: 0.001
+    min_area: 0.005
     # larger components (share of the image) are background (range 0 .. 1)
     max_area: 0.2
     # Douglas-Peucker tolerance of the straight segments [px] (range 0.1 .. 100)
@@ -389,11 +389,17 @@ underwater:
     # drop regions that touch the image border (not in the seed)
     reject_border: false
     # drop axis-aligned box-filling regions: text overlays, bars (not in the seed)
-    reject_overlay: false
+    reject_overlay: true
     # region / bounding box area at which an axis-aligned region is an overlay (range 0 .. 1)
     overlay_fill: 0.85
     # how close to the image axes counts as axis-aligned [deg] (range 0 .. 45)
     overlay_angle: 3
+    # drop regions made mostly of white strokes: burnt-in text, logos (not in the seed)
+    reject_text: true
+    # with reject_text: a pixel whose three channels all reach this is white (range 0 .. 1)
+    text_value: 0.8
+    # with reject_text: a region with this share of white pixels is text (range 0 .. 1)
+    text_share: 0.25
     # of two validated regions overlapping more (box IoU), the smaller is dropped (range 0 .. 1)
     suppress_overlap: 0.5
     # largest (seed) | best (highest score) | all validated regions

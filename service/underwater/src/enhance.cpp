@@ -85,9 +85,15 @@ cv::Mat clahe(const cv::Mat& bgr, const ClaheParams& p) {
 
 cv::Mat enhance(const cv::Mat& bgr, const EnhanceParams& p) {
   requireBgr(bgr, "enhance");
-  cv::Mat img = restoreColour(bgr, p.colour);  // 1. colour restoration (not in the seed)
-  img = contrastMask(img, p.contrast_mask);     // 2. seed 3.1: contrast mask on L
-  return clahe(img, p.clahe);                   // 3. seed 3.1: CLAHE on L
+  const cv::Mat img = restoreColour(bgr, p.colour);  // 1. colour restoration (not in the seed)
+  if (!p.contrast_mask.enabled && !p.clahe.enabled) return img;
+  // Steps 2 and 3 share one trip to CIELAB and back (what contrastMask then clahe would do, at half the cost).
+  cv::Ptr<cv::CLAHE> c = cv::createCLAHE(p.clahe.clip_limit, cv::Size(p.clahe.tiles, p.clahe.tiles));
+  return onLightness(img, [&](const cv::Mat& l) {
+    cv::Mat out = p.contrast_mask.enabled ? contrastMaskL(l, p.contrast_mask) : l;  // 2. seed 3.1: contrast mask on L
+    if (p.clahe.enabled) c->apply(out, out);                                         // 3. seed 3.1: CLAHE on L
+    return out;
+  });
 }
 
 }  // namespace objrec::underwater

@@ -297,6 +297,12 @@ RoiShapeResult roiShape(const cv::Mat& bgr, const RoiShapeParams& p, const cv::M
   const cv::Mat samples = feat.reshape(1, int(small.total()));
   result.labels = kmeansDeterministic(samples, p.clusters, p.kmeans_iterations).reshape(1, ws.height);
 
+  cv::Mat white_small;  // pixels bright in every channel: the colour of burnt-in text
+  if (p.reject_text) {
+    std::vector<cv::Mat> ch;
+    cv::split(small, ch);
+    white_small = cv::min(cv::min(ch[0], ch[1]), ch[2]) >= p.text_value * 255.0;
+  }
   cv::Mat excl_small;
   if (!exclusion.empty()) cv::resize(exclusion, excl_small, ws, 0, 0, cv::INTER_NEAREST);
   const double to_full = 1.0 / scale;
@@ -360,6 +366,14 @@ RoiShapeResult roiShape(const cv::Mat& bgr, const RoiShapeParams& p, const cv::M
         const double a = std::fmod(std::abs(double(r.angle)), 90.0);
         const bool aligned = std::min(a, 90.0 - a) <= p.overlay_angle;
         if (aligned && area >= p.overlay_fill * double(bb.area())) d.reason = "axis-aligned filled box (overlay)";
+      }
+      if (d.reason.empty() && p.reject_text) {
+        // Burnt-in text and logos are white strokes: the region (grown by 2 px to reach the strokes it rings)
+        // is mostly pixels bright in all three channels, which the blue-green water never is.
+        cv::Mat grown;
+        cv::dilate(comp(bb), grown, ellipse(5));
+        const double white = cv::countNonZero(grown & white_small(bb)) / double(std::max(1, cv::countNonZero(grown)));
+        if (white >= p.text_share) d.reason = "white strokes (text overlay)";
       }
       if (d.reason.empty() && !excl_small.empty()) {
         const double inside = cv::countNonZero(excl_small & comp) / double(area);

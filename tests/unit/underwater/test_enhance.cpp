@@ -80,6 +80,7 @@ TEST(Enhance, GrayWorldEqualisesTheChannelMeansAndRedCompensationRaisesRed) {
   rc.method = ColourMethod::RedCompensation;
   EXPECT_GT(cv::mean(restoreColour(img, rc))[2], cv::mean(img)[2] + 20);
   ColourRestoreParams none;
+  none.method = ColourMethod::None;
   EXPECT_EQ(cv::norm(restoreColour(img, none), img, cv::NORM_INF), 0);
 }
 

@@ -104,6 +104,7 @@ TEST(Shape, ExclusionMaskDropsTheRegionAndBorderRuleIsOptIn) {
   cv::line(img, {200, 20}, {280, 180}, cv::Scalar(40, 120, 220), 14);                  // a second, diagonal bar
   RoiShapeParams p;
   p.select = Selection::All;
+  p.reject_overlay = false;  // the left bar is an axis-aligned filled box: an overlay by that rule
   ASSERT_EQ(roiShape(img, p).detections.size(), 2u);
   p.reject_border = true;
   const auto kept = roiShape(img, p);

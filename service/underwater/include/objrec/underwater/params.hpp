@@ -1,8 +1,9 @@
 // One parameter struct per stage of the underwater image pipeline (seed paper 000, sections 3.1-3.2), with
 // in-class defaults, in the style of objrec/params.hpp. Every field's key, unit, valid range and meaning is written
 // once more in visitUnderwaterParams() (underwater_config.hpp), which reads, prints and validates the
-// `underwater:` section of the one config file. Defaults are the seed's where it gives one; the rest were chosen
-// on the TrashCan frames (README, "Underwater").
+// `underwater:` section of the one config file. Defaults are the seed's where it gives one, except where the
+// TrashCan frames measured better (the field says so: colour restoration, k = 4, min_area, the text and overlay
+// rejections); README "Underwater" gives the --set list that restores the seed's detector, and both figures.
 #pragma once
 
 #include <string>
@@ -17,7 +18,7 @@ enum class ColourMethod {
 };
 
 struct ColourRestoreParams {
-  ColourMethod method = ColourMethod::None;  ///< which restoration; `none` measured best for detection (README)
+  ColourMethod method = ColourMethod::RedCompensation;  ///< which restoration; red compensation measured best on TrashCan (README)
   float red_alpha = 1.0f;                    ///< red compensation strength a, 0..5
 };
 
@@ -73,14 +74,14 @@ enum class Selection {
 /// the angular histogram of eq. 1-2 and the peak test of eq. 3. Lengths are in pixels of the working image.
 struct RoiShapeParams {
   int working_width = 320;     ///< [px] the image is downscaled to this width first (a low-pass filter); 0 = full size
-  int clusters = 3;            ///< k of k-means (seed 3), 2..16
+  int clusters = 4;            ///< k of k-means (seed 3; 4 measured best on TrashCan: thin pipes get a cluster), 2..16
   int kmeans_iterations = 20;  ///< k-means stops after this many iterations, 1..1000
   float weight_hue = 1.f;      ///< feature weight of hue (scaled to 0..1), 0..10
   float weight_saturation = 1.f;  ///< feature weight of saturation (0..1), 0..10
   float weight_value = 1.f;    ///< feature weight of value (0..1), 0..10
   float weight_gradient = 1.f; ///< feature weight of the Sobel magnitude (scaled to 0..1 by its 99th percentile), 0..10
   int close_size = 5;          ///< [px] dilation then erosion (seed) with this elliptic kernel, odd; 0 = off
-  double min_area = 0.001;     ///< a component smaller than this share of the image is dropped, 0..1
+  double min_area = 0.005;     ///< a component smaller than this share of the image is dropped (issue's seed run: 0.001), 0..1
   double max_area = 0.2;       ///< a component larger than this share of the image is background, 0..1
   double segment_tolerance = 2.0;  ///< [px] Douglas-Peucker tolerance that splits a contour into straight segments
   double min_segment_length = 8.0; ///< [px] shorter segments do not count towards min_segments
@@ -89,9 +90,12 @@ struct RoiShapeParams {
   double sigma_th = 0.03;      ///< eq. 3: valid when mean(h) < sigma_th max(h); 0..1
   int border_margin = 2;       ///< [px] contour points this close to the image border are the border, not the object
   bool reject_border = false;  ///< improvement: drop components that touch the image border (ROV frames cut objects)
-  bool reject_overlay = false; ///< improvement: drop axis-aligned, box-filling regions (burnt-in text, letterbox bars)
+  bool reject_overlay = true;  ///< improvement: drop axis-aligned, box-filling regions (burnt-in text, letterbox bars)
   double overlay_fill = 0.85;  ///< with reject_overlay: region / bounding-box area at which an axis-aligned region is an overlay
   double overlay_angle = 3.0;  ///< [deg] with reject_overlay: how close to the image axes "axis-aligned" is
+  bool reject_text = true;     ///< improvement: drop regions made mostly of white strokes (burnt-in text, logos)
+  double text_value = 0.8;     ///< with reject_text: a pixel whose three channels all reach this (0..1) is white
+  double text_share = 0.25;    ///< with reject_text: a region (grown by 2 px) with this share of white pixels is text
   double suppress_overlap = 0.5;  ///< of two validated regions whose boxes overlap more (IoU), the smaller is dropped
   Selection select = Selection::Largest;  ///< largest | best | all
   double exclusion_overlap = 0.5;  ///< with an exclusion mask: a region with this share inside it is dropped, 0..1

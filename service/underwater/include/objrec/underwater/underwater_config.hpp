@@ -75,6 +75,9 @@ void visitUnderwaterParams(UnderwaterParams& p, V& v) {
   v.field("reject_overlay", s.reject_overlay, "", Range{0, 1}, "drop axis-aligned box-filling regions: text overlays, bars (not in the seed)");
   v.field("overlay_fill", s.overlay_fill, "", Range{0, 1}, "region / bounding box area at which an axis-aligned region is an overlay");
   v.field("overlay_angle", s.overlay_angle, "deg", Range{0, 45}, "how close to the image axes counts as axis-aligned");
+  v.field("reject_text", s.reject_text, "", Range{0, 1}, "drop regions made mostly of white strokes: burnt-in text, logos (not in the seed)");
+  v.field("text_value", s.text_value, "", Range{0, 1}, "with reject_text: a pixel whose three channels all reach this is white");
+  v.field("text_share", s.text_share, "", Range{0, 1}, "with reject_text: a region with this share of white pixels is text");
   v.field("suppress_overlap", s.suppress_overlap, "", Range{0, 1}, "of two validated regions overlapping more (box IoU), the smaller is dropped");
   v.enumeration("select", s.select,
                 EnumNames<Selection>{{"largest", Selection::Largest}, {"best", Selection::Best}, {"all", Selection::All}},
