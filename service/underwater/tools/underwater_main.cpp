@@ -40,6 +40,14 @@ double msSince(Clock::time_point t0) { return std::chrono::duration<double, std:
 
 cv::Mat readImage(const std::string& path) {
   if (!std::filesystem::exists(path)) throw Error(ErrorCode::NotFound, "image '" + path + "' does not exist");
+  // libjpeg decodes a truncated JPEG with grey rows and only a warning: a JPEG must end with its EOI marker.
+  std::ifstream f(path, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  if (bytes.size() >= 2 && uchar(bytes[0]) == 0xFF && uchar(bytes[1]) == 0xD8) {
+    const std::size_t tail = bytes.find_last_not_of('\0');
+    if (tail == std::string::npos || tail < 1 || uchar(bytes[tail - 1]) != 0xFF || uchar(bytes[tail]) != 0xD9)
+      throw Error(ErrorCode::InvalidInput, "image '" + path + "' is a truncated JPEG (no end-of-image marker)");
+  }
   cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
   if (img.empty()) throw Error(ErrorCode::InvalidInput, "image '" + path + "' cannot be decoded (empty, truncated or not an image)");
   return img;
