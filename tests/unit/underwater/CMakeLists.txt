@@ -6,7 +6,8 @@ function(underwater_add_test name)
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE objrec_underwater opencv_imgproc opencv_imgcodecs ${T_LIBS} GTest::gtest GTest::gtest_main
                                         Threads::Threads)
-  target_compile_definitions(${name} PRIVATE OBJREC_SHARED_DATA="${OBJREC_SHARED_DATA}" OBJREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(${name} PRIVATE OBJREC_SHARED_DATA="${OBJREC_SHARED_DATA}" OBJREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                              OBJREC_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} TEST_PREFIX "underwater." DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
 endfunction()
 
@@ -14,3 +15,5 @@ underwater_add_test(underwater_enhance_test SOURCES test_enhance.cpp)
 underwater_add_test(underwater_shape_test SOURCES test_shape.cpp)
 underwater_add_test(underwater_mono_pose_test SOURCES test_mono_pose.cpp)
 underwater_add_test(underwater_real_data_test SOURCES test_real_data.cpp)
+underwater_add_test(underwater_cli_test SOURCES test_cli.cpp)
+add_dependencies(underwater_cli_test objrec-underwater)

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <cstdio>
 
 using namespace objrec::underwater;
 
@@ -101,8 +102,8 @@ TEST(MonoPose, ParallelLinesAndBadRadiusAreNotAPose) {
   EXPECT_NE(p.reason.find("radius"), std::string::npos);
 }
 
-// The whole chain on rendered images at 1-2 m: distance within 3 % (the target at the clearest level)
-// and the axis within 2 degrees.
+// The whole chain on rendered images at 1-2 m (clean: no water, noise or blur): distance within 1 % and the axis
+// within 1 degree (measured: under 0.1 % and 0.25 degrees; the target is 3 % at the clearest level).
 TEST(MonoPose, RenderedCylinderGivesDistanceAndAxis) {
   for (double distance : {1.0, 1.5, 2.0})
     for (double tilt : {0.3, 1.2}) {
@@ -121,7 +122,9 @@ TEST(MonoPose, RenderedCylinderGivesDistanceAndAxis) {
       mp.radius = c.radius;
       const CylinderPose p = monoCylinderPose(lines->first, lines->second, camera(), mp);
       ASSERT_TRUE(p.valid) << p.reason;
-      EXPECT_NEAR(p.distance / distance, 1.0, 0.03) << "distance " << distance << " tilt " << tilt;
-      EXPECT_LT(angleDeg(p.axis_direction, c.direction), 2.0) << "distance " << distance << " tilt " << tilt;
+      std::printf("rendered cylinder at %.1f m, tilt %.1f rad: distance error %.2f %%, axis error %.2f deg\n", distance, tilt,
+                  100.0 * (p.distance / distance - 1.0), angleDeg(p.axis_direction, c.direction));
+      EXPECT_NEAR(p.distance / distance, 1.0, 0.01) << "distance " << distance << " tilt " << tilt;
+      EXPECT_LT(angleDeg(p.axis_direction, c.direction), 1.0) << "distance " << distance << " tilt " << tilt;
     }
 }
