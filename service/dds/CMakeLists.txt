@@ -16,9 +16,19 @@ add_library(objrec_dds_images STATIC src/image_convert.cpp)
 target_link_libraries(objrec_dds_images PUBLIC objrec_dds objrec_stereo)
 
 # objrec-service: the recognition service (the one DDS adapter of the recogniser).
+# objrec_service_input: how the service decodes what arrives (image requests -> cloud, enrolment requests ->
+# changes). A library of its own so that the fuzz harnesses (tests/fuzz) run the service's own decoding.
+add_library(objrec_service_input STATIC
+  server/image_input.cpp
+  server/enrolment_request.cpp)
+target_include_directories(objrec_service_input PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/server)
+# model_store.hpp's types (EnrolmentChange) come from objrec_model_db's headers; no model_db code runs here, so
+# only its headers are needed (and the fuzz build does not compile the database).
+target_include_directories(objrec_service_input PUBLIC $<TARGET_PROPERTY:objrec_model_db,INTERFACE_INCLUDE_DIRECTORIES>)
+target_link_libraries(objrec_service_input PUBLIC objrec_dds objrec_dds_images)
+
 add_executable(objrec-service
   server/main.cpp
   server/server.cpp
-  server/model_store.cpp
-  server/image_input.cpp)
-target_link_libraries(objrec-service PRIVATE objrec_dds objrec_dds_images objrec_model_db CLI11::CLI11 spdlog::spdlog Threads::Threads)
+  server/model_store.cpp)
+target_link_libraries(objrec-service PRIVATE objrec_service_input objrec_dds objrec_dds_images objrec_model_db CLI11::CLI11 spdlog::spdlog Threads::Threads)

@@ -1,5 +1,6 @@
 #include "server.hpp"
 
+#include "enrolment_request.hpp"
 #include "exact_time_sync.hpp"
 #include "image_input.hpp"
 #include "latency_stats.hpp"
@@ -751,50 +752,7 @@ void Server::Impl::processEnrolment(const dds::EnrolmentRequestMsg& req, Clock::
                dds::str(req.request_id), dds::str(req.client_id), opName(req.operation), dds::str(req.object),
                dds::str(req.view), req.frames._length, dds::str(req.dataset_dir));
   try {
-    EnrolmentChange c;
-    c.object = dds::str(req.object);
-    c.view = dds::str(req.view);
-    c.replace = req.replace;
-    switch (req.operation) {
-      case objrec_msg_dds__EnrolmentOp_Constants_ADD_VIEW: {
-        c.op = EnrolmentChange::Op::AddView;
-        if (req.frames._length == 0) throw Error(ErrorCode::InvalidInput, "add_view needs at least one frame");
-        for (std::uint32_t i = 0; i < req.frames._length; ++i) {
-          try {
-            c.frames.push_back(fromPointCloud2(dds::viewOf(req.frames._buffer[i]), params.input));
-          } catch (const Error& e) {
-            throw Error(e.code(), "frame " + std::to_string(i) + ": " + e.what());
-          }
-        }
-        if (req.has_viewpoint) {
-          const Eigen::Vector3f v = Eigen::Vector3d(req.viewpoint.x, req.viewpoint.y, req.viewpoint.z).cast<float>();
-          if (!v.allFinite()) throw Error(ErrorCode::InvalidInput, "viewpoint has non-finite numbers");
-          c.viewpoint = v;
-        }
-        c.register_view = req.register_view;
-        c.source = dds::str(req.source);
-        if (c.source.empty()) c.source = "dds:" + dds::str(req.client_id);
-        break;
-      }
-      case objrec_msg_dds__EnrolmentOp_Constants_REMOVE_VIEW:
-        c.op = EnrolmentChange::Op::RemoveView;
-        if (c.object.empty() || c.view.empty()) throw Error(ErrorCode::InvalidInput, "remove_view needs an object and a view");
-        break;
-      case objrec_msg_dds__EnrolmentOp_Constants_REMOVE_OBJECT:
-        c.op = EnrolmentChange::Op::RemoveObject;
-        if (c.object.empty()) throw Error(ErrorCode::InvalidInput, "remove_object needs an object");
-        break;
-      case objrec_msg_dds__EnrolmentOp_Constants_IMPORT_DATASET:
-        c.op = EnrolmentChange::Op::ImportDataset;
-        c.dataset_dir = dds::str(req.dataset_dir);
-        if (c.dataset_dir.empty()) throw Error(ErrorCode::InvalidInput, "import_dataset needs dataset_dir");
-        if (req.jobs < 0) throw Error(ErrorCode::InvalidInput, "jobs must be >= 0 (0 = all cores)");
-        c.jobs = req.jobs;
-        c.stop_on_error = req.stop_on_error;
-        break;
-      default:
-        throw Error(ErrorCode::InvalidInput, "unknown enrolment operation " + std::to_string(req.operation));
-    }
+    const EnrolmentChange c = toEnrolmentChange(req, params.input);
     outcome = store.apply(c);
     // The new library serves every recognition that starts from now on -- before the reply goes out.
     recognizer->setLibrary(store.library());
