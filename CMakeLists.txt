@@ -14,6 +14,20 @@ add_compile_options(-Wall -Wextra)
 
 option(OBJREC_BUILD_TESTS "Build unit and integration tests" ON)
 option(OBJREC_BUILD_BENCHMARKS "Build the opt-in benchmark targets" ON)
+# The fuzz build (scripts/fuzz.sh): clang with libFuzzer, AddressSanitizer and UndefinedBehaviorSanitizer, in its
+# own build folder (CC=clang-14 CXX=clang++-14 cmake -B build-fuzz -DOBJREC_FUZZ=ON). Every target is
+# instrumented for coverage; only the harnesses link libFuzzer's main. The normal GCC build never needs clang:
+# it builds the same harnesses with a corpus-replay main instead (tests/fuzz).
+option(OBJREC_FUZZ "Build the libFuzzer harnesses with ASan and UBSan (needs clang)" OFF)
+if(OBJREC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "OBJREC_FUZZ needs clang (CC=clang-14 CXX=clang++-14), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  # -fno-sanitize-recover: undefined behaviour stops the run like a crash, so the fuzzer reports it.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Every dependency is a Debian 12 package (scripts/setup.sh installs them).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -36,4 +50,7 @@ add_subdirectory(clients)
 if(OBJREC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(OBJREC_BUILD_TESTS OR OBJREC_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

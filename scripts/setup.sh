@@ -13,6 +13,11 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libembree-dev
 )
+# `setup.sh --fuzz` also installs what scripts/fuzz.sh needs (clang with libFuzzer and the sanitizer runtimes);
+# the normal GCC build never needs them.
+if [ "${1:-}" = "--fuzz" ]; then
+  PACKAGES+=(clang-14 libclang-rt-14-dev)
+fi
 
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then

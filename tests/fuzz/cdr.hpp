@@ -1,0 +1,86 @@
+// Fuzz bytes -> a generated C sample, decoded by Cyclone DDS's own CDR stream code, as a reader does with a
+// received sample: the 4-byte encapsulation header (CDR or XCDR2, either byte order), then dds_stream_normalize
+// (which checks every length and bound against the buffer, so a lying sequence length is refused there), then
+// dds_stream_read_sample on the generated type's ops (idl/, objrec_idl). Only DDS harnesses include this.
+#pragma once
+
+#include <dds/dds.h>
+#include <dds/ddsi/ddsi_cdrstream.h>
+#include <dds/ddsi/ddsi_serdata_default.h>
+#include <dds/ddsi/q_protocol.h>  // CDR_ENC_VERSION_1/2
+
+#include <cstdint>
+#include <cstring>
+#include <vector>
+
+namespace objrec::fuzz {
+
+/// A decoded sample of type T (owned; freed with dds_sample_free), or none when Cyclone refuses the bytes.
+template <class T>
+class CdrSample {
+ public:
+  CdrSample(const dds_topic_descriptor_t& desc, const std::uint8_t* data, std::size_t size) : desc_(desc) {
+    if (size < 4 || size > UINT32_MAX) return;
+    // Encapsulation identifier (big-endian on the wire): 0/1 = CDR BE/LE, 6/7 = XCDR2 BE/LE (final types).
+    const unsigned id = (unsigned(data[0]) << 8) | data[1];
+    std::uint32_t xcdr;
+    bool little;
+    switch (id) {
+      case 0x0000: xcdr = CDR_ENC_VERSION_1; little = false; break;
+      case 0x0001: xcdr = CDR_ENC_VERSION_1; little = true; break;
+      case 0x0006: xcdr = CDR_ENC_VERSION_2; little = false; break;
+      case 0x0007: xcdr = CDR_ENC_VERSION_2; little = true; break;
+      default: return;
+    }
+    // The payload in 8-byte aligned memory, as in Cyclone's receive buffers (CDR alignment is relative to it).
+    const std::uint32_t n = std::uint32_t(size - 4);
+    buffer_.resize(n / 8 + 1);
+    std::memcpy(buffer_.data(), data + 4, n);
+    // The sertype a topic of `desc` gets, reduced to what the stream code reads: the ops and the flags.
+    ddsi_sertype_default st{};
+    st.type.size = desc.m_size;
+    st.type.align = desc.m_align;
+    st.type.flagset = desc.m_flagset;
+    st.type.ops.nops = desc.m_nops;
+    st.type.ops.ops = const_cast<std::uint32_t*>(desc.m_ops);
+    std::uint32_t actual = 0;
+    const bool bswap = little != (DDSRT_ENDIAN == DDSRT_LITTLE_ENDIAN);
+    if (!dds_stream_normalize(buffer_.data(), n, bswap, xcdr, &st, false, &actual)) return;
+    dds_istream_t is;
+    dds_istream_init(&is, actual, buffer_.data(), xcdr);
+    sample_ = static_cast<T*>(dds_alloc(desc.m_size));
+    dds_stream_read_sample(&is, sample_, &st);
+  }
+  ~CdrSample() {
+    if (sample_) dds_sample_free(sample_, &desc_, DDS_FREE_ALL);
+  }
+  CdrSample(const CdrSample&) = delete;
+  CdrSample& operator=(const CdrSample&) = delete;
+
+  /// The decoded sample, or nullptr when Cyclone refused the bytes.
+  const T* get() const { return sample_; }
+
+ private:
+  const dds_topic_descriptor_t& desc_;
+  std::vector<std::uint64_t> buffer_;
+  T* sample_ = nullptr;
+};
+
+/// `sample` serialised with Cyclone's writer code (little-endian CDR, with its encapsulation header): seeds.
+inline std::vector<std::uint8_t> serialize(const dds_topic_descriptor_t& desc, const void* sample) {
+  ddsi_sertype_default st{};
+  st.type.size = desc.m_size;
+  st.type.align = desc.m_align;
+  st.type.flagset = desc.m_flagset;
+  st.type.ops.nops = desc.m_nops;
+  st.type.ops.ops = const_cast<std::uint32_t*>(desc.m_ops);
+  dds_ostreamLE_t os;
+  dds_ostreamLE_init(&os, 0, CDR_ENC_VERSION_1);
+  std::vector<std::uint8_t> out = {0x00, 0x01, 0x00, 0x00};
+  if (dds_stream_write_sampleLE(&os, sample, &st))
+    out.insert(out.end(), os.x.m_buffer, os.x.m_buffer + os.x.m_index);
+  dds_ostreamLE_fini(&os);
+  return out;
+}
+
+}  // namespace objrec::fuzz
