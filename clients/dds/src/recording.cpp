@@ -54,7 +54,8 @@ class In {
 
  private:
   void need(std::size_t n) const {
-    if (pos_ + n > b_.size()) throw Error(ErrorCode::InvalidInput, where_ + ": record is shorter than its fields say");
+    // n - not pos_ + n - is compared, so a length near 2^64 cannot wrap around and pass.
+    if (n > b_.size() - pos_) throw Error(ErrorCode::InvalidInput, where_ + ": record is shorter than its fields say");
   }
   const std::vector<std::uint8_t>& b_;
   std::string where_;
@@ -124,6 +125,16 @@ std::optional<RecordedCloud> RecordingReader::next() {
   }
   const std::uint32_t n = std::uint32_t(len_bytes[0]) | std::uint32_t(len_bytes[1]) << 8 |
                           std::uint32_t(len_bytes[2]) << 16 | std::uint32_t(len_bytes[3]) << 24;
+  // A record longer than the rest of the file is a truncated last record: say so before allocating n bytes
+  // (a corrupt length could ask for 4 GB).
+  const std::streamoff here = in_.tellg();
+  in_.seekg(0, std::ios::end);
+  const std::streamoff left = in_.tellg() - here;
+  in_.seekg(here);
+  if (here < 0 || left < std::streamoff(n)) {
+    truncated_ = true;
+    return std::nullopt;
+  }
   std::vector<std::uint8_t> b(n);
   in_.read(reinterpret_cast<char*>(b.data()), std::streamsize(n));
   if (in_.gcount() != std::streamsize(n)) {
