@@ -6,9 +6,11 @@
 #include "objrec/stereo/stereo_config.hpp"
 
 #include <chrono>
+#include <climits>
 #include <cstring>
 #include <memory>
 #include <string>
+#include <tuple>
 
 namespace objrec::service {
 
@@ -66,6 +68,14 @@ ImageCloud ImageInput::toCloudImpl(const dds::RecognitionRequestMsg& req) const 
     calib.left = dds::fromWire(req.camera_infos._buffer[0]);
     calib.right = dds::fromWire(req.camera_infos._buffer[1]);
     calib.source = "the request's camera_infos";
+    // The pipeline computes rectification maps at the calibration's size when it is built, so a camera_info that
+    // lies about the size (a tiny image, a 100000 x 100000 camera) would allocate gigabytes before the images are
+    // compared with it: compare first.
+    for (const auto& [im, info, side] : {std::tuple{&left, &calib.left, "left"}, std::tuple{&right, &calib.right, "right"}})
+      if (im->mat.cols != int(info->width) || im->mat.rows != int(info->height) || info->width > INT32_MAX || info->height > INT32_MAX)
+        throw Error(ErrorCode::InvalidInput, std::string(side) + " image is " + std::to_string(im->mat.cols) + "x" +
+                                                 std::to_string(im->mat.rows) + " but its camera_info is for " +
+                                                 std::to_string(info->width) + "x" + std::to_string(info->height));
     // One pipeline per thread for the last rig seen (the rectification maps are the expensive part).
     thread_local std::string key;
     thread_local std::unique_ptr<stereo::StereoPipeline> pipeline;

@@ -136,11 +136,15 @@ void fillOptions(RequestOptionsMsg& out, const RequestOptions& o, std::uint32_t 
 RequestOptions fromWire(const RequestOptionsMsg& m, std::chrono::steady_clock::time_point received) {
   RequestOptions o;
   if (m.crop_box.enabled) {
-    Aabb box;
-    box.min = Eigen::Vector3d(m.crop_box.min.x, m.crop_box.min.y, m.crop_box.min.z).cast<float>();
-    box.max = Eigen::Vector3d(m.crop_box.max.x, m.crop_box.max.y, m.crop_box.max.z).cast<float>();
-    if (!box.min.allFinite() || !box.max.allFinite() || !box.valid())
+    // Checked as double before the cast to float (a double beyond float's range would make the cast undefined).
+    const Eigen::Vector3d mn(m.crop_box.min.x, m.crop_box.min.y, m.crop_box.min.z);
+    const Eigen::Vector3d mx(m.crop_box.max.x, m.crop_box.max.y, m.crop_box.max.z);
+    const double flt_max = std::numeric_limits<float>::max();
+    if (!(mn.cwiseAbs().maxCoeff() <= flt_max) || !(mx.cwiseAbs().maxCoeff() <= flt_max) || !(mn.array() <= mx.array()).all())
       throw Error(ErrorCode::InvalidInput, "options.crop_box: min and max must be finite with min <= max");
+    Aabb box;
+    box.min = mn.cast<float>();
+    box.max = mx.cast<float>();
     o.crop_box = box;
   }
   if (m.world_transform.enabled) o.T_world_sensor = toIsometry(m.world_transform.T_world_sensor, "options.world_transform");
