@@ -101,8 +101,9 @@ std::size_t fileSize(const std::string& path) {
 }
 
 // PCL's readers trust their input (a text file named .pcd crashed PCDReader here), so the header is checked
-// first: every keyword present and consistent, and binary payloads as long as the header says.
-void checkPcdHeader(const std::string& path) {
+// first: every keyword present and consistent, the size within `limits`, and the payload long enough for what
+// the header promises -- PCL allocates the whole cloud from the header before it reads a byte of data.
+void checkPcdHeader(const std::string& path, const InputLimits& limits) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::Io, "cannot open '" + path + "'");
   std::vector<std::string> fields, sizes, types, counts;
@@ -125,7 +126,13 @@ void checkPcdHeader(const std::string& path) {
         std::size_t used = 0;
         const long long v = std::stoll(values[0], &used);
         if (used != values[0].size() || v < 0) throw std::invalid_argument(what);
+        // Bounded here so that WIDTH x HEIGHT cannot overflow below.
+        if (std::uint64_t(v) > limits.max_points)
+          throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': " + what + " " + values[0] +
+                                                   " is more than the limit of " + std::to_string(limits.max_points) + " points");
         return v;
+      } catch (const Error&) {
+        throw;
       } catch (const std::exception&) {
         throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': bad " + what + " line '" + line + "'");
       }
@@ -149,11 +156,16 @@ void checkPcdHeader(const std::string& path) {
   if (points < 0) points = width * height;
   if (points != width * height)
     throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': POINTS " + std::to_string(points) + " is not WIDTH x HEIGHT");
-  std::size_t point_bytes = 0;
+  if (std::uint64_t(points) > limits.max_points)
+    throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': WIDTH x HEIGHT = " + std::to_string(points) +
+                                             " points, more than the limit of " + std::to_string(limits.max_points));
+  std::size_t point_bytes = 0, point_values = 0;
   for (std::size_t i = 0; i < fields.size(); ++i) {
     const std::string& sz = sizes[i];
     const std::string& ty = types[i];
-    if (!(sz == "1" || sz == "2" || sz == "4" || sz == "8") || !(ty == "F" || ty == "I" || ty == "U"))
+    // PCL knows F only as float (4) and double (8); other sizes leave a field PCL cannot type.
+    const bool valid_size = ty == "F" ? (sz == "4" || sz == "8") : (sz == "1" || sz == "2" || sz == "4" || sz == "8");
+    if (!valid_size || !(ty == "F" || ty == "I" || ty == "U"))
       throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': field '" + fields[i] + "' has SIZE " + sz + " TYPE " + ty);
     long long count = 1;
     if (!counts.empty()) {
@@ -161,6 +173,7 @@ void checkPcdHeader(const std::string& path) {
     }
     if (count < 1 || count > 4096) throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': bad COUNT for '" + fields[i] + "'");
     point_bytes += std::size_t(std::stoi(sz)) * std::size_t(count);
+    point_values += std::size_t(count);
   }
   const std::size_t total = fileSize(path);
   const std::size_t payload = total > header_bytes ? total - header_bytes : 0;
@@ -174,12 +187,26 @@ void checkPcdHeader(const std::string& path) {
       throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "' is truncated (no compressed block)");
     if (sizes_le[1] != std::size_t(points) * point_bytes || sizes_le[0] > payload - 8)
       throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': compressed block sizes do not match the header");
-  } else if (data != "ascii") {
+    // PCL allocates the uncompressed size before decompressing. LZF turns at most 3 bytes into 264 (a
+    // back-reference), so a block that claims more than 88 times its size is corrupt.
+    if (std::uint64_t(sizes_le[1]) > 88ull * sizes_le[0] + 64)
+      throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': compressed block of " + std::to_string(sizes_le[0]) +
+                                               " bytes claims " + std::to_string(sizes_le[1]) + " bytes uncompressed, more than LZF can expand");
+  } else if (data == "ascii") {
+    // Each value takes at least one character: fewer bytes than values means the header lies about the size
+    // (and PCL would allocate it all first).
+    if (payload < std::size_t(points) * point_values)
+      throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "' is truncated: " + std::to_string(payload) +
+                                               " bytes of ascii data cannot hold " + std::to_string(points) + " points of " +
+                                               std::to_string(point_values) + " values");
+  } else {
     throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': unknown DATA '" + data + "'");
   }
 }
 
-void checkPlyHeader(const std::string& path) {
+// The same for PLY: PCL's PLY reader has crashed on malformed headers (OSS-Fuzz) and, like the PCD reader,
+// allocates the vertex element's size from the header.
+void checkPlyHeader(const std::string& path, const InputLimits& limits) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::Io, "cannot open '" + path + "'");
   std::string line;
@@ -188,8 +215,8 @@ void checkPlyHeader(const std::string& path) {
   if (line != "ply") throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' does not start with 'ply': not a PLY file");
   std::string format;
   long long vertices = -1;
-  bool in_vertex = false, has_list = false, ended = false;
-  std::size_t vertex_bytes = 0, header_bytes = line.size() + 1;
+  bool in_vertex = false, in_element = false, ended = false;
+  std::size_t vertex_bytes = 0, vertex_props = 0, header_bytes = line.size() + 1;
   const auto scalar = [](const std::string& t) -> std::size_t {
     if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
     if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
@@ -197,36 +224,79 @@ void checkPlyHeader(const std::string& path) {
     if (t == "double" || t == "float64") return 8;
     return 0;
   };
+  const auto bad = [&](const std::string& what) {
+    throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "': " + what + " in header line '" + line.substr(0, 60) + "'");
+  };
+  // The grammar is checked line by line, strictly: PCL's parser skips lines it does not know, which can leave a
+  // property under the wrong element (a face list read as a vertex property tripped an assertion in PCL).
   while (header_bytes < 65536 && std::getline(in, line)) {
     header_bytes += line.size() + 1;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     std::istringstream ss(line);
     std::string key;
     ss >> key;
-    if (key == "format") ss >> format;
-    else if (key == "element") {
-      std::string name;
+    std::vector<std::string> words;
+    for (std::string w; ss >> w;) words.push_back(w);
+    if (key == "comment" || key == "obj_info") continue;
+    if (key == "format") {
+      if (!format.empty() || words.size() != 2 || words[1] != "1.0") bad("expected one 'format <ascii|binary_little_endian|binary_big_endian> 1.0'");
+      format = words[0];
+    } else if (key == "element") {
       long long n = -1;
-      ss >> name >> n;
-      in_vertex = name == "vertex";
-      if (in_vertex) vertices = n;
-    } else if (key == "property" && in_vertex) {
-      std::string type;
-      ss >> type;
-      if (type == "list") has_list = true;
-      else if (!scalar(type)) throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "': unknown property type '" + type + "'");
-      else vertex_bytes += scalar(type);
-    } else if (key == "end_header") { ended = true; break; }
+      try {
+        std::size_t used = 0;
+        if (words.size() == 2) {
+          n = std::stoll(words[1], &used);
+          if (used != words[1].size()) n = -1;
+        }
+      } catch (const std::exception&) {
+        n = -1;
+      }
+      if (words.size() != 2 || n < 0) bad("expected 'element <name> <count>'");
+      in_element = true;
+      in_vertex = words[0] == "vertex";
+      if (in_vertex) {
+        if (vertices >= 0) bad("a second vertex element");
+        vertices = n;
+      }
+    } else if (key == "property") {
+      if (!in_element) bad("a property before any element");
+      if (!words.empty() && words[0] == "list") {
+        if (words.size() != 4 || !scalar(words[1]) || !scalar(words[2])) bad("expected 'property list <count type> <item type> <name>'");
+        if (words[1] == "float" || words[1] == "float32" || words[1] == "double" || words[1] == "float64") bad("a list count must be an integer type");
+        if (in_vertex) bad("a list property in the vertex element (objrec reads scalar vertex properties only)");
+      } else {
+        if (words.size() != 2) bad("expected 'property <type> <name>'");
+        if (!scalar(words[0])) bad("unknown property type '" + words[0] + "'");
+        if (in_vertex) {
+          vertex_bytes += scalar(words[0]);
+          ++vertex_props;
+        }
+      }
+    } else if (key == "end_header") {
+      ended = true;
+      break;
+    } else {
+      bad("unknown keyword '" + key.substr(0, 20) + "'");
+    }
   }
   if (!ended) throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' has no end_header");
   if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
     throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "': unknown format '" + format + "'");
   if (vertices < 0) throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' has no vertex element");
-  if (format != "ascii" && !has_list) {
-    const std::size_t total = fileSize(path);
-    if (total < header_bytes + std::size_t(vertices) * vertex_bytes)
-      throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' is truncated");
-  }
+  if (std::uint64_t(vertices) > limits.max_points)
+    throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "': element vertex " + std::to_string(vertices) +
+                                             " is more than the limit of " + std::to_string(limits.max_points) + " points");
+  const std::size_t total = fileSize(path);
+  const std::size_t payload = total > header_bytes ? total - header_bytes : 0;
+  if (format != "ascii" && payload < std::size_t(vertices) * vertex_bytes)
+    throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' is truncated: " + std::to_string(payload) + " bytes of data, " +
+                                             std::to_string(std::size_t(vertices) * vertex_bytes) + " expected");
+  // Each ascii value takes at least one character (see checkPcdHeader).
+  if (format == "ascii" && payload < std::size_t(vertices) * vertex_props)
+    throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' is truncated: " + std::to_string(payload) +
+                                             " bytes of ascii data cannot hold " + std::to_string(vertices) + " vertices of " +
+                                             std::to_string(vertex_props) + " values");
 }
 
 }  // namespace
@@ -300,11 +370,11 @@ PointCloud fromPointCloud2(const PointCloud2View& msg, const InputLimits& limits
     for (std::uint32_t c = 0; c < msg.width; ++c) {
       const std::uint8_t* pt = row + std::uint64_t(c) * msg.point_step;
       const std::size_t i = std::size_t(r) * msg.width + c;
-      Eigen::Vector3f p(float(readScalar(pt + fx->offset, fx->datatype, swap)),
-                        float(readScalar(pt + fy->offset, fy->datatype, swap)),
-                        float(readScalar(pt + fz->offset, fz->datatype, swap)));
-      if (!(p.cwiseAbs().maxCoeff() <= limits.max_abs_coordinate)) p.setConstant(nan);  // also catches NaN
-      cloud.points[i] = p;
+      // Checked as double before the cast: a float64 beyond float's range would make the cast undefined.
+      const Eigen::Vector3d pd(readScalar(pt + fx->offset, fx->datatype, swap), readScalar(pt + fy->offset, fy->datatype, swap),
+                               readScalar(pt + fz->offset, fz->datatype, swap));
+      cloud.points[i] = pd.cwiseAbs().maxCoeff() <= limits.max_abs_coordinate ? Eigen::Vector3f(pd.cast<float>())
+                                                                             : Eigen::Vector3f::Constant(nan);  // also catches NaN
       if (frgb) {
         std::uint32_t packed;
         std::memcpy(&packed, pt + frgb->offset, 4);
@@ -312,7 +382,10 @@ PointCloud fromPointCloud2(const PointCloud2View& msg, const InputLimits& limits
         cloud.rgb[i] = {std::uint8_t((packed >> 16) & 0xff), std::uint8_t((packed >> 8) & 0xff),
                         std::uint8_t(packed & 0xff)};
       }
-      if (fint) cloud.intensity[i] = float(readScalar(pt + fint->offset, fint->datatype, swap));
+      if (fint) {
+        const double v = readScalar(pt + fint->offset, fint->datatype, swap);
+        cloud.intensity[i] = std::abs(v) <= std::numeric_limits<float>::max() ? float(v) : nan;  // no undefined cast
+      }
     }
   }
   return cloud;
@@ -362,12 +435,12 @@ PointCloud loadCloud(const std::string& path, const InputLimits& limits) {
     silencePcl();
     try {
       if (ext == ".pcd") {
-        checkPcdHeader(path);
+        checkPcdHeader(path, limits);
         pcl::PCDReader reader;
         int version = 0;
         rc = reader.read(path, blob, origin, orientation, version);
       } else if (ext == ".ply") {
-        checkPlyHeader(path);
+        checkPlyHeader(path, limits);
         pcl::PLYReader reader;
         int version = 0;
         rc = reader.read(path, blob, origin, orientation, version);

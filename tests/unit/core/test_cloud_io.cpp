@@ -177,6 +177,41 @@ TEST(CloudIo, UnreadableFilesGetClearErrors) {
   EXPECT_NE(invalidInputMessage([&] { loadCloud(other); }).find("unknown extension"), std::string::npos);
 }
 
+// Headers that promise more than the file holds are refused before PCL allocates what they promise (WIDTH x
+// HEIGHT overflowed; an ascii header could make PCL allocate gigabytes), and PLY headers are parsed strictly
+// (scripts/fuzz.sh found PCL asserting on a list property that a mistyped line had put under the vertices).
+TEST(CloudIo, HeadersThatPromiseTooMuchAreRefusedBeforePclReads) {
+  const std::string fields = "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
+  const auto pcd = [&](const std::string& name, const std::string& text) {
+    const std::string path = tempPath(name);
+    std::ofstream(path, std::ios::binary) << text;
+    return invalidInputMessage([&] { loadCloud(path); });
+  };
+  EXPECT_NE(pcd("huge.pcd", fields + "WIDTH 9999999999\nHEIGHT 9999999999\nDATA ascii\n").find("more than the limit"),
+            std::string::npos);
+  EXPECT_NE(pcd("many.pcd", fields + "WIDTH 4000000\nHEIGHT 1\nPOINTS 4000000\nDATA ascii\n1 2 3\n").find("cannot hold 4000000 points"),
+            std::string::npos);
+  EXPECT_NE(pcd("half.pcd", fields + "WIDTH 2\nHEIGHT 1\nDATA ascii\n1 2\n").find("truncated"), std::string::npos);
+  EXPECT_NE(pcd("f16.pcd", "FIELDS x y z\nSIZE 2 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nDATA ascii\n1 2 3\n").find("SIZE 2 TYPE F"),
+            std::string::npos);
+  const std::string ply = tempPath("many.ply");
+  std::ofstream(ply, std::ios::binary) << "ply\nformat ascii 1.0\nelement vertex 4000000\nproperty float x\n"
+                                          "property float y\nproperty float z\nend_header\n1 2 3\n";
+  EXPECT_NE(invalidInputMessage([&] { loadCloud(ply); }).find("cannot hold 4000000 vertices"), std::string::npos);
+  const std::string huge_ply = tempPath("huge.ply");
+  std::ofstream(huge_ply, std::ios::binary) << "ply\nformat binary_little_endian 1.0\nelement vertex 99999999999\n"
+                                               "property float x\nproperty float y\nproperty float z\nend_header\n";
+  EXPECT_NE(invalidInputMessage([&] { loadCloud(huge_ply); }).find("more than the limit"), std::string::npos);
+  const std::string list_ply = tempPath("list.ply");
+  std::ofstream(list_ply, std::ios::binary) << "ply\nformat ascii 1.0\nelement vertex 2\ntroperty fent face 1\n"
+                                               "property list uchar int vertex_indices\nend_header\n1 2 3\n4 5 6\n";
+  EXPECT_NE(invalidInputMessage([&] { loadCloud(list_ply); }).find("unknown keyword 'troperty'"), std::string::npos);
+  // A well-formed ascii file still loads.
+  const std::string ok = tempPath("ok.pcd");
+  std::ofstream(ok, std::ios::binary) << fields << "WIDTH 2\nHEIGHT 1\nDATA ascii\n1 2 3\n4 5 6\n";
+  EXPECT_EQ(loadCloud(ok).size(), 2u);
+}
+
 // Damaged files (truncated anywhere, bytes flipped in the header) give an error or a cloud, never a crash.
 TEST(CloudIo, DamagedFilesNeverCrashTheReader) {
   const PointCloud c = makeCloud(400, true);
