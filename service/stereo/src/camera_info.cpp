@@ -324,10 +324,14 @@ StereoCalibration parseMiddleburyCalib(const std::string& text, const std::strin
   const double baseline_mm = parseNumber(kv, "baseline", source, true, 0);
   if (!(baseline_mm > 0)) configError(source + ": 'baseline' must be positive (millimetres)");
   const double width = parseNumber(kv, "width", source, true, 0), height = parseNumber(kv, "height", source, true, 0);
-  if (!(width >= 1 && height >= 1 && width == std::floor(width) && height == std::floor(height)))
-    configError(source + ": 'width' and 'height' must be positive integers");
+  // Bounded like camera_info YAML's image size (and before the casts to integers below, which would be undefined
+  // for values out of range).
+  if (!(width >= 1 && height >= 1 && width <= 100000 && height <= 100000 && width == std::floor(width) &&
+        height == std::floor(height)))
+    configError(source + ": 'width' and 'height' must be integers from 1 to 100000");
   const double doffs = parseNumber(kv, "doffs", source, false, K1[2] - K0[2]);
   const double ndisp = parseNumber(kv, "ndisp", source, false, 0);
+  if (!(ndisp >= 0 && ndisp <= 100000)) configError(source + ": 'ndisp' = " + number(ndisp) + " must be from 0 to 100000");
   if (std::abs(doffs - (K1[2] - K0[2])) > 0.01)
     configError(source + ": 'doffs' = " + number(doffs) + " disagrees with cam1's cx - cam0's cx = " + number(K1[2] - K0[2]));
 

@@ -90,6 +90,11 @@ TEST(Middlebury, BadFilesNameTheKey) {
               ErrorCode::Config, "missing 'baseline='");
   expectError([] { parseMiddleburyCalib("cam0=[1 0 0; 0 1 0; 0 0 1]\ncam1=[1 0 5; 0 1 0; 0 0 1]\nbaseline=1\nwidth=1\nheight=1\ndoffs=9\n"); },
               ErrorCode::Config, "doffs");
+  // Sizes beyond any camera were cast to integers unchecked (undefined behaviour, found writing the fuzz harness).
+  expectError([] { parseMiddleburyCalib("cam0=[1 0 0; 0 1 0; 0 0 1]\ncam1=[1 0 0; 0 1 0; 0 0 1]\nbaseline=1\nwidth=1e30\nheight=1\n"); },
+              ErrorCode::Config, "from 1 to 100000");
+  expectError([] { parseMiddleburyCalib("cam0=[1 0 0; 0 1 0; 0 0 1]\ncam1=[1 0 0; 0 1 0; 0 0 1]\nbaseline=1\nwidth=1\nheight=1\nndisp=-5e20\n"); },
+              ErrorCode::Config, "'ndisp'");
   expectError([] { loadStereoCalibration("/nonexistent/calib.txt"); }, ErrorCode::NotFound, "does not exist");
   const std::string bin = tmpFile("binary.txt", std::string("\x89PNG\0\0\0", 7));
   expectError([&] { loadStereoCalibration(bin); }, ErrorCode::Config, "binary");
