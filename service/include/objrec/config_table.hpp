@@ -138,7 +138,12 @@ class Reader {
   void checkUnknown(const YAML::Node& node, const std::vector<std::string>& stack = {}) const {
     if (!node || !node.IsMap()) return;
     for (const auto& kv : node) {
-      const std::string key = kv.first.as<std::string>();
+      // A list or mapping used as a key has no name to check (as<std::string> would throw yaml-cpp's exception).
+      if (!kv.first.IsScalar())
+        throw Error(ErrorCode::Config, source_ + ": line " + std::to_string(kv.first.Mark().line + 1) +
+                                           ": a key must be a plain name, not a list or mapping" +
+                                           (stack.empty() ? std::string() : " (under '" + pathOf({stack.begin(), stack.end() - 1}, stack.back()) + "')"));
+      const std::string key = kv.first.Scalar();
       const std::string path = pathOf(stack, key);
       if (stack.empty() && foreign_.count(key)) continue;
       if (!known_.count(path)) throw Error(ErrorCode::Config, source_ + ": unknown key '" + path + "'" + hint_);

@@ -72,6 +72,9 @@ TEST(Config, BadKeysAndValuesAreNamed) {
   EXPECT_NE(configError("recognition:\n  features: {voxel_size: 0.01, normal_radius: 0.01}\n").find("normal_radius"),
             std::string::npos);
   EXPECT_NE(configError("{{{").find("not valid YAML"), std::string::npos);
+  // A list used as a key escaped as yaml-cpp's exception (found by scripts/fuzz.sh).
+  EXPECT_NE(configError("recognition:\n  preprocess:\n    ? [a, b]\n    : 1\n").find("line 3: a key must be a plain name"),
+            std::string::npos);
 }
 
 TEST(Config, MissingFileIsNotFound) {
