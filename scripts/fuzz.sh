@@ -5,7 +5,7 @@
 # build-fuzz/fuzz/corpus/<harness>; crashes, leaks, timeouts and out-of-memory inputs go to
 # build-fuzz/fuzz/findings/<harness>/. Prints per harness: executions, coverage (cov = edges, ft = features, from
 # libFuzzer's final stats), and findings. Exit status 1 when anything was found.
-#   FUZZ_JOBS=2 scripts/fuzz.sh 600    runs two harnesses at a time
+#   FUZZ_JOBS=2 scripts/fuzz.sh 600    runs two harnesses at a time (FUZZ_NICE=19: at the lowest priority)
 # Needs the Debian packages clang-14 and libclang-rt-14-dev (scripts/setup.sh --fuzz; the normal GCC build does not).
 set -euo pipefail
 
@@ -14,6 +14,7 @@ shift
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${FUZZ_BUILD_DIR:-$ROOT/build-fuzz}
 JOBS=${FUZZ_JOBS:-1}
+NICE=${FUZZ_NICE:-10}   # 19 leaves the CPU to builds on a shared machine
 
 for tool in clang-14 clang++-14; do
   command -v $tool >/dev/null || { echo "fuzz.sh: $tool not found (apt-get install clang-14 libclang-rt-14-dev)" >&2; exit 2; }
@@ -39,7 +40,7 @@ run_one() {
   mkdir -p "$work" "$found" "$(dirname "$log")"
   # -timeout: one input taking 10 s is a finding (a hang); -rss_limit_mb: so is one needing 2 GB.
   # -max_len 32 KiB: enough for every header and a few records; longer inputs only slow the search.
-  ( cd "$found" && nice -n 10 "$BUILD/tests/fuzz/objrec-fuzz-$h" -max_total_time="$SECONDS_EACH" -timeout=10 \
+  ( cd "$found" && nice -n "$NICE" "$BUILD/tests/fuzz/objrec-fuzz-$h" -max_total_time="$SECONDS_EACH" -timeout=10 \
       -rss_limit_mb=2048 -max_len=32768 -print_final_stats=1 -artifact_prefix="$found/" \
       "$work" "$ROOT/tests/fuzz/corpus/$h" ) >"$log" 2>&1 || true
 }

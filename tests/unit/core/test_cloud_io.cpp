@@ -208,7 +208,7 @@ TEST(CloudIo, HeadersThatPromiseTooMuchAreRefusedBeforePclReads) {
   EXPECT_NE(invalidInputMessage([&] { loadCloud(list_ply); }).find("unknown keyword 'troperty'"), std::string::npos);
   // A well-formed ascii file still loads.
   const std::string ok = tempPath("ok.pcd");
-  std::ofstream(ok, std::ios::binary) << fields << "WIDTH 2\nHEIGHT 1\nDATA ascii\n1 2 3\n4 5 6\n";
+  std::ofstream(ok, std::ios::binary) << fields << "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n";
   EXPECT_EQ(loadCloud(ok).size(), 2u);
 }
 
