@@ -21,7 +21,7 @@ recognition:
     # drop points farther than mean + k * stddev from their neighbours (range 0.1 .. 10)
     outlier_stddev: 2
     # ... or farther than this multiple of the median (veils of mixed pixels); 0 = the first test only (range 0 .. 100)
-    outlier_median_ratio: 0
+    outlier_median_ratio: 3
     # remove the dominant plane (a table) before clustering
     remove_plane: true
     # plane inlier distance [m] (range 0.001 .. 0.1)

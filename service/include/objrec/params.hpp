@@ -28,9 +28,11 @@ struct PreprocessParams {
   float voxel_size = 0.004f;    ///< [m] scene downsampling before outlier removal, (0.0005, 0.05]
   int outlier_mean_k = 20;      ///< neighbours of statistical outlier removal; 0 disables it
   float outlier_stddev = 2.0f;  ///< SOR: drop points whose mean neighbour distance exceeds mean + k*stddev
-  /// ... or this multiple of its median (0 = that test only): veils of mixed pixels behind an edge, a fifth of a
-  /// close cluster, widen the deviation until most of them pass the first test.
-  float outlier_median_ratio = 0.f;
+  /// ... or this multiple of its median (0 = that test only): veils of mixed pixels behind an edge, a tenth of a
+  /// close cluster, widen the deviation until many of them pass the first test. 3 on the tuning sets (benchmark,
+  /// wide; stereo and turbid2; none and 30-40 % occlusion): accepted as the right object 78.7 -> 80.8 % on average
+  /// (turbid +2.6 to +7.7 points, clean stereo -1.2 to +0.6), unknown rejection 96.9 -> 95.4 %.
+  float outlier_median_ratio = 3.f;
   bool remove_plane = true;     ///< remove the dominant plane (a table) before clustering
   float plane_distance = 0.007f;      ///< [m] plane inlier distance (a 6 mm spanner flat on a table must stay above it)
   float plane_min_share = 0.15f;      ///< the plane is removed only if it holds at least this share of points...
