@@ -1,4 +1,5 @@
 #include "objrec/datagen/mesh.hpp"
+#include "objrec/datagen/random.hpp"
 
 #include "objrec/error.hpp"
 
@@ -62,13 +63,10 @@ double meshArea(const Mesh& mesh) {
 
 namespace {
 
-/// splitmix64 of (seed, index) as a uniform value in [0, 1).
+/// A uniform value in [0, 1) from (seed, index), by the SplitMix64 finaliser.
 double unitHash(std::uint64_t seed, std::uint64_t index) {
-  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + index + 0x632BE59BD9B4E019ull;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  z ^= z >> 31;
-  return double(z >> 11) * (1.0 / 9007199254740992.0);
+  return double(mix64((seed - 1) * 0x9E3779B97F4A7C15ull + index + 0x632BE59BD9B4E019ull) >> 11) *
+         (1.0 / 9007199254740992.0);
 }
 
 }  // namespace

@@ -117,36 +117,6 @@ MatcherParams middleburyMatcher(const MiddleburyScene& s, MatcherKind kind) {
   return p;
 }
 
-cv::Mat1f openCvDisparity(const MiddleburyScene& s, const MatcherParams& p) {
-  cv::Mat l, r;
-  cv::cvtColor(s.left, l, cv::COLOR_BGR2GRAY);
-  cv::cvtColor(s.right, r, cv::COLOR_BGR2GRAY);
-  // Written out here rather than through createOpenCvMatcher, so that a wrong mapping there would show.
-  cv::Ptr<cv::StereoMatcher> m;
-  if (p.algorithm == MatcherKind::BlockMatching) {
-    auto bm = cv::StereoBM::create(p.disparity_range, p.correlation_window_size);
-    bm->setPreFilterType(cv::StereoBM::PREFILTER_XSOBEL);
-    bm->setPreFilterSize(p.prefilter_size);
-    bm->setPreFilterCap(p.prefilter_cap);
-    bm->setMinDisparity(p.min_disparity);
-    bm->setUniquenessRatio(p.uniqueness_ratio);
-    bm->setTextureThreshold(p.texture_threshold);
-    bm->setSpeckleWindowSize(p.speckle_size);
-    bm->setSpeckleRange(p.speckle_range);
-    bm->setDisp12MaxDiff(p.disp12_max_diff);
-    m = bm;
-  } else {
-    m = cv::StereoSGBM::create(p.min_disparity, p.disparity_range, p.correlation_window_size, p.P1, p.P2, p.disp12_max_diff, p.prefilter_cap,
-                               p.uniqueness_ratio, p.speckle_size, p.speckle_range, cv::StereoSGBM::MODE_SGBM);
-  }
-  cv::Mat d16;
-  m->compute(l, r, d16);
-  cv::Mat1f d;
-  d16.convertTo(d, CV_32F, 1.0 / 16);
-  d.setTo(std::numeric_limits<float>::infinity(), d16 < p.min_disparity * 16);
-  return d;
-}
-
 namespace {
 int roundUp16(double v) { return std::max(16, int(std::ceil(v / 16.0)) * 16); }
 
@@ -163,7 +133,34 @@ cv::Mat grey(const cv::Mat& bgr) {
   else g = bgr;
   return g;
 }
+
+/// OpenCV's matcher for `p`, written out here rather than through createOpenCvMatcher, so that a wrong mapping
+/// there would show.
+cv::Ptr<cv::StereoMatcher> referenceMatcher(const MatcherParams& p) {
+  if (p.algorithm == MatcherKind::BlockMatching) {
+    auto bm = cv::StereoBM::create(p.disparity_range, p.correlation_window_size);
+    bm->setPreFilterType(cv::StereoBM::PREFILTER_XSOBEL);
+    bm->setPreFilterSize(p.prefilter_size);
+    bm->setPreFilterCap(p.prefilter_cap);
+    bm->setMinDisparity(p.min_disparity);
+    bm->setUniquenessRatio(p.uniqueness_ratio);
+    bm->setTextureThreshold(p.texture_threshold);
+    bm->setSpeckleWindowSize(p.speckle_size);
+    bm->setSpeckleRange(p.speckle_range);
+    bm->setDisp12MaxDiff(p.disp12_max_diff);
+    return bm;
+  }
+  return cv::StereoSGBM::create(p.min_disparity, p.disparity_range, p.correlation_window_size, p.P1, p.P2,
+                                p.disp12_max_diff, p.prefilter_cap, p.uniqueness_ratio, p.speckle_size, p.speckle_range,
+                                cv::StereoSGBM::MODE_SGBM);
+}
 }  // namespace
+
+cv::Mat1f openCvDisparity(const MiddleburyScene& s, const MatcherParams& p) {
+  cv::Mat d16;
+  referenceMatcher(p)->compute(grey(s.left), grey(s.right), d16);
+  return toPixels(d16, p.min_disparity);
+}
 
 EvalPair loadMiddlebury2001(const std::string& dir) {
   EvalPair p;
@@ -255,20 +252,11 @@ cv::Mat1f plainSgbmDisparity(const cv::Mat& left, const cv::Mat& right, int ndis
 }
 
 cv::Mat1f tableIBmDisparity(const cv::Mat& left, const cv::Mat& right, int ndisp) {
-  MatcherParams p;
+  MatcherParams p;  // Table I's block matching (the defaults)
+  p.algorithm = MatcherKind::BlockMatching;
   p.disparity_range = ndisp;
-  auto bm = cv::StereoBM::create(p.disparity_range, p.correlation_window_size);
-  bm->setPreFilterType(cv::StereoBM::PREFILTER_XSOBEL);
-  bm->setPreFilterSize(p.prefilter_size);
-  bm->setPreFilterCap(p.prefilter_cap);
-  bm->setMinDisparity(p.min_disparity);
-  bm->setUniquenessRatio(p.uniqueness_ratio);
-  bm->setTextureThreshold(p.texture_threshold);
-  bm->setSpeckleWindowSize(p.speckle_size);
-  bm->setSpeckleRange(p.speckle_range);
-  bm->setDisp12MaxDiff(p.disp12_max_diff);
   cv::Mat d16;
-  bm->compute(grey(left), grey(right), d16);
+  referenceMatcher(p)->compute(grey(left), grey(right), d16);
   return toPixels(d16, p.min_disparity);
 }
 
