@@ -142,6 +142,12 @@ recognition:
     sweep_step_deg: 20
     # turns within this score of the best fit alike; the answer is the middle of their arc (range 0 .. 1)
     sweep_tolerance: 0.005
+  # Clusters that are parts of one object (split in depth, or by an occluder in front).
+  grouping:
+    # a cluster with this share of its points on another detection's model is a part of that object (range 0 .. 1)
+    min_explained_share: 0.8
+    # recognise a rejected cluster again with the rejected clusters its best pose explains; kept when accepted
+    join_fragments: true
   # Fitness (paper 003 eq. 1), coverage, and the decision.
   scoring:
     # delta_th of eq. 1 [m] (range 0.0005 .. 0.2)
@@ -164,6 +170,8 @@ recognition:
     max_inlier_distance: 0.012
     # neighbourhood of the plane fits that measure the noise [m] (range 0.001 .. 0.2)
     noise_radius: 0.01
+    # unobserved model surface next to cluster surface facing the sensor less than this (|cos| to its ray) is beyond the silhouette, else beyond a cut (range 0 .. 1)
+    silhouette_cos: 0.5
   # The acceptance model (decide_by: calibrated): P(right object) = 1 / (1 + exp(-(bias + sum w_k x_k))) over the winning pose's evidence; refit with objrec-fit-acceptance.
   acceptance:
     # intercept (range -1000 .. 1000)
@@ -182,6 +190,8 @@ recognition:
     w_margin: 9.690441
     # x = log10(cluster points) (range -1000 .. 1000)
     w_size: 0
+    # x = unobserved_silhouette: unobserved model surface beyond the cluster's silhouette (not behind a cut) (range -1000 .. 1000)
+    w_silhouette: 0
     # the margin the model is given when no other object was scored (range 0 .. 1)
     lone_margin: 0.1
   # Sanity limits for every input cloud.

@@ -7,12 +7,12 @@ namespace objrec {
 
 const std::array<const char*, kAcceptanceFeatures>& acceptanceFeatureNames() {
   static const std::array<const char*, kAcceptanceFeatures> names{"fit", "surface", "unobserved", "free_space",
-                                                                  "residual", "margin", "size"};
+                                                                  "residual", "margin", "size", "silhouette"};
   return names;
 }
 
 const std::array<int, kAcceptanceFeatures>& acceptanceFeatureSigns() {
-  static const std::array<int, kAcceptanceFeatures> signs{+1, +1, -1, +1, -1, +1, +1};
+  static const std::array<int, kAcceptanceFeatures> signs{+1, +1, -1, +1, -1, +1, +1, -1};
   return signs;
 }
 
@@ -27,7 +27,8 @@ AcceptanceVector acceptanceFeatures(const Evidence& e, std::size_t cluster_size)
           // Nothing explained: no residual to speak of, so the worst one.
           e.cluster_explained <= 0 ? 10.0 : e.noise_m > 1e-5 ? std::min(e.residual_m / e.noise_m, 10.0) : 1.0,
           std::clamp(e.margin, -1.0, 1.0),
-          std::log10(double(std::max<std::size_t>(cluster_size, 1)))};
+          std::log10(double(std::max<std::size_t>(cluster_size, 1))),
+          std::clamp(e.unobserved_silhouette, 0.0, 1.0)};
 }
 
 double acceptanceProbability(const AcceptanceParams& params, const AcceptanceVector& x) {

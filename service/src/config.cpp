@@ -118,6 +118,14 @@ void visitConfig(Config& c, V& v) {
           "turns within this score of the best fit alike; the answer is the middle of their arc");
   v.end();
 
+  v.begin("grouping", "Clusters that are parts of one object (split in depth, or by an occluder in front).");
+  auto& gr = r.grouping;
+  v.field("min_explained_share", gr.min_explained_share, "", Range{0, 1},
+          "a cluster with this share of its points on another detection's model is a part of that object");
+  v.field("join_fragments", gr.join_fragments, "", {},
+          "recognise a rejected cluster again with the rejected clusters its best pose explains; kept when accepted");
+  v.end();
+
   v.begin("scoring", "Fitness (paper 003 eq. 1), coverage, and the decision.");
   auto& sc = r.scoring;
   v.field("inlier_distance", sc.inlier_distance, "m", Range{0.0005, 0.2}, "delta_th of eq. 1");
@@ -136,6 +144,8 @@ void visitConfig(Config& c, V& v) {
   v.field("min_inlier_distance", sc.min_inlier_distance, "m", Range{0.0001, 0.1}, "...at least this...");
   v.field("max_inlier_distance", sc.max_inlier_distance, "m", Range{0.0001, 0.2}, "...and at most this");
   v.field("noise_radius", sc.noise_radius, "m", Range{0.001, 0.2}, "neighbourhood of the plane fits that measure the noise");
+  v.field("silhouette_cos", sc.silhouette_cos, "", Range{0, 1},
+          "unobserved model surface next to cluster surface facing the sensor less than this (|cos| to its ray) is beyond the silhouette, else beyond a cut");
   v.end();
 
   v.begin("acceptance",
@@ -151,7 +161,8 @@ void visitConfig(Config& c, V& v) {
         "x = -ln(1.02 - free_space): explained / (explained + contradicted)",
         "x = residual_m / noise_m: RMS distance of the explained points, in noise sigmas (10 if none)",
         "x = margin: identity-score lead over the next object (lone_margin if none was scored)",
-        "x = log10(cluster points)"};
+        "x = log10(cluster points)",
+        "x = unobserved_silhouette: unobserved model surface beyond the cluster's silhouette (not behind a cut)"};
     static std::array<std::string, kAcceptanceFeatures> keys;
     for (std::size_t k = 0; k < kAcceptanceFeatures; ++k) {
       keys[k] = std::string("w_") + acceptanceFeatureNames()[k];

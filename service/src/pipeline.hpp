@@ -81,6 +81,7 @@ struct ClusterFeatures {
   ProximityGrid near;                       ///< "a scene point near here, same facing" (RANSAC's model side)
   OrientedPoints context;                   ///< scene points around the cluster (itself included), for ICP
   float noise = 0;                          ///< [m] measured noise of the cluster's surface (surfaceNoise)
+  std::shared_ptr<const PointIndex> index;  ///< over cloud.points: where the cluster's surface ends (verify)
 };
 
 /// `scene` gives the sensor origin and the points near the cluster (within `context` metres of its box) that

@@ -22,11 +22,13 @@ using Clock = std::chrono::steady_clock;
 
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-// A cluster's answer plus what the grouping step needs: the winning object and its alignment.
+// A cluster's answer plus what the grouping step needs: the best object and its alignment (accepted or not).
 struct ClusterOutcome {
   ClusterResult result;
   const ObjectModel* object = nullptr;
   Eigen::Isometry3f T_object_work = Eigen::Isometry3f::Identity();
+  pipeline::ClusterIndices points;  ///< scene points of the cluster
+  std::size_t cluster_index = 0;    ///< seeds its random streams
 };
 
 // Section IV for one cluster: the stages of stages/stages.hpp, in order, until one ends the cluster.
@@ -42,13 +44,13 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
       pipeline::refine(job);
       pipeline::resolveAmbiguity(job);
       pipeline::decide(job);
-      if (job.result.valid) {
-        outcome.object = job.hypotheses.front().object;
-        outcome.T_object_work = job.hypotheses.front().alignment.T_object_work;
-      }
+      outcome.object = job.hypotheses.front().object;
+      outcome.T_object_work = job.hypotheses.front().alignment.T_object_work;
     }
   }
   outcome.result = std::move(job.result);
+  outcome.points = points;
+  outcome.cluster_index = cluster_index;
   return outcome;
 }
 
@@ -60,11 +62,57 @@ double explainedShare(const Points3f& points, const ObjectModel& object, const E
   return double(hit) / double(points.size());
 }
 
+// An occluder in front of an object can split its visible surface into clusters that are each too small to be
+// accepted. A rejected cluster whose best pose explains other rejected clusters is recognised again with them,
+// and the joined answer replaces the parts only when it is accepted. Clusters are taken in decreasing score order.
+template <typename Recognize>
+void joinFragments(std::vector<ClusterOutcome>& outcomes, std::vector<Points3f>& clusters, const Recognize& recognize,
+                   float distance, float min_share, std::size_t& merged) {
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < outcomes.size(); ++i)
+    if (!outcomes[i].result.valid && outcomes[i].object) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return outcomes[a].result.score > outcomes[b].result.score;
+  });
+  std::vector<char> joined(outcomes.size(), 0);
+  for (std::size_t i : order) {
+    if (joined[i]) continue;
+    const ClusterOutcome& part = outcomes[i];
+    std::vector<std::size_t> partners;
+    for (std::size_t j = 0; j < outcomes.size(); ++j)
+      if (j != i && !joined[j] && !outcomes[j].result.valid &&
+          explainedShare(clusters[j], *part.object, part.T_object_work, distance) >= min_share)
+        partners.push_back(j);
+    if (partners.empty()) continue;
+    pipeline::ClusterIndices points = part.points;
+    Points3f work = clusters[i];
+    for (std::size_t j : partners) {
+      points.insert(points.end(), outcomes[j].points.begin(), outcomes[j].points.end());
+      work.insert(work.end(), clusters[j].begin(), clusters[j].end());
+    }
+    ClusterOutcome whole = recognize(points, part.cluster_index);
+    if (!whole.result.valid) continue;
+    outcomes[i] = std::move(whole);
+    clusters[i] = std::move(work);
+    for (std::size_t j : partners) joined[j] = 1;
+    merged += partners.size();
+  }
+  std::vector<ClusterOutcome> kept_outcomes;
+  std::vector<Points3f> kept_clusters;
+  for (std::size_t i = 0; i < outcomes.size(); ++i)
+    if (!joined[i]) {
+      kept_outcomes.push_back(std::move(outcomes[i]));
+      kept_clusters.push_back(std::move(clusters[i]));
+    }
+  outcomes.swap(kept_outcomes);
+  clusters.swap(kept_clusters);
+}
+
 // Euclidean clustering splits an object whose visible parts are apart in depth (a drill's grip behind its
 // body). A cluster that a better detection's model already explains is a part of that object: it is merged into
 // it instead of being reported on its own. Detections are taken in decreasing score order.
 void groupExplainedClusters(std::vector<ClusterOutcome>& outcomes, const std::vector<Points3f>& clusters,
-                            const Eigen::Isometry3f& T_sensor_work, float distance, std::size_t& merged) {
+                            const Eigen::Isometry3f& T_sensor_work, float distance, float min_share, std::size_t& merged) {
   std::vector<std::size_t> order(outcomes.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
@@ -76,7 +124,7 @@ void groupExplainedClusters(std::vector<ClusterOutcome>& outcomes, const std::ve
     if (absorbed[i] || !host.result.valid) continue;
     for (std::size_t j = 0; j < outcomes.size(); ++j) {
       if (j == i || absorbed[j]) continue;
-      if (explainedShare(clusters[j], *host.object, host.T_object_work, distance) < 0.8) continue;
+      if (explainedShare(clusters[j], *host.object, host.T_object_work, distance) < min_share) continue;
       absorbed[j] = 1;
       ++merged;
       Points3f part = clusters[j];
@@ -177,7 +225,15 @@ RecognitionOutput Recognizer::recognize(const PointCloud& cloud, const RequestOp
     }
     outcomes.push_back(recognizeCluster(clusters[c], c, scene, scene_index, *library, params, allowed, options.deadline));
   }
-  groupExplainedClusters(outcomes, cluster_points, scene.T_sensor_work, params.scoring.inlier_distance, out.merged_clusters);
+  if (params.grouping.join_fragments && clusters.size() > 1 && !library->views().empty()) {
+    const auto recognize = [&](const pipeline::ClusterIndices& points, std::size_t index) {
+      return recognizeCluster(points, index, scene, scene_index, *library, params, allowed, options.deadline);
+    };
+    joinFragments(outcomes, cluster_points, recognize, params.scoring.inlier_distance,
+                  params.grouping.min_explained_share, out.merged_clusters);
+  }
+  groupExplainedClusters(outcomes, cluster_points, scene.T_sensor_work, params.scoring.inlier_distance,
+                         params.grouping.min_explained_share, out.merged_clusters);
   for (ClusterOutcome& o : outcomes) {
     ClusterResult& r = o.result;
     r.timings.preprocess_ms = out.timings.preprocess_ms / double(clusters.size());

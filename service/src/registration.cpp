@@ -69,6 +69,7 @@ ClusterFeatures describeCluster(const ClusterIndices& indices, const Scene& scen
   c.centroid = centroid(c.cloud.points);
   c.extent = principalExtents(c.cloud.points, extent_trim);
   c.noise = surfaceNoise(c.cloud.points, noise_radius);
+  c.index = std::make_shared<const PointIndex>(c.cloud.points);
   {
     // Scene points around the cluster, with normals, for RANSAC's model side.
     Aabb box = bounds(c.cloud.points);

@@ -37,6 +37,17 @@ float DepthBuffer::depth(std::int64_t cell) const {
   return it == cells_.end() ? std::numeric_limits<float>::infinity() : it->second;
 }
 
+// Whether the cluster's surface nearest to `p_work` had turned away from the sensor: `p_work` is then beyond the
+// object's silhouette, where a sensor that saw the cluster would have seen a surface that was there.
+bool beyondSilhouette(const ClusterFeatures& cluster, const Eigen::Vector3f& p_work, float silhouette_cos) {
+  std::uint32_t k;
+  float d2;
+  if (!cluster.index || !cluster.index->nearest(p_work, k, d2)) return true;
+  const Eigen::Vector3f& q = cluster.cloud.points[k];
+  const Eigen::Vector3f ray = (q - cluster.sensor_origin).normalized();
+  return std::abs(cluster.cloud.normals[k].dot(ray)) < silhouette_cos;
+}
+
 double noiseInlierDistance(float cluster_noise, float model_noise, const ScoringParams& params) {
   const double sigma = std::hypot(double(cluster_noise), double(model_noise));
   return std::clamp(params.noise_inlier_factor * sigma, double(params.min_inlier_distance), double(params.max_inlier_distance));
@@ -102,7 +113,7 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
   // Each visible point counts with the cosine of its viewing angle: a sensor samples a surface in proportion
   // to it, and drops grazing surfaces first, so a missing grazing patch is weak evidence against the model.
   double explained = 0, seen = 0, seen_past = 0;
-  double ex = 0, occ = 0, con = 0, unobs = 0;
+  double ex = 0, occ = 0, con = 0, unobs = 0, unobs_silhouette = 0;
   for (std::uint32_t i : facing) {
     std::int64_t c;
     float r;
@@ -124,8 +135,10 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
       con += w;
     else if (std::isfinite(scene_range))
       ex += w;  // a return at this depth, within the cell: the surface is there, sampled a little aside
-    else
+    else {
       unobs += w;
+      if (beyondSilhouette(cluster, model_work[i], params.silhouette_cos)) unobs_silhouette += w;
+    }
     // Today's coverage and identity coverage, at the fixed inlier distance.
     if (scene_range < r - tolerance) continue;  // something in the scene is in front of it
     ++v.visible;
@@ -145,6 +158,7 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
     e.occluded = occ / total;
     e.contradicted = con / total;
     e.unobserved = unobs / total;
+    e.unobserved_silhouette = unobs_silhouette / total;
   }
   e.free_space = ex + con > 0 ? ex / (ex + con) : 0.0;
   return v;

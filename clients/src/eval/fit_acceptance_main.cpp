@@ -66,6 +66,10 @@ std::vector<Row> readEvidence(const std::string& path) {
   for (const char* need : {"level", "object", "identity_right", "cluster_size", "cluster_explained", "residual_m",
                            "noise_m", "explained", "unobserved", "contradicted", "occluded", "free_space", "margin"})
     if (!col.count(need)) throw Error(ErrorCode::InvalidInput, path + ": no column '" + need + "' (expected objrec-eval --evidence output)");
+  // Files written before the column existed: the feature is 0 throughout (and its weight then stays 0).
+  const bool has_silhouette = col.count("unobserved_silhouette") > 0;
+  if (!has_silhouette)
+    std::cerr << "objrec-fit-acceptance: " << path << " has no column 'unobserved_silhouette': its silhouette feature is 0\n";
   std::vector<Row> rows;
   std::size_t line_no = 1;
   while (std::getline(in, line)) {
@@ -90,6 +94,7 @@ std::vector<Row> readEvidence(const std::string& path) {
     e.unobserved = num("unobserved");
     e.free_space = num("free_space");
     e.margin = num("margin");
+    if (has_silhouette) e.unobserved_silhouette = num("unobserved_silhouette");
     Row r;
     r.file = path;
     r.level = f[col.at("level")];

@@ -24,7 +24,8 @@ namespace objrec {
 ///   residual     residual_m / noise_m           how tightly the explained points lie, in noise sigmas (10 if none)
 ///   margin       margin                         identity-score lead over the next object (AcceptanceParams::lone_margin if none was scored)
 ///   size         log10(cluster points)
-constexpr std::size_t kAcceptanceFeatures = 7;
+///   silhouette   unobserved_silhouette          unobserved surface beyond the cluster's silhouette (not a cut)
+constexpr std::size_t kAcceptanceFeatures = 8;
 using AcceptanceVector = std::array<double, kAcceptanceFeatures>;
 
 /// Names of the features, in order (also the config keys of their weights, prefixed "w_").

@@ -176,6 +176,10 @@ struct ScoringParams {
   float min_inlier_distance = 0.002f;  ///< [m]
   float max_inlier_distance = 0.012f;  ///< [m]
   float noise_radius = 0.01f;          ///< [m] neighbourhood of the local plane fits that measure the noise
+  /// Unobserved model surface whose nearest cluster point faces the sensor less than this (|cos| of normal and
+  /// ray) lies beyond the object's silhouette (Evidence::unobserved_silhouette): a sensor sees a surface up to
+  /// where it turns away, while an occluder, or the seed's occlusion protocol, cuts a surface that still faces it.
+  float silhouette_cos = 0.5f;
 };
 
 /// The acceptance model (objrec/acceptance.hpp): P(right object) = sigma(bias + weights . features), features in
@@ -188,12 +192,24 @@ struct ScoringParams {
 /// its own surface unobserved and fits it less tightly.
 struct AcceptanceParams {
   double bias = 0.7794967;
-  ///                              fit     surface  unobserved  free_space  residual   margin  size
-  std::array<double, 7> weights{0.9750128, 0.0, -6.992158, 0.0, -3.487334, 9.690441, 0.0};
+  ///                              fit     surface  unobserved  free_space  residual   margin  size silhouette
+  std::array<double, 8> weights{0.9750128, 0.0, -6.992158, 0.0, -3.487334, 9.690441, 0.0, 0.0};
   /// The margin the model is given when no other object was scored (a one-object database, a shortlist of one):
   /// nothing was measured, so a value between the unknown objects' typical margin (0.06) and the right objects'
   /// (0.18) on the tuning sets, their 75th and 25th percentiles.
   double lone_margin = 0.1;
+};
+
+/// Clusters that are parts of one object. Euclidean clustering splits an object whose visible parts are apart in
+/// depth (a drill's grip behind its body), or whose middle an occluder hides (a pipe behind a post).
+struct GroupingParams {
+  /// A cluster this share of whose points lies on another detection's model (within scoring.inlier_distance) is a
+  /// part of that object: an accepted detection absorbs it, and a rejected one is recognised again with it.
+  float min_explained_share = 0.8f;
+  /// Recognise a rejected cluster again together with the rejected clusters its best pose explains: the parts of
+  /// an object that an occluder split are each too small to be accepted alone. The joined answer replaces the
+  /// parts only when it is accepted.
+  bool join_fragments = true;
 };
 
 /// The whole recognition pipeline.
@@ -204,6 +220,7 @@ struct RecognitionParams {
   RansacParams ransac;
   IcpParams icp;
   AlternativeParams alternatives;
+  GroupingParams grouping;
   ScoringParams scoring;
   AcceptanceParams acceptance;
   InputLimits input;

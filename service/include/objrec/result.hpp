@@ -52,6 +52,10 @@ struct Evidence {
   double cluster_explained = 0;  ///< share of cluster points on the model's surface within inlier_distance_m
   double residual_m = 0;         ///< RMS distance of those points to the model's surface [m]
   double explained = 0, occluded = 0, contradicted = 0, unobserved = 0;
+  /// The part of `unobserved` that lies beyond the cluster's silhouette, next to cluster surface that had turned
+  /// away from the sensor (ScoringParams::silhouette_cos). The rest lies beyond an edge where the seen surface
+  /// still faced the sensor: a cut by an occluder that left no points. Only this part argues against the model.
+  double unobserved_silhouette = 0;
   double free_space = 0;         ///< explained / (explained + contradicted): 1 when nothing seen contradicts the model
   double margin = 0;             ///< identity-score lead over the next object (of the winning candidate); 0 if none was scored
   double acceptance = 0;         ///< calibrated probability that this is the right object (AcceptanceParams)

@@ -294,6 +294,43 @@ TEST(Recognizer, OccludedObjectsKeepTheirIdentity) {
   EXPECT_GT(right, right_decision + 2) << "choosing objects by the decision score confuses more drills with bottles";
 }
 
+TEST(Recognizer, AnObjectSplitByAnOccluderInFrontIsRecognisedWhole) {
+  Config c;
+  RecognitionParams apart = c.recognition;
+  apart.grouping.join_fragments = false;
+  const Recognizer joined(c.recognition, library()), separate(apart, library());
+  const std::string shape = "hammer";
+  const float band = 0.03f;  // half-width of the hidden band, as a tangent of the viewing angle (about 2.4 cm)
+  int whole = 0, whole_apart = 0, n = 0;
+  for (float az : {20.f, 65.f, 110.f, 155.f, 200.f, 245.f, 290.f, 335.f}) {
+    const Eigen::Isometry3f T_true = cameraAt(az, 30.f, 0.8f);
+    const PointCloud full = renderQuery(shape, T_true, "stereo", 40 + n++);
+    // A post 12 cm in front of the hammer hides a vertical band through its middle: the hammer falls apart into
+    // clusters (head, handle), with the post's points between them and the sensor.
+    float mid = 0;
+    for (const auto& p : full.points) mid += p.x() / p.z();
+    mid /= float(full.points.size());
+    PointCloud q = full;
+    q.points.clear();
+    for (const auto& p : full.points) {
+      if (std::abs(p.x() / p.z() - mid) > band) q.points.push_back(p);
+      else if (std::abs(p.x() / p.z() - mid) < band - 0.015f) q.points.push_back(p * ((p.norm() - 0.12f) / p.norm()));
+    }
+    q.width = std::uint32_t(q.points.size());
+    const auto count = [&](const RecognitionOutput& out) {
+      int found = 0;
+      for (const auto& r : out.clusters)
+        found += r.valid && r.object == shape && (r.T_sensor_object.translation() - T_true.translation().cast<double>()).norm() < 0.02;
+      return found;
+    };
+    const RecognitionOutput out = joined.recognize(q), out_apart = separate.recognize(q);
+    whole += count(out) == 1;
+    whole_apart += count(out_apart) == 1;
+  }
+  EXPECT_GE(whole, n - 1) << "hammers split by a post recognised once, at their place, of " << n;
+  EXPECT_GT(whole, whole_apart) << "without joining the fragments";
+}
+
 TEST(Recognizer, AnEmptyLibraryAnswersWithAReason) {
   Config c;
   const Recognizer rec(c.recognition, ModelLibrary::build({}, c.recognition, 0));

@@ -216,6 +216,18 @@ TEST(Registration, EvidenceSaysWhatTheSensorSawOfTheModel) {
   EXPECT_LT(occluded.explained, right.explained - 0.2);
   EXPECT_GT(occluded.unobserved, right.unobserved + 0.2);
   EXPECT_LT(occluded.contradicted, 0.05);
+  // The missing half lies beyond a cut, where the remaining surface still faces the sensor: hardly any of it is
+  // beyond the silhouette.
+  EXPECT_LT(occluded.unobserved_silhouette, 0.25 * occluded.unobserved)
+      << occluded.unobserved_silhouette << " of " << occluded.unobserved;
+
+  // A larger object over the hammer's cluster: its surface beyond the hammer's outline is where the hammer's
+  // surface had turned away from the sensor, so that is silhouette, not a cut.
+  const ObjectModel& mug = *f.library->findObject("mug");
+  const Evidence other = pipeline::verify(full.cluster, *full.scene_index, mug, T_true.inverse(), *full.depth, p.scoring,
+                                          p.features.voxel_size).evidence;
+  EXPECT_GT(other.unobserved_silhouette, 0.1);
+  EXPECT_GT(other.unobserved_silhouette, 5 * occluded.unobserved_silhouette);
 }
 
 TEST(Registration, NearSymmetriesMapMuchOfTheModelOntoItself) {
