@@ -62,7 +62,7 @@ int recordLoop(const Options& o, const objrec::dds::Participant& p, const std::a
   dds::Topic<T> topic(p, o.topic);
   dds::Qos q;
   if (o.best_effort) q.bestEffort().volatileDurability().keepLast(10);
-  else q.reliable().volatileDurability().keepAll();
+  else q.reliable().volatileDurability().keepAll().resourceLimits(64, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);  // bounded: see topics.hpp
   dds::Reader<T> reader(p, topic, q);
   dds::ReadCondition cond(reader.get(), o.topic);
   dds::WaitSet ws(p);

@@ -258,10 +258,13 @@ void Server::Impl::start() {
   recognizer = std::make_unique<Recognizer>(params, store.library());
 
   // 2. Domain (objrec's Cyclone configuration) and participant. Samples above what the input limits allow are
-  // dropped by Cyclone at their first fragment, so that a huge request is never allocated: a PointCloud2 of
-  // max_points at 32 bytes a point (x, y, z, rgb, intensity and padding) plus 8 MiB for the rest of the request.
-  if (options.dds.max_sample_bytes == 0)
-    options.dds.max_sample_bytes = std::size_t(params.input.max_points) * 32u + (8u << 20);
+  // dropped by Cyclone at their first fragment, so that a huge request is never allocated (dds::maxSampleBytes:
+  // the largest legitimate cloud or stereo pair plus a margin).
+  if (options.dds.max_sample_bytes == 0) {
+    dds::SampleLimits limits;
+    limits.max_points = params.input.max_points;
+    options.dds.max_sample_bytes = dds::maxSampleBytes(limits);
+  }
   domain = dds::Domain::acquire(options.dds);
   spdlog::info("event=limits max_sample_mib={:.1f} (larger samples are dropped unread)",
                double(options.dds.max_sample_bytes) / (1024.0 * 1024.0));

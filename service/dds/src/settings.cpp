@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -46,6 +47,14 @@ std::string xmlEscape(const std::string& s) {
 
 }  // namespace
 
+std::size_t maxSampleBytes(const SampleLimits& l) {
+  const std::size_t d2 = l.stereo_downscale * l.stereo_downscale;
+  const std::size_t cloud = l.max_points * l.point_bytes;
+  const std::size_t stereo_pair = 2 * d2 * l.max_points * l.pixel_bytes;
+  const std::size_t depth_and_intensity = 2 * l.max_points * l.pixel_bytes;
+  return std::max({cloud, stereo_pair, depth_and_intensity}) + l.margin_bytes;
+}
+
 KernelBufferLimits readKernelBufferLimits() {
   return {readSysctl("/proc/sys/net/core/rmem_max"), readSysctl("/proc/sys/net/core/wmem_max")};
 }
@@ -72,7 +81,14 @@ std::string cycloneConfigXml(const DdsSettings& s, bool use_min_receive, bool us
   x += std::string("<SocketSendBufferSize ") + (use_min_send ? "min" : "max") + "=\"" + bytes(s.socket_buffer_bytes) + "\"/>";
   x += "<Watermarks><WhcHigh>" + bytes(s.whc_high_bytes) + "</WhcHigh></Watermarks>";
   if (s.max_sample_bytes > 0) x += "<MaxSampleSize>" + bytes(s.max_sample_bytes) + "</MaxSampleSize>";
-  x += "</Internal></Domain></CycloneDDS>";
+  // How many samples the receive path may hold at once (each up to MaxSampleSize): see DdsSettings.
+  x += "<DefragReliableMaxSamples>" + std::to_string(s.defrag_reliable_max_samples) + "</DefragReliableMaxSamples>";
+  x += "<DefragUnreliableMaxSamples>" + std::to_string(s.defrag_unreliable_max_samples) + "</DefragUnreliableMaxSamples>";
+  x += "<PrimaryReorderMaxSamples>" + std::to_string(s.reorder_max_samples) + "</PrimaryReorderMaxSamples>";
+  x += "<SecondaryReorderMaxSamples>" + std::to_string(s.reorder_max_samples) + "</SecondaryReorderMaxSamples>";
+  x += "<DeliveryQueueMaxSamples>" + std::to_string(s.delivery_queue_max_samples) + "</DeliveryQueueMaxSamples>";
+  x += "</Internal>";
+  x += "</Domain></CycloneDDS>";
   return x;
 }
 

@@ -21,10 +21,18 @@ void requestReaderQos(Qos& q) {
 }
 
 void replyWriterQos(Qos& q) { q.reliable(std::chrono::seconds(5)).transientLocal().keepLast(32); }
-void replyReaderQos(Qos& q) { q.reliable().transientLocal().keepAll(); }
+// A client takes its replies as they arrive; the limit bounds what a misbehaving writer can pile up (a full
+// reader stops acknowledging, and the reliable writer waits or drops after its blocking time).
+void replyReaderQos(Qos& q) {
+  q.reliable().transientLocal().keepAll().resourceLimits(kMaxPendingReplies, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+}
 
-void catalogueQos(Qos& q) { q.reliable().transientLocal().keepLast(1).autodispose(false); }
-void statusQos(Qos& q) { q.reliable().transientLocal().keepLast(1); }
-void rosDefaultQos(Qos& q) { q.reliable().volatileDurability().keepLast(10); }
+// KEEP_LAST bounds the samples per instance; the instance limit bounds the keys (objects).
+void catalogueQos(Qos& q) {
+  q.reliable().transientLocal().keepLast(1).autodispose(false).resourceLimits(kMaxCatalogueObjects, kMaxCatalogueObjects, 1);
+}
+void statusQos(Qos& q) { q.reliable().transientLocal().keepLast(1).resourceLimits(1, 1, 1); }  // keyless
+// The ROS 2 types are keyless: one instance, ten samples.
+void rosDefaultQos(Qos& q) { q.reliable().volatileDurability().keepLast(10).resourceLimits(10, 1, 10); }
 
 }  // namespace objrec::dds::topics

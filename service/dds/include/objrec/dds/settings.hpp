@@ -7,6 +7,8 @@
 //   Internal/SocketReceiveBufferSize, SocketSendBufferSize        min=<socket_buffer> when the kernel allows it
 //   Internal/Watermarks/WhcHigh <whc_high>                         a writer may have a whole cloud unacknowledged
 //   Internal/MaxSampleSize <max_sample>                             (when set) larger samples are dropped unread
+//   Internal/Defrag*MaxSamples, *ReorderMaxSamples, DeliveryQueueMaxSamples   how many samples, each up to
+//                                                                  max_sample, the receive path holds at once
 // Socket buffers: Linux caps SO_RCVBUF / SO_SNDBUF at net.core.rmem_max / wmem_max, and Cyclone refuses to
 // create the domain when a `min=` cannot be met. So the kernel limits are read first: where one is lower than
 // `socket_buffer_bytes` the buffer is requested with `max=` instead (take what the kernel gives) and a warning
@@ -37,7 +39,32 @@ struct DdsSettings {
   /// Internal/MaxSampleSize [bytes]: Cyclone discards a larger sample when its first fragment arrives, before
   /// anything is allocated for it (and refuses to send one). 0 = Cyclone's default (2 GiB).
   std::size_t max_sample_bytes = 0;
+  /// Internal/DefragReliableMaxSamples, DefragUnreliableMaxSamples: samples of one remote writer reassembled
+  /// at once (Cyclone's defaults 16 and 4). Each may be max_sample_bytes large, so fewer bound the memory a
+  /// flood of maximum-size samples can hold; a reliable writer's next sample waits for a retransmission.
+  int defrag_reliable_max_samples = 4;
+  int defrag_unreliable_max_samples = 2;
+  /// Internal/PrimaryReorderMaxSamples and SecondaryReorderMaxSamples (Cyclone: 128 each) and
+  /// DeliveryQueueMaxSamples (256): whole samples received out of order or waiting for delivery to readers.
+  int reorder_max_samples = 32;
+  int delivery_queue_max_samples = 64;
 };
+
+/// What bounds a legitimate sample, from the recogniser's input limits (the service's default cap).
+struct SampleLimits {
+  std::size_t max_points = 5'000'000;   ///< recognition.input.max_points
+  /// A request's cloud: the widest point objrec reads (x, y, z float64 + rgb + intensity + padding) [bytes].
+  std::size_t point_bytes = 32;
+  /// Stereo matching at downscale d turns d^2 pixels into one point, so a legitimate pair's images may hold
+  /// up to d^2 x max_points pixels each; 2 is the largest stereo.*.downscale accepts.
+  std::size_t stereo_downscale = 2;
+  std::size_t pixel_bytes = 4;          ///< the widest image encoding accepted (rgba8, bgra8, 32FC1) [bytes]
+  std::size_t margin_bytes = 8u << 20;  ///< camera_infos, options, names, CDR framing [bytes]
+};
+/// Internal/MaxSampleSize for `limits`: the largest of a cloud (max_points x point_bytes), a stereo pair
+/// (2 images of d^2 x max_points pixels) and a depth image with its intensity image, plus the margin.
+/// The defaults give 160 MB + 8 MiB (168.6 MiB).
+std::size_t maxSampleBytes(const SampleLimits& limits);
 
 /// Kernel socket buffer limits (net.core.rmem_max / wmem_max) [bytes]; 0 when unknown.
 struct KernelBufferLimits {

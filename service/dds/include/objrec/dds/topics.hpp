@@ -10,6 +10,7 @@
 
 #include "objrec/dds/dds.hpp"
 
+#include <cstdint>
 #include <string>
 
 namespace objrec::dds::topics {
@@ -40,6 +41,11 @@ inline std::string enrolmentReplyTopic(const std::string& client_id) { return kE
 bool validClientId(const std::string& id);
 
 // ---- QoS profiles ------------------------------------------------------------------------------------------
+// Every reader's history is bounded (KEEP_LAST, or KEEP_ALL with a sample limit), so that what a remote writer
+// can make a reader hold is at most (limit x Internal/MaxSampleSize).
+
+inline constexpr std::int32_t kMaxPendingReplies = 256;      ///< a client's reply readers [samples]
+inline constexpr std::int32_t kMaxCatalogueObjects = 100000; ///< catalogue instances (objects)
 
 /// Requests (recognition and enrolment), both ends: RELIABLE, VOLATILE, KEEP_ALL. The service's reader takes
 /// every sample at once into its bounded queue (or answers OVERLOADED), so its history stays short; a resource
