@@ -8,6 +8,7 @@ PACKAGES=(
   libpcl-dev libeigen3-dev libflann-dev libnanoflann-dev
   libopencv-dev libopencv-contrib-dev
   cyclonedds-dev cyclonedds-tools
+  libddsc0debian openssl          # Cyclone's DDS Security plugins (libddsc0debian/libdds_security_*.so); make-security.sh
   libsqlite3-dev sqlite3
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -7,8 +7,8 @@ target_include_directories(objrec_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
 target_link_libraries(objrec_client PUBLIC objrec_core objrec_stereo PRIVATE objrec_dds objrec_dds_images spdlog::spdlog Threads::Threads)
 
 # The DDS modes of objrec-recognize (no --db) and objrec-enroll (--service) sit beside their offline paths.
-target_link_libraries(objrec-recognize PRIVATE objrec_client)
-target_link_libraries(objrec-enroll PRIVATE objrec_client)
+target_link_libraries(objrec-recognize PRIVATE objrec_client objrec_dds)
+target_link_libraries(objrec-enroll PRIVATE objrec_client objrec_dds)
 
 # objrec_recording: the recording file format (include/objrec/recording.hpp); no DDS inside.
 add_library(objrec_recording STATIC src/recording.cpp)

@@ -22,6 +22,7 @@
 
 #include "objrec/cloud_io.hpp"
 #include "objrec/config.hpp"
+#include "objrec/dds/dds_config.hpp"
 #include "objrec/enrolment.hpp"
 #include "objrec/error.hpp"
 #include "objrec/model_db.hpp"
@@ -57,6 +58,7 @@ struct GlobalOptions {
   bool service = false;
   int domain = 0;
   std::string interface;
+  std::string security;  // DDS Security identity folder
   int timeout_ms = 60000;
 };
 
@@ -426,6 +428,7 @@ std::unique_ptr<objrec::Client> connect(const GlobalOptions& g) {
   objrec::ClientOptions o;
   o.domain = g.domain;
   o.network_interface = g.interface;
+  o.security_folder = objrec::dds::chooseSecurityFolder(g.security, g.config);
   o.discovery_timeout = std::chrono::milliseconds(std::min(g.timeout_ms, 10000));
   auto client = std::make_unique<objrec::Client>(o);
   if (!client->waitForService(o.discovery_timeout))
@@ -592,6 +595,9 @@ int main(int argc, char** argv) {
   app.add_flag("--service", g.service, "talk to a running objrec-service over DDS instead of a database file");
   app.add_option("--domain", g.domain, "with --service: the service's DDS domain")->capture_default_str();
   app.add_option("--interface", g.interface, "with --service: network interface for DDS ('lo' = loopback only)");
+  app.add_option("--security", g.security,
+                 "with --service: DDS Security identity folder (scripts/make-security.sh DIR: DIR/enroller); "
+                 "default: --config's dds.security");
   app.add_option("--timeout-ms", g.timeout_ms, "with --service: how long to wait for a reply")->capture_default_str();
 
   AddOptions add;

@@ -43,6 +43,7 @@
 
 #include "objrec/cloud_io.hpp"
 #include "objrec/config.hpp"
+#include "objrec/dds/dds_config.hpp"
 #include "objrec/enrolment.hpp"
 #include "objrec/error.hpp"
 #include "objrec/model.hpp"
@@ -90,6 +91,7 @@ struct Options {
   // DDS mode
   int domain = 0;
   std::string interface;
+  std::string security;  // DDS Security identity folder
   int timeout_ms = 5000;
 };
 
@@ -330,6 +332,7 @@ int runService(const Options& o, const objrec::Config& config) {
   objrec::ClientOptions copts;
   copts.domain = o.domain;
   copts.network_interface = o.interface;
+  copts.security_folder = objrec::dds::chooseSecurityFolder(o.security, o.config);
   copts.discovery_timeout = timeout;
   objrec::Client client(copts);
   if (!client.waitForService(timeout))
@@ -402,6 +405,7 @@ int main(int argc, char** argv) {
   app.add_option("--stereo-config", o.stereo_config, "offline image inputs: YAML with a `stereo:` section (docs/stereo.md); default: --config's");
   app.add_option("--domain", o.domain, "without --db: DDS domain of the objrec-service to ask")->capture_default_str();
   app.add_option("--interface", o.interface, "without --db: network interface for DDS ('lo' = loopback only)");
+  app.add_option("--security", o.security, "without --db: " "DDS Security identity folder (scripts/make-security.sh DIR: DIR/recognizer); default: --config's dds.security");
   app.add_option("--timeout-ms", o.timeout_ms, "without --db: how long to wait for the service, and for each answer")
       ->capture_default_str();
 

@@ -5,10 +5,16 @@
 add_library(objrec_dds STATIC
   src/dds.cpp
   src/settings.cpp
+  src/dds_config.cpp
   src/topics.cpp
   src/convert.cpp)
 target_include_directories(objrec_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(objrec_dds PUBLIC objrec_idl objrec_core PRIVATE spdlog::spdlog)
+target_link_libraries(objrec_dds PUBLIC objrec_idl objrec_core PRIVATE spdlog::spdlog yaml-cpp)
+# DDS Security: Debian keeps Cyclone's plugins in libddsc0debian/, off the loader's path; record where they are.
+if(TARGET CycloneDDS::dds_security_auth)
+  target_compile_definitions(objrec_dds PRIVATE
+    OBJREC_DDS_SECURITY_PLUGIN_DIR="$<TARGET_FILE_DIR:CycloneDDS::dds_security_auth>")
+endif()
 
 # objrec_dds_images: sensor_msgs Image / CameraInfo <-> objrec_stereo, for stereo and depth requests. Apart from
 # objrec_dds so that the cloud path needs no OpenCV.

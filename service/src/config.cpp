@@ -215,8 +215,8 @@ void validateConfig(const Config& config) {
 Config parseConfig(const std::string& yaml, const std::string& source) {
   const YAML::Node root = config_table::parseRoot(yaml, source);
   Config config;
-  // `stereo:` is objrec_stereo's section and `underwater:` objrec_underwater's, read and checked by those libraries.
-  config_table::Reader reader(root, source, " (see objrec-eval print-config)", {"stereo", "underwater"});
+  // `stereo:` is objrec_stereo's section, `underwater:` objrec_underwater's and `dds:` objrec_dds's, read and checked by those libraries.
+  config_table::Reader reader(root, source, " (see objrec-eval print-config)", {"stereo", "underwater", "dds"});
   visitConfig(config, reader);
   reader.checkUnknown(root);
   try {

@@ -2,7 +2,7 @@
 # a private domain (each executable its own base id, see support/service_fixture.hpp) with a real SQLite
 # database enrolled from a generated dataset, and talks to it with the real objrec::Client (or, for the ROS 2
 # path, with nothing but the ROS 2 wire types and the Cyclone C API).
-#   ctest --test-dir build -R '^(Recognition|BadInput|Load|LiveEnrolment|Ros2Wire|Ros2Images|Lifecycle|DdsCli|SampleLimits)' --output-on-failure
+#   ctest --test-dir build -R '^(Recognition|BadInput|Load|LiveEnrolment|Ros2Wire|Ros2Images|Lifecycle|DdsCli|SampleLimits|DdsSecurity)' --output-on-failure
 set(OBJREC_IT_LIBS objrec_client objrec_dds objrec_model_db objrec_datagen)
 
 function(objrec_integration_test name)
@@ -24,6 +24,10 @@ objrec_integration_test(integration_enrolment_test enrolment_test.cpp)
 objrec_integration_test(integration_ros2_wire_test ros2_wire_test.cpp)
 objrec_integration_test(integration_lifecycle_test lifecycle_test.cpp)
 objrec_integration_test(integration_limits_test limits_test.cpp)
+# DDS Security: the real tools with identity folders of scripts/make-security.sh (needs openssl).
+objrec_integration_test(integration_security_test security_test.cpp)
+target_compile_definitions(integration_security_test PRIVATE
+  OBJREC_MAKE_SECURITY="${PROJECT_SOURCE_DIR}/scripts/make-security.sh")
 objrec_integration_test(integration_record_replay_test record_replay_test.cpp)
 target_link_libraries(integration_record_replay_test PRIVATE objrec_recording nlohmann_json::nlohmann_json)
 target_compile_definitions(integration_record_replay_test PRIVATE

@@ -85,6 +85,7 @@ const char* toString(ReplyStatus s) {
     case ReplyStatus::NoService: return "NO_SERVICE";
     case ReplyStatus::Timeout: return "TIMEOUT";
     case ReplyStatus::ServiceLost: return "SERVICE_LOST";
+    case ReplyStatus::NotPermitted: return "NOT_PERMITTED";
   }
   return "UNKNOWN";
 }
@@ -102,6 +103,7 @@ ErrorCode errorCodeOf(ReplyStatus s) {
     case ReplyStatus::Timeout:
     case ReplyStatus::ServiceLost: return ErrorCode::Timeout;
     case ReplyStatus::InternalError: return ErrorCode::Internal;
+    case ReplyStatus::NotPermitted: return ErrorCode::Config;  // the identity folder given is the wrong one
   }
   return ErrorCode::Internal;
 }
@@ -146,6 +148,7 @@ struct Client::Impl {
   std::map<std::string, PendingEnrolment> pending_enrolments;
   bool stopping = false;
   std::atomic<std::uint64_t> counter{0};
+  std::string recognition_refused, enrolment_refused;  // why DDS Security refused that side ("" = allowed)
 
   explicit Impl(ClientOptions o) : options(std::move(o)) {
     client_id = options.client_id.empty() ? generatedClientId() : options.client_id;
@@ -154,40 +157,57 @@ struct Client::Impl {
     dds::DdsSettings s;
     s.domain_id = options.domain;
     s.network_interface = options.network_interface;
+    s.security_folder = options.security_folder;
     domain = dds::Domain::acquire(s);
     participant = dds::Participant(domain);
-    request_topic = dds::Topic<dds::RecognitionRequestMsg>(participant, dds::topics::kRequest);
-    result_topic = dds::Topic<dds::RecognitionResultMsg>(participant, dds::topics::resultTopic(client_id));
-    enrolment_topic = dds::Topic<dds::EnrolmentRequestMsg>(participant, dds::topics::kEnrolmentRequest);
-    enrolment_reply_topic = dds::Topic<dds::EnrolmentReplyMsg>(participant, dds::topics::enrolmentReplyTopic(client_id));
-    {
-      dds::Qos q;
-      dds::topics::replyReaderQos(q);
-      result_reader = dds::Reader<dds::RecognitionResultMsg>(participant, result_topic, q);
-      enrolment_reply_reader = dds::Reader<dds::EnrolmentReplyMsg>(participant, enrolment_reply_topic, q);
-    }
-    {
-      dds::Qos q;
-      dds::topics::requestWriterQos(q);
-      request_writer = dds::Writer<dds::RecognitionRequestMsg>(participant, request_topic, q);
-      enrolment_writer = dds::Writer<dds::EnrolmentRequestMsg>(participant, enrolment_topic, q);
-    }
+    // With DDS Security an identity may hold the permissions of one side only (a recognizer may not enrol):
+    // Cyclone then refuses that side's topics, and its calls answer NotPermitted instead of the client failing.
+    auto side = [&](std::string& refused, const std::function<void()>& create) {
+      try {
+        create();
+      } catch (const dds::DdsError& e) {
+        if (e.retcode() != DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) throw;
+        refused = "the DDS Security identity " + options.security_folder + " may not do this (" + e.what() + ")";
+      }
+    };
+    side(recognition_refused, [&] {
+      request_topic = dds::Topic<dds::RecognitionRequestMsg>(participant, dds::topics::kRequest);
+      result_topic = dds::Topic<dds::RecognitionResultMsg>(participant, dds::topics::resultTopic(client_id));
+      dds::Qos rq, wq;
+      dds::topics::replyReaderQos(rq);
+      dds::topics::requestWriterQos(wq);
+      result_reader = dds::Reader<dds::RecognitionResultMsg>(participant, result_topic, rq);
+      request_writer = dds::Writer<dds::RecognitionRequestMsg>(participant, request_topic, wq);
+    });
+    side(enrolment_refused, [&] {
+      enrolment_topic = dds::Topic<dds::EnrolmentRequestMsg>(participant, dds::topics::kEnrolmentRequest);
+      enrolment_reply_topic = dds::Topic<dds::EnrolmentReplyMsg>(participant, dds::topics::enrolmentReplyTopic(client_id));
+      dds::Qos rq, wq;
+      dds::topics::replyReaderQos(rq);
+      dds::topics::requestWriterQos(wq);
+      enrolment_reply_reader = dds::Reader<dds::EnrolmentReplyMsg>(participant, enrolment_reply_topic, rq);
+      enrolment_writer = dds::Writer<dds::EnrolmentRequestMsg>(participant, enrolment_topic, wq);
+    });
     wake = dds::GuardCondition(participant);
-    result_condition = dds::ReadCondition(result_reader.get(), result_topic.name());
-    enrolment_condition = dds::ReadCondition(enrolment_reply_reader.get(), enrolment_reply_topic.name());
     waitset = dds::WaitSet(participant);
     waitset.attach(wake.get(), kWake, "wake guard condition");
-    waitset.attach(result_condition.get(), kResults, result_topic.name());
-    waitset.attach(enrolment_condition.get(), kEnrolmentReplies, enrolment_reply_topic.name());
     // The endpoints' own status conditions, for the matched statuses only.
-    request_writer.entity().setStatusMask(DDS_PUBLICATION_MATCHED_STATUS);
-    enrolment_writer.entity().setStatusMask(DDS_PUBLICATION_MATCHED_STATUS);
-    result_reader.entity().setStatusMask(DDS_SUBSCRIPTION_MATCHED_STATUS);
-    enrolment_reply_reader.entity().setStatusMask(DDS_SUBSCRIPTION_MATCHED_STATUS);
-    waitset.attach(request_writer.get(), kMatched, request_topic.name());
-    waitset.attach(enrolment_writer.get(), kMatched, enrolment_topic.name());
-    waitset.attach(result_reader.get(), kMatched, result_topic.name());
-    waitset.attach(enrolment_reply_reader.get(), kMatched, enrolment_reply_topic.name());
+    if (recognition_refused.empty()) {
+      result_condition = dds::ReadCondition(result_reader.get(), result_topic.name());
+      waitset.attach(result_condition.get(), kResults, result_topic.name());
+      request_writer.entity().setStatusMask(DDS_PUBLICATION_MATCHED_STATUS);
+      result_reader.entity().setStatusMask(DDS_SUBSCRIPTION_MATCHED_STATUS);
+      waitset.attach(request_writer.get(), kMatched, request_topic.name());
+      waitset.attach(result_reader.get(), kMatched, result_topic.name());
+    }
+    if (enrolment_refused.empty()) {
+      enrolment_condition = dds::ReadCondition(enrolment_reply_reader.get(), enrolment_reply_topic.name());
+      waitset.attach(enrolment_condition.get(), kEnrolmentReplies, enrolment_reply_topic.name());
+      enrolment_writer.entity().setStatusMask(DDS_PUBLICATION_MATCHED_STATUS);
+      enrolment_reply_reader.entity().setStatusMask(DDS_SUBSCRIPTION_MATCHED_STATUS);
+      waitset.attach(enrolment_writer.get(), kMatched, enrolment_topic.name());
+      waitset.attach(enrolment_reply_reader.get(), kMatched, enrolment_reply_topic.name());
+    }
     updateMatched();
     thread = std::thread([this] { loop(); });
   }
@@ -212,8 +232,10 @@ struct Client::Impl {
 
   void updateMatched() {
     // dds_get_*_matched_status also resets the status' trigger.
-    const auto rq = request_writer.matched().current, rs = result_reader.matched().current;
-    const auto eq = enrolment_writer.matched().current, es = enrolment_reply_reader.matched().current;
+    const auto rq = request_writer ? request_writer.matched().current : 0;
+    const auto rs = result_reader ? result_reader.matched().current : 0;
+    const auto eq = enrolment_writer ? enrolment_writer.matched().current : 0;
+    const auto es = enrolment_reply_reader ? enrolment_reply_reader.matched().current : 0;
     std::vector<std::pair<std::function<void(RecognitionReply)>, RecognitionReply>> lost;
     std::vector<std::pair<std::promise<EnrolmentReply>, EnrolmentReply>> lost_enrolments;
     {
@@ -291,9 +313,10 @@ struct Client::Impl {
           else if (tag == kResults) takeResults();
           else if (tag == kEnrolmentReplies) takeEnrolmentReplies();
           else if (tag == kMatched) {
-            // Replies that arrived before the service went away are delivered, not failed as lost.
-            takeResults();
-            takeEnrolmentReplies();
+            // Replies that arrived before the service went away are delivered, not failed as lost (from the
+            // sides this identity has: see `side` in the constructor).
+            if (result_reader) takeResults();
+            if (enrolment_reply_reader) takeEnrolmentReplies();
             updateMatched();
           }
         }
@@ -439,6 +462,12 @@ struct Client::Impl {
     const auto end = t0 + timeout;
     RecognitionReply fail;
     fail.request_id = nextId();
+    if (!recognition_refused.empty()) {
+      fail.status = ReplyStatus::NotPermitted;
+      fail.message = recognition_refused;
+      done(std::move(fail));
+      return;
+    }
     const milliseconds discovery = std::min(options.discovery_timeout, timeout);
     if (!waitFor([&] { return servicePresent(); }, discovery)) {
       fail.status = ReplyStatus::NoService;
@@ -494,6 +523,11 @@ struct Client::Impl {
 
   EnrolmentReply enrol(dds::EnrolmentRequestMsg& msg, dds::Arena& arena, milliseconds timeout) {
     EnrolmentReply fail;
+    if (!enrolment_refused.empty()) {
+      fail.status = ReplyStatus::NotPermitted;
+      fail.message = enrolment_refused;
+      return fail;
+    }
     const milliseconds discovery = std::min(options.discovery_timeout, timeout);
     if (!waitFor([&] { return enrolmentPresent(); }, discovery)) {
       fail.status = ReplyStatus::NoService;

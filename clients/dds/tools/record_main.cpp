@@ -1,7 +1,7 @@
 // objrec-record: stores the point clouds seen on a DDS topic, with their timestamps, in a recording file
 // (format: clients/dds/include/objrec/recording.hpp).
 //
-//   objrec-record --out FILE.orec [--domain N] [--interface lo] [--topic rt/objrec/points] [--count N]
+//   objrec-record --out FILE.orec [--domain N] [--interface lo] [--security DIR] [--topic rt/objrec/points] [--count N]
 //                 [--duration-s S] [--best-effort]
 //
 // --topic is a sensor_msgs/PointCloud2 topic (default the ROS 2 topic /objrec/points, DDS name rt/objrec/points),
@@ -38,7 +38,7 @@ std::int64_t wallNs() {
 }
 
 struct Options {
-  std::string out, topic = objrec::dds::topics::kRosPoints, interface;
+  std::string out, topic = objrec::dds::topics::kRosPoints, interface, security;
   int domain = 0;
   long count = 0;
   double duration_s = 0;
@@ -99,6 +99,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out, "recording file to write (truncated)")->required();
   app.add_option("--domain", o.domain, "DDS domain")->capture_default_str();
   app.add_option("--interface", o.interface, "network interface for DDS ('lo' = loopback only)");
+  app.add_option("--security", o.security, "DDS Security identity folder (scripts/make-security.sh DIR: DIR/recognizer)");
   app.add_option("--topic", o.topic, "PointCloud2 topic (DDS name), or objrec/request")->capture_default_str();
   app.add_option("--count", o.count, "stop after this many clouds (0 = no limit)");
   app.add_option("--duration-s", o.duration_s, "stop after this many seconds (0 = no limit)");
@@ -132,6 +133,7 @@ int main(int argc, char** argv) {
     objrec::dds::DdsSettings s;
     s.domain_id = o.domain;
     s.network_interface = o.interface;
+    s.security_folder = o.security;
     objrec::dds::Participant p(objrec::dds::Domain::acquire(s));
     objrec::RecordingWriter writer(o.out);
     const auto t0 = Clock::now();

@@ -2,7 +2,7 @@
 // either as recognition requests to objrec-service (objrec::Client, default) or on the ROS 2 points topic, and
 // can save the answers and compare them with an earlier run's.
 //
-//   objrec-replay [--domain N] [--interface lo] [--mode request|ros] [--rate HZ] [--repeat N] [--timeout-ms T]
+//   objrec-replay [--domain N] [--interface lo] [--security DIR] [--mode request|ros] [--rate HZ] [--repeat N] [--timeout-ms T]
 //                 [--min-readers N] [--save OUT.jsonl] [--compare PREVIOUS.jsonl] RECORDING.orec|FOLDER
 //
 // Clouds go one at a time, in order: each waits for its answer (up to --timeout-ms), and with --rate the next is
@@ -55,7 +55,7 @@ constexpr int kExitDifferent = 1;
 constexpr double kTolerance = 1e-6;
 
 struct Options {
-  std::string input, mode = "request", save, compare, interface;
+  std::string input, mode = "request", save, compare, interface, security;
   int domain = 0;
   double rate = 0;
   int repeat = 1;
@@ -125,6 +125,7 @@ class RequestSender {
     objrec::ClientOptions c;
     c.domain = o.domain;
     c.network_interface = o.interface;
+    c.security_folder = o.security;
     c.discovery_timeout = timeout_;
     client_ = std::make_unique<objrec::Client>(c);
     if (!client_->waitForService(timeout_))
@@ -163,6 +164,7 @@ class RosSender {
     dds::DdsSettings s;
     s.domain_id = o.domain;
     s.network_interface = o.interface;
+    s.security_folder = o.security;
     participant_ = dds::Participant(dds::Domain::acquire(s));
     points_ = dds::Topic<dds::PointCloud2Msg>(participant_, dds::topics::kRosPoints);
     detections_ = dds::Topic<dds::Detection3DArrayMsg>(participant_, dds::topics::kRosDetections);
@@ -364,6 +366,7 @@ int main(int argc, char** argv) {
   app.add_option("input", o.input, "recording (objrec-record) or folder of .pcd/.ply files")->required();
   app.add_option("--domain", o.domain, "DDS domain of the service")->capture_default_str();
   app.add_option("--interface", o.interface, "network interface for DDS ('lo' = loopback only)");
+  app.add_option("--security", o.security, "DDS Security identity folder (scripts/make-security.sh DIR: DIR/recognizer)");
   app.add_option("--mode", o.mode, "request: objrec/request via objrec::Client; ros: rt/objrec/points")->capture_default_str();
   app.add_option("--rate", o.rate, "clouds per second at most (0 = each as soon as the previous is answered)");
   app.add_option("--repeat", o.repeat, "play the input this many times")->capture_default_str();

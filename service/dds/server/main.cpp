@@ -1,7 +1,7 @@
 // objrec-service: the recognition service over Cyclone DDS.
 //
 //   objrec-service --db FILE [--config FILE] [--stereo-config FILE] [--domain N] [--interface lo] [--workers N] [--queue N]
-//                  [--threads-per-request N] [--no-ros] [--create] [--log-level info]
+//                  [--threads-per-request N] [--no-ros] [--create] [--security DIR] [--log-level info]
 //
 // Serves recognition requests (objrec/request), live enrolment (objrec/enrolment/request), the catalogue
 // (objrec/catalogue) and a status topic (objrec/status), and the ROS 2 topics /objrec/points, the stereo pair and
@@ -13,6 +13,7 @@
 #include "server.hpp"
 
 #include "objrec/config.hpp"
+#include "objrec/dds/dds_config.hpp"
 #include "objrec/error.hpp"
 #include "objrec/stereo/stereo_config.hpp"
 
@@ -104,6 +105,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-sample-mib", max_sample_mib,
                  "samples larger than this [MiB] are dropped by Cyclone before they are read (0 = from "
                  "recognition.input.max_points: 32 bytes a point plus 8 MiB)")->capture_default_str();
+  std::string security;
+  app.add_option("--security", security,
+                 "DDS Security identity folder (scripts/make-security.sh DIR: DIR/service); default: the config "
+                 "file's dds.security, else none");
   app.add_option("--service-id", o.service_id, "name in the status topic (default host:pid)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
   app.footer("Exit codes: 0 clean shutdown, 2 bad option, 3 database not found, 4 database error, 5 DDS error, "
@@ -131,6 +136,8 @@ int main(int argc, char** argv) {
   try {
     o.config = config_path.empty() ? objrec::Config{} : objrec::loadConfig(config_path);
     objrec::validateConfig(o.config);
+    o.dds.security_folder = objrec::dds::chooseSecurityFolder(security, config_path);
+    if (!o.dds.security_folder.empty()) spdlog::info("event=security folder={}", o.dds.security_folder);
     // The stereo settings: --stereo-config's `stereo:` section, else --config's (one file can hold everything).
     if (!stereo_config_path.empty()) o.stereo = objrec::stereo::loadStereoParams(stereo_config_path);
     else if (!config_path.empty()) o.stereo = objrec::stereo::loadStereoParams(config_path);

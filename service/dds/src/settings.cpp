@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -45,7 +46,51 @@ std::string xmlEscape(const std::string& s) {
   return out;
 }
 
+#ifndef OBJREC_DDS_SECURITY_PLUGIN_DIR
+#define OBJREC_DDS_SECURITY_PLUGIN_DIR ""
+#endif
+
+// Debian installs Cyclone's security plugins outside the loader's path (libddsc0debian/), so they are named by
+// their full path; the build records where CMake found them.
+std::string pluginPath(const char* name) {
+  namespace fs = std::filesystem;
+  const std::string file = std::string("lib") + name + ".so";
+  for (const char* dir : {OBJREC_DDS_SECURITY_PLUGIN_DIR, "/usr/lib/x86_64-linux-gnu/libddsc0debian",
+                          "/usr/lib/aarch64-linux-gnu/libddsc0debian"}) {
+    if (*dir && fs::exists(fs::path(dir) / file)) return (fs::path(dir) / file).string();
+  }
+  throw Error(ErrorCode::Config, "DDS Security: Cyclone's plugin " + file + " was not found (Debian package "
+                                 "libddsc0debian, installed by scripts/setup.sh)");
+}
+
 }  // namespace
+
+std::string securityXml(const std::string& folder) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path dir = fs::absolute(folder, ec);
+  if (folder.empty() || !fs::is_directory(dir))
+    throw Error(ErrorCode::Config, "DDS Security: '" + folder + "' is not a folder (make one with scripts/make-security.sh DIR)");
+  std::string uri[std::size(kSecurityFiles)];
+  for (std::size_t i = 0; i < std::size(kSecurityFiles); ++i) {
+    const fs::path f = dir / kSecurityFiles[i];
+    if (!fs::is_regular_file(f))
+      throw Error(ErrorCode::Config, "DDS Security: " + f.string() + " is missing (an identity folder of "
+                                     "scripts/make-security.sh holds " + std::to_string(std::size(kSecurityFiles)) + " files)");
+    uri[i] = "file:" + xmlEscape(f.lexically_normal().string());
+  }
+  std::string x = "<Security><Authentication><Library path=\"" + xmlEscape(pluginPath("dds_security_auth")) +
+                  "\" initFunction=\"init_authentication\" finalizeFunction=\"finalize_authentication\"/>";
+  x += "<IdentityCA>" + uri[0] + "</IdentityCA><IdentityCertificate>" + uri[1] + "</IdentityCertificate><PrivateKey>" +
+       uri[2] + "</PrivateKey></Authentication>";
+  x += "<AccessControl><Library path=\"" + xmlEscape(pluginPath("dds_security_ac")) +
+       "\" initFunction=\"init_access_control\" finalizeFunction=\"finalize_access_control\"/>";
+  x += "<PermissionsCA>" + uri[3] + "</PermissionsCA><Governance>" + uri[4] + "</Governance><Permissions>" + uri[5] +
+       "</Permissions></AccessControl>";
+  x += "<Cryptographic><Library path=\"" + xmlEscape(pluginPath("dds_security_crypto")) +
+       "\" initFunction=\"init_crypto\" finalizeFunction=\"finalize_crypto\"/></Cryptographic></Security>";
+  return x;
+}
 
 std::size_t maxSampleBytes(const SampleLimits& l) {
   const std::size_t d2 = l.stereo_downscale * l.stereo_downscale;
@@ -88,6 +133,7 @@ std::string cycloneConfigXml(const DdsSettings& s, bool use_min_receive, bool us
   x += "<SecondaryReorderMaxSamples>" + std::to_string(s.reorder_max_samples) + "</SecondaryReorderMaxSamples>";
   x += "<DeliveryQueueMaxSamples>" + std::to_string(s.delivery_queue_max_samples) + "</DeliveryQueueMaxSamples>";
   x += "</Internal>";
+  if (!s.security_folder.empty()) x += securityXml(s.security_folder);
   x += "</Domain></CycloneDDS>";
   return x;
 }

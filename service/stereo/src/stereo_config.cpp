@@ -76,7 +76,7 @@ StereoParams parseStereoParams(const std::string& yaml, const std::string& sourc
   const YAML::Node root = config_table::parseRoot(yaml, source);
   YAML::Node section = root;
   if (root && root.IsMap() && root["stereo"]) section = root["stereo"];
-  else if (root && root.IsMap() && (root["recognition"] || root["enrolment"] || root["underwater"])) section = YAML::Node();  // a main config without the section
+  else if (root && root.IsMap() && (root["recognition"] || root["enrolment"] || root["underwater"] || root["dds"])) section = YAML::Node();  // a main config without the section
   if (section && !section.IsNull() && !section.IsMap()) throw Error(ErrorCode::Config, source + ": 'stereo' must be a mapping");
   StereoParams p;
   config_table::Reader reader(section, source);

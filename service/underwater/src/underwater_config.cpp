@@ -51,7 +51,7 @@ UnderwaterParams parseUnderwaterParams(const std::string& yaml, const std::strin
   YAML::Node root = config_table::parseRoot(yaml, source);
   YAML::Node section;
   if (root && root.IsMap() && root["underwater"]) section = root["underwater"];
-  else if (root && root.IsMap() && (root["recognition"] || root["enrolment"] || root["stereo"])) section = YAML::Node(YAML::NodeType::Map);
+  else if (root && root.IsMap() && (root["recognition"] || root["enrolment"] || root["stereo"] || root["dds"])) section = YAML::Node(YAML::NodeType::Map);
   else section = root;  // a file holding only the section's keys
   if (section && !section.IsNull() && !section.IsMap()) throw Error(ErrorCode::Config, source + ": 'underwater' must be a mapping");
   if (!overrides.empty()) {

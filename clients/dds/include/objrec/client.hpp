@@ -79,6 +79,7 @@ enum class ReplyStatus {
   NoService,         ///< client: no objrec-service was found on the domain in time
   Timeout,           ///< client: no reply arrived in time
   ServiceLost,       ///< client: the service went away while the request was in flight
+  NotPermitted,      ///< client: this DDS Security identity may not do that (a recognizer enrolling)
 };
 const char* toString(ReplyStatus status);
 
@@ -90,6 +91,10 @@ struct ClientOptions {
   std::string network_interface;   ///< "" = Cyclone's choice; "lo" = loopback only (as the service's --interface)
   std::string client_id;           ///< 1..64 of [A-Za-z0-9_]; "" = generated (host_pid_n_random)
   std::chrono::milliseconds discovery_timeout{3000};  ///< how long a call waits for a service to appear
+  /// DDS Security identity folder (scripts/make-security.sh DIR: DIR/recognizer or DIR/enroller); "" = none.
+  /// A secured service is invisible without one. Calls the identity's permissions do not cover (enrolment
+  /// with a recognizer's) answer NotPermitted.
+  std::string security_folder;
 };
 
 struct RecognitionReply {

@@ -9,6 +9,7 @@
 //   Internal/MaxSampleSize <max_sample>                             (when set) larger samples are dropped unread
 //   Internal/Defrag*MaxSamples, *ReorderMaxSamples, DeliveryQueueMaxSamples   how many samples, each up to
 //                                                                  max_sample, the receive path holds at once
+//   Security (when security_folder is set)                         DDS Security, see below
 // Socket buffers: Linux caps SO_RCVBUF / SO_SNDBUF at net.core.rmem_max / wmem_max, and Cyclone refuses to
 // create the domain when a `min=` cannot be met. So the kernel limits are read first: where one is lower than
 // `socket_buffer_bytes` the buffer is requested with `max=` instead (take what the kernel gives) and a warning
@@ -17,6 +18,11 @@
 // Network: by default Cyclone picks an interface and discovers peers by multicast. `network_interface = "lo"`
 // (what the tests use) confines everything to loopback: multicast off, unicast discovery of the participants on
 // 127.0.0.1 (ParticipantIndex auto).
+//
+// Security: `security_folder` names one identity folder made by scripts/make-security.sh (its certificate and
+// key, the identity and permissions CA certificates, the signed governance and permissions, under fixed names:
+// kSecurityFiles). Cyclone's authentication, access control and cryptography plugins (Debian's libddsc0debian)
+// are then loaded for the domain; a missing file is an Error(Config) naming it, before Cyclone is asked.
 //
 // CYCLONEDDS_URI, when set, is appended after objrec's fragment, so that a user's settings override these.
 #pragma once
@@ -48,7 +54,18 @@ struct DdsSettings {
   /// DeliveryQueueMaxSamples (256): whole samples received out of order or waiting for delivery to readers.
   int reorder_max_samples = 32;
   int delivery_queue_max_samples = 64;
+  /// DDS Security: an identity folder of scripts/make-security.sh (DIR/service, DIR/recognizer, DIR/enroller);
+  /// "" = no security (any participant of the domain may talk to any other).
+  std::string security_folder;
 };
+
+/// The files an identity folder holds (scripts/make-security.sh), in this order: identity CA, identity
+/// certificate, private key, permissions CA, governance, permissions.
+inline const char* const kSecurityFiles[] = {"identity_ca.pem", "cert.pem", "key.pem", "permissions_ca.pem",
+                                             "governance.p7s", "permissions.p7s"};
+
+/// The <Security> element for an identity folder. Throws Error(Config) naming a missing file or plugin.
+std::string securityXml(const std::string& folder);
 
 /// What bounds a legitimate sample, from the recogniser's input limits (the service's default cap).
 struct SampleLimits {
