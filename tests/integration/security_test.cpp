@@ -9,6 +9,7 @@
 #include "support/service_fixture.hpp"
 
 #include "objrec/dds/dds.hpp"
+#include "objrec/dds/dds_config.hpp"
 #include "objrec/dds/settings.hpp"
 
 #include <gtest/gtest.h>
@@ -23,6 +24,7 @@
 
 #include <atomic>
 #include <cstring>
+#include <fstream>
 #include <random>
 
 #ifndef OBJREC_MAKE_SECURITY
@@ -127,6 +129,16 @@ TEST_F(DdsSecurity, OnlyCredentialedIdentitiesSeeTheServiceAndOnlyEnrollersEnrol
   const ProcessResult mixed = recognize(domain, "mixed", query.file, 4000);
   EXPECT_NE(mixed.exit_code, 0) << mixed.out;
 
+  // The config file may name the folder instead (relative to the file).
+  {
+    std::ofstream cfg(tmp / "recognizer.yaml");
+    cfg << "dds:\n  security: sec/recognizer\n";
+  }
+  const ProcessResult by_config = runProcess(std::string(OBJREC_RECOGNIZE_EXE) + dds(domain, "") + " --config " +
+                                                 q(tmp / "recognizer.yaml") + " --timeout-ms 20000 " + q(query.file),
+                                             tmp.path());
+  EXPECT_EQ(by_config.exit_code, 0) << by_config.out << by_config.err;
+
   // The recognizer may not enrol; the enroller may.
   const std::string frame = someFrame();
   ASSERT_FALSE(frame.empty());
@@ -140,6 +152,34 @@ TEST_F(DdsSecurity, OnlyCredentialedIdentitiesSeeTheServiceAndOnlyEnrollersEnrol
   EXPECT_NE(list.out.find("operator_obj"), std::string::npos) << list.out;
   EXPECT_EQ(list.out.find("intruder"), std::string::npos) << list.out;
   EXPECT_NE(service->log().find("event=security"), std::string::npos);
+}
+
+TEST(DdsSecurityConfig, TheFolderComesFromTheOptionOrTheConfigFileAndEveryFileIsChecked) {
+  TempDir tmp("security-config");
+  {
+    std::ofstream cfg(tmp / "objrec.yaml");
+    cfg << "recognition:\n  input:\n    max_points: 1000\ndds:\n  security: ids/recognizer\n";
+  }
+  // The main config and the stereo section still read the file; dds.security is relative to it.
+  EXPECT_EQ(loadConfig(tmp / "objrec.yaml").recognition.input.max_points, 1000u);
+  EXPECT_EQ(dds::loadDdsFileSettings(tmp / "objrec.yaml").security, (fs::path(tmp.path()) / "ids/recognizer").string());
+  EXPECT_EQ(dds::chooseSecurityFolder("/x", tmp / "objrec.yaml"), "/x");
+  EXPECT_EQ(dds::chooseSecurityFolder("", ""), "");
+  try {
+    dds::parseDdsFileSettings("dds:\n  secuirty: x\n", "t.yaml");
+    ADD_FAILURE() << "an unknown key was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown key 'dds.secuirty'"), std::string::npos) << e.what();
+  }
+  // A folder missing a file is refused before Cyclone is asked, naming the file.
+  fs::create_directories(fs::path(tmp / "ids/recognizer"));
+  try {
+    dds::securityXml(tmp / "ids/recognizer");
+    ADD_FAILURE() << "an empty folder was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::Config);
+    EXPECT_NE(std::string(e.what()).find("identity_ca.pem is missing"), std::string::npos) << e.what();
+  }
 }
 
 /// Captures the UDP payloads on loopback addressed to `domain`'s ports (7400 + 250 d .. + 249) while running.
@@ -236,7 +276,7 @@ TEST_F(DdsSecurity, ARequestOnTheWireDoesNotCarryTheCloudInClearText) {
   cloud = loadCloud(file);  // exactly the floats the tools will send
 
   // Control: a plain service on the next domain; the capture sees the cloud's points.
-  const int plain_domain = domain + 1;
+  const int plain_domain = kDomainBase + 15;  // the last of this executable's range, no test's own
   {
     ServiceProcess plain(ServiceOptions{tmp / "models.db", plain_domain, 1, 4, {}, tmp / "plain.log"});
     Client probe(clientOptions(plain_domain));
