@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include <arpa/inet.h>
+#include <linux/filter.h>
 #include <linux/if_ether.h>
 #include <linux/if_packet.h>
 #include <net/if.h>
@@ -189,6 +190,23 @@ class LoopbackCapture {
     fd_ = ::socket(AF_PACKET, SOCK_DGRAM, htons(ETH_P_IP));
     if (fd_ < 0) {
       error_ = std::string("packet socket: ") + std::strerror(errno);
+      return;
+    }
+    // Only UDP to this domain's ports reaches the socket (a classic BPF filter on the IP header), so that other
+    // tests' loopback traffic (64 MiB requests) cannot fill its buffer while this thread is not scheduled.
+    sock_filter code[] = {
+        BPF_STMT(BPF_LD + BPF_B + BPF_ABS, 9),                              // IP protocol
+        BPF_JUMP(BPF_JMP + BPF_JEQ + BPF_K, IPPROTO_UDP, 0, 5),
+        BPF_STMT(BPF_LDX + BPF_B + BPF_MSH, 0),                             // X = IP header length
+        BPF_STMT(BPF_LD + BPF_H + BPF_IND, 2),                              // UDP destination port
+        BPF_JUMP(BPF_JMP + BPF_JGE + BPF_K, std::uint32_t(lo_port_), 0, 2),
+        BPF_JUMP(BPF_JMP + BPF_JGT + BPF_K, std::uint32_t(hi_port_), 1, 0),
+        BPF_STMT(BPF_RET + BPF_K, 0x40000),                                 // keep
+        BPF_STMT(BPF_RET + BPF_K, 0),                                       // drop
+    };
+    sock_fprog prog{std::uint16_t(std::size(code)), code};
+    if (::setsockopt(fd_, SOL_SOCKET, SO_ATTACH_FILTER, &prog, sizeof prog) != 0) {
+      error_ = std::string("SO_ATTACH_FILTER: ") + std::strerror(errno);
       return;
     }
     const int buf = 64 << 20;
