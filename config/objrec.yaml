@@ -208,6 +208,10 @@ enrolment:
   min_points: 100
   # with a known viewpoint, points whose normal makes |cos| below this with their ray are veils and are removed; 0 = keep (range 0 .. 1)
   veil_cos: 0
+  # live enrolment (objrec-service) waits this long for the database's write lock held by another process, then answers BUSY [ms] (range 0 .. 3.6e+06)
+  db_busy_timeout_ms: 5000
+  # live enrolment (objrec-service) may grow the database to this size; a change needing more is refused as disk full, the file unchanged; 0 = no limit [MiB] (range 0 .. 1e+07)
+  db_max_mib: 0
 # Stereo pairs and depth images -> organized cloud in the world frame (objrec_stereo).
 stereo:
   # Dense matching of the rectified pair (ROS stereo_image_proc names; paper 003 Table I).

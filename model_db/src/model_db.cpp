@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -391,6 +392,18 @@ ModelDatabase::~ModelDatabase() = default;
 
 const std::string& ModelDatabase::path() const { return impl_->path(); }
 OpenMode ModelDatabase::mode() const { return impl_->mode; }
+
+void ModelDatabase::setMaxSize(std::uint64_t bytes) {
+  auto& db = impl_->db;
+  std::int64_t page_size = 4096;
+  {
+    auto q = db.use("PRAGMA page_size");
+    if (q.step()) page_size = std::max<std::int64_t>(512, q.integer(0));
+  }
+  // 0 pages would be ignored by SQLite; the largest count it accepts is its "no limit".
+  const std::int64_t pages = bytes == 0 ? std::int64_t{0xfffffffe} : std::max<std::int64_t>(1, std::int64_t(bytes / std::uint64_t(page_size)));
+  db.exec("PRAGMA max_page_count = " + std::to_string(pages), "setting max_page_count");
+}
 
 std::int64_t ModelDatabase::addView(const ModelViewData& view, IfViewExists if_exists) {
   validateView(path(), view);

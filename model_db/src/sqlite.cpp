@@ -27,8 +27,8 @@ Error makeError(const std::string& path, int rc, int system_errno, bool read_wri
   switch (rc & 0xff) {
     case SQLITE_BUSY:
     case SQLITE_LOCKED:
-      return Error(ErrorCode::Database, "model database " + path + " is locked by another process (gave up after " +
-                                            std::to_string(busy_timeout.count()) + " ms) while " + tail);
+      return Error(ErrorCode::Busy, "model database " + path + " is locked by another process (gave up after " +
+                                        std::to_string(busy_timeout.count()) + " ms) while " + tail);
     case SQLITE_READONLY:
       if (!read_write && (rc == SQLITE_READONLY_DIRECTORY || rc == SQLITE_READONLY_CANTINIT ||
                           rc == SQLITE_READONLY_RECOVERY || rc == SQLITE_READONLY_CANTLOCK)) {
@@ -56,7 +56,8 @@ Error makeError(const std::string& path, int rc, int system_errno, bool read_wri
                        (system_errno != 0 ? std::string(" (") + std::strerror(system_errno) + ")" : "") + " while " +
                        tail);
     case SQLITE_FULL:
-      return Error(ErrorCode::Database, "model database " + path + ": the disk is full while " + tail);
+      return Error(ErrorCode::Database, "model database " + path + ": the disk is full (or the file reached "
+                                        "enrolment.db_max_mib) while " + tail + "; nothing was changed");
     default:
       return Error(ErrorCode::Database, "model database " + path + ": error while " + tail);
   }

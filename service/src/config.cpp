@@ -179,6 +179,10 @@ void visitConfig(Config& c, V& v) {
   v.field("min_points", e.min_points, "", Range{3, 1e7}, "a view with fewer points after filtering is refused");
   v.field("veil_cos", e.veil_cos, "", Range{0, 1},
           "with a known viewpoint, points whose normal makes |cos| below this with their ray are veils and are removed; 0 = keep");
+  v.field("db_busy_timeout_ms", e.db_busy_timeout_ms, "ms", Range{0, 3600000},
+          "live enrolment (objrec-service) waits this long for the database's write lock held by another process, then answers BUSY");
+  v.field("db_max_mib", e.db_max_mib, "MiB", Range{0, 1e7},
+          "live enrolment (objrec-service) may grow the database to this size; a change needing more is refused as disk full, the file unchanged; 0 = no limit");
   v.end();
 }
 

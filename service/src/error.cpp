@@ -7,6 +7,7 @@ const char* toString(ErrorCode code) {
     case ErrorCode::InvalidInput: return "invalid input";
     case ErrorCode::NotFound: return "not found";
     case ErrorCode::Database: return "database error";
+    case ErrorCode::Busy: return "database busy";
     case ErrorCode::Io: return "i/o error";
     case ErrorCode::Config: return "configuration error";
     case ErrorCode::Timeout: return "deadline exceeded";
@@ -19,7 +20,8 @@ int exitCodeFor(ErrorCode code) {
   switch (code) {
     case ErrorCode::InvalidInput: return 2;
     case ErrorCode::NotFound: return 3;
-    case ErrorCode::Database: return 4;
+    case ErrorCode::Database:
+    case ErrorCode::Busy: return 4;  // a database error to scripts, as before the code existed
     case ErrorCode::Io: return 5;
     case ErrorCode::Config: return 6;
     case ErrorCode::Timeout: return 7;

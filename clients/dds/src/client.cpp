@@ -45,6 +45,7 @@ ReplyStatus fromWire(std::uint8_t s) {
     case WireStatus::InternalError: return ReplyStatus::InternalError;
     case WireStatus::NotFound: return ReplyStatus::NotFound;
     case WireStatus::DatabaseError: return ReplyStatus::DatabaseError;
+    case WireStatus::Busy: return ReplyStatus::Busy;
   }
   return ReplyStatus::InternalError;
 }
@@ -82,6 +83,7 @@ const char* toString(ReplyStatus s) {
     case ReplyStatus::InternalError: return "INTERNAL_ERROR";
     case ReplyStatus::NotFound: return "NOT_FOUND";
     case ReplyStatus::DatabaseError: return "DATABASE_ERROR";
+    case ReplyStatus::Busy: return "BUSY";
     case ReplyStatus::NoService: return "NO_SERVICE";
     case ReplyStatus::Timeout: return "TIMEOUT";
     case ReplyStatus::ServiceLost: return "SERVICE_LOST";
@@ -96,6 +98,7 @@ ErrorCode errorCodeOf(ReplyStatus s) {
     case ReplyStatus::InvalidInput: return ErrorCode::InvalidInput;
     case ReplyStatus::NotFound: return ErrorCode::NotFound;
     case ReplyStatus::DatabaseError: return ErrorCode::Database;
+    case ReplyStatus::Busy: return ErrorCode::Busy;
     case ReplyStatus::Overloaded:
     case ReplyStatus::DeadlineExceeded:
     case ReplyStatus::NoService:

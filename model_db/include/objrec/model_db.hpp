@@ -98,8 +98,9 @@ class ModelDatabase {
   /// supported schema version (migrating an older one when ReadWrite). `busy_timeout` is how long any
   /// operation waits for another process's lock before failing.
   /// Throws: NotFound if the file (or, when creating, its directory) does not exist; Database if it is not an
-  /// SQLite file or is corrupt, belongs to another application, has a newer schema, is locked longer than
-  /// `busy_timeout`, or is read-only (file or directory) while ReadWrite was asked for.
+  /// SQLite file or is corrupt, belongs to another application, has a newer schema, or is read-only (file or
+  /// directory) while ReadWrite was asked for; Busy if it is locked longer than `busy_timeout` (then, or by any
+  /// later call, so that a caller can tell "retry" from "broken").
   static ModelDatabase open(const std::string& path, OpenMode mode = OpenMode::ReadWrite,
                             bool create_if_missing = false,
                             std::chrono::milliseconds busy_timeout = kDefaultBusyTimeout);
@@ -110,6 +111,10 @@ class ModelDatabase {
 
   const std::string& path() const;
   OpenMode mode() const;
+
+  /// Caps the file's size for this connection (PRAGMA max_page_count, rounded down to whole pages; 0 = no cap):
+  /// a change that would grow it further fails with Database ("the disk is full") and is rolled back.
+  void setMaxSize(std::uint64_t bytes);
 
   // ---- changes: each is one transaction and bumps catalogueVersion() by exactly 1 ---------------------------
 

@@ -50,7 +50,13 @@ void ModelStore::rebuild() {
 }
 
 EnrolmentOutcome ModelStore::apply(const EnrolmentChange& c) {
-  if (!rw_) rw_.emplace(ModelDatabase::open(path_, OpenMode::ReadWrite));  // Database error when read-only
+  if (!rw_) {
+    // Database error when read-only; another process's lock is waited for up to db_busy_timeout_ms, then Busy.
+    rw_.emplace(ModelDatabase::open(path_, OpenMode::ReadWrite, false,
+                                    std::chrono::milliseconds(config_.enrolment.db_busy_timeout_ms)));
+    if (config_.enrolment.db_max_mib > 0)
+      rw_->setMaxSize(std::uint64_t(config_.enrolment.db_max_mib * 1024.0 * 1024.0));
+  }
   Config config = config_;
   if (c.register_view) config.enrolment.register_to_object = true;
   Enroller enroller(*rw_, config);

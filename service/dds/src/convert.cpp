@@ -385,6 +385,7 @@ const char* toString(WireStatus s) {
     case WireStatus::InternalError: return "INTERNAL_ERROR";
     case WireStatus::NotFound: return "NOT_FOUND";
     case WireStatus::DatabaseError: return "DATABASE_ERROR";
+    case WireStatus::Busy: return "BUSY";
   }
   return "UNKNOWN_STATUS";
 }
@@ -404,6 +405,7 @@ WireStatus enrolmentStatusFor(ErrorCode code) {
     case ErrorCode::NotFound: return WireStatus::NotFound;
     case ErrorCode::Database:
     case ErrorCode::Io: return WireStatus::DatabaseError;
+    case ErrorCode::Busy: return WireStatus::Busy;
     case ErrorCode::Timeout: return WireStatus::DeadlineExceeded;
     default: return WireStatus::InternalError;
   }
@@ -418,6 +420,7 @@ ErrorCode errorCodeFor(WireStatus s) {
     case WireStatus::DeadlineExceeded: return ErrorCode::Timeout;
     case WireStatus::NotFound: return ErrorCode::NotFound;
     case WireStatus::DatabaseError: return ErrorCode::Database;
+    case WireStatus::Busy: return ErrorCode::Busy;
     case WireStatus::InternalError: return ErrorCode::Internal;
   }
   return ErrorCode::Internal;

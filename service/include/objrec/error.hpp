@@ -11,7 +11,8 @@ namespace objrec {
 enum class ErrorCode {
   InvalidInput,   ///< the caller's data is unusable: malformed cloud, NaN-only, wrong size, bad option
   NotFound,       ///< a file, object or view that does not exist
-  Database,       ///< the model database is corrupt, locked, read-only, or of a newer schema
+  Database,       ///< the model database is corrupt, read-only, full, or of a newer schema
+  Busy,           ///< the model database stayed locked by another writer longer than the busy timeout: retry
   Io,             ///< a file could not be read or written
   Config,         ///< a configuration file or value is invalid
   Timeout,        ///< the work could not finish within its deadline

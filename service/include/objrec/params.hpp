@@ -222,6 +222,12 @@ struct EnrolmentParams {
   /// Veils (mixed pixels along the rays behind an edge) are removed from a view whose viewpoint is known: points
   /// whose normal makes |cos| below this with the ray from the viewpoint (PreprocessParams::veil_cos); 0 keeps them.
   float veil_cos = 0.f;
+  /// How long a change waits for the model database's write lock while another process holds it (an operator's
+  /// `objrec-enroll --db`, a backup) before it is refused with ErrorCode::Busy (the service answers BUSY).
+  int db_busy_timeout_ms = 5000;
+  /// The model database may grow to at most this size (SQLite's max_page_count); a change that needs more is
+  /// refused as if the disk were full and leaves the file as it was. 0 = no limit but the disk's.
+  double db_max_mib = 0;
 };
 
 /// Everything a config file holds.

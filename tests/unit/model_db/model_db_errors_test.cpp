@@ -165,5 +165,21 @@ TEST(model_db_errors, CreatingTwiceKeepsTheExistingDatabase) {
   EXPECT_EQ(db.catalogueVersion(), 2u);
 }
 
+TEST(model_db_errors, AFileAtItsSizeCapRefusesAChangeAsDiskFullAndKeepsWorking) {
+  TempDir dir;
+  const std::string path = makeDatabase(dir);
+  auto db = ModelDatabase::open(path, OpenMode::ReadWrite);
+  db.setMaxSize(std::filesystem::file_size(path));  // no page more than the file has now
+  for (int attempt = 0; attempt < 2; ++attempt)  // the failed transaction was rolled back: the second fails alike
+    expectError([&] { db.addView(makeView("mug", "big" + std::to_string(attempt), 3, 20000)); }, ErrorCode::Database,
+                {path, "the disk is full", "nothing was changed"});
+  EXPECT_EQ(db.catalogueVersion(), 2u);
+  EXPECT_EQ(db.loadAllViews().size(), 2u);
+  EXPECT_TRUE(db.integrityCheck().empty());
+  db.setMaxSize(0);  // no cap: the same change goes in
+  db.addView(makeView("mug", "big0", 3, 20000));
+  EXPECT_EQ(db.catalogueVersion(), 3u);
+}
+
 }  // namespace
 }  // namespace objrec::test

@@ -181,7 +181,7 @@ TEST(model_db_process, WriteLockOfAnotherProcessBlocksWritersButNotReaders) {
   EXPECT_LT(Clock::now() - t0, 500ms) << "reads must not wait for the writer (they would take >= 1000 ms)";
 
   const auto t1 = Clock::now();
-  expectError([&] { db.addView(makeView("mug", "side", 2, 100)); }, ErrorCode::Database,
+  expectError([&] { db.addView(makeView("mug", "side", 2, 100)); }, ErrorCode::Busy,
               {"model database " + path + " is locked by another process", "1000 ms"});
   EXPECT_GE(Clock::now() - t1, 950ms) << "the busy timeout was not waited";
   EXPECT_EQ(db.catalogueVersion(), 1u);
@@ -200,7 +200,7 @@ TEST(model_db_process, ExclusiveLockOfAnotherProcessIsReportedAtOpen) {
   ChildProcess holder({kHelper, "hold-exclusive-lock", path});
   ASSERT_EQ(holder.readLine(10s).value_or("no output"), "locked");
   for (auto mode : {OpenMode::ReadOnly, OpenMode::ReadWrite}) {
-    expectError([&] { ModelDatabase::open(path, mode, false, 200ms); }, ErrorCode::Database,
+    expectError([&] { ModelDatabase::open(path, mode, false, 200ms); }, ErrorCode::Busy,
                 {path, "is locked by another process", "200 ms"});
   }
   holder.closeStdin();

@@ -75,7 +75,8 @@ enum class ReplyStatus {
   DeadlineExceeded,  ///< the deadline passed before the service had an answer
   InternalError,     ///< the service failed unexpectedly
   NotFound,          ///< enrolment: unknown object, view or dataset folder
-  DatabaseError,     ///< enrolment: the service's database refused the change
+  DatabaseError,     ///< enrolment: the service's database refused the change (read-only, full: `message` says)
+  Busy,              ///< enrolment: another writer held the database's lock past enrolment.db_busy_timeout_ms: retry
   NoService,         ///< client: no objrec-service was found on the domain in time
   Timeout,           ///< client: no reply arrived in time
   ServiceLost,       ///< client: the service went away while the request was in flight

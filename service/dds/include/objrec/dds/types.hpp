@@ -58,6 +58,7 @@ enum class WireStatus : std::uint8_t {
   InternalError = objrec_msg_dds__Status_Constants_INTERNAL_ERROR,
   NotFound = objrec_msg_dds__Status_Constants_NOT_FOUND,
   DatabaseError = objrec_msg_dds__Status_Constants_DATABASE_ERROR,
+  Busy = objrec_msg_dds__Status_Constants_BUSY,
 };
 
 }  // namespace objrec::dds
