@@ -221,12 +221,15 @@ struct Client::Impl {
     std::vector<std::pair<std::promise<EnrolmentReply>, EnrolmentReply>> lost_enrolments;
     {
       std::lock_guard<std::mutex> lock(mutex);
-      const bool was = servicePresent(), was_enrolment = enrolmentPresent();
+      // Pending requests are lost when the service's reply writer goes (its participant left or its lease
+      // expired), not when only its request reader does: a service shutting down deletes its readers first and
+      // still delivers the replies it owes.
+      const bool was = result_matched > 0, was_enrolment = enrolment_reply_matched > 0;
       request_matched = rq;
       result_matched = rs;
       enrolment_matched = eq;
       enrolment_reply_matched = es;
-      if (was && !servicePresent()) {
+      if (was && result_matched == 0) {
         for (auto& [id, p] : pending) {
           RecognitionReply r;
           r.status = ReplyStatus::ServiceLost;
@@ -238,7 +241,7 @@ struct Client::Impl {
         }
         pending.clear();
       }
-      if (was_enrolment && !enrolmentPresent()) {
+      if (was_enrolment && enrolment_reply_matched == 0) {
         for (auto& [id, p] : pending_enrolments) {
           EnrolmentReply r;
           r.status = ReplyStatus::ServiceLost;

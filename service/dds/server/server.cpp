@@ -867,14 +867,23 @@ void Server::Impl::shutdown() {
     }
     for (auto& job : enrolment_jobs.drain()) enrolmentReply(*job.request, WireStatus::Overloaded, bye, nullptr, job.received);
     dds::Sample<dds::RecognitionRequestMsg> req;
-    while (request_reader.takeValid(req)) reply(*req, WireStatus::Overloaded, bye, nullptr, Clock::now(), 0.0);
+    while (request_reader && request_reader.takeValid(req)) reply(*req, WireStatus::Overloaded, bye, nullptr, Clock::now(), 0.0);
     dds::Sample<dds::EnrolmentRequestMsg> enr;
-    while (enrolment_reader.takeValid(enr)) enrolmentReply(*enr, WireStatus::Overloaded, bye, nullptr, Clock::now());
+    while (enrolment_reader && enrolment_reader.takeValid(enr)) enrolmentReply(*enr, WireStatus::Overloaded, bye, nullptr, Clock::now());
   };
   try {
     answerLeftovers();
+    // 3. Nothing is accepted from here on: the request readers go now, not with the participant. Left in place
+    //    while the replies are acknowledged, they would take in (and acknowledge) requests for seconds only to
+    //    discard them unanswered; deleted, they unmatch, and a client's new request sees the service leave. What
+    //    arrived since the drain above is answered first (the window left is the few microseconds to the delete).
+    request_condition = dds::ReadCondition();
+    enrolment_condition = dds::ReadCondition();
+    answerLeftovers();
+    request_reader = {};
+    enrolment_reader = {};
     publishStatus();
-    // 3. Replies are only delivered once acknowledged; deleting the writers earlier could lose them.
+    // 4. Replies are only delivered once acknowledged; deleting the writers earlier could lose them.
     results.waitForAcks(std::chrono::milliseconds(2000));
     enrolment_replies.waitForAcks(std::chrono::milliseconds(1000));
     if (ros_writer) ros_writer.waitForAcks(std::chrono::milliseconds(500));
@@ -882,7 +891,7 @@ void Server::Impl::shutdown() {
     spdlog::error("event=shutdown_error what=\"{}\"", e.what());
   }
 
-  // 4. Entities in reverse order of creation -- waitset, conditions, writers, readers, topics -- and last
+  // 5. Entities in reverse order of creation -- waitset, conditions, writers, readers, topics -- and last
   //    dds_delete(participant), which would delete whatever was left under it.
   waitset = dds::WaitSet();
   {
@@ -918,7 +927,7 @@ void Server::Impl::shutdown() {
                "ros_image_sets={} ros_image_sets_dropped={}",
                served.load(), failed.load(), overloaded.load(), deadline_exceeded.load(), invalid_input.load(),
                ros_clouds.load(), ros_image_sets.load(), ros_image_sets_dropped.load());
-  // 5. The database is closed when the Server is destroyed (ModelStore, the first member created).
+  // 6. The database is closed when the Server is destroyed (ModelStore, the first member created).
 }
 
 // =============================================================================================================
