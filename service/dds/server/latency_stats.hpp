@@ -23,6 +23,25 @@ class LatencyStats {
   struct Percentiles {
     double p50 = 0, p95 = 0, p99 = 0;
   };
+  /// Values in the window.
+  std::size_t size() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return values_.size();
+  }
+
+  /// The nearest-rank `q` quantile of the window (0 < q <= 1); 0 when empty.
+  double quantile(double q) const {
+    std::vector<double> v;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      v = values_;
+    }
+    if (v.empty()) return 0;
+    const std::size_t rank = std::min(v.size(), std::size_t(std::max(1.0, std::ceil(q * double(v.size())))));
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(rank - 1), v.end());
+    return v[rank - 1];
+  }
+
   /// Nearest-rank percentiles of the window; zeros when empty.
   Percentiles percentiles() const {
     std::vector<double> v;

@@ -196,6 +196,10 @@ struct Server::Impl {
       ros_image_sets{0}, ros_image_sets_dropped{0};
   std::atomic<std::uint32_t> in_flight{0};
   LatencyStats latency;
+  // How long recent recognitions took once started, per input kind (POINT_CLOUD, STEREO, DEPTH): admission.
+  LatencyStats work_ms[3] = {LatencyStats(std::max<std::size_t>(1, options.admission_window)),
+                             LatencyStats(std::max<std::size_t>(1, options.admission_window)),
+                             LatencyStats(std::max<std::size_t>(1, options.admission_window))};
 
   explicit Impl(ServerOptions o)
       : options(std::move(o)),
@@ -584,6 +588,17 @@ void Server::Impl::processRequest(const dds::RecognitionRequestMsg& req, Clock::
     if (options.deadline && started_at >= *options.deadline)
       throw Error(ErrorCode::Timeout, "deadline of " + std::to_string(req.options.deadline_ms) +
                                           " ms passed before a worker was free (queued " + std::to_string(int(queue_ms)) + " ms)");
+    // ... nor, while others wait, one with less time left than a recognition takes (ServerOptions::
+    // admission_window): its worker goes to a request that can still be answered in time.
+    LatencyStats* kind_ms = req.input_kind < 3 ? &work_ms[req.input_kind] : nullptr;
+    if (options.deadline && kind_ms && this->options.admission_window > 0 && jobs.size() > 0 && kind_ms->size() >= 4) {
+      const double typical = kind_ms->quantile(0.5), left = msBetween(started_at, *options.deadline);
+      if (left < typical)
+        throw Error(ErrorCode::Timeout, "deadline of " + std::to_string(req.options.deadline_ms) + " ms: " +
+                                            std::to_string(int(left)) + " ms left after " + std::to_string(int(queue_ms)) +
+                                            " ms queued, less than recent recognitions take (median " +
+                                            std::to_string(int(typical)) + " ms) while others wait; not started");
+    }
     PointCloud cloud;
     if (req.input_kind == objrec_msg_dds__InputKind_Constants_POINT_CLOUD) {
       cloud = fromPointCloud2(dds::viewOf(req.cloud), params.input);
@@ -601,6 +616,7 @@ void Server::Impl::processRequest(const dds::RecognitionRequestMsg& req, Clock::
                                           std::to_string(int(msBetween(*options.deadline, Clock::now()))) +
                                           " ms after the deadline of " + std::to_string(req.options.deadline_ms) + " ms");
     status = dds::statusOf(*output);
+    if (kind_ms) kind_ms->add(msBetween(started_at, Clock::now()));
   } catch (const Error& e) {
     status = dds::recognitionStatusFor(e.code());
     message = e.what();
