@@ -1,7 +1,8 @@
 // objrec-bench-dds: what the DDS path costs and how it scales, against the real objrec-service on loopback.
 //
 //   objrec-bench-dds [--preset demo] [--requests 40] [--throughput-s 20] [--soak-s 600] [--domain 90]
-//                    [--workers 2] [--points 50000] [--work DIR]
+//                    [--workers 2] [--queue 64] [--points 50000] [--work DIR]
+//                    [--overload-s 0] [--overload-factor 10] [--overload-clients 4] [--deadline-ms 1000] [--phase-s 20]
 //
 // Data: the datagen preset (default demo: 6 objects x 6 views, enrolled with the real Enroller into a fresh
 // SQLite file), and for latency and throughput its first scene subsampled (every k-th point) to about --points
@@ -14,6 +15,12 @@
 //    with 2 workers on 2 cores).
 // 3. Soak: 2 clients replay every query and scene of the dataset in turn for --soak-s seconds; the service's RSS
 //    (/proc/<pid>/status VmRSS) every 10 s, and the growth after the first minute (target: flat).
+// 4. Overload (--overload-s > 0; issue 12 section 4): the capacity is measured first (--workers clients back to
+//    back for --phase-s), then --overload-clients clients send at --overload-factor times that rate, open loop
+//    (each request with a deadline of --deadline-ms), for --overload-s seconds, then the capacity again. Prints
+//    whether every request got exactly one answer and which (OK, OVERLOADED, DEADLINE_EXCEEDED, anything else),
+//    the OK round trip p50/p99 against the deadline, the service's RSS at the start, every 10 s and at the end,
+//    and the OK throughput before, during and after. `--requests 0 --throughput-s 0 --soak-s 0` runs it alone.
 // Also printed: the service's CPU use (cores, from /proc/<pid>/stat), since on a shared 2-core machine the ratio
 // is bounded by the cores the service actually gets. Not a test: it asserts nothing and is not run by ctest.
 #include "objrec/client.hpp"
@@ -36,6 +43,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <map>
+#include <mutex>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -73,7 +82,7 @@ long rssKb(pid_t pid) {
   return -1;
 }
 
-pid_t startService(const std::string& db, int domain, int workers, const std::string& log) {
+pid_t startService(const std::string& db, int domain, int workers, int queue, const std::string& log) {
   const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid == 0) {
@@ -82,9 +91,9 @@ pid_t startService(const std::string& db, int domain, int workers, const std::st
     const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fd, 1);
     dup2(fd, 2);
-    const std::string d = std::to_string(domain), w = std::to_string(workers);
+    const std::string d = std::to_string(domain), w = std::to_string(workers), qn = std::to_string(queue);
     execl(OBJREC_SERVICE_EXE, OBJREC_SERVICE_EXE, "--db", db.c_str(), "--domain", d.c_str(), "--interface", "lo",
-          "--workers", w.c_str(), "--queue", "64", "--log-level", "warn", (char*)nullptr);
+          "--workers", w.c_str(), "--queue", qn.c_str(), "--log-level", "error", (char*)nullptr);
     _exit(127);
   }
   return pid;
@@ -126,13 +135,160 @@ objrec::ClientOptions clientOptions(int domain) {
   return o;
 }
 
+/// OK answers per second of `n_clients` clients sending `cloud` back to back for `seconds` (closed loop).
+double capacity(int domain, const objrec::PointCloud& cloud, int n_clients, double seconds) {
+  std::vector<std::unique_ptr<objrec::Client>> clients;
+  for (int i = 0; i < n_clients; ++i) {
+    clients.push_back(std::make_unique<objrec::Client>(clientOptions(domain)));
+    clients.back()->waitForService(30s);
+  }
+  std::atomic<long> ok{0};
+  const auto t0 = Clock::now();
+  const auto end = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  std::vector<std::thread> threads;
+  for (auto& c : clients)
+    threads.emplace_back([&, c = c.get()] {
+      while (Clock::now() < end)
+        if (c->recognize(cloud, {}, 60s).ok()) ++ok;
+    });
+  for (auto& t : threads) t.join();
+  return double(ok) / std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// Section 4 of the header: capacity, then factor x capacity open loop with deadlines, then capacity again.
+void overload(pid_t service, int domain, const objrec::PointCloud& cloud, int workers, int n_clients, double factor,
+              double seconds, double phase_s, int deadline_ms) {
+  const long rss_start = rssKb(service);
+  const double before = capacity(domain, cloud, workers, phase_s);
+  if (before <= 0) throw std::runtime_error("no OK answer while measuring the capacity");
+  const double rate = factor * before;  // requests/s over all clients
+  std::printf("overload: capacity before %.2f OK/s (%d clients back to back, %.0f s); sending %.1f req/s (%.0fx) from %d "
+              "clients for %.0f s, deadline %d ms\n",
+              before, workers, phase_s, rate, factor, n_clients, seconds, deadline_ms);
+  std::fflush(stdout);
+
+  struct Answer {
+    int count = 0;
+    objrec::ReplyStatus status = objrec::ReplyStatus::InternalError;
+    double round_trip_ms = 0, service_ms = 0;
+    std::string message;
+  };
+  std::mutex mutex;
+  std::map<std::string, Answer> answers;  // request id -> what came back
+  std::atomic<long> sent{0}, ok_during{0};
+  std::vector<std::unique_ptr<objrec::Client>> clients;
+  for (int i = 0; i < n_clients; ++i) {
+    clients.push_back(std::make_unique<objrec::Client>(clientOptions(domain)));
+    clients.back()->waitForService(30s);
+  }
+  const objrec::PointCloud2Buffer wire = objrec::toPointCloud2(cloud);  // converted once: the clients only send
+  const auto t0 = Clock::now();
+  const auto end = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(double(n_clients) / rate));
+  std::vector<std::thread> threads;
+  for (auto& c : clients)
+    threads.emplace_back([&, c = c.get()] {
+      // Open loop: a request every `period` whatever the answers do (catching up after a blocked write).
+      for (auto next = Clock::now(); next < end; next += period) {
+        std::this_thread::sleep_until(next);
+        objrec::RequestOptions o;
+        o.deadline = Clock::now() + std::chrono::milliseconds(deadline_ms);
+        ++sent;
+        // The client's own timeout is well past the deadline: an answer the service owes is not cut short.
+        c->recognizeAsync(wire, o, std::chrono::milliseconds(deadline_ms + 10000), [&](objrec::RecognitionReply r) {
+          std::lock_guard<std::mutex> lock(mutex);
+          Answer& a = answers[r.request_id];
+          ++a.count;
+          a.status = r.status;
+          a.round_trip_ms = r.round_trip_ms;
+          a.service_ms = r.service_ms;
+          if (a.message.empty()) a.message = r.message;
+          if (r.ok() && Clock::now() <= end) ++ok_during;
+        });
+      }
+    });
+  std::vector<long> rss;
+  while (Clock::now() < end) {
+    rss.push_back(rssKb(service));
+    std::this_thread::sleep_until(std::min(end, Clock::now() + 10s));
+  }
+  for (auto& t : threads) t.join();
+  const double during_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  // Every answer is due by deadline + client timeout; wait for the stragglers.
+  const auto wait_end = Clock::now() + std::chrono::milliseconds(deadline_ms + 15000);
+  while (Clock::now() < wait_end) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (long(answers.size()) >= sent) break;
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  clients.clear();  // answers anything still pending (SERVICE_LOST), so the tally below is final
+  const double after = capacity(domain, cloud, workers, phase_s);
+  const long rss_end = rssKb(service);
+
+  std::map<objrec::ReplyStatus, long> statuses;
+  std::map<std::string, long> late_kinds;  // DEADLINE_EXCEEDED by where it was noticed (the message without numbers)
+  long duplicates = 0;
+  std::vector<double> ok_ms, ok_service_ms;
+  std::string other;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& [id, a] : answers) {
+      ++statuses[a.status];
+      if (a.count != 1) ++duplicates;
+      if (a.status == objrec::ReplyStatus::DeadlineExceeded) {
+        std::string kind;
+        for (char ch : a.message) kind += (ch >= '0' && ch <= '9') ? 'N' : ch;
+        std::string squeezed;  // "NNN" -> "N"
+        for (char ch : kind)
+          if (!(ch == 'N' && !squeezed.empty() && squeezed.back() == 'N')) squeezed += ch;
+        ++late_kinds[squeezed];
+      }
+      if (a.status == objrec::ReplyStatus::Ok || a.status == objrec::ReplyStatus::NoMatch) {
+        ok_ms.push_back(a.round_trip_ms);
+        ok_service_ms.push_back(a.service_ms);
+      }
+      else if (a.status != objrec::ReplyStatus::Overloaded && a.status != objrec::ReplyStatus::DeadlineExceeded &&
+               other.size() < 400)
+        other += std::string(" ") + objrec::toString(a.status) + " (" + a.message + ");";
+    }
+  }
+  const long ok = statuses[objrec::ReplyStatus::Ok] + statuses[objrec::ReplyStatus::NoMatch];
+  const long expected = statuses[objrec::ReplyStatus::Overloaded] + statuses[objrec::ReplyStatus::DeadlineExceeded] + ok;
+  const long answered = long(answers.size());
+  std::printf("overload: %ld sent (%.1f req/s achieved), %ld answered, %ld without an answer, %ld answered more than once\n",
+              sent.load(), double(sent) / during_s, answered, sent.load() - answered, duplicates);
+  std::printf("  answers: OK %ld | OVERLOADED %ld | DEADLINE_EXCEEDED %ld | other %ld%s\n", ok,
+              statuses[objrec::ReplyStatus::Overloaded], statuses[objrec::ReplyStatus::DeadlineExceeded],
+              answered - expected, other.empty() ? "" : (":" + other).c_str());
+  for (const auto& [kind, n] : late_kinds) std::printf("    DEADLINE_EXCEEDED %ld x \"%s\"\n", n, kind.c_str());
+  // The service holds the deadline on its clock, from receipt; the client's round trip adds the transport both
+  // ways (and the time a request waits in the service's DDS reader before it is taken).
+  const double p99 = percentile(ok_ms, 0.99), service_p99 = percentile(ok_service_ms, 0.99);
+  std::printf("  OK round trip (client) p50 %.0f ms, p99 %.0f ms, max %.0f ms | service receipt-to-reply p99 %.0f ms, "
+              "max %.0f ms | deadline %d ms (client p99 under it: %s; service p99: %s)\n",
+              percentile(ok_ms, 0.5), p99, ok_ms.empty() ? 0.0 : *std::max_element(ok_ms.begin(), ok_ms.end()),
+              service_p99, ok_service_ms.empty() ? 0.0 : *std::max_element(ok_service_ms.begin(), ok_service_ms.end()),
+              deadline_ms, p99 < deadline_ms ? "yes" : "NO", service_p99 < deadline_ms ? "yes" : "NO");
+  std::printf("  OK throughput: before %.2f/s | during %.2f/s | after %.2f/s (after/before %.2f)\n", before,
+              double(ok_during) / during_s, after, after / before);
+  std::printf("  service RSS [MiB]: start %.1f | during", double(rss_start) / 1024);
+  for (long kb : rss) std::printf(" %.1f", double(kb) / 1024);
+  std::printf(" | end %.1f (end - start %+.1f)\n", double(rss_end) / 1024, double(rss_end - rss_start) / 1024);
+  const bool held = sent == answered && duplicates == 0 && answered == expected && service_p99 < deadline_ms;
+  std::printf("overload verdict: %s\n", held ? "every request answered exactly once with OK / OVERLOADED / "
+                                              "DEADLINE_EXCEEDED, OK p99 under the deadline on the service's clock"
+                                            : "NOT held (see above)");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"objrec-bench-dds: DDS latency vs offline, throughput with 1 and 4 clients, service memory over a soak"};
   std::string preset = "demo", work;
-  int requests = 40, domain = 90, workers = 2;
-  double throughput_s = 20, soak_s = 600;
+  int requests = 40, domain = 90, workers = 2, queue = 64, overload_clients = 4, deadline_ms = 1000;
+  double throughput_s = 20, soak_s = 600, overload_s = 0, overload_factor = 10, phase_s = 20;
   std::size_t points = 50000;
   app.add_option("--preset", preset, "datagen preset for the database and the clouds")->capture_default_str();
   app.add_option("--requests", requests, "latency rounds (offline + DDS each)")->capture_default_str();
@@ -141,6 +297,14 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain (loopback)")->capture_default_str();
   app.add_option("--workers", workers, "service workers")->capture_default_str();
   app.add_option("--points", points, "points of the latency / throughput cloud")->capture_default_str();
+  app.add_option("--queue", queue, "service queue (--queue of objrec-service)")->capture_default_str();
+  app.add_option("--overload-s", overload_s, "seconds of the overload run (0 = skip; 600 for the README figure)")
+      ->capture_default_str();
+  app.add_option("--overload-factor", overload_factor, "overload rate as a multiple of the measured capacity")
+      ->capture_default_str();
+  app.add_option("--overload-clients", overload_clients, "clients sending the overload")->capture_default_str();
+  app.add_option("--deadline-ms", deadline_ms, "deadline of every overload request")->capture_default_str();
+  app.add_option("--phase-s", phase_s, "seconds of the capacity runs before and after the overload")->capture_default_str();
   app.add_option("--work", work, "folder for the dataset, database and service log (default: a temp folder)");
   CLI11_PARSE(app, argc, argv);
 
@@ -183,7 +347,7 @@ int main(int argc, char** argv) {
   params.threads = 1;  // as the service's --threads-per-request default
   const objrec::Recognizer offline(params, objrec::ModelLibrary::build(std::move(views), params, version));
 
-  const pid_t service = startService(db, domain, workers, work + "/service.log");
+  const pid_t service = startService(db, domain, workers, queue, work + "/service.log");
   int rc = 0;
   try {
     objrec::Client client(clientOptions(domain));
@@ -200,7 +364,7 @@ int main(int argc, char** argv) {
                 }().c_str());
 
     // ---- 1. latency ----------------------------------------------------------------------------------------
-    for (int i = 0; i < 3; ++i) {  // warm-up: discovery, caches, allocator
+    for (int i = 0; i < 3 && requests > 0; ++i) {  // warm-up: discovery, caches, allocator
       (void)offline.recognize(cloud);
       (void)client.recognize(cloud, {}, 30s);
     }
@@ -221,11 +385,11 @@ int main(int argc, char** argv) {
       transport_ms.push_back(r.round_trip_ms - r.service_ms);
     }
     const double off50 = percentile(off, 0.5), dds50 = percentile(dds, 0.5);
-    std::printf("latency (%d rounds, %zu points): offline p50 %.1f ms p95 %.1f ms | DDS round trip p50 %.1f ms p95 %.1f ms "
+    if (requests > 0) std::printf("latency (%d rounds, %zu points): offline p50 %.1f ms p95 %.1f ms | DDS round trip p50 %.1f ms p95 %.1f ms "
                 "| DDS - offline p50 %+.1f ms (target <= +5 ms: %s)\n",
                 requests, cloud.size(), off50, percentile(off, 0.95), dds50, percentile(dds, 0.95), dds50 - off50,
                 dds50 <= off50 + 5 ? "met" : "NOT met");
-    std::printf("  of the DDS round trip: service receipt-to-reply p50 %.1f ms, transport (round trip - service) p50 %.1f "
+    if (requests > 0) std::printf("  of the DDS round trip: service receipt-to-reply p50 %.1f ms, transport (round trip - service) p50 %.1f "
                 "ms p95 %.1f ms; CPU per request: offline %.1f ms (this process), service %.1f ms\n",
                 percentile(service_ms, 0.5), percentile(transport_ms, 0.5), percentile(transport_ms, 0.95),
                 1000 * off_cpu / requests, 1000 * dds_cpu / requests);
@@ -299,6 +463,10 @@ int main(int argc, char** argv) {
                   double(samples.back().second) / 1024, double(peak) / 1024,
                   double(samples.back().second - after_warmup) / 1024);
     }
+
+    // ---- 4. overload -----------------------------------------------------------------------------------------
+    if (overload_s > 0) overload(service, domain, cloud, workers, overload_clients, overload_factor, overload_s,
+                                 phase_s, deadline_ms);
   } catch (const std::exception& e) {
     std::cerr << "objrec-bench-dds: " << e.what() << "\n";
     rc = 1;
