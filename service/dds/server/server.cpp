@@ -589,14 +589,15 @@ void Server::Impl::processRequest(const dds::RecognitionRequestMsg& req, Clock::
       throw Error(ErrorCode::Timeout, "deadline of " + std::to_string(req.options.deadline_ms) +
                                           " ms passed before a worker was free (queued " + std::to_string(int(queue_ms)) + " ms)");
     // ... nor, while others wait, one with less time left than a recognition takes (ServerOptions::
-    // admission_window): its worker goes to a request that can still be answered in time.
+    // admission_window): its worker goes to a request that can still be answered in time. The 90th percentile,
+    // not the median: a request started with the median left aborts half-way about as often as it finishes.
     LatencyStats* kind_ms = req.input_kind < 3 ? &work_ms[req.input_kind] : nullptr;
     if (options.deadline && kind_ms && this->options.admission_window > 0 && jobs.size() > 0 && kind_ms->size() >= 4) {
-      const double typical = kind_ms->quantile(0.5), left = msBetween(started_at, *options.deadline);
+      const double typical = kind_ms->quantile(0.9), left = msBetween(started_at, *options.deadline);
       if (left < typical)
         throw Error(ErrorCode::Timeout, "deadline of " + std::to_string(req.options.deadline_ms) + " ms: " +
                                             std::to_string(int(left)) + " ms left after " + std::to_string(int(queue_ms)) +
-                                            " ms queued, less than recent recognitions take (median " +
+                                            " ms queued, less than recent recognitions take (p90 " +
                                             std::to_string(int(typical)) + " ms) while others wait; not started");
     }
     PointCloud cloud;

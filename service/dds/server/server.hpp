@@ -49,8 +49,8 @@ struct ServerOptions {
   std::chrono::milliseconds db_poll_period{2000};  ///< how often the file is checked for outside changes
   std::size_t max_clients = 256;   ///< reply writers per kind, at most
   std::chrono::seconds client_idle{60};  ///< a client's reply writer is deleted after this long unmatched
-  /// While other requests wait, one with a deadline is not started when less time is left than the median of
-  /// the last `admission_window` recognitions of its input kind: it is answered DEADLINE_EXCEEDED at once, and
+  /// While other requests wait, one with a deadline is not started when less time is left than 90 % of the
+  /// last `admission_window` recognitions of its input kind took: it is answered DEADLINE_EXCEEDED at once, and
   /// the worker goes to a request that can still be answered in time (under overload, requests that aborted
   /// half-way took every worker and almost none finished). With nobody waiting every request is tried.
   /// 0 = start every request whose deadline has not passed yet.
