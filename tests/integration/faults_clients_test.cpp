@@ -142,6 +142,7 @@ TEST_F(ClientFaults, AServiceKilledAndRestartedUnderLiveClientsLeavesNoCallWaiti
     std::string unexpected;
   };
   std::vector<Tally> tallies(kClients);
+  std::mutex tally_mutex;  // the main thread reads the tallies while the clients' threads write them
   std::vector<std::thread> threads;
   std::atomic<int> ready{0};
   for (int c = 0; c < kClients; ++c) {
@@ -155,12 +156,15 @@ TEST_F(ClientFaults, AServiceKilledAndRestartedUnderLiveClientsLeavesNoCallWaiti
         const int ph = phase;
         const auto t0 = Clock::now();
         const RecognitionReply r = client.recognize(big, {}, kCallTimeout);
-        t.longest_ms = std::max(t.longest_ms, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-        ++t.statuses[r.status];
-        if (ph == 2 && r.ok()) ++t.ok_after_restart;
-        const bool expected = r.ok() || r.status == ReplyStatus::ServiceLost || r.status == ReplyStatus::Timeout ||
-                              r.status == ReplyStatus::NoService || r.status == ReplyStatus::Overloaded;
-        if (!expected) t.unexpected += std::string(toString(r.status)) + ": " + r.message + "\n";
+        {
+          std::lock_guard<std::mutex> lock(tally_mutex);
+          t.longest_ms = std::max(t.longest_ms, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+          ++t.statuses[r.status];
+          if (ph == 2 && r.ok()) ++t.ok_after_restart;
+          const bool expected = r.ok() || r.status == ReplyStatus::ServiceLost || r.status == ReplyStatus::Timeout ||
+                                r.status == ReplyStatus::NoService || r.status == ReplyStatus::Overloaded;
+          if (!expected) t.unexpected += std::string(toString(r.status)) + ": " + r.message + "\n";
+        }
         if (!r.ok()) std::this_thread::sleep_for(100ms);
       }
     });
@@ -172,6 +176,7 @@ TEST_F(ClientFaults, AServiceKilledAndRestartedUnderLiveClientsLeavesNoCallWaiti
   };
   EXPECT_TRUE(until([&] { return ready == kClients; }, 30s)) << service->log();
   auto oks = [&] {
+    std::lock_guard<std::mutex> lock(tally_mutex);
     int n = 0;
     for (auto& t : tallies) n += t.statuses[ReplyStatus::Ok] + t.statuses[ReplyStatus::NoMatch];
     return n;
@@ -184,6 +189,7 @@ TEST_F(ClientFaults, AServiceKilledAndRestartedUnderLiveClientsLeavesNoCallWaiti
   phase = 2;
   service->start();
   EXPECT_TRUE(until([&] {
+    std::lock_guard<std::mutex> lock(tally_mutex);
     for (auto& t : tallies)
       if (t.ok_after_restart < 2) return false;
     return true;
