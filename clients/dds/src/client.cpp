@@ -45,6 +45,7 @@ ReplyStatus fromWire(std::uint8_t s) {
     case WireStatus::InternalError: return ReplyStatus::InternalError;
     case WireStatus::NotFound: return ReplyStatus::NotFound;
     case WireStatus::DatabaseError: return ReplyStatus::DatabaseError;
+    case WireStatus::Busy: return ReplyStatus::Busy;
   }
   return ReplyStatus::InternalError;
 }
@@ -82,6 +83,7 @@ const char* toString(ReplyStatus s) {
     case ReplyStatus::InternalError: return "INTERNAL_ERROR";
     case ReplyStatus::NotFound: return "NOT_FOUND";
     case ReplyStatus::DatabaseError: return "DATABASE_ERROR";
+    case ReplyStatus::Busy: return "BUSY";
     case ReplyStatus::NoService: return "NO_SERVICE";
     case ReplyStatus::Timeout: return "TIMEOUT";
     case ReplyStatus::ServiceLost: return "SERVICE_LOST";
@@ -97,6 +99,7 @@ ErrorCode errorCodeOf(ReplyStatus s) {
     case ReplyStatus::InvalidInput: return ErrorCode::InvalidInput;
     case ReplyStatus::NotFound: return ErrorCode::NotFound;
     case ReplyStatus::DatabaseError: return ErrorCode::Database;
+    case ReplyStatus::Busy: return ErrorCode::Busy;
     case ReplyStatus::Overloaded:
     case ReplyStatus::DeadlineExceeded:
     case ReplyStatus::NoService:
@@ -240,12 +243,15 @@ struct Client::Impl {
     std::vector<std::pair<std::promise<EnrolmentReply>, EnrolmentReply>> lost_enrolments;
     {
       std::lock_guard<std::mutex> lock(mutex);
-      const bool was = servicePresent(), was_enrolment = enrolmentPresent();
+      // Pending requests are lost when the service's reply writer goes (its participant left or its lease
+      // expired), not when only its request reader does: a service shutting down deletes its readers first and
+      // still delivers the replies it owes.
+      const bool was = result_matched > 0, was_enrolment = enrolment_reply_matched > 0;
       request_matched = rq;
       result_matched = rs;
       enrolment_matched = eq;
       enrolment_reply_matched = es;
-      if (was && !servicePresent()) {
+      if (was && result_matched == 0) {
         for (auto& [id, p] : pending) {
           RecognitionReply r;
           r.status = ReplyStatus::ServiceLost;
@@ -257,7 +263,7 @@ struct Client::Impl {
         }
         pending.clear();
       }
-      if (was_enrolment && !enrolmentPresent()) {
+      if (was_enrolment && enrolment_reply_matched == 0) {
         for (auto& [id, p] : pending_enrolments) {
           EnrolmentReply r;
           r.status = ReplyStatus::ServiceLost;

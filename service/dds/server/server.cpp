@@ -196,6 +196,10 @@ struct Server::Impl {
       ros_image_sets{0}, ros_image_sets_dropped{0};
   std::atomic<std::uint32_t> in_flight{0};
   LatencyStats latency;
+  // How long recent recognitions took once started, per input kind (POINT_CLOUD, STEREO, DEPTH): admission.
+  LatencyStats work_ms[3] = {LatencyStats(std::max<std::size_t>(1, options.admission_window)),
+                             LatencyStats(std::max<std::size_t>(1, options.admission_window)),
+                             LatencyStats(std::max<std::size_t>(1, options.admission_window))};
 
   explicit Impl(ServerOptions o)
       : options(std::move(o)),
@@ -587,6 +591,18 @@ void Server::Impl::processRequest(const dds::RecognitionRequestMsg& req, Clock::
     if (options.deadline && started_at >= *options.deadline)
       throw Error(ErrorCode::Timeout, "deadline of " + std::to_string(req.options.deadline_ms) +
                                           " ms passed before a worker was free (queued " + std::to_string(int(queue_ms)) + " ms)");
+    // ... nor, while others wait, one with less time left than a recognition takes (ServerOptions::
+    // admission_window): its worker goes to a request that can still be answered in time. The 90th percentile,
+    // not the median: a request started with the median left aborts half-way about as often as it finishes.
+    LatencyStats* kind_ms = req.input_kind < 3 ? &work_ms[req.input_kind] : nullptr;
+    if (options.deadline && kind_ms && this->options.admission_window > 0 && jobs.size() > 0 && kind_ms->size() >= 4) {
+      const double typical = kind_ms->quantile(0.9), left = msBetween(started_at, *options.deadline);
+      if (left < typical)
+        throw Error(ErrorCode::Timeout, "deadline of " + std::to_string(req.options.deadline_ms) + " ms: " +
+                                            std::to_string(int(left)) + " ms left after " + std::to_string(int(queue_ms)) +
+                                            " ms queued, less than recent recognitions take (p90 " +
+                                            std::to_string(int(typical)) + " ms) while others wait; not started");
+    }
     PointCloud cloud;
     if (req.input_kind == objrec_msg_dds__InputKind_Constants_POINT_CLOUD) {
       cloud = fromPointCloud2(dds::viewOf(req.cloud), params.input);
@@ -604,6 +620,7 @@ void Server::Impl::processRequest(const dds::RecognitionRequestMsg& req, Clock::
                                           std::to_string(int(msBetween(*options.deadline, Clock::now()))) +
                                           " ms after the deadline of " + std::to_string(req.options.deadline_ms) + " ms");
     status = dds::statusOf(*output);
+    if (kind_ms) kind_ms->add(msBetween(started_at, Clock::now()));
   } catch (const Error& e) {
     status = dds::recognitionStatusFor(e.code());
     message = e.what();
@@ -870,14 +887,23 @@ void Server::Impl::shutdown() {
     }
     for (auto& job : enrolment_jobs.drain()) enrolmentReply(*job.request, WireStatus::Overloaded, bye, nullptr, job.received);
     dds::Sample<dds::RecognitionRequestMsg> req;
-    while (request_reader.takeValid(req)) reply(*req, WireStatus::Overloaded, bye, nullptr, Clock::now(), 0.0);
+    while (request_reader && request_reader.takeValid(req)) reply(*req, WireStatus::Overloaded, bye, nullptr, Clock::now(), 0.0);
     dds::Sample<dds::EnrolmentRequestMsg> enr;
-    while (enrolment_reader.takeValid(enr)) enrolmentReply(*enr, WireStatus::Overloaded, bye, nullptr, Clock::now());
+    while (enrolment_reader && enrolment_reader.takeValid(enr)) enrolmentReply(*enr, WireStatus::Overloaded, bye, nullptr, Clock::now());
   };
   try {
     answerLeftovers();
+    // 3. Nothing is accepted from here on: the request readers go now, not with the participant. Left in place
+    //    while the replies are acknowledged, they would take in (and acknowledge) requests for seconds only to
+    //    discard them unanswered; deleted, they unmatch, and a client's new request sees the service leave. What
+    //    arrived since the drain above is answered first (the window left is the few microseconds to the delete).
+    request_condition = dds::ReadCondition();
+    enrolment_condition = dds::ReadCondition();
+    answerLeftovers();
+    request_reader = {};
+    enrolment_reader = {};
     publishStatus();
-    // 3. Replies are only delivered once acknowledged; deleting the writers earlier could lose them.
+    // 4. Replies are only delivered once acknowledged; deleting the writers earlier could lose them.
     results.waitForAcks(std::chrono::milliseconds(2000));
     enrolment_replies.waitForAcks(std::chrono::milliseconds(1000));
     if (ros_writer) ros_writer.waitForAcks(std::chrono::milliseconds(500));
@@ -885,7 +911,7 @@ void Server::Impl::shutdown() {
     spdlog::error("event=shutdown_error what=\"{}\"", e.what());
   }
 
-  // 4. Entities in reverse order of creation -- waitset, conditions, writers, readers, topics -- and last
+  // 5. Entities in reverse order of creation -- waitset, conditions, writers, readers, topics -- and last
   //    dds_delete(participant), which would delete whatever was left under it.
   waitset = dds::WaitSet();
   {
@@ -921,7 +947,7 @@ void Server::Impl::shutdown() {
                "ros_image_sets={} ros_image_sets_dropped={}",
                served.load(), failed.load(), overloaded.load(), deadline_exceeded.load(), invalid_input.load(),
                ros_clouds.load(), ros_image_sets.load(), ros_image_sets_dropped.load());
-  // 5. The database is closed when the Server is destroyed (ModelStore, the first member created).
+  // 6. The database is closed when the Server is destroyed (ModelStore, the first member created).
 }
 
 // =============================================================================================================
