@@ -2,6 +2,7 @@
 //
 //   objrec-enroll --db models.db add --object mug --view front [--viewpoint x,y,z] [--replace] f1.pcd f2.pcd ...
 //   objrec-enroll --db models.db import --dataset DIR [--replace] [--jobs N] [--stop-on-error]
+//   objrec-enroll --db models.db --dataset DIR     (the short form of import, as scripts outside the project use it)
 //   objrec-enroll --db models.db list | show OBJECT [VIEW] | remove OBJECT [VIEW] | export OBJECT VIEW OUT.pcd
 //   objrec-enroll --db models.db reindex | check
 //   objrec-enroll [--config FILE] print-config
@@ -584,7 +585,7 @@ int main(int argc, char** argv) {
   objrec::cli::setupLogging("objrec-enroll");
   CLI::App app{"objrec-enroll: add, import, inspect and maintain the objects of an objrec model database"};
   app.footer(objrec::cli::exitCodeHelp());
-  app.require_subcommand(1);
+  app.require_subcommand(0, 1);  // none: the short form --dataset DIR (import)
   app.fallthrough();  // global options may also follow the command
 
   GlobalOptions g;
@@ -599,6 +600,8 @@ int main(int argc, char** argv) {
                  "with --service: DDS Security identity folder (scripts/make-security.sh DIR: DIR/enroller); "
                  "default: --config's dds.security");
   app.add_option("--timeout-ms", g.timeout_ms, "with --service: how long to wait for a reply")->capture_default_str();
+  std::string short_dataset;
+  app.add_option("--dataset", short_dataset, "without a command: import this dataset folder (= import --dataset DIR)");
 
   AddOptions add;
   auto* add_cmd = app.add_subcommand("add", "build one view from frames of one viewpoint and store it");
@@ -646,6 +649,16 @@ int main(int argc, char** argv) {
     objrec::cli::setVerbose(g.verbose);
     const objrec::Config config = objrec::cli::loadConfigOrDefaults(g.config);
     objrec::validateConfig(config);
+    const bool short_import = app.get_subcommands().empty();
+    if (short_import) {
+      if (short_dataset.empty())
+        throw Error(ErrorCode::InvalidInput, "a command is needed (add, import, list, show, remove, export, reindex, "
+                                             "check, print-config), or --dataset DIR to import a dataset folder");
+      imp.dataset = short_dataset;
+    } else if (!short_dataset.empty()) {
+      throw Error(ErrorCode::InvalidInput, "--dataset before the command is the short form of import; give it after "
+                                           "'import', or give no command");
+    }
     if (*print_cmd) {
       std::cout << objrec::configToYaml(config, true);
       return 0;
@@ -653,14 +666,14 @@ int main(int argc, char** argv) {
     if (g.service) {
       if (!g.db.empty()) throw Error(ErrorCode::InvalidInput, "give either --db FILE or --service, not both");
       if (*add_cmd) return svcAdd(g, config, add);
-      if (*import_cmd) return svcImport(g, imp);
+      if (*import_cmd || short_import) return svcImport(g, imp);
       if (*list_cmd) return svcList(g);
       if (*show_cmd) return svcShow(g, show);
       if (*remove_cmd) return svcRemove(g, rm);
       throw Error(ErrorCode::InvalidInput, "export, reindex and check work on a database file only (--db FILE)");
     }
     if (*add_cmd) return cmdAdd(g, config, add);
-    if (*import_cmd) return cmdImport(g, config, imp);
+    if (*import_cmd || short_import) return cmdImport(g, config, imp);
     if (*list_cmd) return cmdList(g);
     if (*show_cmd) return cmdShow(g, show);
     if (*remove_cmd) return cmdRemove(g, rm);

@@ -143,6 +143,28 @@ TEST(EnrollCli, ImportListShowExportRemoveReindexCheck) {
   EXPECT_NE(r.out.find("0.03"), std::string::npos);
 }
 
+// `objrec-enroll --db FILE --dataset DIR`, the form scripts outside the project use, is import.
+TEST(EnrollCli, TheShortFormDbDatasetImports) {
+  TempDir tmp("enroll-short");
+  const std::string data = test::makeDataset(test::smallSpec({"mug", "hammer"}, 2), tmp / "data");
+  const std::string db = tmp / "models.db";
+  auto r = enroll(tmp, "--db " + q(db) + " --dataset " + q(data) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["imported"], 4);
+  EXPECT_EQ(j["failed"], 0);
+  r = enroll(tmp, "--db " + q(db) + " --dataset " + q(data));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("skipped 4"), std::string::npos) << r.out;
+  // Neither a command nor --dataset: a usage error that names both.
+  r = enroll(tmp, "--db " + q(db));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--dataset DIR"), std::string::npos) << r.err;
+  // Both: ambiguous, refused.
+  r = enroll(tmp, "--db " + q(db) + " --dataset " + q(data) + " list");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+}
+
 TEST(EnrollCli, BadInputsFailWithTheirExitCodesAndCreateNothing) {
   TempDir tmp("enroll-bad");
   const std::string missing = tmp / "missing.db";
