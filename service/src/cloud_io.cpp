@@ -114,6 +114,13 @@ void checkPcdHeader(const std::string& path, const InputLimits& limits) {
   while (header_bytes < 65536 && std::getline(in, line)) {
     header_bytes += line.size() + 1;
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    // The header is text. PCL's reader, given a NUL or other control byte in it (a comment line too), reads the
+    // body with a wrong length (found by the fuzzer: a 100 TB allocation in PCDReader::read).
+    for (const char c : line)
+      if (static_cast<unsigned char>(c) < 0x20 && c != '\t')
+        throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': control byte " +
+                                                 std::to_string(int(static_cast<unsigned char>(c))) +
+                                                 " in the header: not a PCD header");
     if (line.empty() || line[0] == '#') continue;
     std::istringstream ss(line);
     std::string key;
