@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <cstring>
 #include <filesystem>
 
 namespace objrec::stereo {
@@ -68,7 +69,15 @@ Image toImage(const ImageView& v, const std::string& what) {
                                              std::to_string(std::size_t(v.height) * v.step) + " expected");
   Image img;
   img.encoding = e;
-  img.mat = cv::Mat(int(v.height), int(v.width), type, const_cast<std::uint8_t*>(v.data), v.step);
+  if (v.step % CV_ELEM_SIZE1(type) == 0) {
+    img.mat = cv::Mat(int(v.height), int(v.width), type, const_cast<std::uint8_t*>(v.data), v.step);
+  } else {
+    // A message may pad its rows by any number of bytes; cv::Mat needs a step that is a multiple of the channel
+    // size (found by the fuzzer: an uncaught cv::Exception), so such rows are copied into a packed image.
+    img.mat = cv::Mat(int(v.height), int(v.width), type);
+    for (int r = 0; r < img.mat.rows; ++r)
+      std::memcpy(img.mat.ptr<std::uint8_t>(r), v.data + std::size_t(r) * v.step, std::size_t(v.width) * pixel);
+  }
   const bool multibyte = CV_ELEM_SIZE1(type) > 1;
   if (v.is_bigendian && multibyte) {  // the host is little-endian (x86/ARM): swap into a copy
     cv::Mat copy = img.mat.clone();
