@@ -67,6 +67,15 @@ void visitConfig(Config& c, V& v) {
   v.field("enabled", s.enabled, "", {}, "false = every view is a candidate (the seed's exhaustive loop)");
   v.field("max_objects", s.max_objects, "", Range{1, 100000}, "objects whose views go on to RANSAC");
   v.field("views_per_object", s.views_per_object, "", Range{1, 1000}, "nearest views of each shortlisted object");
+  v.field("vote_objects", s.vote_objects, "", Range{0, 100000},
+          "objects added by the votes of the cluster's local features (robust to a missing part); 0 = none");
+  v.field("vote_neighbours", s.vote_neighbours, "", Range{1, 1000},
+          "model keypoints (over every view) each cluster keypoint votes with, once per object");
+  v.field("vote_view_keypoints", s.vote_view_keypoints, "", Range{0, 1e6},
+          "keypoints of each view that vote, evenly spread (equal say per view; 0 = all)");
+  v.field("vote_approximate", s.vote_approximate, "", {},
+          "search the votes with FLANN's hierarchical k-means tree (false = nanoflann's exact k-d tree)");
+  v.field("vote_checks", s.vote_checks, "", Range{1, 1e6}, "leaves the k-means tree visits per cluster keypoint (more = closer to exact)");
   v.field("size_margin", s.size_margin, "", Range{0, 10}, "a cluster may exceed an object's extent by this share");
   v.field("extent_trim", s.extent_trim, "", Range{0, 0.2},
           "the cluster's extent is taken between these quantiles along each axis (stray points do not count)");

@@ -169,6 +169,25 @@ std::shared_ptr<const ModelLibrary> ModelLibrary::build(std::vector<ModelViewDat
   rows.reserve(lib->views_.size() * std::size_t(dim));
   for (const auto& v : lib->views_) rows.insert(rows.end(), v->data.global_descriptor.begin(), v->data.global_descriptor.end());
   global->descriptors = std::make_unique<FeatureIndex>(std::move(rows), dim);
+  // The shortlist's vote index, only when votes are asked for (it holds every view's keypoints).
+  std::vector<float> keypoint_rows;
+  const ShortlistParams& shortlist = recognition.shortlist;
+  for (std::size_t o = 0; o < lib->objects_.size() && shortlist.enabled && shortlist.vote_objects > 0; ++o)
+    for (const auto& v : lib->objects_[o]->views) {
+      if (v->data.fpfh.empty()) continue;
+      const FpfhSet& set = v->data.fpfh.front();
+      const std::size_t cap = shortlist.vote_view_keypoints > 0 ? std::size_t(shortlist.vote_view_keypoints) : set.size();
+      const std::size_t n = std::min(cap, set.size());
+      for (std::size_t i = 0; i < n; ++i) {
+        const float* row = set.row(set.size() * i / n);  // evenly spread over the view's keypoints
+        keypoint_rows.insert(keypoint_rows.end(), row, row + kFpfhSize);
+      }
+      global->keypoint_object.insert(global->keypoint_object.end(), n, std::uint32_t(o));
+    }
+  FeatureSearch vote_search;
+  vote_search.approximate = shortlist.vote_approximate;
+  vote_search.checks = shortlist.vote_checks;
+  global->keypoints = std::make_unique<FeatureIndex>(std::move(keypoint_rows), kFpfhSize, vote_search);
   lib->global_index_ = std::move(global);
   return lib;
 }

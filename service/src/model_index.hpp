@@ -23,6 +23,8 @@ struct ObjectIndex {
 
 struct ModelLibrary::GlobalIndex {
   std::unique_ptr<FeatureIndex> descriptors;  ///< one row per view, in views() order
+  std::unique_ptr<FeatureIndex> keypoints;    ///< every view's FPFH rows of the first radius, views() order
+  std::vector<std::uint32_t> keypoint_object; ///< per keypoints row: index of its object in objects()
 };
 
 }  // namespace objrec

@@ -90,10 +90,16 @@ struct ClusterFeatures {
 ClusterFeatures describeCluster(const ClusterIndices& cluster, const Scene& scene, const FeatureParams& features,
                                 const RansacParams& ransac, float context, float noise_radius, float extent_trim);
 
-/// Candidate views for a cluster: FLANN search over the views' global descriptors, then size checks.
-/// `allowed` (may be empty = all) restricts the objects. Returned in increasing descriptor distance.
+/// Candidate views for a cluster: the objects nearest by their views' global descriptors (max_objects), then
+/// the objects its local features vote for (vote_objects), each after the size checks, and each object's
+/// nearest views. `allowed` (may be empty = all) restricts the objects. Returned in increasing descriptor distance.
 std::vector<const ModelView*> shortlistViews(const ClusterFeatures& cluster, const ModelLibrary& library,
                                              const ShortlistParams& params, const std::vector<const ObjectModel*>& allowed);
+
+/// Per object of the library (objects() order): how many of the cluster's keypoints (first FPFH radius) have one
+/// of the object's model keypoints, over every view, among their `neighbours` nearest. All zero when the library
+/// was built without votes (ShortlistParams::vote_objects 0).
+std::vector<std::size_t> localFeatureVotes(const ClusterFeatures& cluster, const ModelLibrary& library, int neighbours);
 
 /// A rigid alignment of a cluster to a model: T_object_work maps cluster (work-frame) points into the object.
 struct Alignment {

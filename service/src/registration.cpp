@@ -13,6 +13,7 @@
 #include <cmath>
 #include <random>
 #include <map>
+#include <numeric>
 #include <set>
 
 namespace objrec::pipeline {
@@ -93,6 +94,26 @@ ClusterFeatures describeCluster(const ClusterIndices& indices, const Scene& scen
   return c;
 }
 
+std::vector<std::size_t> localFeatureVotes(const ClusterFeatures& cluster, const ModelLibrary& library, int neighbours) {
+  std::vector<std::size_t> votes(library.objects().size(), 0);
+  const ModelLibrary::GlobalIndex& g = *library.globalIndex();
+  if (cluster.fpfh.empty() || !g.keypoints || g.keypoints->size() == 0) return votes;
+  const FpfhSet& cf = cluster.fpfh.front();
+  const int k = std::min<int>(neighbours, int(g.keypoints->size()));
+  std::vector<std::uint32_t> nn(static_cast<std::size_t>(k));
+  std::vector<float> d2(static_cast<std::size_t>(k));
+  std::vector<char> seen(votes.size());
+  for (std::size_t i = 0; i < cf.size(); ++i) {
+    const int got = g.keypoints->knn(cf.row(i), k, nn.data(), d2.data());
+    std::fill(seen.begin(), seen.end(), 0);
+    for (int a = 0; a < got; ++a) {
+      const std::uint32_t o = g.keypoint_object[nn[std::size_t(a)]];
+      if (!seen[o]) { seen[o] = 1; ++votes[o]; }
+    }
+  }
+  return votes;
+}
+
 std::vector<const ModelView*> shortlistViews(const ClusterFeatures& cluster, const ModelLibrary& library,
                                              const ShortlistParams& params, const std::vector<const ObjectModel*>& allowed) {
   const std::set<const ObjectModel*> allowed_set(allowed.begin(), allowed.end());
@@ -127,16 +148,33 @@ std::vector<const ModelView*> shortlistViews(const ClusterFeatures& cluster, con
   std::vector<std::uint32_t> idx(static_cast<std::size_t>(k));
   std::vector<float> d2(static_cast<std::size_t>(k));
   const int found = index.knn(cluster.global.data(), k, idx.data(), d2.data());
-  std::map<const ObjectModel*, int> per_object;
-  for (int n = 0; n < found; ++n) {
-    const ObjectModel& o = *object_of[idx[std::size_t(n)]];
-    if (!permitted(o) || !fits(o)) continue;
-    auto it = per_object.find(&o);
-    if (it == per_object.end()) {
-      if (int(per_object.size()) >= params.max_objects) continue;
-      it = per_object.emplace(&o, 0).first;
+  // Objects by their nearest view's global descriptor, then those the local features vote for.
+  std::vector<const ObjectModel*> chosen;
+  for (int n = 0; n < found && int(chosen.size()) < params.max_objects; ++n) {
+    const ObjectModel* o = object_of[idx[std::size_t(n)]];
+    if (permitted(*o) && fits(*o) && std::find(chosen.begin(), chosen.end(), o) == chosen.end()) chosen.push_back(o);
+  }
+  if (params.vote_objects > 0) {
+    const auto& objects = library.objects();
+    const std::vector<std::size_t> votes = localFeatureVotes(cluster, library, params.vote_neighbours);
+    std::vector<std::size_t> order(objects.size());
+    std::iota(order.begin(), order.end(), std::size_t(0));
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return votes[a] > votes[b]; });
+    int added = 0;
+    for (std::size_t o : order) {
+      if (added >= params.vote_objects || votes[o] == 0) break;
+      const ObjectModel* obj = objects[o].get();
+      if (!permitted(*obj) || !fits(*obj) || std::find(chosen.begin(), chosen.end(), obj) != chosen.end()) continue;
+      chosen.push_back(obj);
+      ++added;
     }
-    if (it->second >= params.views_per_object) continue;
+  }
+  // Each chosen object's nearest views.
+  std::map<const ObjectModel*, int> per_object;
+  for (const ObjectModel* o : chosen) per_object[o] = 0;
+  for (int n = 0; n < found; ++n) {
+    auto it = per_object.find(object_of[idx[std::size_t(n)]]);
+    if (it == per_object.end() || it->second >= params.views_per_object) continue;
     ++it->second;
     out.push_back(library.views()[idx[std::size_t(n)]].get());
   }

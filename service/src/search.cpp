@@ -1,6 +1,10 @@
 #include "objrec/search.hpp"
 
+#include <flann/flann.hpp>
 #include <nanoflann.hpp>
+
+#include <algorithm>
+#include <mutex>
 
 #include <cmath>
 
@@ -67,12 +71,30 @@ void PointIndex::within(const Eigen::Vector3f& q, float radius, std::vector<std:
 
 struct FeatureIndex::Impl {
   RowAdaptor data;
-  RowTree tree;
-  Impl(std::vector<float> rows, int dim)
-      : data{std::move(rows), dim}, tree(dim, data, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {}
+  std::unique_ptr<RowTree> tree;                          // exact
+  std::unique_ptr<flann::Index<flann::L2<float>>> kmeans_tree;  // approximate
+  int checks = 0;
+
+  Impl(std::vector<float> rows, int dim, const FeatureSearch& search) : data{std::move(rows), dim} {
+    if (!search.approximate || data.kdtree_get_point_count() == 0) {
+      tree = std::make_unique<RowTree>(dim, data, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+      return;
+    }
+    checks = std::max(1, search.checks);
+    const flann::Matrix<float> m(data.rows.data(), data.kdtree_get_point_count(), std::size_t(dim));
+    // k-means++ draws its centres from std::rand: seed it and build one tree at a time, so that the same rows
+    // always give the same tree.
+    static std::mutex build_mutex;
+    std::lock_guard<std::mutex> lock(build_mutex);
+    flann::seed_random(20240917u);
+    kmeans_tree = std::make_unique<flann::Index<flann::L2<float>>>(
+        m, flann::KMeansIndexParams(std::max(2, search.branching), 11, flann::FLANN_CENTERS_KMEANSPP));
+    kmeans_tree->buildIndex();
+  }
 };
 
-FeatureIndex::FeatureIndex(std::vector<float> rows, int dim) : impl_(std::make_unique<Impl>(std::move(rows), dim)) {}
+FeatureIndex::FeatureIndex(std::vector<float> rows, int dim, FeatureSearch search)
+    : impl_(std::make_unique<Impl>(std::move(rows), dim, search)) {}
 FeatureIndex::~FeatureIndex() = default;
 
 std::size_t FeatureIndex::size() const { return impl_->data.kdtree_get_point_count(); }
@@ -80,7 +102,17 @@ int FeatureIndex::dim() const { return impl_->data.dim; }
 
 int FeatureIndex::knn(const float* query, int k, std::uint32_t* indices, float* squared_distances) const {
   if (size() == 0 || k <= 0) return 0;
-  return int(impl_->tree.knnSearch(query, std::size_t(k), indices, squared_distances));
+  if (impl_->tree) return int(impl_->tree->knnSearch(query, std::size_t(k), indices, squared_distances));
+  k = std::min<int>(k, int(size()));
+  std::vector<std::size_t> idx(static_cast<std::size_t>(k));
+  flann::Matrix<std::size_t> mi(idx.data(), 1, std::size_t(k));
+  flann::Matrix<float> md(squared_distances, 1, std::size_t(k));
+  const flann::Matrix<float> mq(const_cast<float*>(query), 1, std::size_t(impl_->data.dim));
+  flann::SearchParams sp(impl_->checks);
+  sp.cores = 1;  // the caller parallelises
+  const int found = impl_->kmeans_tree->knnSearch(mq, mi, md, std::size_t(k), sp);
+  for (int i = 0; i < found; ++i) indices[i] = std::uint32_t(idx[std::size_t(i)]);
+  return found;
 }
 
 }  // namespace objrec

@@ -78,6 +78,16 @@ struct ShortlistParams {
   bool enabled = true;      ///< false: every view is a candidate (the seed's exhaustive Algorithm 2 loop)
   int max_objects = 5;      ///< objects whose views go on to RANSAC (nearest by their best view)
   int views_per_object = 4; ///< nearest views of each of those objects
+  /// Objects added to the shortlist by the votes of the cluster's local features: each cluster keypoint votes
+  /// once for every object among its vote_neighbours nearest model keypoints (first FPFH radius). A global
+  /// descriptor changes when part of the object is missing; local features away from the missing part do not.
+  int vote_objects = 0;
+  int vote_neighbours = 8;  ///< model keypoints (over every view) a cluster keypoint votes with
+  /// Keypoints of each view that vote, evenly spread (0 = all): every view then has the same say, whatever its
+  /// size, and a 1,000-view database keeps its vote index small.
+  int vote_view_keypoints = 200;
+  bool vote_approximate = true;  ///< FLANN's hierarchical k-means tree for the votes (else nanoflann, exact)
+  int vote_checks = 64;          ///< leaves the k-means tree visits per cluster keypoint
   float size_margin = 0.25f;  ///< a cluster may exceed an object's extent by this share before it is ruled out
   /// The cluster's extent is measured between the extent_trim and 1 - extent_trim quantiles along each principal
   /// axis: backscatter in front of an object, or a veil of mixed pixels behind its edge, does not stretch it.

@@ -1,4 +1,4 @@
-// Exact nearest-neighbour search over 3-D points and over descriptor rows (nanoflann k-d trees behind a pimpl,
+// Nearest-neighbour search over 3-D points and over descriptor rows (nanoflann k-d trees, or FLANN's k-means tree, behind a pimpl,
 // so that including this header stays cheap). Built once, then queried concurrently: queries are const and
 // deterministic.
 #pragma once
@@ -37,10 +37,21 @@ class PointIndex {
   std::unique_ptr<Impl> impl_;
 };
 
-/// k-d tree over rows of `dim` floats (e.g. FPFH signatures, global descriptors).
+/// How a FeatureIndex searches. Exact is nanoflann's k-d tree; approximate is FLANN's hierarchical k-means
+/// tree, which in 33 dimensions over tens of thousands of rows is many times faster and finds most true
+/// neighbours. (FLANN's randomised k-d forest is not used: Debian's build seeds it from std::random_device, so
+/// two builds over the same rows answer differently.)
+struct FeatureSearch {
+  bool approximate = false;
+  int branching = 32;  ///< children per k-means node (approximate only)
+  int checks = 64;     ///< leaves visited per query: more is slower and closer to exact (approximate only)
+};
+
+/// Nearest rows of `dim` floats (e.g. FPFH signatures, global descriptors). Deterministic either way: the
+/// k-means tree is seeded with a fixed seed.
 class FeatureIndex {
  public:
-  FeatureIndex(std::vector<float> rows, int dim);
+  FeatureIndex(std::vector<float> rows, int dim, FeatureSearch search = {});
   ~FeatureIndex();
   FeatureIndex(const FeatureIndex&) = delete;
   FeatureIndex& operator=(const FeatureIndex&) = delete;

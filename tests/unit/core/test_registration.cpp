@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <memory>
 #include <random>
+#include <set>
+#include <string>
 
 namespace objrec {
 namespace {
@@ -385,6 +387,76 @@ TEST(Registration, DepthBufferKeepsTheNearestRange) {
   ASSERT_TRUE(buffer.locate({0.5f, 0.f, 1.f}, cell, range));
   EXPECT_TRUE(std::isinf(buffer.depth(cell)));
   EXPECT_FALSE(buffer.locate({0.f, 0.f, -1.f}, cell, range));  // behind the sensor
+}
+
+// FLANN's forest behind FeatureIndex: the same rows give the same answers on every build, and with enough checks
+// it finds most of the exact nearest rows (the shortlist's votes rely on both).
+TEST(Registration, ApproximateFeatureSearchIsRepeatableAndFindsMostExactNeighbours) {
+  std::mt19937 rng(11);
+  std::gamma_distribution<float> g(0.5f, 1.f);  // skewed, like FPFH bins
+  const int dim = 33, rows = 4000, queries = 200, k = 8;
+  std::vector<float> data(std::size_t(rows * dim)), q(std::size_t(queries * dim));
+  for (float& x : data) x = g(rng);
+  for (float& x : q) x = g(rng);
+  FeatureSearch approx;
+  approx.approximate = true;
+  approx.checks = 256;
+  const FeatureIndex exact(data, dim), a(data, dim, approx), b(data, dim, approx);
+  std::vector<std::uint32_t> ie(k), ia(k), ib(k);
+  std::vector<float> de(k), da(k), db(k);
+  int found = 0;
+  for (int i = 0; i < queries; ++i) {
+    const float* row = q.data() + std::size_t(i * dim);
+    ASSERT_EQ(exact.knn(row, k, ie.data(), de.data()), k);
+    ASSERT_EQ(a.knn(row, k, ia.data(), da.data()), k);
+    ASSERT_EQ(b.knn(row, k, ib.data(), db.data()), k);
+    EXPECT_EQ(ia, ib) << "query " << i;
+    for (int j = 1; j < k; ++j) EXPECT_LE(da[std::size_t(j - 1)], da[std::size_t(j)]);  // nearest first
+    for (std::uint32_t x : ie) found += std::count(ia.begin(), ia.end(), x) > 0 ? 1 : 0;
+  }
+  EXPECT_GT(double(found) / double(queries * k), 0.5);
+}
+
+// The shortlist's votes: each cluster keypoint votes for the objects among its nearest model keypoints. The
+// rendered object gets the most votes, also with a third of it removed, and votes add an object that the global
+// descriptor did not pick.
+TEST(Registration, LocalFeaturesVoteForTheObjectTheySee) {
+  Config config;
+  config.recognition.shortlist.vote_objects = 1;
+  std::vector<ModelViewData> views;
+  const std::vector<std::string> shapes{"drill", "hammer", "mug"};
+  for (const auto& shape : shapes) {
+    auto v = renderViews(shape, 6, config.recognition, config.enrolment, std::int64_t(views.size()) + 1);
+    views.insert(views.end(), v.begin(), v.end());
+  }
+  const auto library = ModelLibrary::build(std::move(views), config.recognition, 1);
+  const RecognitionParams& p = config.recognition;
+  for (std::size_t s = 0; s < shapes.size(); ++s)
+    for (double removed : {0.0, 0.35}) {
+      PointCloud q = renderQuery(shapes[s], cameraAt(70.f, 30.f));
+      if (removed > 0) {
+        // The seed's protocol: the points nearest a surface point removed.
+        const Eigen::Vector3f centre = q.points[q.points.size() / 3];
+        std::vector<std::pair<float, std::size_t>> d;
+        for (std::size_t i = 0; i < q.points.size(); ++i) d.emplace_back((q.points[i] - centre).norm(), i);
+        std::sort(d.begin(), d.end());
+        PointCloud kept;
+        for (std::size_t i = std::size_t(removed * double(d.size())); i < d.size(); ++i) kept.points.push_back(q.points[d[i].second]);
+        kept.width = std::uint32_t(kept.points.size());
+        q = kept;
+      }
+      const Described d = describe(q, p);
+      const auto votes = pipeline::localFeatureVotes(d.cluster, *library, p.shortlist.vote_neighbours);
+      ASSERT_EQ(votes.size(), shapes.size());
+      const std::size_t winner = std::size_t(std::max_element(votes.begin(), votes.end()) - votes.begin());
+      EXPECT_EQ(library->objects()[winner]->name, shapes[s]) << shapes[s] << " with " << removed << " removed";
+
+      ShortlistParams one = p.shortlist;
+      one.max_objects = 1;
+      std::set<std::string> objects;
+      for (const ModelView* v : pipeline::shortlistViews(d.cluster, *library, one, {})) objects.insert(v->data.object);
+      EXPECT_EQ(objects.size(), 2u) << shapes[s];
+    }
 }
 
 }  // namespace
