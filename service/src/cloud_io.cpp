@@ -100,22 +100,33 @@ std::size_t fileSize(const std::string& path) {
   return ec ? 0 : std::size_t(n);
 }
 
+// A PCD header as objrec validated it: PCL is given only this text and then the body, never the file.
+struct PcdHeader {
+  std::string text;             // the header's keyword lines up to and including DATA (comments dropped)
+  std::string data;             // "ascii", "binary" or "binary_compressed"
+  std::size_t body_offset = 0;  // where the body starts in the file
+  std::size_t body_bytes = 0;   // binary: exactly the body's size; ascii: 0 (read up to the end)
+};
+
 // PCL's readers trust their input (a text file named .pcd crashed PCDReader here), so the header is checked
 // first: every keyword present and consistent, the size within `limits`, and the payload long enough for what
 // the header promises -- PCL allocates the whole cloud from the header before it reads a byte of data.
-void checkPcdHeader(const std::string& path, const InputLimits& limits) {
+// PCL's own header parser does not stop at DATA: it reads on into the body while lines look like keywords, so
+// binary data starting with "COLUMNS" (v0.5's FIELDS) redefined the fields (a 100 TB allocation found by the
+// fuzzer). Hence the validated text is returned, and loadPcd hands PCL that and the body separately.
+PcdHeader readPcdHeader(const std::string& path, const InputLimits& limits) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::Io, "cannot open '" + path + "'");
   std::vector<std::string> fields, sizes, types, counts;
   long long width = -1, height = -1, points = -1;
-  std::string data;
+  PcdHeader header;
+  std::string& data = header.data;
   std::string line;
   std::size_t header_bytes = 0;
   while (header_bytes < 65536 && std::getline(in, line)) {
-    header_bytes += line.size() + 1;
+    header_bytes += line.size() + (in.eof() ? 0 : 1);
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    // The header is text. PCL's reader, given a NUL or other control byte in it (a comment line too), reads the
-    // body with a wrong length (found by the fuzzer: a 100 TB allocation in PCDReader::read).
+    // The header is text: a control byte (a NUL in a comment line too) means it is not a PCD header.
     for (const char c : line)
       if (static_cast<unsigned char>(c) < 0x20 && c != '\t')
         throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': control byte " +
@@ -144,6 +155,7 @@ void checkPcdHeader(const std::string& path, const InputLimits& limits) {
         throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': bad " + what + " line '" + line + "'");
       }
     };
+    header.text += line + "\n";
     if (key == "VERSION" || key == "VIEWPOINT") continue;
     if (key == "FIELDS") fields = values;
     else if (key == "SIZE") sizes = values;
@@ -184,7 +196,9 @@ void checkPcdHeader(const std::string& path, const InputLimits& limits) {
   }
   const std::size_t total = fileSize(path);
   const std::size_t payload = total > header_bytes ? total - header_bytes : 0;
+  header.body_offset = header_bytes;
   if (data == "binary") {
+    header.body_bytes = std::size_t(points) * point_bytes;
     if (payload < std::size_t(points) * point_bytes)
       throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "' is truncated: " + std::to_string(payload) + " bytes of data, " +
                                                std::to_string(std::size_t(points) * point_bytes) + " expected");
@@ -194,6 +208,7 @@ void checkPcdHeader(const std::string& path, const InputLimits& limits) {
       throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "' is truncated (no compressed block)");
     if (sizes_le[1] != std::size_t(points) * point_bytes || sizes_le[0] > payload - 8)
       throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': compressed block sizes do not match the header");
+    header.body_bytes = 8 + std::size_t(sizes_le[0]);
     // PCL allocates the uncompressed size before decompressing. LZF turns at most 3 bytes into 264 (a
     // back-reference), so a block that claims more than 88 times its size is corrupt.
     if (std::uint64_t(sizes_le[1]) > 88ull * sizes_le[0] + 64)
@@ -209,6 +224,32 @@ void checkPcdHeader(const std::string& path, const InputLimits& limits) {
   } else {
     throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "': unknown DATA '" + data + "'");
   }
+  return header;
+}
+
+// PCL parses only the validated header text (so it cannot read keywords past DATA) and then exactly the body
+// that the header's sizes describe. Returns PCL's status (< 0: PCL refused the file).
+int loadPcd(const std::string& path, const InputLimits& limits, pcl::PCLPointCloud2& blob, Eigen::Vector4f& origin,
+            Eigen::Quaternionf& orientation) {
+  const PcdHeader header = readPcdHeader(path, limits);
+  pcl::PCDReader reader;
+  std::istringstream text(header.text);
+  int version = 0, data_type = -1;
+  unsigned int data_idx = 0;
+  if (reader.readHeader(text, blob, origin, orientation, version, data_type, data_idx) < 0) return -1;
+  const int expected_type = header.data == "ascii" ? 0 : header.data == "binary" ? 1 : 2;
+  if (data_type != expected_type)
+    throw Error(ErrorCode::Internal, "PCD file '" + path + "': PCL read DATA as type " + std::to_string(data_type) +
+                                         ", objrec as '" + header.data + "'");
+  std::ifstream in(path, std::ios::binary);
+  if (!in || !in.seekg(std::streamoff(header.body_offset))) throw Error(ErrorCode::Io, "cannot read '" + path + "'");
+  if (data_type == 0) return reader.readBodyASCII(in, blob, version);
+  // Never empty, so that data() is a valid pointer even for a cloud of no points.
+  std::vector<unsigned char> body(std::max<std::size_t>(header.body_bytes, 1));
+  if (!in.read(reinterpret_cast<char*>(body.data()), std::streamsize(header.body_bytes)))
+    throw Error(ErrorCode::InvalidInput, "PCD file '" + path + "' is truncated: its body is shorter than " +
+                                             std::to_string(header.body_bytes) + " bytes");
+  return reader.readBodyBinary(body.data(), blob, version, data_type == 2, 0);
 }
 
 // The same for PLY: PCL's PLY reader has crashed on malformed headers (OSS-Fuzz) and, like the PCD reader,
@@ -299,7 +340,7 @@ void checkPlyHeader(const std::string& path, const InputLimits& limits) {
   if (format != "ascii" && payload < std::size_t(vertices) * vertex_bytes)
     throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' is truncated: " + std::to_string(payload) + " bytes of data, " +
                                              std::to_string(std::size_t(vertices) * vertex_bytes) + " expected");
-  // Each ascii value takes at least one character (see checkPcdHeader).
+  // Each ascii value takes at least one character (see readPcdHeader).
   if (format == "ascii" && payload < std::size_t(vertices) * vertex_props)
     throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' is truncated: " + std::to_string(payload) +
                                              " bytes of ascii data cannot hold " + std::to_string(vertices) + " vertices of " +
@@ -442,10 +483,7 @@ PointCloud loadCloud(const std::string& path, const InputLimits& limits) {
     silencePcl();
     try {
       if (ext == ".pcd") {
-        checkPcdHeader(path, limits);
-        pcl::PCDReader reader;
-        int version = 0;
-        rc = reader.read(path, blob, origin, orientation, version);
+        rc = loadPcd(path, limits, blob, origin, orientation);
       } else if (ext == ".ply") {
         checkPlyHeader(path, limits);
         pcl::PLYReader reader;

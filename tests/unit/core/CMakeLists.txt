@@ -2,6 +2,9 @@
 set(CORE_INTERNAL ${PROJECT_SOURCE_DIR}/service/src)
 
 objrec_add_test(core_cloud_io_test SOURCES test_cloud_io.cpp LIBS objrec_core)
+# Fuzz findings whose GCC replay cannot fail (PCL's 100 TB allocation is a bad_alloc, which loadCloud reports as an
+# error) are loaded by the unit test, which asserts the cloud.
+target_compile_definitions(core_cloud_io_test PRIVATE OBJREC_FUZZ_CORPUS="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus")
 objrec_add_test(core_config_test SOURCES test_config.cpp LIBS objrec_core)
 
 # The FPFH/normal oracle compares against PCL's own classes, so this one test includes PCL headers.

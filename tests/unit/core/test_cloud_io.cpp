@@ -212,6 +212,28 @@ TEST(CloudIo, HeadersThatPromiseTooMuchAreRefusedBeforePclReads) {
   EXPECT_EQ(loadCloud(ok).size(), 2u);
 }
 
+// PCL's header parser reads on past DATA while lines look like keywords: a binary body starting with "COLUMNS"
+// (PCD v0.5's FIELDS) redefined the fields, and the fuzzer's input made PCL allocate 100 TB. PCL now sees only the
+// validated header, so the body is data whatever its bytes spell.
+TEST(CloudIo, PcdBodyThatLooksLikeHeaderKeywordsIsReadAsData) {
+  const std::string header = "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+                             "WIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA binary\n";
+  std::string body = "COLUMNS x y\n";  // the first point's 12 bytes
+  const float rest[6] = {1, 2, 3, 4, 5, 6};
+  body.append(reinterpret_cast<const char*>(rest), sizeof rest);
+  const std::string path = tempPath("columns.pcd");
+  std::ofstream(path, std::ios::binary) << header << body;
+  const PointCloud c = loadCloud(path);
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_EQ(c.points[1], Eigen::Vector3f(1, 2, 3));
+  EXPECT_EQ(c.points[2], Eigen::Vector3f(4, 5, 6));
+  // The fuzzer's input (COLUMNS after DATA; its FIELDS are "& y z") gets as far as objrec's check of the fields:
+  // PCL read its 12 points instead of failing (or asking for 100 TB, which loadCloud reports as unreadable).
+  const std::string found = std::string(OBJREC_FUZZ_CORPUS) + "/cloud_pcd/regress-columns-after-data.pcd";
+  const std::string msg = invalidInputMessage([&] { loadCloud(found); });
+  EXPECT_NE(msg.find("no x, y and z fields; its fields are: &, y, z"), std::string::npos) << msg;
+}
+
 // Damaged files (truncated anywhere, bytes flipped in the header) give an error or a cloud, never a crash.
 TEST(CloudIo, DamagedFilesNeverCrashTheReader) {
   const PointCloud c = makeCloud(400, true);
