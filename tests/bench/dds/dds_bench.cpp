@@ -33,6 +33,8 @@
 #include "objrec/model_db.hpp"
 #include "objrec/recognizer.hpp"
 
+#include "../support/bench_support.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <fcntl.h>
@@ -62,11 +64,7 @@ using namespace std::chrono_literals;
 
 double ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::size_t(p * double(v.size() - 1) + 0.5)];
-}
+using objrec::bench::percentile;
 
 long rssKb(pid_t pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/status");
@@ -83,20 +81,10 @@ long rssKb(pid_t pid) {
 }
 
 pid_t startService(const std::string& db, int domain, int workers, int queue, const std::string& log) {
-  const pid_t parent = getpid();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (getppid() != parent) _exit(127);
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, 1);
-    dup2(fd, 2);
-    const std::string d = std::to_string(domain), w = std::to_string(workers), qn = std::to_string(queue);
-    execl(OBJREC_SERVICE_EXE, OBJREC_SERVICE_EXE, "--db", db.c_str(), "--domain", d.c_str(), "--interface", "lo",
-          "--workers", w.c_str(), "--queue", qn.c_str(), "--log-level", "error", (char*)nullptr);
-    _exit(127);
-  }
-  return pid;
+  return objrec::bench::startLogged({OBJREC_SERVICE_EXE, "--db", db, "--domain", std::to_string(domain), "--interface", "lo",
+                                     "--workers", std::to_string(workers), "--queue", std::to_string(queue),
+                                     "--log-level", "error"},
+                                    log);
 }
 
 /// CPU seconds (user + system) a process used so far, from /proc/<pid>/stat.
@@ -117,15 +105,7 @@ double cpuSeconds(pid_t pid) {
   return (utime + stime) / double(sysconf(_SC_CLK_TCK));
 }
 
-objrec::PointCloud subsample(const objrec::PointCloud& in, std::size_t target) {
-  objrec::PointCloud out;
-  const std::size_t n = std::min(target, in.size());
-  for (std::size_t k = 0; k < n; ++k) out.points.push_back(in.points[k * in.size() / n]);
-  out.width = std::uint32_t(out.points.size());
-  out.height = 1;
-  out.frame_id = in.frame_id;
-  return out;
-}
+using objrec::bench::subsample;
 
 objrec::ClientOptions clientOptions(int domain) {
   objrec::ClientOptions o;

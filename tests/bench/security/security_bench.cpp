@@ -17,6 +17,8 @@
 #include "objrec/enrolment.hpp"
 #include "objrec/model_db.hpp"
 
+#include "../support/bench_support.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <fcntl.h>
@@ -40,33 +42,15 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::size_t(p * double(v.size() - 1) + 0.5)];
-}
+using objrec::bench::percentile;
+
 double mean(const std::vector<double>& v) { return v.empty() ? 0 : std::accumulate(v.begin(), v.end(), 0.0) / double(v.size()); }
 
 pid_t startService(const std::string& db, int domain, const std::string& security, const std::string& log) {
-  const pid_t parent = getpid();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (getppid() != parent) _exit(127);
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, 1);
-    dup2(fd, 2);
-    const std::string d = std::to_string(domain);
-    std::vector<std::string> args = {OBJREC_SERVICE_EXE, "--db", db, "--domain", d, "--interface", "lo",
-                                     "--workers", "1", "--log-level", "warn"};
-    if (!security.empty()) args.insert(args.end(), {"--security", security});
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
+  std::vector<std::string> args = {OBJREC_SERVICE_EXE, "--db", db, "--domain", std::to_string(domain), "--interface", "lo",
+                                   "--workers", "1", "--log-level", "warn"};
+  if (!security.empty()) args.insert(args.end(), {"--security", security});
+  return objrec::bench::startLogged(args, log);
 }
 
 void stopService(pid_t pid) {
@@ -134,12 +118,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const objrec::PointCloud full = objrec::loadCloud(scene->string());
-  objrec::PointCloud cloud;
-  const std::size_t n = std::min(points, full.size());
-  for (std::size_t k = 0; k < n; ++k) cloud.points.push_back(full.points[k * full.size() / n]);
-  cloud.width = std::uint32_t(cloud.points.size());
-  cloud.height = 1;
-  cloud.frame_id = full.frame_id;
+  const objrec::PointCloud cloud = objrec::bench::subsample(full, points);
 
   const pid_t plain_pid = startService(db, domain, "", work + "/plain.log");
   const pid_t secured_pid = startService(db, domain + 1, sec + "/service", work + "/secured.log");
