@@ -40,14 +40,7 @@ class ClientFaults : public ::testing::Test {
   void SetUp() override {
     dataset = makeDatabase(smallSpec(), tmp);
     domain = testDomain(kDomainBase);
-    std::size_t most = 0;
-    for (const Query& q : readQueries(dataset)) {
-      PointCloud c = loadCloud(q.file);
-      if (c.size() > most) {
-        most = c.size();
-        big = std::move(c);
-      }
-    }
+    big = largestQueryCloud(dataset);
   }
   ServiceOptions serviceOptions(int workers, int queue) const {
     return ServiceOptions{tmp / "models.db", domain, workers, queue, {}, tmp / "service.log"};

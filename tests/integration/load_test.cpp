@@ -20,15 +20,7 @@ class Load : public ::testing::Test {
     domain = testDomain(kDomainBase);
     service = std::make_unique<ServiceProcess>(
         ServiceOptions{tmp / "models.db", domain, workers, queue, {}, tmp / "service.log"});
-    // The largest query: the longest recognition, so that requests pile up behind it.
-    std::size_t most = 0;
-    for (const Query& q : readQueries(dataset)) {
-      PointCloud c = loadCloud(q.file);
-      if (c.size() > most) {
-        most = c.size();
-        big = std::move(c);
-      }
-    }
+    big = largestQueryCloud(dataset);
   }
   void TearDown() override {
     expectCleanStop(service);

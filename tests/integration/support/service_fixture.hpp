@@ -126,6 +126,16 @@ inline std::vector<Query> readQueries(const std::string& dataset_dir) {
   return out;
 }
 
+/// The dataset's query with the most points, loaded: the longest recognition, so that requests pile up behind it.
+inline PointCloud largestQueryCloud(const std::string& dataset_dir) {
+  PointCloud big;
+  for (const Query& q : readQueries(dataset_dir)) {
+    PointCloud c = loadCloud(q.file);
+    if (c.size() > big.size()) big = std::move(c);
+  }
+  return big;
+}
+
 /// Generates `spec` into `dir`/dataset and enrols its models with the real Enroller into `dir`/models.db.
 /// Returns the dataset folder.
 inline std::string makeDatabase(const datagen::DatasetSpec& spec, const TempDir& dir, const std::string& db_name = "models.db") {
