@@ -35,6 +35,14 @@ constexpr milliseconds kReplyGrace{250};  // how long past the timeout a DEADLIN
 
 double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
+/// An enrolment that got no answer from the service (refused here, lost, timed out): the status and why.
+EnrolmentReply enrolmentFailure(ReplyStatus status, std::string message) {
+  EnrolmentReply r;
+  r.status = status;
+  r.message = std::move(message);
+  return r;
+}
+
 ReplyStatus fromWire(std::uint8_t s) {
   switch (WireStatus(s)) {
     case WireStatus::Ok: return ReplyStatus::Ok;
@@ -265,10 +273,10 @@ struct Client::Impl {
       }
       if (was_enrolment && enrolment_reply_matched == 0) {
         for (auto& [id, p] : pending_enrolments) {
-          EnrolmentReply r;
-          r.status = ReplyStatus::ServiceLost;
-          r.message = "objrec-service went away while enrolment request " + id + " was in flight; check its catalogue";
-          lost_enrolments.emplace_back(std::move(p.promise), std::move(r));
+          lost_enrolments.emplace_back(
+              std::move(p.promise),
+              enrolmentFailure(ReplyStatus::ServiceLost,
+                               "objrec-service went away while enrolment request " + id + " was in flight; check its catalogue"));
         }
         pending_enrolments.clear();
       }
@@ -293,12 +301,7 @@ struct Client::Impl {
       r.request_id = id;
       x.done(std::move(r));
     }
-    for (auto& [id, x] : e) {
-      EnrolmentReply r;
-      r.status = status;
-      r.message = message;
-      x.promise.set_value(std::move(r));
-    }
+    for (auto& [id, x] : e) x.promise.set_value(enrolmentFailure(status, message));
   }
 
   void loop() {
@@ -421,11 +424,10 @@ struct Client::Impl {
           ++it;
           continue;
         }
-        EnrolmentReply r;
-        r.status = ReplyStatus::Timeout;
-        r.message = "no enrolment reply from objrec-service within the timeout (request " + it->first +
-                    "); the change may still be applied: check the catalogue";
-        late_enrolments.emplace_back(std::move(it->second.promise), std::move(r));
+        late_enrolments.emplace_back(std::move(it->second.promise),
+                                     enrolmentFailure(ReplyStatus::Timeout,
+                                                      "no enrolment reply from objrec-service within the timeout (request " +
+                                                          it->first + "); the change may still be applied: check the catalogue"));
         it = pending_enrolments.erase(it);
       }
     }
@@ -528,18 +530,10 @@ struct Client::Impl {
   // ---- enrolment -----------------------------------------------------------------------------------------
 
   EnrolmentReply enrol(dds::EnrolmentRequestMsg& msg, dds::Arena& arena, milliseconds timeout) {
-    EnrolmentReply fail;
-    if (!enrolment_refused.empty()) {
-      fail.status = ReplyStatus::NotPermitted;
-      fail.message = enrolment_refused;
-      return fail;
-    }
+    if (!enrolment_refused.empty()) return enrolmentFailure(ReplyStatus::NotPermitted, enrolment_refused);
     const milliseconds discovery = std::min(options.discovery_timeout, timeout);
-    if (!waitFor([&] { return enrolmentPresent(); }, discovery)) {
-      fail.status = ReplyStatus::NoService;
-      fail.message = noServiceMessage(discovery);
-      return fail;
-    }
+    if (!waitFor([&] { return enrolmentPresent(); }, discovery))
+      return enrolmentFailure(ReplyStatus::NoService, noServiceMessage(discovery));
     const std::string id = nextId();
     msg.request_id = arena.str(id);
     msg.client_id = arena.str(client_id);
@@ -555,9 +549,7 @@ struct Client::Impl {
     } catch (const dds::DdsError& e) {
       std::lock_guard<std::mutex> lock(mutex);
       pending_enrolments.erase(id);
-      fail.status = ReplyStatus::InternalError;
-      fail.message = std::string("sending the enrolment request failed: ") + e.what();
-      return fail;
+      return enrolmentFailure(ReplyStatus::InternalError, std::string("sending the enrolment request failed: ") + e.what());
     }
     return f.get();  // the client thread completes it: reply, timeout or service lost
   }
