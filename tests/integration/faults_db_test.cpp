@@ -1,13 +1,16 @@
 // Faults around the model database, with the real service process, a real SQLite file and real clients (issue 12
-// section 3): the service killed (SIGKILL) in the middle of live enrolments at many points, a database that
-// cannot grow (disk full), and a database locked by another writer. Nothing committed may be lost, nothing half
+// section 3): the service killed (SIGKILL) in the middle of live enrolments at many points, objrec-enroll and the
+// service killed during a dataset import, a database that cannot grow (disk full), and a database locked by
+// another writer. Nothing committed may be lost, nothing half
 // written may appear, the catalogue version never goes backwards, and recognition goes on.
 #include "support/service_fixture.hpp"
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <atomic>
+#include <future>
 #include <mutex>
 #include <set>
 
@@ -47,6 +50,75 @@ DbState readState(const std::string& path, const std::string& probe) {
     }
   }
   return s;
+}
+
+/// Every view a database file holds, in the order an import writes them ((object, view) sorted), with its
+/// points; each checked whole (points and descriptors). An absent file holds none.
+using Views = std::map<std::pair<std::string, std::string>, std::size_t>;
+Views viewsIn(const std::string& path, std::uint64_t* version = nullptr) {
+  Views out;
+  if (version) *version = 0;
+  if (!fs::exists(path)) return out;
+  auto db = ModelDatabase::open(path, OpenMode::ReadOnly);
+  if (version) *version = db.catalogueVersion();
+  for (const auto& o : db.listObjects())
+    for (const auto& v : db.listViews(o.name)) {
+      const ModelViewData d = db.getView(o.name, v.name);
+      EXPECT_GT(d.cloud.size(), 0u) << o.name << "/" << v.name;
+      EXPECT_FALSE(d.fpfh.empty()) << o.name << "/" << v.name;
+      EXPECT_FALSE(d.global_descriptor.empty()) << o.name << "/" << v.name;
+      out[{o.name, v.name}] = d.cloud.size();
+    }
+  return out;
+}
+
+/// True when `part` is the first part.size() views of `all`, with the same points: what an import that was
+/// stopped after part.size() views leaves behind.
+bool isPrefix(const Views& part, const Views& all) {
+  if (part.size() > all.size()) return false;
+  return std::equal(part.begin(), part.end(), all.begin());
+}
+
+/// Polls `path`'s catalogue version (read-only, beside the writer: WAL) until it reaches `version`, `stop()`
+/// holds or `timeout` passes. True when the version was reached.
+template <class Stop>
+bool waitForVersion(const std::string& path, std::uint64_t version, Stop stop, std::chrono::milliseconds timeout) {
+  const auto end = Clock::now() + timeout;
+  while (Clock::now() < end && !stop()) {
+    try {
+      if (fs::exists(path) && ModelDatabase::open(path, OpenMode::ReadOnly).catalogueVersion() >= version) return true;
+    } catch (const std::exception&) {
+      // The writer is still creating the file.
+    }
+    std::this_thread::sleep_for(2ms);
+  }
+  return false;
+}
+
+/// Deletes a database file with its WAL and journal files (the process that wrote it is gone).
+void removeDatabase(const std::string& path) {
+  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) fs::remove(path + suffix);
+}
+
+/// A child process (args[0] the executable) with stdout and stderr appended to `log`; killed with the test.
+pid_t spawn(std::vector<std::string> args, const std::string& log) {
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) std::_Exit(127);
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+    }
+    ::execv(argv[0], argv.data());
+    std::_Exit(127);
+  }
+  return pid;
 }
 
 class DatabaseFaults : public ::testing::Test {
@@ -169,6 +241,177 @@ TEST_F(DatabaseFaults, KillNineDuringLiveEnrolmentLosesNothingAndLeavesNoHalfCha
   EXPECT_TRUE(r.ok()) << toString(r.status) << ": " << r.message;
   EXPECT_EQ(r.output.catalogue_version, highest_seen);
   EXPECT_EQ(service.stop(SIGTERM, 30s), 0) << service.log();
+}
+
+/// The import tests' bookkeeping: after each run, killed or not, the file passes `objrec-enroll check` and holds
+/// each view whole or not at all -- exactly the import's first views in its write order, as many as the catalogue
+/// version counts -- and the version never went back.
+struct ImportRuns {
+  Views all;           // what the uninterrupted import stores
+  std::string target;  // the file imported into
+  fs::path dir;        // for check's output files
+  std::size_t stored = 0;
+  std::uint64_t version = 0;
+  int kills = 0, partial = 0;  // partial: kills that left some but not all views
+
+  bool enough() const { return kills >= 4 && partial >= 1; }
+
+  /// Where run `run` is killed. Even runs: at a random time within what the missing views take of `import_ms`
+  /// (a resumed import skips the stored ones). Odd runs: once the file holds k more views, k random, so that
+  /// kills land mid-import too.
+  struct KillPoint {
+    bool by_time = true;
+    long delay_ms = 0;
+    std::uint64_t at_version = 0;
+    std::string str() const {
+      return by_time ? "kill after " + std::to_string(delay_ms) + " ms" : "kill at " + std::to_string(at_version) + " views";
+    }
+  };
+  KillPoint killPoint(int run, long import_ms, std::mt19937& rng) const {
+    const std::size_t missing = all.size() - stored;
+    KillPoint k;
+    k.by_time = run % 2 == 0 || missing < 2;
+    k.delay_ms = std::uniform_int_distribution<long>(0, import_ms * long(missing) / long(all.size()))(rng);
+    k.at_version = version + std::uniform_int_distribution<std::size_t>(1, std::max<std::size_t>(1, missing - 1))(rng);
+    return k;
+  }
+  void record(int run, bool killed) {
+    std::uint64_t v = 0;
+    const Views now = viewsIn(target, &v);
+    if (fs::exists(target)) {
+      const ProcessResult c = runProcess(std::string(OBJREC_ENROLL_EXE) + " --db " + q(target) + " check", dir);
+      EXPECT_EQ(c.exit_code, 0) << "run " << run << ": " << c.out << c.err;
+    }
+    EXPECT_TRUE(isPrefix(now, all)) << "run " << run << ": " << now.size() << " views are not the import's first ones";
+    EXPECT_EQ(v, now.size()) << "run " << run;  // each stored view is one change; nothing else was written
+    EXPECT_GE(v, version) << "run " << run;
+    kills += killed ? 1 : 0;
+    partial += killed && !now.empty() && now.size() < all.size() ? 1 : 0;
+    version = v;
+    stored = now.size();
+  }
+  /// At the end: enough kills, one of them mid-import, and the uninterrupted import's views.
+  void expectEnd(const char* what, long import_ms) const {
+    EXPECT_GE(kills, 4);
+    EXPECT_GE(partial, 1) << "no kill hit the import between its first and last view";
+    EXPECT_EQ(viewsIn(target), all);
+    std::printf("kill -9 %s an import of %zu views (%ld ms uninterrupted): %d kills, %d of them with part of the "
+                "views stored\n", what, all.size(), import_ms, kills, partial);
+  }
+  /// When a kill came after the last view there is nothing left to interrupt: the next run starts from no file.
+  void startOverIfComplete() {
+    if (stored < all.size()) return;
+    removeDatabase(target);
+    stored = 0;
+    version = 0;
+  }
+};
+
+// kill -9 of objrec-enroll during an offline dataset import, at seeded random points, then the same import again
+// (it skips what is stored), each run checked by ImportRuns. A last run left alone ends with the views of an
+// uninterrupted import.
+TEST_F(DatabaseFaults, KillNineDuringAnOfflineImportLeavesWholeViewsAndTheImportResumes) {
+  const std::string ref = tmp / "reference.db";
+  const auto t0 = Clock::now();
+  const ProcessResult full = runProcess(std::string(OBJREC_ENROLL_EXE) + " --db " + q(ref) + " import --dataset " + q(dataset), tmp.path());
+  const long full_ms = long(std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - t0).count());
+  ASSERT_EQ(full.exit_code, 0) << full.out << full.err;
+  ImportRuns runs{viewsIn(ref), tmp / "import.db", tmp.path()};
+  ASSERT_GE(runs.all.size(), 6u);
+
+  const std::string log = tmp / "import.log";
+  std::mt19937 rng(31);  // seeded: the same kill points every run
+  bool finished = false;
+  const auto budget = Clock::now() + 150s;  // bounded in time as well as in count
+  for (int run = 0; run < 16 && Clock::now() < budget && !HasFailure(); ++run) {
+    const bool kill = run < 12 && !runs.enough();
+    const auto at = runs.killPoint(run, full_ms, rng);
+    const pid_t pid = spawn({OBJREC_ENROLL_EXE, "--db", runs.target, "import", "--dataset", dataset}, log);
+    ASSERT_GT(pid, 0);
+    int status = 0;
+    pid_t done = 0;
+    const auto exited = [&] { return done != 0 || (done = ::waitpid(pid, &status, WNOHANG)) != 0; };
+    if (!kill) waitForVersion(runs.target, ~0ull, exited, 120s);
+    else if (at.by_time) waitForVersion(runs.target, ~0ull, exited, std::chrono::milliseconds(at.delay_ms));
+    else waitForVersion(runs.target, at.at_version, exited, 60s);
+    if (!exited()) {
+      ::kill(pid, SIGKILL);
+      ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    }
+    const bool killed = WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
+    ASSERT_TRUE(killed || (WIFEXITED(status) && WEXITSTATUS(status) == 0)) << "run " << run << ": " << readFile(log);
+    runs.record(run, killed);
+    if (!kill) {
+      finished = !killed;
+      break;
+    }
+    runs.startOverIfComplete();
+  }
+  ASSERT_TRUE(finished) << "the last import did not finish within the bound";
+  runs.expectEnd("of objrec-enroll during", full_ms);
+}
+
+// The same with the service: kill -9 of objrec-service while it imports a dataset for a client over DDS, a
+// restart, and the import asked for again; the client's call always returns. A last run left alone is answered
+// OK and ends with the views of SetUp's (library) import of the same dataset.
+TEST_F(DatabaseFaults, KillNineOfTheServiceDuringAnImportLeavesWholeViewsAndTheImportResumes) {
+  ImportRuns runs{viewsIn(db), tmp / "service_import.db", tmp.path()};
+  ASSERT_GE(runs.all.size(), 6u);
+  // How long the import takes when nothing happens, into a scratch file: the kill points lie within it.
+  long import_ms = 0;
+  {
+    ServiceProcess timing(ServiceOptions{tmp / "timing.db", domain, 2, 16, {"--create"}, tmp / "timing.log"});
+    Client client(clientOptions(domain));
+    ASSERT_TRUE(client.waitForService(20s)) << timing.log();
+    const auto t0 = Clock::now();
+    const EnrolmentReply r = client.importDataset(dataset, {}, std::chrono::milliseconds(120'000));
+    import_ms = long(std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - t0).count());
+    ASSERT_TRUE(r.ok()) << r.message;
+    ASSERT_EQ(r.imported, runs.all.size());
+    EXPECT_EQ(timing.stop(SIGTERM, 30s), 0) << timing.log();
+  }
+  ServiceProcess service(ServiceOptions{runs.target, domain, 2, 16, {"--create"}, tmp / "service.log"});
+  std::mt19937 rng(47);
+  bool finished = false;
+  const auto budget = Clock::now() + 240s;
+  for (int run = 0; run < 14 && Clock::now() < budget && !HasFailure(); ++run) {
+    if (run > 0) service.start();
+    const bool kill = run < 10 && !runs.enough();
+    const auto at = runs.killPoint(run, import_ms, rng);
+    Client client(clientOptions(domain));
+    ASSERT_TRUE(client.waitForService(20s)) << service.log();
+    std::future<EnrolmentReply> reply =
+        std::async(std::launch::async, [&] { return client.importDataset(dataset, {}, std::chrono::milliseconds(120'000)); });
+    if (kill) {
+      const auto answered = [&] { return reply.wait_for(0s) == std::future_status::ready; };
+      if (at.by_time) std::this_thread::sleep_for(std::chrono::milliseconds(at.delay_ms));
+      else waitForVersion(runs.target, at.at_version, answered, 60s);
+      EXPECT_EQ(service.stop(SIGKILL, 10s), 128 + SIGKILL);
+    }
+    ASSERT_EQ(reply.wait_for(150s), std::future_status::ready) << "the import call did not return";
+    const EnrolmentReply r = reply.get();
+    if (r.ok()) {  // left alone, or answered before the kill landed
+      EXPECT_EQ(r.failed, 0u) << r.message;
+      EXPECT_EQ(r.imported + r.skipped, runs.all.size());
+    } else {
+      ASSERT_TRUE(kill) << toString(r.status) << ": " << r.message;
+      // Lost with the service, or not sent because it was already gone.
+      EXPECT_TRUE(r.status == ReplyStatus::ServiceLost || r.status == ReplyStatus::Timeout ||
+                  r.status == ReplyStatus::NoService)
+          << toString(r.status) << ": " << r.message;
+    }
+    if (!kill) EXPECT_EQ(service.stop(SIGTERM, 30s), 0) << service.log();
+    runs.record(run, kill);
+    std::printf("run %d: %s, %s, %zu views stored\n", run, kill ? at.str().c_str() : "no kill", toString(r.status),
+                runs.stored);
+    if (!kill) {
+      finished = r.ok();
+      break;
+    }
+    runs.startOverIfComplete();
+  }
+  ASSERT_TRUE(finished) << "the last import was not answered OK within the bound";
+  runs.expectEnd("of the service during", import_ms);
 }
 
 // A database that cannot grow (enrolment.db_max_mib at its present size: SQLite's max_page_count, the same
