@@ -10,6 +10,8 @@
 #include <dds/ddsi/q_protocol.h>  // CDR_ENC_VERSION_1/2
 
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <vector>
 
@@ -32,10 +34,18 @@ class CdrSample {
       case 0x0007: xcdr = CDR_ENC_VERSION_2; little = true; break;
       default: return;
     }
-    // The payload in 8-byte aligned memory, as in Cyclone's receive buffers (CDR alignment is relative to it).
+    // The payload in 8-byte aligned memory, as in Cyclone's receive buffers (CDR alignment is relative to it),
+    // followed by guard bytes: Cyclone is not instrumented, so a write of its past the payload would corrupt the
+    // heap unseen by ASan (seen as an ASan bad free on an empty input, long after the write).
     const std::uint32_t n = std::uint32_t(size - 4);
-    buffer_.resize(n / 8 + 1);
+    buffer_.assign(n / 8 + 1 + kGuardWords, kGuard);
     std::memcpy(buffer_.data(), data + 4, n);
+    const auto guards_intact = [&] {
+      const auto* bytes = reinterpret_cast<const std::uint8_t*>(buffer_.data());
+      for (std::size_t i = n; i < buffer_.size() * 8; ++i)
+        if (bytes[i] != std::uint8_t(kGuard)) return false;
+      return true;
+    };
     // The sertype a topic of `desc` gets, reduced to what the stream code reads: the ops and the flags.
     ddsi_sertype_default st{};
     st.type.size = desc.m_size;
@@ -45,11 +55,20 @@ class CdrSample {
     st.type.ops.ops = const_cast<std::uint32_t*>(desc.m_ops);
     std::uint32_t actual = 0;
     const bool bswap = little != (DDSRT_ENDIAN == DDSRT_LITTLE_ENDIAN);
-    if (!dds_stream_normalize(buffer_.data(), n, bswap, xcdr, &st, false, &actual)) return;
+    const bool normalized = dds_stream_normalize(buffer_.data(), n, bswap, xcdr, &st, false, &actual);
+    if (!guards_intact()) {
+      std::fprintf(stderr, "fuzz invariant failed: dds_stream_normalize wrote past the %u-byte payload\n", unsigned(n));
+      std::abort();
+    }
+    if (!normalized) return;
     dds_istream_t is;
     dds_istream_init(&is, actual, buffer_.data(), xcdr);
     sample_ = static_cast<T*>(dds_alloc(desc.m_size));
     dds_stream_read_sample(&is, sample_, &st);
+    if (!guards_intact()) {
+      std::fprintf(stderr, "fuzz invariant failed: dds_stream_read_sample wrote past the %u-byte payload\n", unsigned(n));
+      std::abort();
+    }
   }
   ~CdrSample() {
     if (sample_) dds_sample_free(sample_, &desc_, DDS_FREE_ALL);
@@ -61,6 +80,8 @@ class CdrSample {
   const T* get() const { return sample_; }
 
  private:
+  static constexpr std::size_t kGuardWords = 64;
+  static constexpr std::uint64_t kGuard = 0xa5a5a5a5a5a5a5a5ull;
   const dds_topic_descriptor_t& desc_;
   std::vector<std::uint64_t> buffer_;
   T* sample_ = nullptr;
