@@ -1,7 +1,10 @@
 # Unit tests of the recognition core (objrec_core). Internal pipeline stages are tested through service/src.
 set(CORE_INTERNAL ${PROJECT_SOURCE_DIR}/service/src)
 
-objrec_add_test(core_cloud_io_test SOURCES test_cloud_io.cpp LIBS objrec_core)
+objrec_add_test(core_cloud_io_test SOURCES test_cloud_io.cpp LIBS objrec_core ${PCL_LIBRARIES})
+# PCL's own writers make the compressed and ascii files that loadCloud must still read.
+target_include_directories(core_cloud_io_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(core_cloud_io_test PRIVATE ${PCL_DEFINITIONS})
 # Fuzz findings whose GCC replay cannot fail (PCL's 100 TB allocation is a bad_alloc, which loadCloud reports as an
 # error) are loaded by the unit test, which asserts the cloud.
 target_compile_definitions(core_cloud_io_test PRIVATE OBJREC_FUZZ_CORPUS="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus")

@@ -3,6 +3,8 @@
 #include "objrec/error.hpp"
 
 #include <gtest/gtest.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_types.h>
 
 #include <cmath>
 #include <cstring>
@@ -232,6 +234,22 @@ TEST(CloudIo, PcdBodyThatLooksLikeHeaderKeywordsIsReadAsData) {
   const std::string found = std::string(OBJREC_FUZZ_CORPUS) + "/cloud_pcd/regress-columns-after-data.pcd";
   const std::string msg = invalidInputMessage([&] { loadCloud(found); });
   EXPECT_NE(msg.find("no x, y and z fields; its fields are: &, y, z"), std::string::npos) << msg;
+}
+
+// loadCloud reads the body itself (readBodyBinary / readBodyASCII at the validated offset): the formats PCL
+// writes other than binary still load, point for point.
+TEST(CloudIo, PclsCompressedAndAsciiPcdFilesLoad) {
+  pcl::PointCloud<pcl::PointXYZ> pc;
+  for (int i = 0; i < 500; ++i) pc.push_back(pcl::PointXYZ(0.01f * i, 1.0f, 2.0f + 0.001f * i));
+  const std::string compressed = tempPath("compressed.pcd"), ascii = tempPath("ascii.pcd");
+  ASSERT_EQ(pcl::io::savePCDFileBinaryCompressed(compressed, pc), 0);
+  ASSERT_EQ(pcl::io::savePCDFileASCII(ascii, pc), 0);
+  for (const std::string& path : {compressed, ascii}) {
+    const PointCloud c = loadCloud(path);
+    ASSERT_EQ(c.size(), pc.size()) << path;
+    for (std::size_t i : {std::size_t(0), std::size_t(250), std::size_t(499)})
+      EXPECT_NEAR((c.points[i] - pc[i].getVector3fMap()).norm(), 0.f, 1e-6f) << path << " point " << i;
+  }
 }
 
 // Damaged files (truncated anywhere, bytes flipped in the header) give an error or a cloud, never a crash.
