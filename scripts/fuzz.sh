@@ -6,6 +6,7 @@
 # build-fuzz/fuzz/findings/<harness>/. Prints per harness: executions, coverage (cov = edges, ft = features, from
 # libFuzzer's final stats), and findings. Exit status 1 when anything was found.
 #   FUZZ_JOBS=2 scripts/fuzz.sh 600    runs two harnesses at a time (FUZZ_NICE=19: at the lowest priority)
+#   FUZZ_SKIP=ros2_msgs scripts/fuzz.sh 30   every harness but the named ones
 # Needs the Debian packages clang-14 and libclang-rt-14-dev (scripts/setup.sh --fuzz; the normal GCC build does not).
 set -euo pipefail
 
@@ -32,6 +33,8 @@ fi
 HARNESSES=("$@")
 [ ${#HARNESSES[@]} -eq 0 ] && HARNESSES=("${ALL[@]}")
 HARNESSES=($(printf '%s\n' "${HARNESSES[@]}" | grep -v '^$'))
+# FUZZ_SKIP="a b": harnesses left out (CI leaves out one whose open finding is in a dependency, README).
+for skip in ${FUZZ_SKIP:-}; do HARNESSES=($(printf '%s\n' "${HARNESSES[@]}" | grep -vx "$skip")); done
 
 nice -n 10 cmake --build "$BUILD" -j 2 --target $(printf 'objrec-fuzz-%s ' "${HARNESSES[@]}") >/dev/null
 
