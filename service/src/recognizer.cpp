@@ -62,18 +62,36 @@ double explainedShare(const Points3f& points, const ObjectModel& object, const E
   return double(hit) / double(points.size());
 }
 
+// Indices of the outcomes that `take` selects, best score first (ties keep cluster order).
+template <typename Take>
+std::vector<std::size_t> byScore(const std::vector<ClusterOutcome>& outcomes, const Take& take) {
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < outcomes.size(); ++i)
+    if (take(outcomes[i])) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return outcomes[a].result.score > outcomes[b].result.score;
+  });
+  return order;
+}
+
+// Removes the items whose flag is set, keeping the order of the others.
+template <typename T>
+void eraseMarked(std::vector<T>& items, const std::vector<char>& marked) {
+  std::vector<T> kept;
+  kept.reserve(items.size());
+  for (std::size_t i = 0; i < items.size(); ++i)
+    if (!marked[i]) kept.push_back(std::move(items[i]));
+  items.swap(kept);
+}
+
 // An occluder in front of an object can split its visible surface into clusters that are each too small to be
 // accepted. A rejected cluster whose best pose explains other rejected clusters is recognised again with them,
 // and the joined answer replaces the parts only when it is accepted. Clusters are taken in decreasing score order.
 template <typename Recognize>
 void joinFragments(std::vector<ClusterOutcome>& outcomes, std::vector<Points3f>& clusters, const Recognize& recognize,
                    float distance, float min_share, std::size_t& merged) {
-  std::vector<std::size_t> order;
-  for (std::size_t i = 0; i < outcomes.size(); ++i)
-    if (!outcomes[i].result.valid && outcomes[i].object) order.push_back(i);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return outcomes[a].result.score > outcomes[b].result.score;
-  });
+  const std::vector<std::size_t> order =
+      byScore(outcomes, [](const ClusterOutcome& o) { return !o.result.valid && o.object != nullptr; });
   std::vector<char> joined(outcomes.size(), 0);
   for (std::size_t i : order) {
     if (joined[i]) continue;
@@ -97,15 +115,8 @@ void joinFragments(std::vector<ClusterOutcome>& outcomes, std::vector<Points3f>&
     for (std::size_t j : partners) joined[j] = 1;
     merged += partners.size();
   }
-  std::vector<ClusterOutcome> kept_outcomes;
-  std::vector<Points3f> kept_clusters;
-  for (std::size_t i = 0; i < outcomes.size(); ++i)
-    if (!joined[i]) {
-      kept_outcomes.push_back(std::move(outcomes[i]));
-      kept_clusters.push_back(std::move(clusters[i]));
-    }
-  outcomes.swap(kept_outcomes);
-  clusters.swap(kept_clusters);
+  eraseMarked(outcomes, joined);
+  eraseMarked(clusters, joined);
 }
 
 // Euclidean clustering splits an object whose visible parts are apart in depth (a drill's grip behind its
@@ -113,11 +124,7 @@ void joinFragments(std::vector<ClusterOutcome>& outcomes, std::vector<Points3f>&
 // it instead of being reported on its own. Detections are taken in decreasing score order.
 void groupExplainedClusters(std::vector<ClusterOutcome>& outcomes, const std::vector<Points3f>& clusters,
                             const Eigen::Isometry3f& T_sensor_work, float distance, float min_share, std::size_t& merged) {
-  std::vector<std::size_t> order(outcomes.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return outcomes[a].result.score > outcomes[b].result.score;
-  });
+  const std::vector<std::size_t> order = byScore(outcomes, [](const ClusterOutcome&) { return true; });
   std::vector<char> absorbed(outcomes.size(), 0);
   for (std::size_t i : order) {
     ClusterOutcome& host = outcomes[i];
@@ -137,10 +144,7 @@ void groupExplainedClusters(std::vector<ClusterOutcome>& outcomes, const std::ve
       host.result.cluster_box.max = host.result.cluster_box.max.cwiseMax(box.max);
     }
   }
-  std::vector<ClusterOutcome> kept;
-  for (std::size_t i = 0; i < outcomes.size(); ++i)
-    if (!absorbed[i]) kept.push_back(std::move(outcomes[i]));
-  outcomes.swap(kept);
+  eraseMarked(outcomes, absorbed);
 }
 
 }  // namespace
