@@ -88,6 +88,24 @@ Qos& Qos::autodispose(bool on) {
   dds_qset_writer_data_lifecycle(qos_, on);
   return *this;
 }
+Qos& Qos::partition(const std::string& name) {
+  dds_qset_partition1(qos_, name.c_str());
+  return *this;
+}
+
+Entity makeSubscriber(const Participant& p, const std::string& partition) {
+  Qos q;
+  q.partition(partition);
+  return Entity(check(dds_create_subscriber(p.get(), q.get(), nullptr), "dds_create_subscriber", partition),
+                "subscriber in partition " + partition);
+}
+
+Entity makePublisher(const Participant& p, const std::string& partition) {
+  Qos q;
+  q.partition(partition);
+  return Entity(check(dds_create_publisher(p.get(), q.get(), nullptr), "dds_create_publisher", partition),
+                "publisher in partition " + partition);
+}
 
 // ---- Participant, conditions, waitset ----------------------------------------------------------------------
 

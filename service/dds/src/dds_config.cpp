@@ -9,12 +9,26 @@ namespace objrec::dds {
 
 namespace {
 
+using config_table::Range;
+
 template <class V>
 void visitDdsFileSettings(DdsFileSettings& s, V& v) {
   v.begin("dds", "DDS settings of every objrec program (objrec_dds).");
   v.text("security", s.security,
          "DDS Security identity folder made by scripts/make-security.sh (DIR/service, DIR/recognizer, DIR/enroller); "
          "relative to this file's folder; \"\" = off");
+  v.begin("fleet", "Several objrec-service instances on one domain (docs/service.md, README \"Several instances\").");
+  auto& f = s.fleet;
+  v.field("member_timeout_ms", f.member_timeout_ms, "ms", Range{100, 600000},
+          "an instance whose last status is older than this is taken for gone (service and client); 2-3 status periods");
+  v.field("join_wait_ms", f.join_wait_ms, "ms", Range{0, 600000},
+          "a starting service listens this long for the others before it serves the unaddressed request path (the smallest live id serves it)");
+  v.field("dedup_window", f.dedup_window, "", Range{1, 10000000},
+          "request ids a service remembers: a request it has seen already is answered once");
+  v.field("resend_after_ms", f.resend_after_ms, "ms", Range{0, 3600000},
+          "client: a request unanswered this long is sent to another instance as well (same id, first answer wins); 0 = only when its instance is gone");
+  v.field("max_attempts", f.max_attempts, "", Range{1, 100}, "client: instances one request is sent to at most");
+  v.end();
   v.end();
 }
 
@@ -30,7 +44,21 @@ DdsFileSettings parseDdsFileSettings(const std::string& yaml, const std::string&
   config_table::Reader reader(only, source);
   visitDdsFileSettings(s, reader);
   reader.checkUnknown(only);
+  config_table::Validator check;
+  visitDdsFileSettings(s, check);
   return s;
+}
+
+std::string ddsFileSettingsToYaml(const DdsFileSettings& settings, bool documented) {
+  DdsFileSettings copy = settings;
+  config_table::Writer w(documented);
+  visitDdsFileSettings(copy, w);
+  return w.str();
+}
+
+fleet::FleetParams chooseFleetParams(const std::string& config_path) {
+  if (config_path.empty()) return {};
+  return loadDdsFileSettings(config_path).fleet;
 }
 
 DdsFileSettings loadDdsFileSettings(const std::string& path) {

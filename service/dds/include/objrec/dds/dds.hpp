@@ -95,6 +95,8 @@ class Qos {
   Qos& resourceLimits(std::int32_t max_samples, std::int32_t max_instances, std::int32_t max_samples_per_instance);
   /// Whether unregistering an instance (or deleting the writer) also disposes it.
   Qos& autodispose(bool on);
+  /// Publishers and subscribers only (Cyclone takes the partition from them, not from readers / writers).
+  Qos& partition(const std::string& name);
   const dds_qos_t* get() const { return qos_; }
 
  private:
@@ -181,9 +183,11 @@ template <class T>
 class Writer {
  public:
   Writer() = default;
-  Writer(const Participant& p, const Topic<T>& topic, const Qos& qos)
+  Writer(const Participant& p, const Topic<T>& topic, const Qos& qos) : Writer(p.get(), topic, qos) {}
+  /// Under `parent`: a participant, or a publisher (makePublisher) for a partition.
+  Writer(dds_entity_t parent, const Topic<T>& topic, const Qos& qos)
       : topic_name_(topic.name()),
-        entity_(check(dds_create_writer(p.get(), topic.get(), qos.get(), nullptr), "dds_create_writer", topic.name()),
+        entity_(check(dds_create_writer(parent, topic.get(), qos.get(), nullptr), "dds_create_writer", topic.name()),
                 topic.name()) {}
 
   void write(const T& sample) const { check(dds_write(entity_.get(), &sample), "dds_write", topic_name_); }
@@ -215,9 +219,11 @@ template <class T>
 class Reader {
  public:
   Reader() = default;
-  Reader(const Participant& p, const Topic<T>& topic, const Qos& qos)
+  Reader(const Participant& p, const Topic<T>& topic, const Qos& qos) : Reader(p.get(), topic, qos) {}
+  /// Under `parent`: a participant, or a subscriber (makeSubscriber) for a partition.
+  Reader(dds_entity_t parent, const Topic<T>& topic, const Qos& qos)
       : topic_name_(topic.name()),
-        entity_(check(dds_create_reader(p.get(), topic.get(), qos.get(), nullptr), "dds_create_reader", topic.name()),
+        entity_(check(dds_create_reader(parent, topic.get(), qos.get(), nullptr), "dds_create_reader", topic.name()),
                 topic.name()) {}
 
   /// Takes the next sample into `out` (replacing its content). Returns false when there is none.
@@ -255,6 +261,11 @@ class Reader {
   std::string topic_name_;
   Entity entity_;
 };
+
+/// A subscriber / publisher whose readers / writers match only endpoints of a common partition (one name, no
+/// wildcards intended): the readers and writers created under it are in `partition`.
+Entity makeSubscriber(const Participant& p, const std::string& partition);
+Entity makePublisher(const Participant& p, const std::string& partition);
 
 /// A guard condition: set() from any thread (a signal handler's helper thread, a destructor) wakes a waitset.
 class GuardCondition {
