@@ -37,5 +37,7 @@ target_link_libraries(objrec_service_input PUBLIC objrec_dds objrec_dds_images)
 add_executable(objrec-service
   server/main.cpp
   server/server.cpp
+  server/membership.cpp
+  server/request_intake.cpp
   server/model_store.cpp)
 target_link_libraries(objrec-service PRIVATE objrec_service_input objrec_dds objrec_dds_images objrec_model_db CLI11::CLI11 spdlog::spdlog Threads::Threads)

@@ -137,6 +137,7 @@ int main(int argc, char** argv) {
     o.config = config_path.empty() ? objrec::Config{} : objrec::loadConfig(config_path);
     objrec::validateConfig(o.config);
     o.dds.security_folder = objrec::dds::chooseSecurityFolder(security, config_path);
+    o.fleet = objrec::dds::chooseFleetParams(config_path);
     if (!o.dds.security_folder.empty()) spdlog::info("event=security folder={}", o.dds.security_folder);
     // The stereo settings: --stereo-config's `stereo:` section, else --config's (one file can hold everything).
     if (!stereo_config_path.empty()) o.stereo = objrec::stereo::loadStereoParams(stereo_config_path);

@@ -4,13 +4,16 @@
 #include "exact_time_sync.hpp"
 #include "image_input.hpp"
 #include "latency_stats.hpp"
+#include "membership.hpp"
 #include "model_store.hpp"
 #include "reply_router.hpp"
+#include "request_intake.hpp"
 #include "work_queue.hpp"
 
 #include "objrec/cloud_io.hpp"
 #include "objrec/dds/convert.hpp"
 #include "objrec/dds/dds.hpp"
+#include "objrec/dds/fleet.hpp"
 #include "objrec/dds/image_convert.hpp"
 #include "objrec/dds/topics.hpp"
 #include "objrec/dds/types.hpp"
@@ -50,8 +53,11 @@ std::string hostName() {
   return buf;
 }
 
+// How often the dispatcher re-checks which instance serves the unaddressed path [ms].
+constexpr int kMembershipCheck = 250;
+
 // Waitset tags.
-enum Tag : dds_attach_t { kStopTag = 1, kRequestTag, kEnrolmentTag, kRosTag, kSubscriptionTag, kRosImageTag };
+enum Tag : dds_attach_t { kStopTag = 1, kRequestTag, kEnrolmentTag, kRosTag, kSubscriptionTag, kRosImageTag, kStatusTag };
 
 // The ROS 2 image topics, in the order of RosImageSet's slots.
 enum ImageSlot { kLeftImage, kRightImage, kDepthImage, kIntensityImage, kImageSlots };
@@ -159,27 +165,26 @@ struct Server::Impl {
   dds::Topic<dds::RecognitionRequestMsg> request_topic;
   dds::Topic<dds::EnrolmentRequestMsg> enrolment_topic;
   dds::Topic<dds::CatalogueMsg> catalogue_topic;
-  dds::Topic<dds::ServiceStatusMsg> status_topic;
   dds::Topic<dds::PointCloud2Msg> ros_points_topic;
   dds::Topic<dds::Detection3DArrayMsg> ros_detections_topic;
   dds::Topic<dds::ImageMsg> ros_image_topics[kImageSlots];
   dds::Topic<dds::CameraInfoMsg> ros_info_topics[kInfoSlots];
-  dds::Reader<dds::RecognitionRequestMsg> request_reader;
   dds::Reader<dds::EnrolmentRequestMsg> enrolment_reader;
   dds::Reader<dds::PointCloud2Msg> ros_reader;
   dds::Reader<dds::ImageMsg> ros_image_readers[kImageSlots];
   dds::Reader<dds::CameraInfoMsg> ros_info_readers[kInfoSlots];
   dds::Entity subscription_reader;  // built-in DCPSSubscription: discovers the clients' reply readers
   dds::Writer<dds::CatalogueMsg> catalogue_writer;
-  dds::Writer<dds::ServiceStatusMsg> status_writer;
+  Membership membership;  // objrec/status: this instance's announcement, the others' (membership.hpp)
   dds::Writer<dds::Detection3DArrayMsg> ros_writer;
   ReplyWriters<dds::RecognitionResultMsg> results;
   ReplyWriters<dds::EnrolmentReplyMsg> enrolment_replies;
   std::mutex stop_mutex;  // guards stop_condition between requestStop() and its deletion at shutdown
   dds::GuardCondition stop_condition;
-  dds::ReadCondition request_condition, enrolment_condition, ros_condition, subscription_condition;
+  dds::ReadCondition enrolment_condition, ros_condition, subscription_condition, status_condition;
   dds::ReadCondition ros_image_conditions[kImageSlots + kInfoSlots];
   dds::WaitSet waitset;
+  RequestIntake intake;  // objrec/request, addressed and (when this instance holds it) unaddressed (request_intake.hpp)
 
   // ---- work ------------------------------------------------------------------------------------------------
   WorkQueue<Job> jobs;
@@ -278,7 +283,6 @@ void Server::Impl::start() {
   request_topic = dds::Topic<dds::RecognitionRequestMsg>(participant, dds::topics::kRequest);
   enrolment_topic = dds::Topic<dds::EnrolmentRequestMsg>(participant, dds::topics::kEnrolmentRequest);
   catalogue_topic = dds::Topic<dds::CatalogueMsg>(participant, dds::topics::kCatalogue);
-  status_topic = dds::Topic<dds::ServiceStatusMsg>(participant, dds::topics::kStatus);
 
   // 4. Writers before readers: the catalogue is published before the first request can arrive.
   {
@@ -286,16 +290,11 @@ void Server::Impl::start() {
     dds::topics::catalogueQos(q);
     catalogue_writer = dds::Writer<dds::CatalogueMsg>(participant, catalogue_topic, q);
   }
-  {
-    dds::Qos q;
-    dds::topics::statusQos(q);
-    status_writer = dds::Writer<dds::ServiceStatusMsg>(participant, status_topic, q);
-  }
+  membership = Membership(participant, options.service_id, options.fleet);
   publishCatalogue();
   {
     dds::Qos q;
     dds::topics::requestReaderQos(q);
-    request_reader = dds::Reader<dds::RecognitionRequestMsg>(participant, request_topic, q);
     enrolment_reader = dds::Reader<dds::EnrolmentRequestMsg>(participant, enrolment_topic, q);
   }
   if (options.ros) {
@@ -325,12 +324,16 @@ void Server::Impl::start() {
 
   // 5. Conditions and the waitset the dispatcher loop waits on.
   stop_condition = dds::GuardCondition(participant);
-  request_condition = dds::ReadCondition(request_reader.get(), dds::topics::kRequest);
   enrolment_condition = dds::ReadCondition(enrolment_reader.get(), dds::topics::kEnrolmentRequest);
   subscription_condition = dds::ReadCondition(subscription_reader.get(), "DCPSSubscription");
   waitset = dds::WaitSet(participant);
   waitset.attach(stop_condition.get(), kStopTag, "stop guard condition");
-  waitset.attach(request_condition.get(), kRequestTag, dds::topics::kRequest);
+  // The request readers: this instance's partition now, the unaddressed path once fleet.join_wait_ms showed
+  // that no instance with a smaller id is live (run() applies the role).
+  intake = RequestIntake(participant, request_topic, dds::fleet::instancePartition(options.service_id),
+                         std::size_t(std::max(1, options.fleet.dedup_window)), waitset, kRequestTag);
+  status_condition = dds::ReadCondition(membership.statusReader(), dds::topics::kStatus);
+  waitset.attach(status_condition.get(), kStatusTag, dds::topics::kStatus);
   waitset.attach(enrolment_condition.get(), kEnrolmentTag, dds::topics::kEnrolmentRequest);
   waitset.attach(subscription_condition.get(), kSubscriptionTag, "DCPSSubscription");
   if (options.ros) {
@@ -350,9 +353,9 @@ void Server::Impl::start() {
   for (int i = 0; i < options.workers; ++i) workers.emplace_back([this] { workerLoop(); });
   enrolment_thread = std::thread([this] { enrolmentLoop(); });
 
-  spdlog::info("event=ready service_id={} domain={} db={} catalogue_version={} objects={} workers={} queue={} "
+  spdlog::info("event=ready service_id={} partition={} domain={} db={} catalogue_version={} objects={} workers={} queue={} "
                "threads_per_request={} ros={}",
-               options.service_id, options.dds.domain_id, options.db_path, store.library()->catalogueVersion(),
+               options.service_id, dds::fleet::instancePartition(options.service_id), options.dds.domain_id, options.db_path, store.library()->catalogueVersion(),
                store.library()->objects().size(), options.workers, options.queue_capacity, params.threads,
                options.ros ? "rt/objrec/points,rt/objrec/{left,right}/{image_raw,camera_info},"
                              "rt/objrec/depth/{image,camera_info,intensity}->rt/objrec/detections"
@@ -373,7 +376,11 @@ void Server::Impl::run() {
       enrolment_replies.sweep(options.client_idle);
       next_status = now + options.status_period;
     }
-    const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(next_status - Clock::now());
+    // Whether this instance serves the unaddressed path follows the live members (membership.hpp).
+    membership.poll(now);
+    intake.serveDefaultPath(membership.servesDefaultPath(now));
+    const auto wait = std::min(std::chrono::duration_cast<std::chrono::milliseconds>(next_status - Clock::now()),
+                               std::chrono::milliseconds(kMembershipCheck));
     bool stop = false;
     for (dds_attach_t tag : waitset.wait(std::max(wait, std::chrono::milliseconds(0)))) {
       try {
@@ -387,6 +394,7 @@ void Server::Impl::run() {
           case kRosTag: onRosClouds(); break;
           case kRosImageTag: onRosImages(); break;
           case kSubscriptionTag: onSubscriptions(); break;
+          case kStatusTag: membership.poll(Clock::now()); break;
           default: break;
         }
       } catch (const std::exception& e) {
@@ -403,7 +411,7 @@ void Server::Impl::onRequests() {
   for (;;) {
     Job job;
     job.request.emplace();
-    if (!request_reader.takeValid(*job.request)) return;
+    if (!intake.take(*job.request)) return;
     job.received = Clock::now();
     const auto& req = **job.request;
     spdlog::debug("event=request request_id={} client_id={} width={} height={} bytes={} deadline_ms={}",
@@ -526,11 +534,6 @@ void Server::Impl::onSubscriptions() {
 void Server::Impl::publishStatus() {
   dds::Arena arena;
   dds::ServiceStatusMsg s{};
-  s.service_id = arena.str(options.service_id);
-  const auto now = std::chrono::system_clock::now().time_since_epoch();
-  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(now).count();
-  s.stamp.sec = std::int32_t(ns / 1000000000);
-  s.stamp.nanosec = std::uint32_t(ns % 1000000000);
   s.workers = std::uint32_t(options.workers);
   s.queue_capacity = std::uint32_t(jobs.capacity());
   s.queue_depth = std::uint32_t(jobs.size());
@@ -553,7 +556,7 @@ void Server::Impl::publishStatus() {
   s.views = std::uint32_t(lib->views().size());
   s.clients = std::uint32_t(results.size());
   s.uptime_s = msBetween(started, Clock::now()) / 1000.0;
-  status_writer.write(s);
+  membership.publish(s, arena);  // with the id and the stamp
 }
 
 // =============================================================================================================
@@ -887,7 +890,7 @@ void Server::Impl::shutdown() {
     }
     for (auto& job : enrolment_jobs.drain()) enrolmentReply(*job.request, WireStatus::Overloaded, bye, nullptr, job.received);
     dds::Sample<dds::RecognitionRequestMsg> req;
-    while (request_reader && request_reader.takeValid(req)) reply(*req, WireStatus::Overloaded, bye, nullptr, Clock::now(), 0.0);
+    while (intake.take(req)) reply(*req, WireStatus::Overloaded, bye, nullptr, Clock::now(), 0.0);
     dds::Sample<dds::EnrolmentRequestMsg> enr;
     while (enrolment_reader && enrolment_reader.takeValid(enr)) enrolmentReply(*enr, WireStatus::Overloaded, bye, nullptr, Clock::now());
   };
@@ -897,10 +900,10 @@ void Server::Impl::shutdown() {
     //    while the replies are acknowledged, they would take in (and acknowledge) requests for seconds only to
     //    discard them unanswered; deleted, they unmatch, and a client's new request sees the service leave. What
     //    arrived since the drain above is answered first (the window left is the few microseconds to the delete).
-    request_condition = dds::ReadCondition();
+    intake.detach();
     enrolment_condition = dds::ReadCondition();
     answerLeftovers();
-    request_reader = {};
+    intake.close();
     enrolment_reader = {};
     publishStatus();
     // 4. Replies are only delivered once acknowledged; deleting the writers earlier could lose them.
@@ -918,7 +921,8 @@ void Server::Impl::shutdown() {
     std::lock_guard<std::mutex> lock(stop_mutex);
     stop_condition = dds::GuardCondition();
   }
-  request_condition = dds::ReadCondition();
+  intake.close();
+  status_condition = dds::ReadCondition();
   enrolment_condition = dds::ReadCondition();
   ros_condition = dds::ReadCondition();
   for (auto& c : ros_image_conditions) c = dds::ReadCondition();
@@ -926,19 +930,17 @@ void Server::Impl::shutdown() {
   results.clear();
   enrolment_replies.clear();
   ros_writer = {};
-  status_writer = {};
+  membership.close();
   catalogue_writer = {};
   subscription_reader.reset();
   ros_reader = {};
   for (auto& r : ros_image_readers) r = {};
   for (auto& r : ros_info_readers) r = {};
   enrolment_reader = {};
-  request_reader = {};
   ros_detections_topic = {};
   ros_points_topic = {};
   for (auto& t : ros_image_topics) t = {};
   for (auto& t : ros_info_topics) t = {};
-  status_topic = {};
   catalogue_topic = {};
   enrolment_topic = {};
   request_topic = {};

@@ -22,6 +22,7 @@
 //    database are closed.
 #pragma once
 
+#include "objrec/dds/fleet.hpp"
 #include "objrec/dds/settings.hpp"
 #include "objrec/params.hpp"
 #include "objrec/stereo/params.hpp"
@@ -44,7 +45,8 @@ struct ServerOptions {
   int threads_per_request = 1;     ///< recognition.threads of each request (1: requests run side by side)
   bool ros = true;                 ///< serve the ROS 2 topics (points, stereo pair, depth image -> detections)
   std::size_t ros_pending_sets = 8; ///< image sets waiting for their last message, per kind, at most
-  std::string service_id;          ///< in the status topic; "" = host:pid
+  std::string service_id;          ///< in the status topic and its request partition; "" = host:pid
+  dds::fleet::FleetParams fleet;   ///< several instances on one domain (the config's dds.fleet)
   std::chrono::milliseconds status_period{1000};
   std::chrono::milliseconds db_poll_period{2000};  ///< how often the file is checked for outside changes
   std::size_t max_clients = 256;   ///< reply writers per kind, at most

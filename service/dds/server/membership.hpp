@@ -1,0 +1,53 @@
+// The instance's place among the objrec-service instances of its domain (issue 15 section 1): it announces
+// itself on objrec/status and follows the others' statuses, so that it knows whether it is the one that serves
+// the unaddressed request path (objrec/dds/fleet.hpp: the live instance with the smallest service id).
+//
+// Dispatcher thread only.
+#pragma once
+
+#include "objrec/dds/convert.hpp"
+#include "objrec/dds/dds.hpp"
+#include "objrec/dds/fleet.hpp"
+#include "objrec/dds/types.hpp"
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+namespace objrec::service {
+
+class Membership {
+ public:
+  using Clock = std::chrono::steady_clock;
+
+  Membership() = default;
+  /// Creates the status writer and the reader of every instance's status (its own included).
+  Membership(const dds::Participant& participant, std::string service_id, dds::fleet::FleetParams params);
+
+  /// Publishes `status` with this instance's id and the current time filled in.
+  void publish(dds::ServiceStatusMsg& status, dds::Arena& arena) const;
+  /// Takes the statuses that arrived and forgets the instances gone (writer unmatched, or silent for
+  /// fleet.member_timeout_ms).
+  void poll(Clock::time_point now);
+  /// Whether this instance serves the unaddressed path now: after fleet.join_wait_ms, when no live instance has a
+  /// smaller service id.
+  bool servesDefaultPath(Clock::time_point now) const;
+  /// The live instances, this one included once its first status came back.
+  std::vector<dds::fleet::Member> members() const { return table_.live(); }
+  const std::string& serviceId() const { return id_; }
+  dds_entity_t statusReader() const { return reader_.get(); }
+  /// Deletes the reader (at shutdown; the writer stays until close() so that the last status goes out).
+  void closeReader() { reader_ = {}; }
+  void close();
+
+ private:
+  std::string id_;
+  dds::fleet::FleetParams params_;
+  Clock::time_point started_{};
+  dds::Topic<dds::ServiceStatusMsg> topic_;
+  dds::Writer<dds::ServiceStatusMsg> writer_;
+  dds::Reader<dds::ServiceStatusMsg> reader_;
+  dds::fleet::MemberTable table_;
+};
+
+}  // namespace objrec::service
