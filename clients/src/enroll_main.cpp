@@ -430,6 +430,7 @@ std::unique_ptr<objrec::Client> connect(const GlobalOptions& g) {
   o.domain = g.domain;
   o.network_interface = g.interface;
   o.security_folder = objrec::dds::chooseSecurityFolder(g.security, g.config);
+  o.fleet = objrec::fleetOptionsFromConfig(g.config);
   o.discovery_timeout = std::chrono::milliseconds(std::min(g.timeout_ms, 10000));
   auto client = std::make_unique<objrec::Client>(o);
   if (!client->waitForService(o.discovery_timeout))
@@ -661,6 +662,8 @@ int main(int argc, char** argv) {
     }
     if (*print_cmd) {
       std::cout << objrec::configToYaml(config, true);
+      std::cout << objrec::dds::ddsFileSettingsToYaml(
+          g.config.empty() ? objrec::dds::DdsFileSettings{} : objrec::dds::loadDdsFileSettings(g.config), true);
       return 0;
     }
     if (g.service) {

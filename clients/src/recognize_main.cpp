@@ -333,6 +333,7 @@ int runService(const Options& o, const objrec::Config& config) {
   copts.domain = o.domain;
   copts.network_interface = o.interface;
   copts.security_folder = objrec::dds::chooseSecurityFolder(o.security, o.config);
+  copts.fleet = objrec::fleetOptionsFromConfig(o.config);
   copts.discovery_timeout = timeout;
   objrec::Client client(copts);
   if (!client.waitForService(timeout))

@@ -2,6 +2,8 @@
 
 #include "objrec/dds/convert.hpp"
 #include "objrec/dds/dds.hpp"
+#include "objrec/dds/dds_config.hpp"
+#include "objrec/dds/fleet.hpp"
 #include "objrec/dds/image_convert.hpp"
 #include "objrec/dds/settings.hpp"
 #include "objrec/dds/topics.hpp"
@@ -17,10 +19,12 @@
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <mutex>
 #include <random>
+#include <set>
 #include <thread>
 
 namespace objrec {
@@ -69,7 +73,9 @@ std::string generatedClientId() {
 }
 
 // Waitset tags.
-enum Tag : dds_attach_t { kWake = 1, kResults, kEnrolmentReplies, kMatched };
+enum Tag : dds_attach_t { kWake = 1, kResults, kEnrolmentReplies, kMatched, kStatuses };
+
+namespace fleet = dds::fleet;
 
 }  // namespace
 
@@ -131,14 +137,35 @@ struct Client::Impl {
   dds::Reader<dds::CatalogueMsg> catalogue_reader;
   dds::Topic<dds::ServiceStatusMsg> status_topic;
   dds::Reader<dds::ServiceStatusMsg> status_reader;
+  // Several instances (issue 15 section 1): every instance's status, and a request writer per instance in its
+  // partition, so that a request's bytes reach only the instance chosen for it.
+  dds::Topic<dds::ServiceStatusMsg> member_topic;
+  dds::Reader<dds::ServiceStatusMsg> member_reader;
   dds::GuardCondition wake;
-  dds::ReadCondition result_condition, enrolment_condition;
+  dds::ReadCondition result_condition, enrolment_condition, member_condition;
   dds::WaitSet waitset;
   std::thread thread;  // receives replies, tracks matching, expires timeouts
 
+  /// A request as written, kept (with its own copy of the cloud or images) so that it can be sent again.
+  struct Outgoing {
+    std::mutex mutex;  // one write at a time: a resend updates deadline_ms
+    dds::Arena arena;
+    dds::RecognitionRequestMsg msg{};
+    Clock::time_point wire_end;  // the deadline on the wire, on this client's clock
+  };
+  /// One instance this client addresses.
+  struct Target {
+    dds::Entity publisher;  // in fleet::instancePartition(id)
+    dds::Writer<dds::RecognitionRequestMsg> writer;
+  };
   struct Pending {
     std::function<void(RecognitionReply)> done;
     Clock::time_point sent, expires;
+    std::shared_ptr<Outgoing> out;
+    std::string target;            // service id it was last sent to; "" = the unaddressed path
+    std::set<std::string> tried;   // service ids it was sent to
+    int attempts = 1;
+    Clock::time_point resend_at = Clock::time_point::max();
   };
   struct PendingEnrolment {
     std::promise<EnrolmentReply> promise;
@@ -149,6 +176,8 @@ struct Client::Impl {
   std::uint32_t request_matched = 0, result_matched = 0, enrolment_matched = 0, enrolment_reply_matched = 0;
   std::map<std::string, Pending> pending;
   std::map<std::string, PendingEnrolment> pending_enrolments;
+  fleet::MemberTable members;                               // the instances' last statuses
+  std::map<std::string, std::shared_ptr<Target>> targets;   // by service id; created on the client thread
   bool stopping = false;
   std::atomic<std::uint64_t> counter{0};
   std::string recognition_refused, enrolment_refused;  // why DDS Security refused that side ("" = allowed)
@@ -181,6 +210,13 @@ struct Client::Impl {
       dds::topics::requestWriterQos(wq);
       result_reader = dds::Reader<dds::RecognitionResultMsg>(participant, result_topic, rq);
       request_writer = dds::Writer<dds::RecognitionRequestMsg>(participant, request_topic, wq);
+      if (options.fleet.address_instances) {
+        // Every status is taken as it arrives (a keyless topic: KEEP_LAST 1 would hold one for all instances).
+        member_topic = dds::Topic<dds::ServiceStatusMsg>(participant, dds::topics::kStatus);
+        dds::Qos mq;
+        mq.reliable().transientLocal().keepLast(16).resourceLimits(16, 1, 16);
+        member_reader = dds::Reader<dds::ServiceStatusMsg>(participant, member_topic, mq);
+      }
     });
     side(enrolment_refused, [&] {
       enrolment_topic = dds::Topic<dds::EnrolmentRequestMsg>(participant, dds::topics::kEnrolmentRequest);
@@ -202,6 +238,10 @@ struct Client::Impl {
       result_reader.entity().setStatusMask(DDS_SUBSCRIPTION_MATCHED_STATUS);
       waitset.attach(request_writer.get(), kMatched, request_topic.name());
       waitset.attach(result_reader.get(), kMatched, result_topic.name());
+      if (member_reader) {
+        member_condition = dds::ReadCondition(member_reader.get(), dds::topics::kStatus);
+        waitset.attach(member_condition.get(), kStatuses, dds::topics::kStatus);
+      }
     }
     if (enrolment_refused.empty()) {
       enrolment_condition = dds::ReadCondition(enrolment_reply_reader.get(), enrolment_reply_topic.name());
@@ -230,7 +270,19 @@ struct Client::Impl {
     failAll(ReplyStatus::ServiceLost, "the objrec::Client was destroyed while the request was in flight");
   }
 
-  bool servicePresent() const { return request_matched > 0 && result_matched > 0; }
+  /// An instance addressable now: its request writer matched (a service that predates addressing never is).
+  bool targetReady(const std::string& id) const {
+    auto it = targets.find(id);
+    return it != targets.end() && it->second->writer.matched().current > 0 && members.has(id);
+  }
+  std::vector<fleet::Member> readyMembers() const {
+    std::vector<fleet::Member> out;
+    for (const auto& m : members.live())
+      if (targetReady(m.service_id)) out.push_back(m);
+    return out;
+  }
+  // Called with `mutex` held.
+  bool servicePresent() const { return result_matched > 0 && (request_matched > 0 || !readyMembers().empty()); }
   bool enrolmentPresent() const { return enrolment_matched > 0 && enrolment_reply_matched > 0; }
 
   void updateMatched() {
@@ -308,8 +360,11 @@ struct Client::Impl {
         std::lock_guard<std::mutex> lock(mutex);
         if (stopping) return;
         const auto now = Clock::now();
-        for (const auto& [id, p] : pending)
+        for (const auto& [id, p] : pending) {
           wait = std::min(wait, std::chrono::duration_cast<milliseconds>(p.expires - now) + milliseconds(1));
+          if (p.resend_at != Clock::time_point::max())
+            wait = std::min(wait, std::chrono::duration_cast<milliseconds>(p.resend_at - now) + milliseconds(1));
+        }
         for (const auto& [id, p] : pending_enrolments)
           wait = std::min(wait, std::chrono::duration_cast<milliseconds>(p.expires - now) + milliseconds(1));
       }
@@ -318,6 +373,7 @@ struct Client::Impl {
           if (tag == kWake) wake.take();
           else if (tag == kResults) takeResults();
           else if (tag == kEnrolmentReplies) takeEnrolmentReplies();
+          else if (tag == kStatuses) takeStatuses();
           else if (tag == kMatched) {
             // Replies that arrived before the service went away are delivered, not failed as lost (from the
             // sides this identity has: see `side` in the constructor).
@@ -325,6 +381,10 @@ struct Client::Impl {
             if (enrolment_reply_reader) takeEnrolmentReplies();
             updateMatched();
           }
+        }
+        if (member_reader) {
+          pruneMembers();
+          resend();
         }
         expire();
       } catch (const std::exception& e) {
@@ -394,6 +454,115 @@ struct Client::Impl {
       r.seconds = s->seconds;
       promise.set_value(std::move(r));
     }
+  }
+
+  // ---- several instances -------------------------------------------------------------------------------
+
+  void takeStatuses() {
+    dds::Sample<dds::ServiceStatusMsg> s;
+    dds_sample_info_t info;
+    std::vector<std::string> fresh;
+    while (member_reader.takeValid(s, &info)) {
+      fleet::Member m;
+      m.service_id = dds::str(s->service_id);
+      m.workers = s->workers;
+      m.queue_capacity = s->queue_capacity;
+      m.queue_depth = s->queue_depth;
+      m.in_flight = s->in_flight;
+      m.catalogue_version = s->catalogue_version;
+      m.status_writer = std::int64_t(info.publication_handle);
+      m.seen = Clock::now();
+      std::lock_guard<std::mutex> lock(mutex);
+      if (!targets.count(m.service_id) && std::find(fresh.begin(), fresh.end(), m.service_id) == fresh.end())
+        fresh.push_back(m.service_id);
+      members.update(std::move(m));
+    }
+    for (const auto& id : fresh) {
+      auto t = std::make_shared<Target>();
+      t->publisher = dds::makePublisher(participant, fleet::instancePartition(id));
+      dds::Qos wq;
+      dds::topics::requestWriterQos(wq);
+      t->writer = dds::Writer<dds::RecognitionRequestMsg>(t->publisher.get(), request_topic, wq);
+      t->writer.entity().setStatusMask(DDS_PUBLICATION_MATCHED_STATUS);
+      waitset.attach(t->writer.get(), kMatched, request_topic.name() + " of " + id);
+      std::lock_guard<std::mutex> lock(mutex);
+      targets[id] = std::move(t);
+    }
+    if (!fresh.empty()) matched_cv.notify_all();
+  }
+
+  /// Forgets the instances whose status writer left or that fell silent, with their request writers.
+  void pruneMembers() {
+    dds_instance_handle_t handles[64];
+    const dds_return_t n = dds_get_matched_publications(member_reader.get(), handles, 64);
+    std::vector<std::shared_ptr<Target>> gone;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (n >= 0 && n <= 64) {
+        std::set<std::int64_t> alive;
+        for (dds_return_t i = 0; i < n; ++i) alive.insert(std::int64_t(handles[i]));
+        members.keepWriters(alive);
+      }
+      members.expire(Clock::now(), options.fleet.member_timeout);
+      for (auto it = targets.begin(); it != targets.end();) {
+        if (members.has(it->first)) {
+          ++it;
+          continue;
+        }
+        spdlog::info("objrec::Client {}: instance {} is gone; its requests go to another", client_id, it->first);
+        gone.push_back(std::move(it->second));
+        it = targets.erase(it);
+      }
+    }
+    for (auto& t : gone) waitset.detach(t->writer.get(), request_topic.name());
+    // The writers go with the last reference (a sender may still be writing through one).
+  }
+
+  /// Sends again the requests whose instance is gone, or that waited fleet.resend_after, to another instance.
+  void resend() {
+    const auto now = Clock::now();
+    std::vector<std::pair<std::shared_ptr<Outgoing>, std::shared_ptr<Target>>> sends;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (pending.empty()) return;
+      const std::vector<fleet::Member> ready = readyMembers();
+      std::map<std::string, int> outstanding;
+      for (const auto& [id, p] : pending) ++outstanding[p.target];
+      for (auto& [id, p] : pending) {
+        const bool lost = !p.target.empty() && !targets.count(p.target);
+        const bool slow = now >= p.resend_at;
+        if (!(lost || slow) || !p.out || p.attempts >= options.fleet.max_attempts) continue;
+        std::optional<std::string> next = fleet::pickMember(ready, outstanding, p.tried, client_id);
+        // An instance lost with the request: one that had it before is better than none (it de-duplicates).
+        if (!next && lost) next = fleet::pickMember(ready, outstanding, {}, client_id);
+        if (!next) continue;
+        spdlog::info("objrec::Client {}: request {} to {} ({} {})", client_id, id, *next,
+                     lost ? "instance lost:" : "no answer from", p.target.empty() ? "the unaddressed path" : p.target);
+        --outstanding[p.target];
+        ++outstanding[*next];
+        p.target = *next;
+        p.tried.insert(*next);
+        ++p.attempts;
+        p.resend_at = options.fleet.resend_after.count() > 0 ? now + options.fleet.resend_after : Clock::time_point::max();
+        sends.emplace_back(p.out, targets[*next]);
+      }
+    }
+    for (auto& [out, target] : sends) {
+      try {
+        writeRequest(*out, target->writer);
+      } catch (const std::exception& e) {
+        // The first answer (or the timeout) still completes the call.
+        spdlog::warn("objrec::Client {}: resending failed: {}", client_id, e.what());
+      }
+    }
+  }
+
+  /// Writes `out`, its deadline counted down to what is left of it.
+  static void writeRequest(Outgoing& out, const dds::Writer<dds::RecognitionRequestMsg>& writer) {
+    std::lock_guard<std::mutex> lock(out.mutex);
+    const auto left = std::chrono::duration_cast<milliseconds>(out.wire_end - Clock::now()).count();
+    out.msg.options.deadline_ms = std::uint32_t(std::max<std::int64_t>(1, std::min<std::int64_t>(left, std::numeric_limits<std::uint32_t>::max())));
+    writer.write(out.msg);
   }
 
   void expire() {
@@ -495,19 +664,36 @@ struct Client::Impl {
     }
     deadline_ms = std::max<std::int64_t>(1, std::min<std::int64_t>(deadline_ms, std::numeric_limits<std::uint32_t>::max()));
 
-    dds::Arena arena;
-    dds::RecognitionRequestMsg msg{};
+    auto out = std::make_shared<Outgoing>();
+    dds::Arena& arena = out->arena;
+    dds::RecognitionRequestMsg& msg = out->msg;
     msg.request_id = arena.str(fail.request_id);
     msg.client_id = arena.str(client_id);
     msg.header = dds::makeHeader(frame_id, arena);
     fill(msg, arena);
     dds::fillOptions(msg.options, options_in, std::uint32_t(deadline_ms), arena);
+    out->wire_end = Clock::now() + milliseconds(deadline_ms);
+    if (member_reader) ownBuffers(msg, arena);  // a resend may come after the caller's buffers are gone
+    std::shared_ptr<Target> target;
     {
       std::lock_guard<std::mutex> lock(mutex);
-      pending[fail.request_id] = Pending{std::move(done), Clock::now(), std::max(end, Clock::now()) + kReplyGrace};
+      Pending p{std::move(done), Clock::now(), std::max(end, Clock::now()) + kReplyGrace};
+      // The least loaded instance that can be addressed; none (a service that predates addressing): the
+      // unaddressed path, as before.
+      const std::vector<fleet::Member> ready = readyMembers();
+      std::map<std::string, int> outstanding;
+      for (const auto& [id, q] : pending) ++outstanding[q.target];
+      if (auto id = fleet::pickMember(ready, outstanding, {}, client_id)) {
+        target = targets[*id];
+        p.target = *id;
+        p.tried.insert(*id);
+        p.out = out;
+        if (options.fleet.resend_after.count() > 0) p.resend_at = Clock::now() + options.fleet.resend_after;
+      }
+      pending[fail.request_id] = std::move(p);
     }
     try {
-      request_writer.write(msg);
+      writeRequest(*out, target ? target->writer : request_writer);
     } catch (const dds::DdsError& e) {
       std::function<void(RecognitionReply)> d;
       {
@@ -523,6 +709,18 @@ struct Client::Impl {
                          : std::string("sending the request failed: ") + e.what();
       d(std::move(fail));
     }
+  }
+
+  /// Makes `msg` own copies of the buffers the fill functions point at the caller's data (cloud, images).
+  static void ownBuffers(dds::RecognitionRequestMsg& msg, dds::Arena& arena) {
+    auto own = [&](auto& seq) {
+      if (seq._length == 0 || !seq._buffer) return;
+      auto* copy = arena.array<std::uint8_t>(seq._length);
+      std::memcpy(copy, seq._buffer, seq._length);
+      dds::setSequence(seq, copy, seq._length);
+    };
+    own(msg.cloud.data);
+    for (std::uint32_t i = 0; i < msg.images._length; ++i) own(msg.images._buffer[i].data);
   }
 
   // ---- enrolment -----------------------------------------------------------------------------------------
@@ -662,6 +860,23 @@ Client::Client(ClientOptions options) : impl_(std::make_unique<Impl>(std::move(o
 Client::~Client() = default;
 
 const std::string& Client::clientId() const { return impl_->client_id; }
+
+std::vector<InstanceInfo> Client::instances() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  std::vector<InstanceInfo> out;
+  for (const auto& m : impl_->members.live())
+    out.push_back({m.service_id, m.workers, m.queue_depth, m.in_flight, m.catalogue_version, impl_->targetReady(m.service_id)});
+  return out;
+}
+
+FleetClientOptions fleetOptionsFromConfig(const std::string& config_path) {
+  const dds::fleet::FleetParams p = dds::chooseFleetParams(config_path);
+  FleetClientOptions o;
+  o.member_timeout = milliseconds(p.member_timeout_ms);
+  o.resend_after = milliseconds(p.resend_after_ms);
+  o.max_attempts = p.max_attempts;
+  return o;
+}
 int Client::domain() const { return impl_->options.domain; }
 
 bool Client::waitForService(milliseconds timeout) {

@@ -41,6 +41,10 @@
 //  - Every call returns (or completes its future / callback) exactly once, with a status. The constructor
 //    throws objrec::Error (ErrorCode::Io) when DDS cannot be set up; the calls themselves never throw.
 //  - Thread-safe: any number of threads may call recognize() on one Client concurrently.
+//  - Several instances (FleetClientOptions): each request goes to one instance; when that instance goes (its
+//    status writer leaves, or it is silent for fleet.member_timeout) or does not answer within
+//    fleet.resend_after, the request is sent, with the same id, to another one. Instances answer a request id
+//    they have seen once; the client hands the caller the first answer only.
 //  - Enrolment calls (addView, removeView, removeObject, importDataset) are applied by the service one at a
 //    time, atomically; a recognition sent after the reply sees the change.
 #pragma once
@@ -87,6 +91,29 @@ const char* toString(ReplyStatus status);
 /// The exit-code class of a status, for command-line tools (ErrorCode::InvalidInput for Ok/NoMatch).
 ErrorCode errorCodeOf(ReplyStatus status);
 
+/// Several objrec-service instances on one domain (issue 15 section 1; the config's dds.fleet keys give them).
+/// Each request goes to one instance, the least loaded (ties broken deterministically), through that instance's
+/// own DDS partition, so that its bytes reach no other; a service that predates this (no instance partition)
+/// gets it on the unaddressed path as before.
+struct FleetClientOptions {
+  bool address_instances = true;                   ///< false: the unaddressed path only (as clients before the fleet)
+  std::chrono::milliseconds member_timeout{3000};  ///< dds.fleet.member_timeout_ms: an instance silent this long is gone
+  std::chrono::milliseconds resend_after{0};       ///< dds.fleet.resend_after_ms: unanswered this long, send elsewhere too; 0 = only when its instance is gone
+  int max_attempts = 3;                            ///< dds.fleet.max_attempts: instances one request goes to at most
+};
+
+/// The dds.fleet section of the config file `config_path` as client options (the defaults for "").
+/// Throws objrec::Error (Config, NotFound) as the config loaders do.
+FleetClientOptions fleetOptionsFromConfig(const std::string& config_path);
+
+/// One instance as its last status showed it (Client::instances()).
+struct InstanceInfo {
+  std::string service_id;
+  std::uint32_t workers = 0, queue_depth = 0, in_flight = 0;
+  std::uint64_t catalogue_version = 0;
+  bool addressable = false;  ///< its partition's request reader is matched: requests can be sent to it alone
+};
+
 struct ClientOptions {
   int domain = 0;                  ///< DDS domain of the service, 0..232
   std::string network_interface;   ///< "" = Cyclone's choice; "lo" = loopback only (as the service's --interface)
@@ -96,6 +123,7 @@ struct ClientOptions {
   /// A secured service is invisible without one. Calls the identity's permissions do not cover (enrolment
   /// with a recognizer's) answer NotPermitted.
   std::string security_folder;
+  FleetClientOptions fleet;  ///< several instances on the domain
 };
 
 struct RecognitionReply {
@@ -232,6 +260,10 @@ class Client {
   std::vector<CatalogueEntry> catalogue(std::chrono::milliseconds wait = std::chrono::milliseconds(1000));
   /// The service's latest status; waits up to `wait` for one (the service publishes every second).
   std::optional<ServiceStatusInfo> status(std::chrono::milliseconds wait = std::chrono::milliseconds(1500));
+
+  /// The instances this client knows of (their statuses), ordered by service id; empty with
+  /// fleet.address_instances false.
+  std::vector<InstanceInfo> instances() const;
 
   const std::string& clientId() const;
   int domain() const;
