@@ -1,0 +1,253 @@
+// Several objrec-service instances on one domain (issue 15 section 1), with real processes on loopback: each
+// request is answered by exactly one instance, also when one instance is killed (SIGKILL) mid-run, and a client
+// that does not address instances (today's clients) is served exactly once too. The fleet's pure rules (who is
+// picked, who serves the unaddressed path, what is a repeat) are checked first, without DDS.
+#include "support/service_fixture.hpp"
+
+#include "objrec/dds/fleet.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <condition_variable>
+#include <mutex>
+#include <set>
+
+namespace objrec::itest {
+namespace {
+
+constexpr int kDomainBase = 4;  // 4..19: below every other executable's base
+const Watchdog watchdog(std::chrono::seconds(400));
+
+using Clock = std::chrono::steady_clock;
+namespace fleet = dds::fleet;
+
+fleet::Member member(const std::string& id, std::uint32_t workers, std::uint32_t queue, std::uint32_t in_flight) {
+  fleet::Member m;
+  m.service_id = id;
+  m.workers = workers;
+  m.queue_depth = queue;
+  m.in_flight = in_flight;
+  return m;
+}
+
+TEST(FleetRules, TheLeastLoadedInstanceIsPickedAndTiesAreDeterministic) {
+  const std::vector<fleet::Member> live = {member("a", 1, 2, 1), member("b", 2, 1, 1), member("c", 1, 0, 1)};
+  // Loads: a 3/1, b 2/2, c 1/1: b and c tie at 1.0.
+  const auto first = fleet::pickMember(live, {});
+  ASSERT_TRUE(first);
+  EXPECT_NE(*first, "a");
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(fleet::pickMember(live, {}), first) << "a tie must be broken the same way";
+  // What this client has outstanding counts: two more on c make b the least loaded (b 1.0, c 3.0).
+  EXPECT_EQ(fleet::pickMember(live, {{"c", 2}}), std::optional<std::string>("b"));
+  // Excluded (tried) instances are skipped; none left: nullopt.
+  EXPECT_EQ(fleet::pickMember(live, {}, {"b", "c"}), std::optional<std::string>("a"));
+  EXPECT_FALSE(fleet::pickMember(live, {}, {"a", "b", "c"}));
+  EXPECT_FALSE(fleet::pickMember({}, {}));
+  // Different clients (salts) need not prefer the same one of two idle instances, but each always the same.
+  const std::vector<fleet::Member> idle = {member("x", 1, 0, 0), member("y", 1, 0, 0)};
+  std::set<std::string> chosen;
+  for (int c = 0; c < 16; ++c) {
+    const std::string salt = "client" + std::to_string(c);
+    const auto id = fleet::pickMember(idle, {}, {}, salt);
+    ASSERT_TRUE(id);
+    EXPECT_EQ(fleet::pickMember(idle, {}, {}, salt), id);
+    chosen.insert(*id);
+  }
+  EXPECT_EQ(chosen.size(), 2u) << "16 clients all preferred the same idle instance";
+}
+
+TEST(FleetRules, TheSmallestLiveIdServesTheUnaddressedPath) {
+  EXPECT_EQ(fleet::defaultPathHolder({"host:20", "host:100", "b"}), std::optional<std::string>("b"));
+  EXPECT_FALSE(fleet::defaultPathHolder({}));
+  fleet::MemberTable t;
+  auto m = member("a", 1, 0, 0);
+  m.seen = Clock::now() - std::chrono::seconds(10);
+  m.status_writer = 7;
+  t.update(m);
+  auto n = member("b", 1, 0, 0);
+  n.seen = Clock::now();
+  n.status_writer = 8;
+  t.update(n);
+  EXPECT_EQ(t.expire(Clock::now(), std::chrono::seconds(3)), std::vector<std::string>{"a"});
+  t.keepWriters({7});
+  EXPECT_EQ(t.size(), 0u) << "a member whose status writer left is gone";
+}
+
+TEST(FleetRules, ARepeatedRequestIsSeenOnceWithinTheWindow) {
+  fleet::SeenRequests seen(3);
+  EXPECT_TRUE(seen.firstTime("c1", "r1"));
+  EXPECT_FALSE(seen.firstTime("c1", "r1"));
+  EXPECT_TRUE(seen.firstTime("c2", "r1")) << "request ids are per client";
+  EXPECT_TRUE(seen.firstTime("c1", "r2"));
+  EXPECT_TRUE(seen.firstTime("c1", "r3"));  // r1 of c1 leaves the window of 3
+  EXPECT_TRUE(seen.firstTime("c1", "r1"));
+  EXPECT_EQ(seen.size(), 3u);
+  EXPECT_EQ(fleet::instancePartition("host:12*?"), "objrec.instance.host:12__");
+}
+
+/// The request ids of every reply line of a service log, with how often each was answered.
+std::map<std::string, int> replies(const std::string& log) {
+  std::map<std::string, int> ids;
+  const std::string key = "event=reply request_id=";
+  for (std::size_t p = log.find(key); p != std::string::npos; p = log.find(key, p + 1)) {
+    const std::size_t b = p + key.size();
+    ++ids[log.substr(b, log.find(' ', b) - b)];
+  }
+  return ids;
+}
+
+class Fleet : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dataset = makeDatabase(smallSpec(), tmp);
+    domain = testDomain(kDomainBase);
+    for (const Query& q : readQueries(dataset)) clouds.push_back(loadCloud(q.file));
+    // Failover within about 2 s of a kill: the instances' statuses come every second.
+    std::ofstream(tmp / "fleet.yaml") << "dds:\n  fleet:\n    member_timeout_ms: 2000\n    join_wait_ms: 1500\n";
+  }
+  std::unique_ptr<ServiceProcess> start(const std::string& id) {
+    return std::make_unique<ServiceProcess>(ServiceOptions{tmp / "models.db", domain, 1, 64,
+                                                           {"--service-id", id, "--config", tmp / "fleet.yaml", "--no-ros"},
+                                                           tmp / (id + ".log")});
+  }
+  ClientOptions client(bool address) const {
+    ClientOptions c = clientOptions(domain);
+    c.fleet.address_instances = address;
+    c.fleet.member_timeout = std::chrono::milliseconds(2000);
+    return c;
+  }
+  /// Waits until the client can address `n` instances (their statuses came, their partitions matched).
+  static bool waitForInstances(Client& c, std::size_t n, std::chrono::seconds timeout) {
+    const auto end = Clock::now() + timeout;
+    while (Clock::now() < end) {
+      std::size_t ready = 0;
+      for (const auto& i : c.instances()) ready += i.addressable ? 1 : 0;
+      if (ready >= n) return true;
+      std::this_thread::sleep_for(50ms);
+    }
+    return false;
+  }
+
+  /// Sends `n` requests at once (asynchronously) and collects every callback by request id.
+  struct Tally {
+    std::mutex mutex;
+    std::condition_variable cv;
+    std::map<std::string, int> calls;
+    std::map<std::string, ReplyStatus> status;
+    int done = 0;
+  };
+  void sendAll(Client& c, int n, Tally& t, const std::function<void(int)>& after_reply = {}) {
+    for (int i = 0; i < n; ++i) {
+      c.recognizeAsync(clouds[std::size_t(i) % clouds.size()], RequestOptions{}, std::chrono::seconds(90),
+                       [&t, after_reply](RecognitionReply r) {
+                         int done = 0;
+                         {
+                           std::lock_guard<std::mutex> lock(t.mutex);
+                           ++t.calls[r.request_id];
+                           t.status[r.request_id] = r.status;
+                           done = ++t.done;
+                         }
+                         t.cv.notify_all();
+                         if (after_reply) after_reply(done);
+                       });
+    }
+  }
+  static bool waitDone(Tally& t, int n, std::chrono::seconds timeout) {
+    std::unique_lock<std::mutex> lock(t.mutex);
+    return t.cv.wait_for(lock, timeout, [&] { return t.done >= n; });
+  }
+
+  TempDir tmp{"fleet"};
+  std::string dataset;
+  int domain = 0;
+  std::vector<PointCloud> clouds;
+};
+
+// Two instances, one client sending 24 requests at once: 24 answers, each request answered by exactly one
+// instance, and both instances took a share.
+TEST_F(Fleet, TwoInstancesAnswerEachRequestOnce) {
+  auto a = start("fleet_a");
+  auto b = start("fleet_b");
+  Client c(client(true));
+  ASSERT_TRUE(waitForInstances(c, 2, 30s)) << a->log() << b->log();
+  ASSERT_TRUE(c.waitForService(15s));
+  constexpr int kN = 24;
+  Tally t;
+  sendAll(c, kN, t);
+  ASSERT_TRUE(waitDone(t, kN, 120s)) << t.done << " of " << kN;
+  for (const auto& [id, calls] : t.calls) {
+    EXPECT_EQ(calls, 1) << id;
+    EXPECT_EQ(t.status[id], ReplyStatus::Ok) << id;
+  }
+  EXPECT_EQ(t.calls.size(), std::size_t(kN));
+  expectCleanStop(a);
+  expectCleanStop(b);
+  const auto ra = replies(a->log()), rb = replies(b->log());
+  for (const auto& [id, calls] : t.calls) EXPECT_EQ((ra.count(id) ? ra.at(id) : 0) + (rb.count(id) ? rb.at(id) : 0), 1) << id;
+  EXPECT_EQ(ra.size() + rb.size(), std::size_t(kN));
+  EXPECT_GT(ra.size(), 0u) << "instance a served nothing";
+  EXPECT_GT(rb.size(), 0u) << "instance b served nothing";
+}
+
+// A client that does not address instances (as today's clients) writes in the default partition: only the
+// instance with the smallest id reads it, so each of its requests is answered once, by fleet_a.
+TEST_F(Fleet, AnUnaddressedClientIsServedOnceByTheSmallestId) {
+  auto a = start("fleet_a");
+  auto b = start("fleet_b");
+  {
+    Client probe(client(true));
+    ASSERT_TRUE(waitForInstances(probe, 2, 30s));
+  }
+  std::this_thread::sleep_for(3s);  // past join_wait_ms, and b has seen a
+  Client c(client(false));
+  ASSERT_TRUE(c.waitForService(15s));
+  constexpr int kN = 12;
+  Tally t;
+  sendAll(c, kN, t);
+  ASSERT_TRUE(waitDone(t, kN, 120s)) << t.done << " of " << kN;
+  for (const auto& [id, calls] : t.calls) {
+    EXPECT_EQ(calls, 1) << id;
+    EXPECT_EQ(t.status[id], ReplyStatus::Ok) << id;
+  }
+  expectCleanStop(a);
+  expectCleanStop(b);
+  EXPECT_EQ(replies(a->log()).size(), std::size_t(kN));
+  EXPECT_EQ(replies(b->log()).size(), 0u) << b->log();
+}
+
+// One of two instances killed (SIGKILL) with requests queued on it: the client sends them again to the other,
+// and every request is still answered once (the survivor answers none twice).
+TEST_F(Fleet, KillingOneInstanceMidRunLosesNoRequest) {
+  auto a = start("fleet_a");
+  auto b = start("fleet_b");
+  Client c(client(true));
+  ASSERT_TRUE(waitForInstances(c, 2, 30s)) << a->log() << b->log();
+  ASSERT_TRUE(c.waitForService(15s));
+  constexpr int kN = 24;
+  Tally t;
+  std::atomic<bool> killed{false};
+  const pid_t victim = b->pid();
+  sendAll(c, kN, t, [&](int done) {
+    if (done == 6 && !killed.exchange(true)) ::kill(victim, SIGKILL);
+  });
+  ASSERT_TRUE(waitDone(t, kN, 150s)) << t.done << " of " << kN;
+  EXPECT_TRUE(killed.load());
+  for (const auto& [id, calls] : t.calls) {
+    EXPECT_EQ(calls, 1) << id;
+    EXPECT_EQ(t.status[id], ReplyStatus::Ok) << id;
+  }
+  EXPECT_EQ(t.calls.size(), std::size_t(kN));
+  EXPECT_NE(b->waitExit(5s), 0);
+  expectCleanStop(a);
+  const auto ra = replies(a->log()), rb = replies(b->log());
+  for (const auto& [id, n] : ra) EXPECT_EQ(n, 1) << id << " answered twice by the survivor";
+  std::size_t answered = 0;
+  for (const auto& [id, calls] : t.calls) answered += (ra.count(id) || rb.count(id)) ? 1 : 0;
+  EXPECT_EQ(answered, std::size_t(kN));
+  EXPECT_LT(rb.size(), std::size_t(kN / 2)) << "the kill came too late: nothing was resent";
+  EXPECT_NE(a->log().find("event=member_left service_id=fleet_b"), std::string::npos) << a->log();
+}
+
+}  // namespace
+}  // namespace objrec::itest
