@@ -3,6 +3,7 @@
 //   objrec-bench-dds [--preset demo] [--requests 40] [--throughput-s 20] [--soak-s 600] [--domain 90]
 //                    [--workers 2] [--queue 64] [--points 50000] [--work DIR]
 //                    [--overload-s 0] [--overload-factor 10] [--overload-clients 4] [--deadline-ms 1000] [--phase-s 20]
+//                    [--fleet-s 0] [--fleet-rounds 3] [--fleet-clients 4]
 //
 // Data: the datagen preset (default demo: 6 objects x 6 views, enrolled with the real Enroller into a fresh
 // SQLite file), and for latency and throughput its first scene subsampled (every k-th point) to about --points
@@ -21,6 +22,11 @@
 //    whether every request got exactly one answer and which (OK, OVERLOADED, DEADLINE_EXCEEDED, anything else),
 //    the OK round trip p50/p99 against the deadline, the service's RSS at the start, every 10 s and at the end,
 //    and the OK throughput before, during and after. `--requests 0 --throughput-s 0 --soak-s 0` runs it alone.
+// 5. Fleet (--fleet-s > 0; issue 15 sections 1 and 6): one instance with one worker on one domain, two instances with
+//    one worker each on the next domain, all started at once; --fleet-clients clients send the cloud back to back
+//    to one setup, then to the other, --fleet-s seconds each, --fleet-rounds times alternating (so that both see
+//    the same machine load). Prints OK/s of each and the ratio (target >= 1.8x), and each instance's share.
+//    `--requests 0 --throughput-s 0 --soak-s 0 --fleet-s 20` runs it alone.
 // Also printed: the service's CPU use (cores, from /proc/<pid>/stat), since on a shared 2-core machine the ratio
 // is bounded by the cores the service actually gets. Not a test: it asserts nothing and is not run by ctest.
 #include "objrec/client.hpp"
@@ -82,7 +88,8 @@ long rssKb(pid_t pid) {
   return -1;
 }
 
-pid_t startService(const std::string& db, int domain, int workers, int queue, const std::string& log) {
+pid_t startService(const std::string& db, int domain, int workers, int queue, const std::string& log,
+                   const std::string& service_id = "") {
   const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid == 0) {
@@ -92,8 +99,13 @@ pid_t startService(const std::string& db, int domain, int workers, int queue, co
     dup2(fd, 1);
     dup2(fd, 2);
     const std::string d = std::to_string(domain), w = std::to_string(workers), qn = std::to_string(queue);
-    execl(OBJREC_SERVICE_EXE, OBJREC_SERVICE_EXE, "--db", db.c_str(), "--domain", d.c_str(), "--interface", "lo",
-          "--workers", w.c_str(), "--queue", qn.c_str(), "--log-level", "error", (char*)nullptr);
+    if (service_id.empty())
+      execl(OBJREC_SERVICE_EXE, OBJREC_SERVICE_EXE, "--db", db.c_str(), "--domain", d.c_str(), "--interface", "lo",
+            "--workers", w.c_str(), "--queue", qn.c_str(), "--log-level", "error", (char*)nullptr);
+    else
+      execl(OBJREC_SERVICE_EXE, OBJREC_SERVICE_EXE, "--db", db.c_str(), "--domain", d.c_str(), "--interface", "lo",
+            "--workers", w.c_str(), "--queue", qn.c_str(), "--service-id", service_id.c_str(), "--no-ros",
+            "--log-level", "error", (char*)nullptr);
     _exit(127);
   }
   return pid;
@@ -153,6 +165,80 @@ double capacity(int domain, const objrec::PointCloud& cloud, int n_clients, doub
     });
   for (auto& t : threads) t.join();
   return double(ok) / std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// Section 5 of the header: one instance (1 worker) against two (1 worker each), alternating, same clouds.
+void fleetBench(const std::string& db, int domain, const objrec::PointCloud& cloud, double seconds, int rounds,
+                int n_clients, const std::string& work) {
+  const pid_t single = startService(db, domain, 1, 64, work + "/fleet_single.log", "single");
+  const pid_t pair_a = startService(db, domain + 1, 1, 64, work + "/fleet_a.log", "fleet_a");
+  const pid_t pair_b = startService(db, domain + 1, 1, 64, work + "/fleet_b.log", "fleet_b");
+  struct Phase {
+    double ok_per_s = 0, cores = 0;  // OK answers per second; CPU cores the instances used meanwhile
+  };
+  auto run = [&](int d) {
+    const std::vector<pid_t> pids = d == domain ? std::vector<pid_t>{single} : std::vector<pid_t>{pair_a, pair_b};
+    std::vector<std::unique_ptr<objrec::Client>> clients;
+    for (int i = 0; i < n_clients; ++i) {
+      clients.push_back(std::make_unique<objrec::Client>(clientOptions(d)));
+      clients.back()->waitForService(30s);
+    }
+    if (d == domain + 1) {  // both instances known to every client before the clock starts
+      const auto end = Clock::now() + 20s;
+      for (auto& c : clients)
+        for (;;) {
+          int ready = 0;
+          for (const auto& i : c->instances()) ready += i.addressable ? 1 : 0;
+          if (ready >= 2 || Clock::now() >= end) break;
+          std::this_thread::sleep_for(20ms);
+        }
+    }
+    std::atomic<long> ok{0}, failed{0};
+    double cpu0 = 0;
+    for (pid_t p : pids) cpu0 += cpuSeconds(p);
+    const auto t0 = Clock::now();
+    const auto end = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+    std::vector<std::thread> threads;
+    for (auto& c : clients)
+      threads.emplace_back([&, c = c.get()] {
+        while (Clock::now() < end) (c->recognize(cloud, {}, 60s).ok() ? ok : failed)++;
+      });
+    for (auto& t : threads) t.join();
+    if (failed) std::printf("  (%ld failed requests)\n", failed.load());
+    const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
+    double cpu1 = 0;
+    for (pid_t p : pids) cpu1 += cpuSeconds(p);
+    return Phase{double(ok) / secs, (cpu1 - cpu0) / secs};
+  };
+  std::printf("fleet: %d clients back to back, %zu points, %.0f s per phase, %d rounds\n", n_clients, cloud.size(), seconds, rounds);
+  double sum1 = 0, sum2 = 0, cores1 = 0, cores2 = 0;
+  for (int r = 0; r < rounds; ++r) {
+    const Phase one = run(domain), two = run(domain + 1);
+    sum1 += one.ok_per_s;
+    sum2 += two.ok_per_s;
+    cores1 += one.cores;
+    cores2 += two.cores;
+    std::printf("  round %d: 1 instance x 1 worker %.2f OK/s (%.2f cores) | 2 instances x 1 worker %.2f OK/s (%.2f cores) "
+                "| ratio %.2fx; load average %s\n",
+                r + 1, one.ok_per_s, one.cores, two.ok_per_s, two.cores, two.ok_per_s / one.ok_per_s, [] {
+                  std::ifstream in("/proc/loadavg");
+                  std::string a;
+                  in >> a;
+                  return a;
+                }().c_str());
+    std::fflush(stdout);
+  }
+  for (pid_t p : {single, pair_a, pair_b}) kill(p, SIGTERM);
+  for (pid_t p : {single, pair_a, pair_b}) {
+    int status = 0;
+    waitpid(p, &status, 0);
+  }
+  std::printf("fleet: 1 instance %.2f OK/s, 2 instances %.2f OK/s (mean of %d rounds): ratio %.2fx (target >= 1.8x: %s)\n",
+              sum1 / rounds, sum2 / rounds, rounds, sum2 / sum1, sum2 / sum1 >= 1.8 ? "met" : "NOT met");
+  // On a shared machine the ratio is bounded by the cores the instances got: OK per CPU-second tells a fleet
+  // that does not scale from one that was not given the second core.
+  std::printf("fleet: cores used %.2f (1 instance) / %.2f (2 instances); OK per service CPU-second %.2f / %.2f\n",
+              cores1 / rounds, cores2 / rounds, sum1 / cores1, sum2 / cores2);
 }
 
 /// Section 4 of the header: capacity, then factor x capacity open loop with deadlines, then capacity again.
@@ -288,7 +374,8 @@ int main(int argc, char** argv) {
   CLI::App app{"objrec-bench-dds: DDS latency vs offline, throughput with 1 and 4 clients, service memory over a soak"};
   std::string preset = "demo", work;
   int requests = 40, domain = 90, workers = 2, queue = 64, overload_clients = 4, deadline_ms = 1000;
-  double throughput_s = 20, soak_s = 600, overload_s = 0, overload_factor = 10, phase_s = 20;
+  double throughput_s = 20, soak_s = 600, overload_s = 0, overload_factor = 10, phase_s = 20, fleet_s = 0;
+  int fleet_rounds = 3, fleet_clients = 4;
   std::size_t points = 50000;
   app.add_option("--preset", preset, "datagen preset for the database and the clouds")->capture_default_str();
   app.add_option("--requests", requests, "latency rounds (offline + DDS each)")->capture_default_str();
@@ -305,6 +392,9 @@ int main(int argc, char** argv) {
   app.add_option("--overload-clients", overload_clients, "clients sending the overload")->capture_default_str();
   app.add_option("--deadline-ms", deadline_ms, "deadline of every overload request")->capture_default_str();
   app.add_option("--phase-s", phase_s, "seconds of the capacity runs before and after the overload")->capture_default_str();
+  app.add_option("--fleet-s", fleet_s, "seconds per phase of the 1-vs-2-instances run (0 = skip)")->capture_default_str();
+  app.add_option("--fleet-rounds", fleet_rounds, "alternations of the fleet run")->capture_default_str();
+  app.add_option("--fleet-clients", fleet_clients, "clients of the fleet run")->capture_default_str();
   app.add_option("--work", work, "folder for the dataset, database and service log (default: a temp folder)");
   CLI11_PARSE(app, argc, argv);
 
@@ -467,6 +557,9 @@ int main(int argc, char** argv) {
     // ---- 4. overload -----------------------------------------------------------------------------------------
     if (overload_s > 0) overload(service, domain, cloud, workers, overload_clients, overload_factor, overload_s,
                                  phase_s, deadline_ms);
+
+    // ---- 5. fleet (its own services, on the next two domains) ---------------------------------------------
+    if (fleet_s > 0) fleetBench(db, domain + 1, cloud, fleet_s, std::max(1, fleet_rounds), fleet_clients, work);
   } catch (const std::exception& e) {
     std::cerr << "objrec-bench-dds: " << e.what() << "\n";
     rc = 1;
