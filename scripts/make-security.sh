@@ -103,6 +103,10 @@ sign "$CA/governance.xml" "$CA/governance.p7s"
 
 # ---- identities ---------------------------------------------------------------------------------------------
 topics_xml() { for t in "$@"; do printf '<topic>%s</topic>' "$t"; done; }
+# Partitions: the default one (every topic but the addressed requests) and objrec.instance.<service_id>, where
+# several instances read their own requests (README "Several instances"). Without the element only the default
+# partition is allowed, and an instance could not create its request reader.
+PARTITIONS_XML='<partitions><partition></partition><partition>objrec.instance.*</partition></partitions>'
 
 make_identity() {  # name "publish topics" "subscribe topics"
   local name=$1 pub=$2 sub=$3 out="$DIR/$1"
@@ -124,8 +128,8 @@ make_identity() {  # name "publish topics" "subscribe topics"
       <validity><not_before>$NOT_BEFORE</not_before><not_after>$NOT_AFTER</not_after></validity>
       <allow_rule>
         <domains><id_range><min>0</min><max>230</max></id_range></domains>
-        <publish><topics>$(topics_xml $pub)</topics></publish>
-        <subscribe><topics>$(topics_xml $sub)</topics></subscribe>
+        <publish><topics>$(topics_xml $pub)</topics>$PARTITIONS_XML</publish>
+        <subscribe><topics>$(topics_xml $sub)</topics>$PARTITIONS_XML</subscribe>
       </allow_rule>
       <default>DENY</default>
     </grant>
