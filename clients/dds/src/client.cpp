@@ -178,6 +178,7 @@ struct Client::Impl {
   std::map<std::string, PendingEnrolment> pending_enrolments;
   fleet::MemberTable members;                               // the instances' last statuses
   std::map<std::string, std::shared_ptr<Target>> targets;   // by service id; created on the client thread
+  bool refused_partitions = false;                          // client thread: security allows no instance partition
   bool stopping = false;
   std::atomic<std::uint64_t> counter{0};
   std::string recognition_refused, enrolment_refused;  // why DDS Security refused that side ("" = allowed)
@@ -478,11 +479,21 @@ struct Client::Impl {
       members.update(std::move(m));
     }
     for (const auto& id : fresh) {
+      if (refused_partitions) break;
       auto t = std::make_shared<Target>();
-      t->publisher = dds::makePublisher(participant, fleet::instancePartition(id));
-      dds::Qos wq;
-      dds::topics::requestWriterQos(wq);
-      t->writer = dds::Writer<dds::RecognitionRequestMsg>(t->publisher.get(), request_topic, wq);
+      try {
+        t->publisher = dds::makePublisher(participant, fleet::instancePartition(id));
+        dds::Qos wq;
+        dds::topics::requestWriterQos(wq);
+        t->writer = dds::Writer<dds::RecognitionRequestMsg>(t->publisher.get(), request_topic, wq);
+      } catch (const dds::DdsError& e) {
+        if (e.retcode() != DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) throw;
+        // Permissions made before the fleet: the unaddressed path only, as before.
+        spdlog::warn("objrec::Client {}: the DDS Security permissions do not allow partition {}; sending unaddressed",
+                     client_id, fleet::instancePartition(id));
+        refused_partitions = true;
+        break;
+      }
       t->writer.entity().setStatusMask(DDS_PUBLICATION_MATCHED_STATUS);
       waitset.attach(t->writer.get(), kMatched, request_topic.name() + " of " + id);
       std::lock_guard<std::mutex> lock(mutex);

@@ -11,10 +11,20 @@ RequestIntake::RequestIntake(const dds::Participant& participant, const dds::Top
                              const std::string& partition, std::size_t dedup_window, dds::WaitSet& waitset,
                              dds_attach_t tag)
     : participant_(&participant), topic_(&topic), waitset_(&waitset), tag_(tag), seen_(dedup_window) {
-  subscriber_ = dds::makeSubscriber(participant, partition);
-  dds::Qos q;
-  dds::topics::requestReaderQos(q);
-  addressed_reader_ = dds::Reader<dds::RecognitionRequestMsg>(subscriber_.get(), topic, q);
+  try {
+    subscriber_ = dds::makeSubscriber(participant, partition);
+    dds::Qos q;
+    dds::topics::requestReaderQos(q);
+    addressed_reader_ = dds::Reader<dds::RecognitionRequestMsg>(subscriber_.get(), topic, q);
+  } catch (const dds::DdsError& e) {
+    if (e.retcode() != DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) throw;
+    // Permissions made before the fleet allow the default partition only: serve that, as before.
+    spdlog::warn("event=no_instance_partition partition={}: the DDS Security permissions do not allow it (re-make them "
+                 "with scripts/make-security.sh); serving the unaddressed path only",
+                 partition);
+    subscriber_.reset();
+    return;
+  }
   attach(addressed_reader_, addressed_condition_);
 }
 
