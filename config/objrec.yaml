@@ -500,3 +500,19 @@ underwater:
     min_angle_deg: 0.05
   # optional mask image (255 = the vehicle's own arm) ROI_shape ignores; empty = none
   exclusion_mask: ""
+# DDS settings of every objrec program (objrec_dds).
+dds:
+  # DDS Security identity folder made by scripts/make-security.sh (DIR/service, DIR/recognizer, DIR/enroller); relative to this file's folder; "" = off
+  security: ""
+  # Several objrec-service instances on one domain (docs/service.md, README "Several instances").
+  fleet:
+    # an instance whose last status is older than this is taken for gone (service and client); 2-3 status periods [ms] (range 100 .. 600000)
+    member_timeout_ms: 3000
+    # a starting service listens this long for the others before it serves the unaddressed request path (the smallest live id serves it) [ms] (range 0 .. 600000)
+    join_wait_ms: 1500
+    # request ids a service remembers: a request it has seen already is answered once (range 1 .. 1e+07)
+    dedup_window: 4096
+    # client: a request unanswered this long is sent to another instance as well (same id, first answer wins); 0 = only when its instance is gone [ms] (range 0 .. 3600000)
+    resend_after_ms: 0
+    # client: instances one request is sent to at most (range 1 .. 100)
+    max_attempts: 3
