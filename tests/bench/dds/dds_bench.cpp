@@ -175,6 +175,7 @@ void fleetBench(const std::string& db, int domain, const objrec::PointCloud& clo
   const pid_t pair_b = startService(db, domain + 1, 1, 64, work + "/fleet_b.log", "fleet_b");
   struct Phase {
     double ok_per_s = 0, cores = 0;  // OK answers per second; CPU cores the instances used meanwhile
+    std::vector<double> each;        // cores of each instance: a share far from even means the picks herd
   };
   auto run = [&](int d) {
     const std::vector<pid_t> pids = d == domain ? std::vector<pid_t>{single} : std::vector<pid_t>{pair_a, pair_b};
@@ -194,8 +195,8 @@ void fleetBench(const std::string& db, int domain, const objrec::PointCloud& clo
         }
     }
     std::atomic<long> ok{0}, failed{0};
-    double cpu0 = 0;
-    for (pid_t p : pids) cpu0 += cpuSeconds(p);
+    std::vector<double> cpu0;
+    for (pid_t p : pids) cpu0.push_back(cpuSeconds(p));
     const auto t0 = Clock::now();
     const auto end = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
     std::vector<std::thread> threads;
@@ -206,9 +207,12 @@ void fleetBench(const std::string& db, int domain, const objrec::PointCloud& clo
     for (auto& t : threads) t.join();
     if (failed) std::printf("  (%ld failed requests)\n", failed.load());
     const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
-    double cpu1 = 0;
-    for (pid_t p : pids) cpu1 += cpuSeconds(p);
-    return Phase{double(ok) / secs, (cpu1 - cpu0) / secs};
+    Phase out{double(ok) / secs, 0, {}};
+    for (std::size_t i = 0; i < pids.size(); ++i) {
+      out.each.push_back((cpuSeconds(pids[i]) - cpu0[i]) / secs);
+      out.cores += out.each.back();
+    }
+    return out;
   };
   std::printf("fleet: %d clients back to back, %zu points, %.0f s per phase, %d rounds\n", n_clients, cloud.size(), seconds, rounds);
   double sum1 = 0, sum2 = 0, cores1 = 0, cores2 = 0;
@@ -218,9 +222,9 @@ void fleetBench(const std::string& db, int domain, const objrec::PointCloud& clo
     sum2 += two.ok_per_s;
     cores1 += one.cores;
     cores2 += two.cores;
-    std::printf("  round %d: 1 instance x 1 worker %.2f OK/s (%.2f cores) | 2 instances x 1 worker %.2f OK/s (%.2f cores) "
+    std::printf("  round %d: 1 instance x 1 worker %.2f OK/s (%.2f cores) | 2 instances x 1 worker %.2f OK/s (%.2f + %.2f cores) "
                 "| ratio %.2fx; load average %s\n",
-                r + 1, one.ok_per_s, one.cores, two.ok_per_s, two.cores, two.ok_per_s / one.ok_per_s, [] {
+                r + 1, one.ok_per_s, one.cores, two.ok_per_s, two.each[0], two.each[1], two.ok_per_s / one.ok_per_s, [] {
                   std::ifstream in("/proc/loadavg");
                   std::string a;
                   in >> a;
