@@ -377,8 +377,12 @@ void Server::Impl::run() {
       next_status = now + options.status_period;
     }
     // Whether this instance serves the unaddressed path follows the live members (membership.hpp).
-    membership.poll(now);
-    intake.serveDefaultPath(membership.servesDefaultPath(now));
+    try {
+      membership.poll(now);
+      intake.serveDefaultPath(membership.servesDefaultPath(now));
+    } catch (const std::exception& e) {
+      spdlog::error("event=membership_error what=\"{}\"", e.what());  // tried again on the next turn
+    }
     const auto wait = std::min(std::chrono::duration_cast<std::chrono::milliseconds>(next_status - Clock::now()),
                                std::chrono::milliseconds(kMembershipCheck));
     bool stop = false;

@@ -2,14 +2,17 @@
 // plus live enrolment, the catalogue and status topics, and the ROS 2 points / images -> detections path.
 //
 // Topics (objrec/dds/topics.hpp, types in idl/objrec/objrec_msgs.idl):
-//   in   objrec/request                 RecognitionRequest_   -> reply on objrec/result/<client_id>
+//   in   objrec/request                 RecognitionRequest_   -> reply on objrec/result/<client_id>; read in partition
+//                                       objrec.instance.<service_id>, and in the default one while this instance
+//                                       has the smallest live id (request_intake.hpp, membership.hpp)
 //   in   objrec/enrolment/request       EnrolmentRequest_     -> reply on objrec/enrolment/reply/<client_id>
 //   in   rt/objrec/points               sensor_msgs PointCloud2 (ROS 2 /objrec/points)
 //   in   rt/objrec/{left,right}/{image_raw,camera_info}     sensor_msgs Image / CameraInfo: a stereo set per stamp
 //   in   rt/objrec/depth/{image,camera_info,intensity}      sensor_msgs Image / CameraInfo: a depth set per stamp
 //   out  rt/objrec/detections           vision_msgs Detection3DArray (ROS 2 /objrec/detections), one per cloud or set
 //   out  objrec/catalogue               Catalogue_ per object (TRANSIENT_LOCAL)
-//   out  objrec/status                  ServiceStatus_ every status_period (TRANSIENT_LOCAL, depth 1)
+//   out  objrec/status                  ServiceStatus_ every status_period (TRANSIENT_LOCAL, depth 1); the other
+//                                       instances' statuses are read too (membership.hpp)
 //
 // Guarantees:
 //  - Every request is answered exactly once: OK / NO_MATCH with the detections, INVALID_INPUT with the core's

@@ -258,7 +258,8 @@ class Client {
   /// The catalogue as last published by the service, ordered by object name. The first call subscribes and
   /// waits up to `wait` for the service's (TRANSIENT_LOCAL) catalogue to arrive.
   std::vector<CatalogueEntry> catalogue(std::chrono::milliseconds wait = std::chrono::milliseconds(1000));
-  /// The service's latest status; waits up to `wait` for one (the service publishes every second).
+  /// The service's latest status; waits up to `wait` for one (the service publishes every second). With several
+  /// instances, whichever published last: instances() lists them all.
   std::optional<ServiceStatusInfo> status(std::chrono::milliseconds wait = std::chrono::milliseconds(1500));
 
   /// The instances this client knows of (their statuses), ordered by service id; empty with
