@@ -7,7 +7,8 @@ add_library(objrec_dds STATIC
   src/settings.cpp
   src/dds_config.cpp
   src/topics.cpp
-  src/convert.cpp)
+  src/convert.cpp
+  src/fleet.cpp)
 target_include_directories(objrec_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(objrec_dds PUBLIC objrec_idl objrec_core PRIVATE spdlog::spdlog yaml-cpp)
 # DDS Security: Debian keeps Cyclone's plugins in libddsc0debian/, off the loader's path; record where they are.
@@ -36,5 +37,7 @@ target_link_libraries(objrec_service_input PUBLIC objrec_dds objrec_dds_images)
 add_executable(objrec-service
   server/main.cpp
   server/server.cpp
+  server/membership.cpp
+  server/request_intake.cpp
   server/model_store.cpp)
 target_link_libraries(objrec-service PRIVATE objrec_service_input objrec_dds objrec_dds_images objrec_model_db CLI11::CLI11 spdlog::spdlog Threads::Threads)

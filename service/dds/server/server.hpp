@@ -2,14 +2,17 @@
 // plus live enrolment, the catalogue and status topics, and the ROS 2 points / images -> detections path.
 //
 // Topics (objrec/dds/topics.hpp, types in idl/objrec/objrec_msgs.idl):
-//   in   objrec/request                 RecognitionRequest_   -> reply on objrec/result/<client_id>
+//   in   objrec/request                 RecognitionRequest_   -> reply on objrec/result/<client_id>; read in partition
+//                                       objrec.instance.<service_id>, and in the default one while this instance
+//                                       has the smallest live id (request_intake.hpp, membership.hpp)
 //   in   objrec/enrolment/request       EnrolmentRequest_     -> reply on objrec/enrolment/reply/<client_id>
 //   in   rt/objrec/points               sensor_msgs PointCloud2 (ROS 2 /objrec/points)
 //   in   rt/objrec/{left,right}/{image_raw,camera_info}     sensor_msgs Image / CameraInfo: a stereo set per stamp
 //   in   rt/objrec/depth/{image,camera_info,intensity}      sensor_msgs Image / CameraInfo: a depth set per stamp
 //   out  rt/objrec/detections           vision_msgs Detection3DArray (ROS 2 /objrec/detections), one per cloud or set
 //   out  objrec/catalogue               Catalogue_ per object (TRANSIENT_LOCAL)
-//   out  objrec/status                  ServiceStatus_ every status_period (TRANSIENT_LOCAL, depth 1)
+//   out  objrec/status                  ServiceStatus_ every status_period (TRANSIENT_LOCAL, depth 1); the other
+//                                       instances' statuses are read too (membership.hpp)
 //
 // Guarantees:
 //  - Every request is answered exactly once: OK / NO_MATCH with the detections, INVALID_INPUT with the core's
@@ -22,6 +25,7 @@
 //    database are closed.
 #pragma once
 
+#include "objrec/dds/fleet.hpp"
 #include "objrec/dds/settings.hpp"
 #include "objrec/params.hpp"
 #include "objrec/stereo/params.hpp"
@@ -44,7 +48,8 @@ struct ServerOptions {
   int threads_per_request = 1;     ///< recognition.threads of each request (1: requests run side by side)
   bool ros = true;                 ///< serve the ROS 2 topics (points, stereo pair, depth image -> detections)
   std::size_t ros_pending_sets = 8; ///< image sets waiting for their last message, per kind, at most
-  std::string service_id;          ///< in the status topic; "" = host:pid
+  std::string service_id;          ///< in the status topic and its request partition; "" = host:pid
+  dds::fleet::FleetParams fleet;   ///< several instances on one domain (the config's dds.fleet)
   std::chrono::milliseconds status_period{1000};
   std::chrono::milliseconds db_poll_period{2000};  ///< how often the file is checked for outside changes
   std::size_t max_clients = 256;   ///< reply writers per kind, at most
