@@ -64,7 +64,7 @@ recognition:
     fpfh_radii: [0.02]
     # scene points this far around a cluster at most may hold parts of its object [m] (range 0.01 .. 10)
     max_context: 0.5
-  # Candidate views for RANSAC: FLANN over per-view global descriptors plus size checks.
+  # Candidate views for RANSAC: the objects nearest by per-view global descriptors, plus the most voted by local features, after size checks.
   shortlist:
     # false = every view is a candidate (the seed's exhaustive loop)
     enabled: true
@@ -72,6 +72,16 @@ recognition:
     max_objects: 5
     # nearest views of each shortlisted object (range 1 .. 1000)
     views_per_object: 4
+    # the most voted objects by the cluster's local features join the shortlist if missing (robust to a hidden part); 0 = no votes (range 0 .. 100000)
+    vote_objects: 2
+    # model keypoints (over every view) each cluster keypoint votes with, once per object (range 1 .. 1000)
+    vote_neighbours: 8
+    # keypoints of each view that vote, evenly spread (equal say per view; 0 = all) (range 0 .. 1000000)
+    vote_view_keypoints: 200
+    # search the votes with FLANN's hierarchical k-means tree (false = nanoflann's exact k-d tree)
+    vote_approximate: true
+    # leaves the k-means tree visits per cluster keypoint (more = closer to exact) (range 1 .. 1000000)
+    vote_checks: 64
     # a cluster may exceed an object's extent by this share (range 0 .. 10)
     size_margin: 0.25
     # the cluster's extent is taken between these quantiles along each axis (stray points do not count) (range 0 .. 0.2)

@@ -62,13 +62,13 @@ void visitConfig(Config& c, V& v) {
   v.field("max_context", f.max_context, "m", Range{0.01, 10}, "scene points this far around a cluster at most may hold parts of its object");
   v.end();
 
-  v.begin("shortlist", "Candidate views for RANSAC: FLANN over per-view global descriptors plus size checks.");
+  v.begin("shortlist", "Candidate views for RANSAC: the objects nearest by per-view global descriptors, plus the most voted by local features, after size checks.");
   auto& s = r.shortlist;
   v.field("enabled", s.enabled, "", {}, "false = every view is a candidate (the seed's exhaustive loop)");
   v.field("max_objects", s.max_objects, "", Range{1, 100000}, "objects whose views go on to RANSAC");
   v.field("views_per_object", s.views_per_object, "", Range{1, 1000}, "nearest views of each shortlisted object");
   v.field("vote_objects", s.vote_objects, "", Range{0, 100000},
-          "objects added by the votes of the cluster's local features (robust to a missing part); 0 = none");
+          "the most voted objects by the cluster's local features join the shortlist if missing (robust to a hidden part); 0 = no votes");
   v.field("vote_neighbours", s.vote_neighbours, "", Range{1, 1000},
           "model keypoints (over every view) each cluster keypoint votes with, once per object");
   v.field("vote_view_keypoints", s.vote_view_keypoints, "", Range{0, 1e6},

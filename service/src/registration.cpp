@@ -160,13 +160,14 @@ std::vector<const ModelView*> shortlistViews(const ClusterFeatures& cluster, con
     std::vector<std::size_t> order(objects.size());
     std::iota(order.begin(), order.end(), std::size_t(0));
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return votes[a] > votes[b]; });
-    int added = 0;
+    // The most voted objects join when the global descriptor missed them; when it agrees, nothing is added.
+    int considered = 0;
     for (std::size_t o : order) {
-      if (added >= params.vote_objects || votes[o] == 0) break;
+      if (considered >= params.vote_objects || votes[o] == 0) break;
       const ObjectModel* obj = objects[o].get();
-      if (!permitted(*obj) || !fits(*obj) || std::find(chosen.begin(), chosen.end(), obj) != chosen.end()) continue;
-      chosen.push_back(obj);
-      ++added;
+      if (!permitted(*obj) || !fits(*obj)) continue;
+      ++considered;
+      if (std::find(chosen.begin(), chosen.end(), obj) == chosen.end()) chosen.push_back(obj);
     }
   }
   // Each chosen object's nearest views.

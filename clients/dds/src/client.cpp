@@ -690,7 +690,10 @@ struct Client::Impl {
     std::shared_ptr<Target> target;
     {
       std::lock_guard<std::mutex> lock(mutex);
-      Pending p{std::move(done), Clock::now(), std::max(end, Clock::now()) + kReplyGrace};
+      Pending p;
+      p.done = std::move(done);
+      p.sent = Clock::now();
+      p.expires = std::max(end, p.sent) + kReplyGrace;
       // The least loaded instance that can be addressed; none (a service that predates addressing): the
       // unaddressed path, as before.
       const std::vector<fleet::Member> ready = readyMembers();

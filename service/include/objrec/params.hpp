@@ -78,10 +78,11 @@ struct ShortlistParams {
   bool enabled = true;      ///< false: every view is a candidate (the seed's exhaustive Algorithm 2 loop)
   int max_objects = 5;      ///< objects whose views go on to RANSAC (nearest by their best view)
   int views_per_object = 4; ///< nearest views of each of those objects
-  /// Objects added to the shortlist by the votes of the cluster's local features: each cluster keypoint votes
-  /// once for every object among its vote_neighbours nearest model keypoints (first FPFH radius). A global
-  /// descriptor changes when part of the object is missing; local features away from the missing part do not.
-  int vote_objects = 0;
+  /// The objects with the most votes of the cluster's local features, which join the shortlist when the global
+  /// descriptor did not pick them: each cluster keypoint votes once for every object among its vote_neighbours
+  /// nearest model keypoints (first FPFH radius). A global descriptor changes when part of the object is
+  /// missing; local features away from the missing part do not. 0 = no votes.
+  int vote_objects = 2;
   int vote_neighbours = 8;  ///< model keypoints (over every view) a cluster keypoint votes with
   /// Keypoints of each view that vote, evenly spread (0 = all): every view then has the same say, whatever its
   /// size, and a 1,000-view database keeps its vote index small.
