@@ -3,7 +3,7 @@
 // ModelLibrary::build -> Recognizer::recognize), and writes the seed's evaluation (paper 003 section V).
 //
 //   objrec-eval --db FILE --dataset DIR --predictions OUT.csv --report OUT.json [--outcomes OUT.csv]
-//               [--evidence OUT.csv] [--plots DIR] [--occlude LO:HI[,LO:HI...]] [--seed N] [--config FILE] [--threads N] [--compare-exhaustive]
+//               [--evidence OUT.csv] [--candidates OUT.csv] [--plots DIR] [--occlude LO:HI[,LO:HI...]] [--seed N] [--config FILE] [--threads N] [--compare-exhaustive]
 //               [--no-crop] [--remove-plane] [-v]
 //   objrec-eval [--config FILE] --print-config
 //
@@ -16,6 +16,8 @@
 //             row per ground-truth row and level: which queries failed, and how.
 //   --evidence  one row per ground-truth row and level with what was measured of its cluster's best candidate
 //             (report.hpp, kEvidenceHeader): the training data of objrec-fit-acceptance.
+//   --candidates  every object scored for each ground-truth row's cluster, winner first (kCandidatesHeader): where
+//             a known object was lost (never scored, outscored, or won and rejected).
 //   DIR       roc.png, precision_recall.png, confusion.png, confusion_<level>.png.
 //
 // The dataset's crop_box hint (dataset.json) is passed as the request's crop box unless --no-crop; --remove-plane
@@ -52,7 +54,7 @@ using objrec::Error;
 using objrec::ErrorCode;
 
 struct Options {
-  std::string db, dataset, predictions, report, outcomes, evidence, plots, occlude, config;
+  std::string db, dataset, predictions, report, outcomes, evidence, candidates, plots, occlude, config;
   std::optional<int> threads;
   std::uint64_t seed = 1;
   bool compare_exhaustive = false;
@@ -188,6 +190,7 @@ int run(const Options& o, const objrec::Config& config) {
   paths.report_json = o.report;
   paths.outcomes_csv = o.outcomes;
   paths.evidence_csv = o.evidence;
+  paths.candidates_csv = o.candidates;
   paths.plots_dir = o.plots;
   const auto written = objrec::eval::writeOutputs(result, paths, options.accept_threshold);
 
@@ -230,6 +233,9 @@ int main(int argc, char** argv) {
                  "evidence CSV to write: per ground-truth row, what was measured of its cluster's best candidate "
                  "(fitness, coverage, scores, the sensor's evidence) and whether it is the right object; "
                  "objrec-fit-acceptance fits the acceptance model to such files");
+  app.add_option("--candidates", o.candidates,
+                 "candidates CSV to write: every object scored for each ground-truth row's cluster, winner first, "
+                 "with its scores and, for the true object, whether its pose is right");
   app.add_option("--plots", o.plots, "folder for roc.png, precision_recall.png, confusion*.png (created)");
   app.add_option("--occlude", o.occlude,
                  "also run occluded copies of every query, removed share in LO:HI, comma-separated ranges "

@@ -25,6 +25,10 @@ std::vector<std::string> writeOutputs(const EvalResult& result, const OutputPath
     writeEvidenceCsv(paths.evidence_csv, result.records, result.geometry, result.metrics_options.add_threshold_share);
     written.push_back(paths.evidence_csv);
   }
+  if (!paths.candidates_csv.empty()) {
+    writeCandidatesCsv(paths.candidates_csv, result.records, result.geometry, result.metrics_options.add_threshold_share);
+    written.push_back(paths.candidates_csv);
+  }
   if (!paths.plots_dir.empty())
     for (auto& p : writePlots(paths.plots_dir, result.metrics, accept_threshold)) written.push_back(p);
   return written;

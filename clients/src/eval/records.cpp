@@ -27,6 +27,7 @@ Detection toDetection(const ClusterResult& cluster) {
   d.cluster_size = cluster.cluster_size;
   d.evidence = cluster.evidence;
   d.reason = cluster.reason;
+  d.candidates = cluster.candidates;
   return d;
 }
 

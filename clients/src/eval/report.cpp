@@ -189,6 +189,48 @@ std::string evidenceCsv(const std::vector<QueryRecord>& records, const std::map<
   return out.str();
 }
 
+const char* const kCandidatesHeader =
+    "id,level,object,outcome,shortlist_hit,rank,candidate,identity_right,fitness,coverage,identity_score,score,"
+    "acceptance,margin,unobserved,contradicted,pose_correct,rre_deg";
+
+std::string candidatesCsv(const std::vector<QueryRecord>& records, const std::map<std::string, ObjectGeometry>& geometry,
+                          double add_threshold_share) {
+  std::ostringstream out;
+  out << kCandidatesHeader << "\n";
+  for (const auto& rec : records) {
+    const QueryMatch match = matchQuery(rec, geometry, add_threshold_share);
+    const std::string hit = rec.diagnostics.shortlist_hit ? (*rec.diagnostics.shortlist_hit ? "1" : "0") : "";
+    for (const auto& inst : match.instances) {
+      if (inst.detection < 0) continue;
+      const Detection& d = rec.detections[static_cast<std::size_t>(inst.detection)];
+      const GroundTruthRow& row = rec.truth[inst.row];
+      const auto g = geometry.find(row.object);
+      for (std::size_t k = 0; k < d.candidates.size(); ++k) {
+        const CandidateScore& c = d.candidates[k];
+        const bool right = inst.enrolled && c.object == inst.true_object;
+        out << csvField(rec.id) << "," << csvField(rec.level) << "," << csvField(inst.true_object) << ","
+            << toString(inst.outcome) << "," << hit << "," << k << "," << csvField(c.object) << "," << (right ? 1 : 0)
+            << "," << fixed(c.fitness, 4) << "," << fixed(c.coverage, 4) << "," << fixed(c.identity_score, 4) << ","
+            << fixed(c.score, 4) << "," << fixed(c.evidence.acceptance, 4) << "," << fixed(c.evidence.margin, 4) << ","
+            << fixed(c.evidence.unobserved, 4) << "," << fixed(c.evidence.contradicted, 4) << ",";
+        if (right && row.pose && g != geometry.end()) {
+          const PoseError e = poseError(g->second, c.T_sensor_object, toIsometry(*row.pose), add_threshold_share);
+          out << (e.correct ? 1 : 0) << "," << fixed(e.rre_deg, 3);
+        } else {
+          out << ",";
+        }
+        out << "\n";
+      }
+    }
+  }
+  return out.str();
+}
+
+void writeCandidatesCsv(const std::string& path, const std::vector<QueryRecord>& records,
+                        const std::map<std::string, ObjectGeometry>& geometry, double add_threshold_share) {
+  writeAtomically(path, candidatesCsv(records, geometry, add_threshold_share));
+}
+
 void writeEvidenceCsv(const std::string& path, const std::vector<QueryRecord>& records,
                       const std::map<std::string, ObjectGeometry>& geometry, double add_threshold_share) {
   writeAtomically(path, evidenceCsv(records, geometry, add_threshold_share));

@@ -120,6 +120,30 @@ TEST(eval_outcomes_csv, OneRowPerGroundTruthRowWithItsOutcomeAndPoseError) {
   EXPECT_EQ(row.substr(row.size() - 2), ",1") << row;
 }
 
+TEST(eval_candidates_csv, EveryScoredObjectWithTheTrueObjectsPose) {
+  std::map<std::string, ObjectGeometry> geometry{{"box", buildObjectGeometry("box", test::boxSurface(0.04, 0.06, 0.1, 0.004))}};
+  std::vector<QueryRecord> records = sampleRecords();
+  // q1: the can outscored the box, whose pose is right; the cluster was accepted as the can.
+  Detection& d = records[0].detections[0];
+  d.object = d.best_candidate = "can";
+  CandidateScore can, box;
+  can.object = "can";
+  can.identity_score = 0.9;
+  box.object = "box";
+  box.identity_score = 0.8;
+  box.T_sensor_object = d.T_sensor_object;
+  d.candidates = {can, box};
+  records[0].truth[0].pose = toPoseTQ(d.T_sensor_object);
+  records[0].diagnostics.shortlist_hit = true;
+  const auto l = lines(candidatesCsv(records, geometry));
+  EXPECT_EQ(l[0], kCandidatesHeader);
+  ASSERT_EQ(l.size(), 3u) << "only q1 has candidates";
+  EXPECT_EQ(l[1].rfind("q1,none,box,wrong_identity,1,0,can,0,", 0), 0u) << l[1];
+  EXPECT_EQ(l[1].substr(l[1].size() - 2), ",,") << "no pose error for another object";
+  EXPECT_EQ(l[2].rfind("q1,none,box,wrong_identity,1,1,box,1,0.0000,0.0000,0.8000,", 0), 0u) << l[2];
+  EXPECT_EQ(l[2].substr(l[2].size() - 8), ",1,0.000") << "the box's own pose is the truth";
+}
+
 ReportInputs inputsFor(const EvaluationMetrics& metrics, const std::map<std::string, ObjectGeometry>& geometry) {
   ReportInputs in;
   in.dataset_path = "/data/set";

@@ -88,6 +88,7 @@ struct OutputPaths {
   std::string report_json;
   std::string outcomes_csv;
   std::string evidence_csv;
+  std::string candidates_csv;
   std::string plots_dir;
 };
 

@@ -29,6 +29,7 @@ struct Detection {
   std::size_t cluster_size = 0;
   Evidence evidence;
   std::string reason;
+  std::vector<CandidateScore> candidates;  ///< every object scored for the cluster, winner first
 
   /// Accepted as an enrolled object: valid and object != "unknown".
   bool accepted() const { return valid && object != kUnknownObject; }

@@ -48,6 +48,16 @@ std::string evidenceCsv(const std::vector<QueryRecord>& records, const std::map<
 void writeEvidenceCsv(const std::string& path, const std::vector<QueryRecord>& records,
                       const std::map<std::string, ObjectGeometry>& geometry, double add_threshold_share = 0.1);
 
+/// The candidates CSV header line (without newline): every object scored for each ground-truth row's matched
+/// cluster, winner first, with whether it is the true object and, for the true object, whether its pose is right.
+/// It shows where a known object was lost: never scored (shortlist or RANSAC), scored below another object
+/// (identity), or won and rejected (acceptance).
+extern const char* const kCandidatesHeader;
+std::string candidatesCsv(const std::vector<QueryRecord>& records, const std::map<std::string, ObjectGeometry>& geometry,
+                          double add_threshold_share = 0.1);
+void writeCandidatesCsv(const std::string& path, const std::vector<QueryRecord>& records,
+                        const std::map<std::string, ObjectGeometry>& geometry, double add_threshold_share = 0.1);
+
 /// Writes the outcomes CSV (via a temporary file renamed into place). Throws Error(Io).
 void writeOutcomesCsv(const std::string& path, const std::vector<QueryRecord>& records,
                       const std::map<std::string, ObjectGeometry>& geometry, double add_threshold_share = 0.1);
