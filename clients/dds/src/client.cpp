@@ -467,15 +467,7 @@ struct Client::Impl {
     dds_sample_info_t info;
     std::vector<std::string> fresh;
     while (member_reader.takeValid(s, &info)) {
-      fleet::Member m;
-      m.service_id = dds::str(s->service_id);
-      m.workers = s->workers;
-      m.queue_capacity = s->queue_capacity;
-      m.queue_depth = s->queue_depth;
-      m.in_flight = s->in_flight;
-      m.catalogue_version = s->catalogue_version;
-      m.status_writer = std::int64_t(info.publication_handle);
-      m.seen = Clock::now();
+      fleet::Member m = fleet::memberOf(dds::statusFromWire(*s), std::int64_t(info.publication_handle), Clock::now());
       std::lock_guard<std::mutex> lock(mutex);
       if (!targets.count(m.service_id) && std::find(fresh.begin(), fresh.end(), m.service_id) == fresh.end())
         fresh.push_back(m.service_id);
@@ -803,32 +795,7 @@ struct Client::Impl {
     const dds_return_t n = dds::check(dds_read(status_reader.get(), buf, &info, 1, 1), "dds_read", dds::topics::kStatus);
     if (n <= 0) return std::nullopt;
     std::optional<ServiceStatusInfo> out;
-    if (info.valid_data) {
-      const auto* m = static_cast<const dds::ServiceStatusMsg*>(buf[0]);
-      ServiceStatusInfo s;
-      s.service_id = dds::str(m->service_id);
-      s.workers = m->workers;
-      s.queue_capacity = m->queue_capacity;
-      s.queue_depth = m->queue_depth;
-      s.in_flight = m->in_flight;
-      s.served = m->served;
-      s.failed = m->failed;
-      s.overloaded = m->overloaded;
-      s.deadline_exceeded = m->deadline_exceeded;
-      s.invalid_input = m->invalid_input;
-      s.ros_clouds = m->ros_clouds;
-      s.ros_image_sets = m->ros_image_sets;
-      s.ros_image_sets_dropped = m->ros_image_sets_dropped;
-      s.latency_p50_ms = m->latency_p50_ms;
-      s.latency_p95_ms = m->latency_p95_ms;
-      s.latency_p99_ms = m->latency_p99_ms;
-      s.catalogue_version = m->catalogue_version;
-      s.objects = m->objects;
-      s.views = m->views;
-      s.clients = m->clients;
-      s.uptime_s = m->uptime_s;
-      out = s;
-    }
+    if (info.valid_data) out = dds::statusFromWire(*static_cast<const dds::ServiceStatusMsg*>(buf[0]));
     dds::check(dds_return_loan(status_reader.get(), buf, n), "dds_return_loan", dds::topics::kStatus);
     return out;
   }

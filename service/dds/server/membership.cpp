@@ -38,15 +38,7 @@ void Membership::poll(Clock::time_point now) {
   dds::Sample<dds::ServiceStatusMsg> s;
   dds_sample_info_t info;
   while (reader_.takeValid(s, &info)) {
-    fleet::Member m;
-    m.service_id = dds::str(s->service_id);
-    m.workers = s->workers;
-    m.queue_capacity = s->queue_capacity;
-    m.queue_depth = s->queue_depth;
-    m.in_flight = s->in_flight;
-    m.catalogue_version = s->catalogue_version;
-    m.status_writer = std::int64_t(info.publication_handle);
-    m.seen = now;
+    fleet::Member m = fleet::memberOf(dds::statusFromWire(*s), std::int64_t(info.publication_handle), now);
     if (!table_.has(m.service_id)) spdlog::info("event=member_joined service_id={}", m.service_id);
     table_.update(std::move(m));
   }

@@ -373,6 +373,34 @@ void fillDetections(Detection3DArrayMsg& out, const HeaderMsg& header, const Rec
   setSequence(out.detections, dets, n);
 }
 
+// ---- service status ----------------------------------------------------------------------------------------
+
+ServiceStatus statusFromWire(const ServiceStatusMsg& m) {
+  ServiceStatus s;
+  s.service_id = str(m.service_id);
+  s.workers = m.workers;
+  s.queue_capacity = m.queue_capacity;
+  s.queue_depth = m.queue_depth;
+  s.in_flight = m.in_flight;
+  s.served = m.served;
+  s.failed = m.failed;
+  s.overloaded = m.overloaded;
+  s.deadline_exceeded = m.deadline_exceeded;
+  s.invalid_input = m.invalid_input;
+  s.ros_clouds = m.ros_clouds;
+  s.ros_image_sets = m.ros_image_sets;
+  s.ros_image_sets_dropped = m.ros_image_sets_dropped;
+  s.latency_p50_ms = m.latency_p50_ms;
+  s.latency_p95_ms = m.latency_p95_ms;
+  s.latency_p99_ms = m.latency_p99_ms;
+  s.catalogue_version = m.catalogue_version;
+  s.objects = m.objects;
+  s.views = m.views;
+  s.clients = m.clients;
+  s.uptime_s = m.uptime_s;
+  return s;
+}
+
 // ---- status codes ------------------------------------------------------------------------------------------
 
 const char* toString(WireStatus s) {

@@ -15,6 +15,19 @@ std::string instancePartition(const std::string& service_id) {
   return out;
 }
 
+Member memberOf(const ServiceStatus& s, std::int64_t status_writer, Clock::time_point seen) {
+  Member m;
+  m.service_id = s.service_id;
+  m.workers = s.workers;
+  m.queue_capacity = s.queue_capacity;
+  m.queue_depth = s.queue_depth;
+  m.in_flight = s.in_flight;
+  m.catalogue_version = s.catalogue_version;
+  m.status_writer = status_writer;
+  m.seen = seen;
+  return m;
+}
+
 double Member::load() const { return double(queue_depth + in_flight) / double(std::max<std::uint32_t>(1, workers)); }
 
 void MemberTable::update(Member m) {

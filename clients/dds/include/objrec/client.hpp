@@ -51,6 +51,7 @@
 
 #include "objrec/cloud.hpp"
 #include "objrec/cloud_io.hpp"
+#include "objrec/dds/service_status.hpp"  // plain values, no DDS types
 #include "objrec/error.hpp"
 #include "objrec/recognizer.hpp"
 #include "objrec/result.hpp"
@@ -187,16 +188,7 @@ struct CatalogueEntry {
 };
 
 /// The service's latest status (the objrec/status topic).
-struct ServiceStatusInfo {
-  std::string service_id;
-  std::uint32_t workers = 0, queue_capacity = 0, queue_depth = 0, in_flight = 0;
-  std::uint64_t served = 0, failed = 0, overloaded = 0, deadline_exceeded = 0, invalid_input = 0, ros_clouds = 0;
-  std::uint64_t ros_image_sets = 0, ros_image_sets_dropped = 0;  ///< from the ROS 2 image topics
-  double latency_p50_ms = 0, latency_p95_ms = 0, latency_p99_ms = 0;
-  std::uint64_t catalogue_version = 0;
-  std::uint32_t objects = 0, views = 0, clients = 0;
-  double uptime_s = 0;
-};
+using ServiceStatusInfo = dds::ServiceStatus;
 
 class Client {
  public:

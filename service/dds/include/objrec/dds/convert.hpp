@@ -8,6 +8,7 @@
 #pragma once
 
 #include "objrec/cloud_io.hpp"
+#include "objrec/dds/service_status.hpp"
 #include "objrec/dds/types.hpp"
 #include "objrec/recognizer.hpp"
 #include "objrec/result.hpp"
@@ -99,6 +100,11 @@ RecognitionOutput fromWire(const RecognitionResultMsg& msg);
 /// pose = T_sensor_object, bbox = the cluster's axis-aligned box (sensor frame). An empty array when `output`
 /// is null (a cloud the service could not use).
 void fillDetections(Detection3DArrayMsg& out, const HeaderMsg& header, const RecognitionOutput* output, Arena& arena);
+
+// ---- service status ----------------------------------------------------------------------------------------
+
+/// A status sample as plain values: the one conversion objrec-service's membership and objrec::Client share.
+ServiceStatus statusFromWire(const ServiceStatusMsg& msg);
 
 // ---- status codes ------------------------------------------------------------------------------------------
 

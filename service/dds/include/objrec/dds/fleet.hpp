@@ -12,6 +12,8 @@
 // its own is that instance, so it behaves as before.
 #pragma once
 
+#include "objrec/dds/service_status.hpp"
+
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
@@ -60,6 +62,9 @@ struct Member {
   /// Requests per worker, waiting or running: (queue_depth + in_flight) / max(1, workers).
   double load() const;
 };
+
+/// The member a status describes; `status_writer` and `seen` as in Member.
+Member memberOf(const ServiceStatus& status, std::int64_t status_writer, Clock::time_point seen);
 
 /// The live instances, by service id.
 class MemberTable {
