@@ -518,6 +518,10 @@ dds:
   fleet:
     # an instance whose last status is older than this is taken for gone (service and client); 2-3 status periods [ms] (range 100 .. 600000)
     member_timeout_ms: 3000
+    # a service publishes its status at least this often, so that the others notice its death within takeover_ms [ms] (range 20 .. 60000)
+    heartbeat_ms: 200
+    # service: an instance silent this long no longer serves the unaddressed path and the ROS 2 topics, another takes them; >= 3 heartbeats, the same heartbeat_ms on every instance [ms] (range 60 .. 600000)
+    takeover_ms: 700
     # a starting service listens this long for the others before it serves the unaddressed request path (the smallest live id serves it) [ms] (range 0 .. 600000)
     join_wait_ms: 1500
     # request ids a service remembers: a request it has seen already is answered once (range 1 .. 1e+07)

@@ -55,16 +55,34 @@ void Membership::poll(Clock::time_point now) {
   }
   for (const auto& id : table_.expire(now, std::chrono::milliseconds(params_.member_timeout_ms)))
     spdlog::warn("event=member_left service_id={} why=silent_for_{}ms", id, params_.member_timeout_ms);
+  // A member silent past takeover_ms stays in the table (clients still list it) but no longer holds the paths.
+  std::set<std::string> silent;
+  for (const auto& m : table_.live()) {
+    if (m.service_id == id_ || now - m.seen <= std::chrono::milliseconds(params_.takeover_ms)) continue;
+    silent.insert(m.service_id);
+    if (!silent_.count(m.service_id))
+      spdlog::warn("event=member_silent service_id={} for_ms={:.0f}", m.service_id,
+                   std::chrono::duration<double, std::milli>(now - m.seen).count());
+  }
+  silent_ = std::move(silent);
   const bool after = servesDefaultPath(now);
   if (before != after)
-    spdlog::info("event=default_path service_id={} serving={} members={}", id_, after ? "yes" : "no", table_.size());
+    spdlog::info("event=default_path service_id={} serving={} members={} (objrec/request unaddressed, ROS 2 topics)",
+                 id_, after ? "yes" : "no", table_.size());
 }
 
 bool Membership::servesDefaultPath(Clock::time_point now) const {
-  if (now - started_ < std::chrono::milliseconds(params_.join_wait_ms)) return false;
+  if (joining(now)) return false;
   std::vector<std::string> ids = {id_};
-  for (const auto& m : table_.live()) ids.push_back(m.service_id);
+  for (const auto& m : table_.live())
+    if (now - m.seen <= std::chrono::milliseconds(params_.takeover_ms)) ids.push_back(m.service_id);
   return fleet::defaultPathHolder(ids) == id_;
+}
+
+bool Membership::alone(Clock::time_point now) const {
+  for (const auto& m : table_.live())
+    if (m.service_id != id_ && now - m.seen <= std::chrono::milliseconds(params_.takeover_ms)) return false;
+  return true;
 }
 
 void Membership::close() {

@@ -1,6 +1,7 @@
 // The instance's place among the objrec-service instances of its domain (issue 15 section 1): it announces
 // itself on objrec/status and follows the others' statuses, so that it knows whether it is the one that serves
-// the unaddressed request path (objrec/dds/fleet.hpp: the live instance with the smallest service id).
+// the unaddressed request path and the ROS 2 topics (objrec/dds/fleet.hpp: the live instance with the smallest
+// service id, live = heard within fleet.takeover_ms).
 //
 // Dispatcher thread only.
 #pragma once
@@ -11,6 +12,7 @@
 #include "objrec/dds/types.hpp"
 
 #include <chrono>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -29,9 +31,13 @@ class Membership {
   /// Takes the statuses that arrived and forgets the instances gone (writer unmatched, or silent for
   /// fleet.member_timeout_ms).
   void poll(Clock::time_point now);
-  /// Whether this instance serves the unaddressed path now: after fleet.join_wait_ms, when no live instance has a
-  /// smaller service id.
+  /// Whether this instance serves the unaddressed path and the ROS 2 topics now: after fleet.join_wait_ms, when no
+  /// instance heard within fleet.takeover_ms has a smaller service id.
   bool servesDefaultPath(Clock::time_point now) const;
+  /// Still in fleet.join_wait_ms after start (listening for the others before it may serve).
+  bool joining(Clock::time_point now) const { return now - started_ < std::chrono::milliseconds(params_.join_wait_ms); }
+  /// No other instance heard within fleet.takeover_ms.
+  bool alone(Clock::time_point now) const;
   /// The live instances, this one included once its first status came back.
   std::vector<dds::fleet::Member> members() const { return table_.live(); }
   const std::string& serviceId() const { return id_; }
@@ -48,6 +54,7 @@ class Membership {
   dds::Writer<dds::ServiceStatusMsg> writer_;
   dds::Reader<dds::ServiceStatusMsg> reader_;
   dds::fleet::MemberTable table_;
+  std::set<std::string> silent_;  // members past takeover_ms but not yet past member_timeout_ms (logged once)
 };
 
 }  // namespace objrec::service

@@ -53,8 +53,11 @@ std::string hostName() {
   return buf;
 }
 
-// How often the dispatcher re-checks which instance serves the unaddressed path [ms].
-constexpr int kMembershipCheck = 250;
+// How often the dispatcher re-checks which instance serves the unaddressed path and the ROS 2 topics [ms]: a
+// fraction of fleet.takeover_ms, so that a takeover is not delayed by the check.
+constexpr int kMembershipCheck = 100;
+// ROS 2 messages an instance keeps while it listens for the others at start (ROS 2's default depth).
+constexpr std::size_t kHeldRosJobs = 10;
 
 // Waitset tags.
 enum Tag : dds_attach_t { kStopTag = 1, kRequestTag, kEnrolmentTag, kRosTag, kSubscriptionTag, kRosImageTag, kStatusTag };
@@ -195,6 +198,9 @@ struct Server::Impl {
   // The ROS 2 image sets waiting for their last message (dispatcher thread only).
   ExactTimeSync<RosImageSet> stereo_sync{options.ros_pending_sets, [this](const Stamp& t, const RosImageSet& s) { onDrop(t, s); }};
   ExactTimeSync<RosImageSet> depth_sync{options.ros_pending_sets, [this](const Stamp& t, const RosImageSet& s) { onDrop(t, s); }};
+  // ROS 2 clouds and image sets that came during fleet.join_wait_ms: recognised once it ends if no other instance
+  // showed up (a lone instance answers its first messages late rather than not at all), dropped otherwise.
+  std::vector<Job> held_ros;
 
   // ---- figures for the status topic ------------------------------------------------------------------------
   std::atomic<std::uint64_t> served{0}, failed{0}, overloaded{0}, deadline_exceeded{0}, invalid_input{0}, ros_clouds{0},
@@ -227,6 +233,9 @@ struct Server::Impl {
   void onRosClouds();
   void onRosImages();
   void queueRosImages(RosImageSet set);
+  void routeRosJob(Job job);
+  void releaseHeldRos(Clock::time_point now);
+  void queueRosJob(Job job);
   void onDrop(const Stamp& t, const RosImageSet& s) {
     ++ros_image_sets_dropped;
     spdlog::warn("event=ros_images_dropped kind={} stamp={}.{:09d} missing={}: incomplete set, newer sets arrived",
@@ -374,12 +383,15 @@ void Server::Impl::run() {
       publishStatus();
       results.sweep(options.client_idle);
       enrolment_replies.sweep(options.client_idle);
-      next_status = now + options.status_period;
+      // At least every fleet.heartbeat_ms: the others take a silent instance's paths over after takeover_ms.
+      next_status = now + std::min(options.status_period, std::chrono::milliseconds(std::max(1, options.fleet.heartbeat_ms)));
     }
-    // Whether this instance serves the unaddressed path follows the live members (membership.hpp).
+    // Whether this instance serves the unaddressed path and the ROS 2 topics follows the live members
+    // (membership.hpp).
     try {
       membership.poll(now);
       intake.serveDefaultPath(membership.servesDefaultPath(now));
+      releaseHeldRos(now);
     } catch (const std::exception& e) {
       spdlog::error("event=membership_error what=\"{}\"", e.what());  // tried again on the next turn
     }
@@ -452,11 +464,7 @@ void Server::Impl::onRosClouds() {
     job.ros_cloud.emplace();
     if (!ros_reader.takeValid(*job.ros_cloud)) return;
     job.received = Clock::now();
-    if (!jobs.tryPush(job)) {
-      spdlog::warn("event=ros_overloaded frame_id={}: queue full, answering with no detections",
-                   dds::str((*job.ros_cloud)->header.frame_id));
-      publishDetections((*job.ros_cloud)->header, nullptr);
-    }
+    routeRosJob(std::move(job));
   }
 }
 
@@ -507,12 +515,42 @@ void Server::Impl::queueRosImages(RosImageSet set) {
   Job job;
   job.ros_images.emplace(std::move(set));
   job.received = Clock::now();
-  if (!jobs.tryPush(job)) {
-    const auto& h = job.ros_images->header();
-    spdlog::warn("event=ros_overloaded kind={} frame_id={} stamp={}.{:09d}: queue full, answering with no detections",
-                 job.ros_images->stereo ? "stereo" : "depth", dds::str(h.frame_id), h.stamp.sec, h.stamp.nanosec);
-    publishDetections(h, nullptr);
+  routeRosJob(std::move(job));
+}
+
+// The ROS 2 topics have no addressing: every instance reads them (so that a takeover needs no new match), and only
+// the one that holds the unaddressed path recognises what arrives, so that each message is answered once.
+void Server::Impl::routeRosJob(Job job) {
+  const auto now = Clock::now();
+  membership.poll(now);  // the freshest statuses decide, not those of the last loop turn
+  if (membership.servesDefaultPath(now)) return queueRosJob(std::move(job));
+  if (membership.joining(now)) {
+    if (held_ros.size() >= kHeldRosJobs) held_ros.erase(held_ros.begin());  // KEEP_LAST, as the ROS 2 reader
+    held_ros.push_back(std::move(job));
+    return;
   }
+  spdlog::debug("event=ros_skipped: another instance serves the ROS 2 topics");
+}
+
+void Server::Impl::releaseHeldRos(Clock::time_point now) {
+  if (held_ros.empty() || membership.joining(now)) return;
+  std::vector<Job> held = std::move(held_ros);
+  held_ros.clear();
+  // Another instance may have answered these already: only a lone instance recognises them.
+  const bool mine = membership.servesDefaultPath(now) && membership.alone(now);
+  spdlog::info("event=ros_held count={} {}", held.size(),
+               mine ? "recognised now (no other instance during the join wait)" : "dropped (another instance serves the ROS 2 topics)");
+  if (mine)
+    for (auto& job : held) queueRosJob(std::move(job));
+}
+
+void Server::Impl::queueRosJob(Job job) {
+  if (jobs.tryPush(job)) return;
+  const dds::HeaderMsg& h = job.ros_cloud ? (*job.ros_cloud)->header : job.ros_images->header();
+  const char* kind = job.ros_cloud ? "cloud" : job.ros_images->stereo ? "stereo" : "depth";
+  spdlog::warn("event=ros_overloaded kind={} frame_id={} stamp={}.{:09d}: queue full, answering with no detections", kind,
+               dds::str(h.frame_id), h.stamp.sec, h.stamp.nanosec);
+  publishDetections(h, nullptr);
 }
 
 void Server::Impl::onSubscriptions() {
@@ -892,6 +930,7 @@ void Server::Impl::shutdown() {
       if (job.ros_cloud) publishDetections((*job.ros_cloud)->header, nullptr);
       if (job.ros_images) publishDetections(job.ros_images->header(), nullptr);
     }
+    held_ros.clear();  // never queued: this instance had not started to serve the ROS 2 topics
     for (auto& job : enrolment_jobs.drain()) enrolmentReply(*job.request, WireStatus::Overloaded, bye, nullptr, job.received);
     dds::Sample<dds::RecognitionRequestMsg> req;
     while (intake.take(req)) reply(*req, WireStatus::Overloaded, bye, nullptr, Clock::now(), 0.0);

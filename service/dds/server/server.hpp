@@ -9,10 +9,13 @@
 //   in   rt/objrec/points               sensor_msgs PointCloud2 (ROS 2 /objrec/points)
 //   in   rt/objrec/{left,right}/{image_raw,camera_info}     sensor_msgs Image / CameraInfo: a stereo set per stamp
 //   in   rt/objrec/depth/{image,camera_info,intensity}      sensor_msgs Image / CameraInfo: a depth set per stamp
+//                                       (the ROS 2 topics: read by every instance, recognised only by the one that
+//                                       serves the unaddressed request path, membership.hpp)
 //   out  rt/objrec/detections           vision_msgs Detection3DArray (ROS 2 /objrec/detections), one per cloud or set
 //   out  objrec/catalogue               Catalogue_ per object (TRANSIENT_LOCAL)
-//   out  objrec/status                  ServiceStatus_ every status_period (TRANSIENT_LOCAL, depth 1); the other
-//                                       instances' statuses are read too (membership.hpp)
+//   out  objrec/status                  ServiceStatus_ every status_period and at least every fleet.heartbeat_ms
+//                                       (TRANSIENT_LOCAL, depth 1); the other instances' statuses are read too
+//                                       (membership.hpp)
 //
 // Guarantees:
 //  - Every request is answered exactly once: OK / NO_MATCH with the detections, INVALID_INPUT with the core's

@@ -21,6 +21,10 @@ void visitDdsFileSettings(DdsFileSettings& s, V& v) {
   auto& f = s.fleet;
   v.field("member_timeout_ms", f.member_timeout_ms, "ms", Range{100, 600000},
           "an instance whose last status is older than this is taken for gone (service and client); 2-3 status periods");
+  v.field("heartbeat_ms", f.heartbeat_ms, "ms", Range{20, 60000},
+          "a service publishes its status at least this often, so that the others notice its death within takeover_ms");
+  v.field("takeover_ms", f.takeover_ms, "ms", Range{60, 600000},
+          "service: an instance silent this long no longer serves the unaddressed path and the ROS 2 topics, another takes them; >= 3 heartbeats, the same heartbeat_ms on every instance");
   v.field("join_wait_ms", f.join_wait_ms, "ms", Range{0, 600000},
           "a starting service listens this long for the others before it serves the unaddressed request path (the smallest live id serves it)");
   v.field("dedup_window", f.dedup_window, "", Range{1, 10000000},

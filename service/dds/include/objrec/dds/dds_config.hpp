@@ -5,6 +5,8 @@
 //     security: /etc/objrec/security/service   # DDS Security identity folder (scripts/make-security.sh); "" = off
 //     fleet:                                    # several instances on one domain (fleet.hpp's FleetParams)
 //       member_timeout_ms: 3000
+//       heartbeat_ms: 200
+//       takeover_ms: 700
 //       join_wait_ms: 1500
 //       dedup_window: 4096
 //       resend_after_ms: 0

@@ -7,9 +7,10 @@
 // (ServiceStatus_: service_id, workers, queue_depth, in_flight, catalogue_version); a client keeps a MemberTable
 // of them and picks one with pickMember().
 //
-// The unaddressed path (the default partition, which today's clients write in) is served by exactly one live
-// instance: the one with the smallest service_id among the live members (defaultPathHolder()). One instance on
-// its own is that instance, so it behaves as before.
+// The unaddressed path (the default partition, which today's clients write in) and the ROS 2 topics (which have
+// no addressing) are served by exactly one live instance: the one with the smallest service_id among the members
+// heard within takeover_ms (defaultPathHolder()). One instance on its own is that instance, so it behaves as
+// before.
 #pragma once
 
 #include "objrec/dds/service_status.hpp"
@@ -34,6 +35,13 @@ struct FleetParams {
   /// An instance whose last status is older than this is taken for gone (kill -9, a cut link: DDS's own lease
   /// is 10 s). Keep it at 2-3 status periods (objrec-service publishes its status every second).
   int member_timeout_ms = 3000;
+  /// objrec-service publishes its status at least this often (also between status periods), so that the other
+  /// instances notice its death within takeover_ms.
+  int heartbeat_ms = 200;
+  /// Service: an instance whose last status is older than this no longer counts for who serves the unaddressed
+  /// path and the ROS 2 topics, so that another takes them over (kill -9: under a second). Keep it >= 3
+  /// heartbeats; every instance of a fleet needs the same heartbeat_ms.
+  int takeover_ms = 700;
   /// A starting instance listens this long for the others' statuses (TRANSIENT_LOCAL, so they arrive on
   /// discovery) before it takes the unaddressed path; alone, it takes it after this delay.
   int join_wait_ms = 1500;
