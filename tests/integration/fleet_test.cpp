@@ -1,7 +1,9 @@
 // Several objrec-service instances on one domain (issue 15 section 1), with real processes on loopback: each
 // request is answered by exactly one instance, also when one instance is killed (SIGKILL) mid-run, and a client
-// that does not address instances (today's clients) is served exactly once too. The fleet's pure rules (who is
+// that does not address instances (today's clients) is served exactly once too, as is each cloud a ROS 2 node
+// publishes, before and after the instance that serves the ROS 2 topics is killed. The fleet's pure rules (who is
 // picked, who serves the unaddressed path, what is a repeat) are checked first, without DDS.
+#include "support/ros2_points.hpp"
 #include "support/service_fixture.hpp"
 
 #include "objrec/dds/convert.hpp"
@@ -15,7 +17,9 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <cstdio>
 #include <mutex>
+#include <optional>
 #include <set>
 
 namespace objrec::itest {
@@ -111,10 +115,29 @@ class Fleet : public ::testing::Test {
     // Failover within about 2 s of a kill: the instances' statuses come every second.
     std::ofstream(tmp / "fleet.yaml") << "dds:\n  fleet:\n    member_timeout_ms: 2000\n    join_wait_ms: 1500\n";
   }
-  std::unique_ptr<ServiceProcess> start(const std::string& id) {
-    return std::make_unique<ServiceProcess>(ServiceOptions{tmp / "models.db", domain, 1, 64,
-                                                           {"--service-id", id, "--config", tmp / "fleet.yaml", "--no-ros"},
-                                                           tmp / (id + ".log")});
+  std::unique_ptr<ServiceProcess> start(const std::string& id, bool ros = false) {
+    std::vector<std::string> args = {"--service-id", id, "--config", tmp / "fleet.yaml"};
+    if (!ros) args.push_back("--no-ros");
+    return std::make_unique<ServiceProcess>(ServiceOptions{tmp / "models.db", domain, 1, 64, args, tmp / (id + ".log")});
+  }
+  /// Starts fleet_a and fleet_b and waits until `c` can address both and has a service.
+  void startTwo(std::unique_ptr<ServiceProcess>& a, std::unique_ptr<ServiceProcess>& b, Client& c) {
+    a = start("fleet_a");
+    b = start("fleet_b");
+    ASSERT_TRUE(waitForInstances(c, 2, 30s)) << a->log() << b->log();
+    ASSERT_TRUE(c.waitForService(15s));
+  }
+  /// Starts fleet_a and fleet_b with the ROS 2 topics and waits until `node` is matched with both and fleet_a,
+  /// the smaller id, serves them (past its join wait, with fleet_b discovered).
+  void startTwoForRos(std::unique_ptr<ServiceProcess>& a, std::unique_ptr<ServiceProcess>& b, RosNode& node) {
+    a = start("fleet_a", true);
+    b = start("fleet_b", true);
+    ASSERT_TRUE(node.waitForService(30s, 2)) << a->log() << b->log();
+    const auto end = Clock::now() + 30s;
+    while (Clock::now() < end && a->log().find("event=default_path service_id=fleet_a serving=yes") == std::string::npos)
+      std::this_thread::sleep_for(50ms);
+    ASSERT_NE(a->log().find("event=default_path service_id=fleet_a serving=yes"), std::string::npos) << a->log();
+    std::this_thread::sleep_for(500ms);  // fleet_b's join wait, which began at about the same time, is over too
   }
   ClientOptions client(bool address) const {
     ClientOptions c = clientOptions(domain);
@@ -172,11 +195,9 @@ class Fleet : public ::testing::Test {
 // Two instances, one client sending 24 requests at once: 24 answers, each request answered by exactly one
 // instance, and both instances took a share.
 TEST_F(Fleet, TwoInstancesAnswerEachRequestOnce) {
-  auto a = start("fleet_a");
-  auto b = start("fleet_b");
+  std::unique_ptr<ServiceProcess> a, b;
   Client c(client(true));
-  ASSERT_TRUE(waitForInstances(c, 2, 30s)) << a->log() << b->log();
-  ASSERT_TRUE(c.waitForService(15s));
+  ASSERT_NO_FATAL_FAILURE(startTwo(a, b, c));
   constexpr int kN = 24;
   Tally t;
   sendAll(c, kN, t);
@@ -224,11 +245,9 @@ TEST_F(Fleet, AnUnaddressedClientIsServedOnceByTheSmallestId) {
 // One of two instances killed (SIGKILL) with requests queued on it: the client sends them again to the other,
 // and every request is still answered once (the survivor answers none twice).
 TEST_F(Fleet, KillingOneInstanceMidRunLosesNoRequest) {
-  auto a = start("fleet_a");
-  auto b = start("fleet_b");
+  std::unique_ptr<ServiceProcess> a, b;
   Client c(client(true));
-  ASSERT_TRUE(waitForInstances(c, 2, 30s)) << a->log() << b->log();
-  ASSERT_TRUE(c.waitForService(15s));
+  ASSERT_NO_FATAL_FAILURE(startTwo(a, b, c));
   constexpr int kN = 24;
   Tally t;
   std::atomic<bool> killed{false};
@@ -259,13 +278,12 @@ TEST_F(Fleet, KillingOneInstanceMidRunLosesNoRequest) {
 // member timeout, it stays a member): after fleet.resend_after the client sends its requests to the other one,
 // and when the stopped instance resumes and answers late, the caller still gets one answer per request.
 TEST_F(Fleet, ARequestUnansweredPastResendAfterGoesToAnotherInstanceAndIsCompletedOnce) {
-  auto a = start("fleet_a");
-  auto b = start("fleet_b");
+  std::unique_ptr<ServiceProcess> a, b;
   ClientOptions o = client(true);
   o.fleet.member_timeout = std::chrono::milliseconds(120000);  // only the resend rule may move requests
   o.fleet.resend_after = std::chrono::milliseconds(1500);
   Client c(o);
-  ASSERT_TRUE(waitForInstances(c, 2, 30s)) << a->log() << b->log();
+  ASSERT_NO_FATAL_FAILURE(startTwo(a, b, c));
   ASSERT_EQ(::kill(b->pid(), SIGSTOP), 0);
   constexpr int kN = 8;
   Tally t;
@@ -324,6 +342,102 @@ TEST_F(Fleet, AnInstanceAnswersARepeatedRequestIdOnce) {
   EXPECT_EQ(r.size(), 2u) << a->log();
   EXPECT_EQ(r.count("twice_1") ? r.at("twice_1") : 0, 1) << a->log();
   EXPECT_EQ(count(a->log(), "event=duplicate request_id=twice_1 "), 1u) << a->log();
+}
+
+// A ROS 2 node publishing on /objrec/points with plain ROS 2 QoS (no addressing) beside two instances: each cloud
+// is recognised and answered once, by fleet_a (the smallest id); fleet_b reads the topic and recognises none.
+TEST_F(Fleet, TwoInstancesRecogniseEachRos2CloudOnce) {
+  RosNode node(domain);
+  std::unique_ptr<ServiceProcess> a, b;
+  ASSERT_NO_FATAL_FAILURE(startTwoForRos(a, b, node));
+  constexpr int kN = 12;
+  constexpr std::int32_t kSec = 1700000000;
+  std::map<std::int32_t, int> answers;  // stamp.sec -> arrays received
+  for (int i = 0; i < kN; ++i) {
+    RosCloud ros(clouds[std::size_t(i) % clouds.size()], "fleet_ros", kSec + i, 0);
+    node.publish(ros.msg);
+    std::this_thread::sleep_for(100ms);
+  }
+  const auto end = Clock::now() + 120s;
+  RosNode::Array out;
+  while (answers.size() < std::size_t(kN) && Clock::now() < end)
+    if (node.take(out, 1s)) ++answers[out.sec];
+  // A second answer to a cloud would come right after the first (both instances got it at once).
+  while (node.take(out, 2s)) ++answers[out.sec];
+  EXPECT_EQ(answers.size(), std::size_t(kN)) << a->log() << b->log();
+  for (const auto& [sec, n] : answers) EXPECT_EQ(n, 1) << "cloud " << sec - kSec << " answered " << n << " times";
+  expectCleanStop(a);
+  expectCleanStop(b);
+  EXPECT_EQ(count(a->log(), "event=ros_detections frame_id=fleet_ros "), std::size_t(kN)) << a->log();
+  EXPECT_EQ(count(b->log(), "event=ros_detections frame_id=fleet_ros "), 0u) << b->log();
+}
+
+// kill -9 of fleet_a, the instance that serves the ROS 2 topics, while a ROS 2 node publishes a cloud every 50 ms:
+// fleet_b takes over. Before the kill each cloud is answered once (by fleet_a); the clouds published from a few
+// seconds after it are all answered once, by fleet_b. The takeover printed is the time from the kill to the
+// publication of the first cloud fleet_b answered (to 50 ms); dds.fleet.takeover_ms (700 ms) aims under 1 s, the
+// assertion allows 3 s so that a loaded machine does not fail it.
+TEST_F(Fleet, KillingTheRos2HolderHandsTheTopicsToTheOtherInstance) {
+  RosNode node(domain);
+  std::unique_ptr<ServiceProcess> a, b;
+  ASSERT_NO_FATAL_FAILURE(startTwoForRos(a, b, node));
+  // A small cloud (every 20th point of a query): recognised in far less than the 50 ms between clouds.
+  PointCloud small;
+  for (std::size_t i = 0; i < clouds.front().size(); i += 20) small.points.push_back(clouds.front().points[i]);
+  RosCloud ros(small, "fleet_ros", 0, 0);
+  constexpr std::int32_t kSec = 1700000000;
+  constexpr int kBefore = 40, kAfter = 120;  // 2 s before the kill, 6 s after it
+  constexpr auto kPeriod = 50ms;
+  std::vector<Clock::time_point> published;
+  std::map<std::int32_t, std::vector<dds_instance_handle_t>> answers;  // stamp.sec -> the writers that answered
+  RosNode::Array out;
+  auto drainUntil = [&](Clock::time_point until) {
+    do {
+      if (node.take(out, 1ms)) answers[out.sec].push_back(out.writer);
+    } while (Clock::now() < until);
+  };
+  Clock::time_point killed_at;
+  for (int i = 0; i < kBefore + kAfter; ++i) {
+    if (i == kBefore) {
+      killed_at = Clock::now();
+      ASSERT_EQ(::kill(a->pid(), SIGKILL), 0);
+    }
+    ros.msg.header.stamp.sec = kSec + i;
+    published.push_back(Clock::now());
+    node.publish(ros.msg);
+    drainUntil(published.back() + kPeriod);
+  }
+  drainUntil(Clock::now() + 5s);  // the last answers of the survivor's queue
+  EXPECT_NE(a->waitExit(5s), 0);
+
+  // The writer of the answers before the kill is fleet_a's; every later answer must come from another writer.
+  dds_instance_handle_t writer_a = 0;
+  for (int i = 0; i < kBefore / 2 && !writer_a; ++i)
+    if (answers.count(kSec + i)) writer_a = answers[kSec + i].front();
+  ASSERT_NE(writer_a, 0u) << "no answer before the kill" << a->log() << b->log();
+  std::optional<double> takeover_ms;
+  int answered_after = 0;
+  for (int i = 0; i < kBefore + kAfter; ++i) {
+    const auto it = answers.find(kSec + i);
+    const std::size_t n = it == answers.end() ? 0 : it->second.size();
+    EXPECT_LE(n, 1u) << "cloud " << i << " answered " << n << " times";
+    if (i < kBefore - 10) EXPECT_EQ(n, 1u) << "cloud " << i << ", well before the kill, was not answered";
+    if (i < kBefore || n == 0) continue;
+    EXPECT_NE(it->second.front(), writer_a) << "cloud " << i << " answered by the killed instance";
+    ++answered_after;
+    if (!takeover_ms) takeover_ms = std::chrono::duration<double, std::milli>(published[std::size_t(i)] - killed_at).count();
+  }
+  for (int i = kBefore; i < kBefore + kAfter; ++i) {
+    const double after_kill_s = std::chrono::duration<double>(published[std::size_t(i)] - killed_at).count();
+    if (after_kill_s > 3.0) EXPECT_EQ(answers.count(kSec + i), 1u) << "cloud " << i << ", " << after_kill_s << " s after the kill";
+  }
+  ASSERT_TRUE(takeover_ms) << "fleet_b answered nothing after the kill" << b->log();
+  std::printf("ROS 2 takeover after kill -9 of the holder: %.0f ms (the first cloud fleet_b answered was published "
+              "that long after the kill; a cloud every 50 ms; %d of %d clouds after the kill answered)\n",
+              *takeover_ms, answered_after, kAfter);
+  EXPECT_LT(*takeover_ms, 3000.0) << b->log();
+  expectCleanStop(b);
+  EXPECT_NE(b->log().find("event=default_path service_id=fleet_b serving=yes"), std::string::npos) << b->log();
 }
 
 }  // namespace

@@ -70,6 +70,7 @@ class Ros2Participant {
     std::uint32_t nanosec = 0;
     std::string frame_id;
     std::vector<Detection> detections;
+    dds_instance_handle_t writer = 0;  ///< the publishing writer: tells several services apart
   };
 
   /// The next Detection3DArray (a copy of what is needed), or false after `timeout`.
@@ -83,7 +84,11 @@ class Ros2Participant {
         bool got = false;
         if (info.valid_data) {
           const auto* m = static_cast<const vision_msgs_msg_dds__Detection3DArray_*>(buf[0]);
-          out = Array{m->header.stamp.sec, m->header.stamp.nanosec, m->header.frame_id ? m->header.frame_id : "", {}};
+          out = Array{};
+          out.sec = m->header.stamp.sec;
+          out.nanosec = m->header.stamp.nanosec;
+          out.frame_id = m->header.frame_id ? m->header.frame_id : "";
+          out.writer = info.publication_handle;
           for (std::uint32_t i = 0; i < m->detections._length; ++i) {
             const auto& d = m->detections._buffer[i];
             if (d.results._length == 0) continue;
@@ -112,11 +117,11 @@ class Ros2Participant {
     const dds_entity_t t = CHECK_DDS(dds_create_topic(participant_, &type, topic, nullptr, nullptr));
     return CHECK_DDS(dds_create_writer(participant_, t, qos_, nullptr));
   }
-  /// True once the reader of rt/objrec/detections is matched with the service's writer.
-  bool readerMatched() {
+  /// True once the reader of rt/objrec/detections is matched with `services` services' writers.
+  bool readerMatched(std::uint32_t services = 1) {
     dds_subscription_matched_status_t s;
     CHECK_DDS(dds_get_subscription_matched_status(reader_, &s));
-    return s.current_count > 0;
+    return s.current_count >= services;
   }
 
  private:
