@@ -353,13 +353,16 @@ TEST_F(Fleet, TwoInstancesRecogniseEachRos2CloudOnce) {
   constexpr int kN = 12;
   constexpr std::int32_t kSec = 1700000000;
   std::map<std::int32_t, int> answers;  // stamp.sec -> arrays received
+  RosNode::Array out;
+  // Taken while publishing: the reader keeps the last 10 arrays only (ROS 2's default depth).
   for (int i = 0; i < kN; ++i) {
     RosCloud ros(clouds[std::size_t(i) % clouds.size()], "fleet_ros", kSec + i, 0);
     node.publish(ros.msg);
-    std::this_thread::sleep_for(100ms);
+    const auto next = Clock::now() + 100ms;
+    while (Clock::now() < next)
+      if (node.take(out, 5ms)) ++answers[out.sec];
   }
   const auto end = Clock::now() + 120s;
-  RosNode::Array out;
   while (answers.size() < std::size_t(kN) && Clock::now() < end)
     if (node.take(out, 1s)) ++answers[out.sec];
   // A second answer to a cloud would come right after the first (both instances got it at once).
@@ -421,7 +424,9 @@ TEST_F(Fleet, KillingTheRos2HolderHandsTheTopicsToTheOtherInstance) {
     const auto it = answers.find(kSec + i);
     const std::size_t n = it == answers.end() ? 0 : it->second.size();
     EXPECT_LE(n, 1u) << "cloud " << i << " answered " << n << " times";
-    if (i < kBefore - 10) EXPECT_EQ(n, 1u) << "cloud " << i << ", well before the kill, was not answered";
+    if (i < kBefore - 10) {
+      EXPECT_EQ(n, 1u) << "cloud " << i << ", well before the kill, was not answered";
+    }
     if (i < kBefore || n == 0) continue;
     EXPECT_NE(it->second.front(), writer_a) << "cloud " << i << " answered by the killed instance";
     ++answered_after;
@@ -429,7 +434,9 @@ TEST_F(Fleet, KillingTheRos2HolderHandsTheTopicsToTheOtherInstance) {
   }
   for (int i = kBefore; i < kBefore + kAfter; ++i) {
     const double after_kill_s = std::chrono::duration<double>(published[std::size_t(i)] - killed_at).count();
-    if (after_kill_s > 3.0) EXPECT_EQ(answers.count(kSec + i), 1u) << "cloud " << i << ", " << after_kill_s << " s after the kill";
+    if (after_kill_s > 3.0) {
+      EXPECT_EQ(answers.count(kSec + i), 1u) << "cloud " << i << ", " << after_kill_s << " s after the kill";
+    }
   }
   ASSERT_TRUE(takeover_ms) << "fleet_b answered nothing after the kill" << b->log();
   std::printf("ROS 2 takeover after kill -9 of the holder: %.0f ms (the first cloud fleet_b answered was published "

@@ -34,7 +34,6 @@ void Membership::publish(dds::ServiceStatusMsg& s, dds::Arena& arena) const {
 
 void Membership::poll(Clock::time_point now) {
   if (!reader_) return;
-  const bool before = servesDefaultPath(now);
   dds::Sample<dds::ServiceStatusMsg> s;
   dds_sample_info_t info;
   while (reader_.takeValid(s, &info)) {
@@ -65,10 +64,12 @@ void Membership::poll(Clock::time_point now) {
                    std::chrono::duration<double, std::milli>(now - m.seen).count());
   }
   silent_ = std::move(silent);
-  const bool after = servesDefaultPath(now);
-  if (before != after)
+  // Against the last state logged: the end of the join wait changes it with no status arriving.
+  const bool serving = servesDefaultPath(now);
+  if (serving != serving_)
     spdlog::info("event=default_path service_id={} serving={} members={} (objrec/request unaddressed, ROS 2 topics)",
-                 id_, after ? "yes" : "no", table_.size());
+                 id_, serving ? "yes" : "no", table_.size());
+  serving_ = serving;
 }
 
 bool Membership::servesDefaultPath(Clock::time_point now) const {

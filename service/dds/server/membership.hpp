@@ -54,6 +54,7 @@ class Membership {
   dds::Writer<dds::ServiceStatusMsg> writer_;
   dds::Reader<dds::ServiceStatusMsg> reader_;
   dds::fleet::MemberTable table_;
+  bool serving_ = false;          // the role last logged
   std::set<std::string> silent_;  // members past takeover_ms but not yet past member_timeout_ms (logged once)
 };
 
