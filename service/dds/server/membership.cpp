@@ -34,19 +34,10 @@ void Membership::publish(dds::ServiceStatusMsg& s, dds::Arena& arena) const {
 
 void Membership::poll(Clock::time_point now) {
   if (!reader_) return;
-  const bool before = servesDefaultPath(now);
   dds::Sample<dds::ServiceStatusMsg> s;
   dds_sample_info_t info;
   while (reader_.takeValid(s, &info)) {
-    fleet::Member m;
-    m.service_id = dds::str(s->service_id);
-    m.workers = s->workers;
-    m.queue_capacity = s->queue_capacity;
-    m.queue_depth = s->queue_depth;
-    m.in_flight = s->in_flight;
-    m.catalogue_version = s->catalogue_version;
-    m.status_writer = std::int64_t(info.publication_handle);
-    m.seen = now;
+    fleet::Member m = fleet::memberOf(dds::statusFromWire(*s), std::int64_t(info.publication_handle), now);
     if (!table_.has(m.service_id)) spdlog::info("event=member_joined service_id={}", m.service_id);
     table_.update(std::move(m));
   }
@@ -63,16 +54,36 @@ void Membership::poll(Clock::time_point now) {
   }
   for (const auto& id : table_.expire(now, std::chrono::milliseconds(params_.member_timeout_ms)))
     spdlog::warn("event=member_left service_id={} why=silent_for_{}ms", id, params_.member_timeout_ms);
-  const bool after = servesDefaultPath(now);
-  if (before != after)
-    spdlog::info("event=default_path service_id={} serving={} members={}", id_, after ? "yes" : "no", table_.size());
+  // A member silent past takeover_ms stays in the table (clients still list it) but no longer holds the paths.
+  std::set<std::string> silent;
+  for (const auto& m : table_.live()) {
+    if (m.service_id == id_ || now - m.seen <= std::chrono::milliseconds(params_.takeover_ms)) continue;
+    silent.insert(m.service_id);
+    if (!silent_.count(m.service_id))
+      spdlog::warn("event=member_silent service_id={} for_ms={:.0f}", m.service_id,
+                   std::chrono::duration<double, std::milli>(now - m.seen).count());
+  }
+  silent_ = std::move(silent);
+  // Against the last state logged: the end of the join wait changes it with no status arriving.
+  const bool serving = servesDefaultPath(now);
+  if (serving != serving_)
+    spdlog::info("event=default_path service_id={} serving={} members={} (objrec/request unaddressed, ROS 2 topics)",
+                 id_, serving ? "yes" : "no", table_.size());
+  serving_ = serving;
 }
 
 bool Membership::servesDefaultPath(Clock::time_point now) const {
-  if (now - started_ < std::chrono::milliseconds(params_.join_wait_ms)) return false;
+  if (joining(now)) return false;
   std::vector<std::string> ids = {id_};
-  for (const auto& m : table_.live()) ids.push_back(m.service_id);
+  for (const auto& m : table_.live())
+    if (now - m.seen <= std::chrono::milliseconds(params_.takeover_ms)) ids.push_back(m.service_id);
   return fleet::defaultPathHolder(ids) == id_;
+}
+
+bool Membership::alone(Clock::time_point now) const {
+  for (const auto& m : table_.live())
+    if (m.service_id != id_ && now - m.seen <= std::chrono::milliseconds(params_.takeover_ms)) return false;
+  return true;
 }
 
 void Membership::close() {
