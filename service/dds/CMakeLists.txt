@@ -8,7 +8,8 @@ add_library(objrec_dds STATIC
   src/dds_config.cpp
   src/topics.cpp
   src/convert.cpp
-  src/fleet.cpp)
+  src/fleet.cpp
+  src/xcdr1_guard.cpp)
 target_include_directories(objrec_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(objrec_dds PUBLIC objrec_idl objrec_core PRIVATE spdlog::spdlog yaml-cpp)
 # DDS Security: Debian keeps Cyclone's plugins in libddsc0debian/, off the loader's path; record where they are.

@@ -12,14 +12,14 @@ namespace fleet = dds::fleet;
 
 Membership::Membership(const dds::Participant& participant, std::string service_id, fleet::FleetParams params)
     : id_(std::move(service_id)), params_(params), started_(Clock::now()) {
-  topic_ = dds::Topic<dds::ServiceStatusMsg>(participant, dds::topics::kStatus);
+  topic_ = dds::Topic<dds::ServiceStatusMsg>(participant, dds::topics::kStatus, dds::TopicEncoding::Xcdr1Only);
   dds::Qos q;
   dds::topics::statusQos(q);
   writer_ = dds::Writer<dds::ServiceStatusMsg>(participant, topic_, q);
   // KEEP_LAST 1 of a keyless topic would keep one status of all instances together: every sample is taken as
   // it arrives instead, so a reader history of a few samples is enough.
   dds::Qos rq;
-  rq.reliable().transientLocal().keepLast(16).resourceLimits(16, 1, 16);
+  rq.reliable().transientLocal().keepLast(16).resourceLimits(16, 1, 16).xcdr1Only();
   reader_ = dds::Reader<dds::ServiceStatusMsg>(participant, topic_, rq);
 }
 

@@ -280,8 +280,11 @@ void Server::Impl::start() {
   participant = dds::Participant(domain);
 
   // 3. Topics.
-  request_topic = dds::Topic<dds::RecognitionRequestMsg>(participant, dds::topics::kRequest);
-  enrolment_topic = dds::Topic<dds::EnrolmentRequestMsg>(participant, dds::topics::kEnrolmentRequest);
+  // Topics the service reads from others accept XCDR1 samples only (xcdr1_guard.hpp: Cyclone 0.10.2 can write
+  // past its buffer normalising an XCDR2 sample).
+  const auto xcdr1 = dds::TopicEncoding::Xcdr1Only;
+  request_topic = dds::Topic<dds::RecognitionRequestMsg>(participant, dds::topics::kRequest, xcdr1);
+  enrolment_topic = dds::Topic<dds::EnrolmentRequestMsg>(participant, dds::topics::kEnrolmentRequest, xcdr1);
   catalogue_topic = dds::Topic<dds::CatalogueMsg>(participant, dds::topics::kCatalogue);
 
   // 4. Writers before readers: the catalogue is published before the first request can arrive.
@@ -298,19 +301,23 @@ void Server::Impl::start() {
     enrolment_reader = dds::Reader<dds::EnrolmentRequestMsg>(participant, enrolment_topic, q);
   }
   if (options.ros) {
-    ros_points_topic = dds::Topic<dds::PointCloud2Msg>(participant, dds::topics::kRosPoints);
+    ros_points_topic = dds::Topic<dds::PointCloud2Msg>(participant, dds::topics::kRosPoints, xcdr1);
     ros_detections_topic = dds::Topic<dds::Detection3DArrayMsg>(participant, dds::topics::kRosDetections);
     dds::Qos q;
     dds::topics::rosDefaultQos(q);
     ros_writer = dds::Writer<dds::Detection3DArrayMsg>(participant, ros_detections_topic, q);
-    ros_reader = dds::Reader<dds::PointCloud2Msg>(participant, ros_points_topic, q);
+    // rmw_cyclonedds writes XCDR1: the readers say so, and match no writer that announces XCDR2.
+    dds::Qos rq;
+    dds::topics::rosDefaultQos(rq);
+    rq.xcdr1Only();
+    ros_reader = dds::Reader<dds::PointCloud2Msg>(participant, ros_points_topic, rq);
     for (int i = 0; i < kImageSlots; ++i) {
-      ros_image_topics[i] = dds::Topic<dds::ImageMsg>(participant, *kImageTopics[i]);
-      ros_image_readers[i] = dds::Reader<dds::ImageMsg>(participant, ros_image_topics[i], q);
+      ros_image_topics[i] = dds::Topic<dds::ImageMsg>(participant, *kImageTopics[i], xcdr1);
+      ros_image_readers[i] = dds::Reader<dds::ImageMsg>(participant, ros_image_topics[i], rq);
     }
     for (int i = 0; i < kInfoSlots; ++i) {
-      ros_info_topics[i] = dds::Topic<dds::CameraInfoMsg>(participant, *kInfoTopics[i]);
-      ros_info_readers[i] = dds::Reader<dds::CameraInfoMsg>(participant, ros_info_topics[i], q);
+      ros_info_topics[i] = dds::Topic<dds::CameraInfoMsg>(participant, *kInfoTopics[i], xcdr1);
+      ros_info_readers[i] = dds::Reader<dds::CameraInfoMsg>(participant, ros_info_topics[i], rq);
     }
   }
   {

@@ -93,6 +93,12 @@ Qos& Qos::partition(const std::string& name) {
   return *this;
 }
 
+Qos& Qos::xcdr1Only() {
+  const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+  dds_qset_data_representation(qos_, 1, &xcdr1);
+  return *this;
+}
+
 Entity makeSubscriber(const Participant& p, const std::string& partition) {
   Qos q;
   q.partition(partition);

@@ -17,7 +17,8 @@ void requestWriterQos(Qos& q) {
 
 void requestReaderQos(Qos& q) {
   // 64 samples at most are held by the middleware; the service takes them into its own bounded queue at once.
-  q.reliable().volatileDurability().keepAll().resourceLimits(64, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+  // XCDR1 only, as objrec's clients write (xcdr1_guard.hpp).
+  q.reliable().volatileDurability().keepAll().resourceLimits(64, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED).xcdr1Only();
 }
 
 void replyWriterQos(Qos& q) { q.reliable(std::chrono::seconds(5)).transientLocal().keepLast(32); }

@@ -15,6 +15,7 @@
 // Threading: Cyclone entities may be used from any thread; Writer::write and Reader::take are thread-safe.
 #pragma once
 
+#include "objrec/dds/xcdr1_guard.hpp"
 #include "objrec/error.hpp"
 
 #include <dds/dds.h>
@@ -97,6 +98,9 @@ class Qos {
   Qos& autodispose(bool on);
   /// Publishers and subscribers only (Cyclone takes the partition from them, not from readers / writers).
   Qos& partition(const std::string& name);
+  /// Data representation XCDR1 (plain CDR) only, as ROS 2 and objrec write: a reader then matches no writer that
+  /// announces XCDR2. Bytes are checked by the topic (TopicEncoding::Xcdr1Only), not by this.
+  Qos& xcdr1Only();
   const dds_qos_t* get() const { return qos_; }
 
  private:
@@ -155,14 +159,20 @@ class Participant {
   Entity entity_;
 };
 
+/// Which received samples a topic lets Cyclone deserialise: any encoding, or plain CDR only (xcdr1_guard.hpp;
+/// for topics this process reads from others).
+enum class TopicEncoding { Any, Xcdr1Only };
+
 template <class T>
 class Topic {
  public:
   Topic() = default;
-  Topic(const Participant& p, const std::string& name)
+  Topic(const Participant& p, const std::string& name, TopicEncoding encoding = TopicEncoding::Any)
       : name_(name),
-        entity_(check(dds_create_topic(p.get(), TypeSupport<T>::descriptor(), name.c_str(), nullptr, nullptr),
-                      "dds_create_topic", name),
+        entity_(encoding == TopicEncoding::Xcdr1Only
+                    ? createXcdr1OnlyTopic(p.get(), TypeSupport<T>::descriptor(), name)
+                    : check(dds_create_topic(p.get(), TypeSupport<T>::descriptor(), name.c_str(), nullptr, nullptr),
+                            "dds_create_topic", name),
                 name) {}
   dds_entity_t get() const { return entity_.get(); }
   const std::string& name() const { return name_; }
