@@ -1,13 +1,17 @@
-// Fuzz bytes -> a generated C sample, decoded by Cyclone DDS's own CDR stream code, as a reader does with a
-// received sample: the 4-byte encapsulation header (CDR or XCDR2, either byte order), then dds_stream_normalize
-// (which checks every length and bound against the buffer, so a lying sequence length is refused there), then
-// dds_stream_read_sample on the generated type's ops (idl/, objrec_idl). Only DDS harnesses include this.
+// Fuzz bytes -> a generated C sample, decoded by Cyclone DDS's own CDR stream code, as the service's readers do
+// with a received sample: the 4-byte encapsulation header, refused unless it is plain CDR (XCDR1, either byte
+// order) as the service's topics refuse it (objrec/dds/xcdr1_guard.hpp: Cyclone 0.10.2 writes past the buffer
+// normalising some XCDR2 input), then dds_stream_normalize (which checks every length and bound against the
+// buffer, so a lying sequence length is refused there), then dds_stream_read_sample on the generated type's ops
+// (idl/, objrec_idl). Only DDS harnesses include this.
 #pragma once
 
 #include <dds/dds.h>
 #include <dds/ddsi/ddsi_cdrstream.h>
 #include <dds/ddsi/ddsi_serdata_default.h>
-#include <dds/ddsi/q_protocol.h>  // CDR_ENC_VERSION_1/2
+#include <dds/ddsi/q_protocol.h>  // CDR_ENC_VERSION_1
+
+#include "objrec/dds/xcdr1_guard.hpp"
 
 #include <cstdint>
 #include <cstdio>
@@ -23,17 +27,10 @@ class CdrSample {
  public:
   CdrSample(const dds_topic_descriptor_t& desc, const std::uint8_t* data, std::size_t size) : desc_(desc) {
     if (size < 4 || size > UINT32_MAX) return;
-    // Encapsulation identifier (big-endian on the wire): 0/1 = CDR BE/LE, 6/7 = XCDR2 BE/LE (final types).
-    const unsigned id = (unsigned(data[0]) << 8) | data[1];
-    std::uint32_t xcdr;
-    bool little;
-    switch (id) {
-      case 0x0000: xcdr = CDR_ENC_VERSION_1; little = false; break;
-      case 0x0001: xcdr = CDR_ENC_VERSION_1; little = true; break;
-      case 0x0006: xcdr = CDR_ENC_VERSION_2; little = false; break;
-      case 0x0007: xcdr = CDR_ENC_VERSION_2; little = true; break;
-      default: return;
-    }
+    // Encapsulation identifier (big-endian on the wire): 0/1 = CDR BE/LE; anything else the service drops.
+    if (!objrec::dds::isXcdr1Encapsulation(data)) return;
+    const std::uint32_t xcdr = CDR_ENC_VERSION_1;
+    const bool little = data[1] == 1;
     // The payload in 8-byte aligned memory, as in Cyclone's receive buffers (CDR alignment is relative to it),
     // followed by guard bytes: Cyclone is not instrumented, so a write of its past the payload would corrupt the
     // heap unseen by ASan (seen as an ASan bad free on an empty input, long after the write).
