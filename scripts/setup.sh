@@ -12,6 +12,7 @@ PACKAGES=(
   libsqlite3-dev sqlite3
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  valgrind                        # the XCDR2 regression test runs objrec-service under memcheck
   libembree-dev
 )
 # `setup.sh --fuzz` also installs what scripts/fuzz.sh needs (clang with libFuzzer and the sanitizer runtimes);

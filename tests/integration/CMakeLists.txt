@@ -22,6 +22,12 @@ objrec_integration_test(integration_cli_test cli_test.cpp)
 target_link_libraries(integration_cli_test PRIVATE nlohmann_json::nlohmann_json)
 objrec_integration_test(integration_enrolment_test enrolment_test.cpp)
 objrec_integration_test(integration_ros2_wire_test ros2_wire_test.cpp)
+# The ros2_msgs fuzz finding over the wire: raw XCDR2 CameraInfo bytes sent to the service running under valgrind.
+find_program(OBJREC_VALGRIND_EXE valgrind REQUIRED)
+objrec_integration_test(integration_ros2_xcdr_test ros2_xcdr_test.cpp)
+target_compile_definitions(integration_ros2_xcdr_test PRIVATE
+  OBJREC_VALGRIND="${OBJREC_VALGRIND_EXE}"
+  OBJREC_XCDR2_INPUT="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/ros2_msgs/regress-xcdr2-camera-info-normalize-overrun")
 objrec_integration_test(integration_lifecycle_test lifecycle_test.cpp)
 objrec_integration_test(integration_limits_test limits_test.cpp)
 # DDS Security: the real tools with identity folders of scripts/make-security.sh (needs openssl).

@@ -107,6 +107,7 @@ class Ros2Participant {
   }
 
  protected:
+  dds_entity_t participant() const { return participant_; }
   /// A writer of `topic` with the ROS 2 default QoS.
   dds_entity_t writer(const dds_topic_descriptor_t& type, const char* topic) {
     const dds_entity_t t = CHECK_DDS(dds_create_topic(participant_, &type, topic, nullptr, nullptr));

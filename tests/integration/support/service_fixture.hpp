@@ -162,7 +162,11 @@ struct ServiceOptions {
 /// The real objrec-service, started with --interface lo. Killed (SIGKILL) when destroyed while still running.
 class ServiceProcess {
  public:
-  explicit ServiceProcess(ServiceOptions o) : o_(std::move(o)) { start(); }
+  /// `wrapper`: a command the service runs under (absolute path first), e.g. valgrind.
+  explicit ServiceProcess(ServiceOptions o, std::vector<std::string> wrapper = {})
+      : o_(std::move(o)), wrapper_(std::move(wrapper)) {
+    start();
+  }
   ~ServiceProcess() {
     if (pid_ > 0) {
       ::kill(pid_, SIGKILL);
@@ -178,6 +182,7 @@ class ServiceProcess {
                                      "--interface", "lo", "--workers", std::to_string(o_.workers), "--queue",
                                      std::to_string(o_.queue)};
     args.insert(args.end(), o_.extra.begin(), o_.extra.end());
+    args.insert(args.begin(), wrapper_.begin(), wrapper_.end());
     const pid_t parent = ::getpid();
     pid_ = ::fork();
     if (pid_ < 0) throw std::runtime_error("fork failed");
@@ -241,6 +246,7 @@ class ServiceProcess {
     return -1;
   }
   ServiceOptions o_;
+  std::vector<std::string> wrapper_;
   pid_t pid_ = 0;
   int exit_status_ = 0;
 };
