@@ -142,7 +142,10 @@ dds_entity_t createXcdr1OnlyTopic(dds_entity_t participant, const dds_topic_desc
   try {
     base = defaultSertype(participant, plain, desc, name);
   } catch (const DdsError& e) {
-    if (e.retcode() != DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) throw;
+    if (e.retcode() != DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) {
+      dds_delete(plain);
+      throw;
+    }
     // Permissions made before the instance partitions: only authenticated, permitted participants can write here.
     spdlog::warn("{}: the DDS Security permissions do not allow the guard's local writer ({}); the topic accepts "
                  "any encoding (re-make the permissions with scripts/make-security.sh)",
@@ -156,6 +159,7 @@ dds_entity_t createXcdr1OnlyTopic(dds_entity_t participant, const dds_topic_desc
     ops = &GuardedOps<1>::ops();
   else {
     ddsi_sertype_unref(const_cast<ddsi_sertype*>(base));
+    dds_delete(plain);
     throw DdsError("dds_create_topic_sertype", DDS_RETCODE_BAD_PARAMETER,
                    name + ": type " + desc->m_typename + " is not an XCDR1 type, so its samples cannot be restricted to XCDR1");
   }
@@ -175,8 +179,8 @@ dds_entity_t createXcdr1OnlyTopic(dds_entity_t participant, const dds_topic_desc
   // Takes over `st` (Cyclone frees it through freeGuarded, also when it uses an equal one registered before).
   const dds_return_t topic = dds_create_topic_sertype(participant, name.c_str(), &st, nullptr, nullptr, nullptr);
   if (topic < 0) freeGuarded(st);
-  check(topic, "dds_create_topic_sertype", name);
   dds_delete(plain);  // the guarded topic keeps the DDS topic alive; it needs nothing of `base`
+  check(topic, "dds_create_topic_sertype", name);
   if (st->serdata_ops != ops) {
     dds_delete(topic);
     throw DdsError("dds_create_topic_sertype", DDS_RETCODE_ERROR, name + ": Cyclone kept the unguarded sertype");
