@@ -120,8 +120,8 @@ TEST_F(ClientFaults, AClientKilledWithRequestsInFlightLeavesTheServiceServing) {
 }
 
 // The service killed (SIGKILL) and started again while clients keep asking: every call returns (OK, or
-// SERVICE_LOST / TIMEOUT / NO_SERVICE while it is gone), none waits past its timeout, and the same Client
-// objects are answered again by the new process without being recreated.
+// SERVICE_LOST / TIMEOUT / NO_SERVICE / DEADLINE_EXCEEDED while it is gone), none waits past its timeout, and
+// the same Client objects are answered again by the new process without being recreated.
 TEST_F(ClientFaults, AServiceKilledAndRestartedUnderLiveClientsLeavesNoCallWaiting) {
   auto service = std::make_unique<ServiceProcess>(serviceOptions(2, 16));
   constexpr int kClients = 2;
@@ -154,8 +154,11 @@ TEST_F(ClientFaults, AServiceKilledAndRestartedUnderLiveClientsLeavesNoCallWaiti
           t.longest_ms = std::max(t.longest_ms, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
           ++t.statuses[r.status];
           if (ph == 2 && r.ok()) ++t.ok_after_restart;
+          // A request resent to the new process keeps its original deadline, so the service may answer that
+          // the deadline passed while it worked: a bounded answer that names the problem, as Timeout is.
           const bool expected = r.ok() || r.status == ReplyStatus::ServiceLost || r.status == ReplyStatus::Timeout ||
-                                r.status == ReplyStatus::NoService || r.status == ReplyStatus::Overloaded;
+                                r.status == ReplyStatus::NoService || r.status == ReplyStatus::Overloaded ||
+                                r.status == ReplyStatus::DeadlineExceeded;
           if (!expected) t.unexpected += std::string(toString(r.status)) + ": " + r.message + "\n";
         }
         if (!r.ok()) std::this_thread::sleep_for(100ms);
