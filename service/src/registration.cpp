@@ -337,11 +337,10 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
 
   // Fitness (eq. 1 on the cluster's score points, against the fused model) decides between radii and views.
   int inliers = 0;
-  const float fd2 = fitness_distance * fitness_distance;
   for (std::uint32_t i : sp) {
     std::uint32_t m;
     float d2;
-    if (object.index->fused->nearest(best_T * cp[i], m, d2) && d2 <= fd2) ++inliers;
+    if (object.index->fused->nearestWithin(best_T * cp[i], fitness_distance, m, d2)) ++inliers;
   }
   best.valid = true;
   best.T_object_work = best_T;
@@ -363,7 +362,6 @@ Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, c
   const OrientedPoints& source = cluster.context.empty() ? cluster.cloud : cluster.context;
   const auto src = evenSubset(source.size(), std::size_t(std::max(max_points, 1)));
   Eigen::Isometry3d T = initial.T_object_work.cast<double>();
-  const float max_d2 = params.max_correspondence_distance * params.max_correspondence_distance;
   const double conv_rot = params.convergence_rotation_deg * M_PI / 180.0;
   int it = 0;
   for (; it < max_iterations; ++it) {
@@ -374,7 +372,7 @@ Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, c
       const Eigen::Vector3d x = T * source.points[i].cast<double>();
       std::uint32_t m;
       float d2;
-      if (!model.nearest(x.cast<float>(), m, d2) || d2 > max_d2) continue;
+      if (!model.nearestWithin(x.cast<float>(), params.max_correspondence_distance, m, d2)) continue;
       const Eigen::Vector3d nm = model_normals[m].cast<double>();
       // Pairs whose normals disagree are the far side of a thin part, or a wrong pose: not evidence.
       if (nm.dot(T.linear() * source.normals[i].cast<double>()) < 0.5) continue;
@@ -399,11 +397,10 @@ Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, c
   out.iterations = it;
   // Quick fitness on the ICP points; the verification computes the reported one.
   int inliers = 0;
-  const float fd2 = fitness_distance * fitness_distance;
   for (std::uint32_t i : src) {
     std::uint32_t m;
     float d2;
-    if (model.nearest(out.T_object_work * source.points[i], m, d2) && d2 <= fd2) ++inliers;
+    if (model.nearestWithin(out.T_object_work * source.points[i], fitness_distance, m, d2)) ++inliers;
   }
   out.inliers = inliers;
   out.fitness = src.empty() ? 0.f : float(inliers) / float(src.size());

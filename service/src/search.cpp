@@ -4,6 +4,8 @@
 #include <nanoflann.hpp>
 
 #include <algorithm>
+#include <immintrin.h>
+#include <limits>
 #include <mutex>
 
 #include <cmath>
@@ -52,6 +54,18 @@ bool PointIndex::nearest(const Eigen::Vector3f& q, std::uint32_t& index, float& 
   return impl_->tree.findNeighbors(result, q.data(), nanoflann::SearchParams());
 }
 
+bool PointIndex::nearestWithin(const Eigen::Vector3f& q, float radius, std::uint32_t& index,
+                               float& squared_distance) const {
+  if (impl_->data.pts.empty() || !(radius >= 0)) return false;
+  nanoflann::KNNResultSet<float, std::uint32_t> result(1);
+  result.init(&index, &squared_distance);
+  // The result set's worst distance starts at the radius (nanoflann keeps points strictly closer than it, so
+  // one ulp above keeps the bound inclusive): subtrees beyond it are never entered.
+  squared_distance = std::nextafter(radius * radius, std::numeric_limits<float>::infinity());
+  impl_->tree.findNeighbors(result, q.data(), nanoflann::SearchParams());
+  return result.size() > 0;
+}
+
 int PointIndex::knn(const Eigen::Vector3f& q, int k, std::uint32_t* indices, float* squared_distances) const {
   if (impl_->data.pts.empty() || k <= 0) return 0;
   return int(impl_->tree.knnSearch(q.data(), std::size_t(k), indices, squared_distances));
@@ -60,7 +74,7 @@ int PointIndex::knn(const Eigen::Vector3f& q, int k, std::uint32_t* indices, flo
 bool PointIndex::anyWithin(const Eigen::Vector3f& q, float radius) const {
   std::uint32_t i;
   float d2;
-  return nearest(q, i, d2) && d2 <= radius * radius;
+  return nearestWithin(q, radius, i, d2);
 }
 
 void PointIndex::within(const Eigen::Vector3f& q, float radius, std::vector<std::pair<std::uint32_t, float>>& out) const {
@@ -69,14 +83,80 @@ void PointIndex::within(const Eigen::Vector3f& q, float radius, std::vector<std:
   impl_->tree.radiusSearch(q.data(), radius * radius, out, nanoflann::SearchParams(32, 0.f, false));
 }
 
+namespace {
+
+// Exact k nearest rows by a scan over rows stored in blocks of 8 (dimension-major inside a block), two SSE
+// registers a block. Each lane sums its squared differences in dimension order with separate multiply and add,
+// as nanoflann's L2_Simple_Adaptor does, so distances are bit for bit those of the k-d tree. In 30-odd
+// dimensions a k-d tree visits most leaves anyway.
+class RowScan {
+ public:
+  static constexpr std::size_t kLanes = 8;
+
+  RowScan(const std::vector<float>& rows, int dim) : dim_(std::size_t(dim)), size_(dim ? rows.size() / std::size_t(dim) : 0) {
+    const std::size_t blocks = (size_ + kLanes - 1) / kLanes;
+    blocked_.assign(blocks * dim_ * kLanes, 0.f);
+    for (std::size_t r = 0; r < size_; ++r)
+      for (std::size_t d = 0; d < dim_; ++d) blocked_[(r / kLanes * dim_ + d) * kLanes + r % kLanes] = rows[r * dim_ + d];
+  }
+
+  int knn(const float* query, int k, std::uint32_t* indices, float* squared_distances) const {
+    k = std::min<int>(k, int(size_));
+    int count = 0;
+    alignas(16) float acc[kLanes];
+    for (std::size_t b = 0; b * kLanes < size_; ++b) {
+      const float* block = blocked_.data() + b * dim_ * kLanes;
+      __m128 lo = _mm_setzero_ps(), hi = _mm_setzero_ps();
+      for (std::size_t d = 0; d < dim_; ++d) {
+        const __m128 q = _mm_set1_ps(query[d]);
+        const __m128 dl = _mm_sub_ps(q, _mm_loadu_ps(block + d * kLanes));
+        const __m128 dh = _mm_sub_ps(q, _mm_loadu_ps(block + d * kLanes + 4));
+        lo = _mm_add_ps(lo, _mm_mul_ps(dl, dl));
+        hi = _mm_add_ps(hi, _mm_mul_ps(dh, dh));
+      }
+      _mm_store_ps(acc, lo);
+      _mm_store_ps(acc + 4, hi);
+      const std::size_t lanes = std::min(kLanes, size_ - b * kLanes);
+      for (std::size_t l = 0; l < lanes; ++l) {
+        const float dist = acc[l];
+        if (count == k && !(dist < squared_distances[k - 1])) continue;
+        // Keep the nearest first; an equal distance goes after the rows already kept.
+        int i = count < k ? count++ : k - 1;
+        for (; i > 0 && squared_distances[i - 1] > dist; --i) {
+          squared_distances[i] = squared_distances[i - 1];
+          indices[i] = indices[i - 1];
+        }
+        squared_distances[i] = dist;
+        indices[i] = std::uint32_t(b * kLanes + l);
+      }
+    }
+    return count;
+  }
+
+ private:
+  std::size_t dim_, size_;
+  std::vector<float> blocked_;
+};
+
+// objrec-bench-search measured the scan 1.4x faster than the k-d tree at 9,600 FPFH rows (2.6x at ~590, 6x at
+// 48); beyond this it is unmeasured, so the tree keeps larger indexes.
+constexpr std::size_t kMaxScannedRows = 16384;
+
+}  // namespace
+
 struct FeatureIndex::Impl {
   RowAdaptor data;
-  std::unique_ptr<RowTree> tree;                          // exact
+  std::unique_ptr<RowScan> scan;                          // exact, up to kMaxScannedRows rows
+  std::unique_ptr<RowTree> tree;                          // exact, more rows
   std::unique_ptr<flann::Index<flann::L2<float>>> kmeans_tree;  // approximate
   int checks = 0;
 
   Impl(std::vector<float> rows, int dim, const FeatureSearch& search) : data{std::move(rows), dim} {
     if (!search.approximate || data.kdtree_get_point_count() == 0) {
+      if (search.scan && data.kdtree_get_point_count() <= kMaxScannedRows) {
+        scan = std::make_unique<RowScan>(data.rows, dim);
+        return;
+      }
       tree = std::make_unique<RowTree>(dim, data, nanoflann::KDTreeSingleIndexAdaptorParams(10));
       return;
     }
@@ -102,6 +182,7 @@ int FeatureIndex::dim() const { return impl_->data.dim; }
 
 int FeatureIndex::knn(const float* query, int k, std::uint32_t* indices, float* squared_distances) const {
   if (size() == 0 || k <= 0) return 0;
+  if (impl_->scan) return impl_->scan->knn(query, k, indices, squared_distances);
   if (impl_->tree) return int(impl_->tree->knnSearch(query, std::size_t(k), indices, squared_distances));
   k = std::min<int>(k, int(size()));
   std::vector<std::size_t> idx(static_cast<std::size_t>(k));

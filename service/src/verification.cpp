@@ -76,7 +76,7 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
     const Eigen::Vector3f x = T_object_work * cluster.cloud.points[k];
     std::uint32_t m;
     float d2;
-    if (!model.nearest(x, m, d2)) continue;
+    if (!model.nearestWithin(x, std::max(delta, lateral), m, d2)) continue;
     if (d2 <= delta2) {
       ++v.inliers;
       sum_d2 += d2;
@@ -125,7 +125,7 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
     // One nearest-neighbour query answers both radii below (the evidence's and delta_th).
     std::uint32_t nearest_scene;
     float d2_scene;
-    const bool any_scene = scene_index.nearest(model_work[i], nearest_scene, d2_scene);
+    const bool any_scene = scene_index.nearestWithin(model_work[i], std::max(e_near, delta), nearest_scene, d2_scene);
     // The evidence: explained, occluded, contradicted or unobserved (Evidence).
     if (any_scene && d2_scene <= e_near * e_near)
       ex += w;

@@ -25,6 +25,9 @@ class PointIndex {
 
   /// Nearest point to `q`: its index and squared distance. Returns false when the index is empty.
   bool nearest(const Eigen::Vector3f& q, std::uint32_t& index, float& squared_distance) const;
+  /// Nearest point to `q` within `radius` (inclusive). Same answer as nearest() when that one is within `radius`,
+  /// false otherwise; much cheaper for far queries, since the search prunes at `radius` from the start.
+  bool nearestWithin(const Eigen::Vector3f& q, float radius, std::uint32_t& index, float& squared_distance) const;
   /// The k nearest points (nearest first); returns how many were found.
   int knn(const Eigen::Vector3f& q, int k, std::uint32_t* indices, float* squared_distances) const;
   /// Whether any point lies within `radius` of `q`.
@@ -37,12 +40,13 @@ class PointIndex {
   std::unique_ptr<Impl> impl_;
 };
 
-/// How a FeatureIndex searches. Exact is nanoflann's k-d tree; approximate is FLANN's hierarchical k-means
+/// How a FeatureIndex searches. Exact is a scan of the rows or nanoflann's k-d tree; approximate is FLANN's hierarchical k-means
 /// tree, which in 33 dimensions over tens of thousands of rows is many times faster and finds most true
 /// neighbours. (FLANN's randomised k-d forest is not used: Debian's build seeds it from std::random_device, so
 /// two builds over the same rows answer differently.)
 struct FeatureSearch {
   bool approximate = false;
+  bool scan = true;    ///< exact search of up to 16,384 rows by a vectorised scan (same answers as the tree, faster)
   int branching = 32;  ///< children per k-means node (approximate only)
   int checks = 64;     ///< leaves visited per query: more is slower and closer to exact (approximate only)
 };

@@ -1,6 +1,6 @@
-// objrec-bench-search: for each descriptor search of the pipeline, nanoflann's exact k-d tree against FLANN's
-// hierarchical k-means tree at several check counts, in the same run: time per query and recall of the exact
-// k nearest rows.
+// objrec-bench-search: for each descriptor search of the pipeline, the exact search (a vectorised scan of the
+// rows), nanoflann's exact k-d tree and FLANN's hierarchical k-means tree at several check counts, in the same
+// run: time per query and recall of the exact k nearest rows.
 //
 // The rows are a model database's own FPFH signatures (first radius). Views alternate between the index and the
 // queries, so that no query row is in the index:
@@ -75,9 +75,10 @@ Figures run(const Rows& index, const Rows& queries, int k, const FeatureSearch& 
 }
 
 void report(const char* use, std::size_t index_rows, std::size_t queries, int k, const Figures& exact,
-            const std::vector<std::pair<int, Figures>>& approx) {
-  std::printf("%-16s index %7zu rows, %6zu queries, k %3d | exact %8.1f us/query", use, index_rows, queries, k,
-              exact.us_per_query);
+            const Figures& tree, const std::vector<std::pair<int, Figures>>& approx) {
+  std::printf("%-16s index %7zu rows, %6zu queries, k %3d | exact %8.1f us/query | k-d tree %7.1f us (%.1fx) recall %.3f",
+              use, index_rows, queries, k, exact.us_per_query, tree.us_per_query, exact.us_per_query / tree.us_per_query,
+              tree.recall);
   for (const auto& [checks, f] : approx)
     std::printf(" | checks %3d: %7.1f us (%.1fx) recall %.3f", checks, f.us_per_query, exact.us_per_query / f.us_per_query,
                 f.recall);
@@ -87,7 +88,7 @@ void report(const char* use, std::size_t index_rows, std::size_t queries, int k,
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"objrec-bench-search: FLANN's hierarchical k-means tree against nanoflann's exact k-d tree, same run"};
+  CLI::App app{"objrec-bench-search: the exact scan against nanoflann's k-d tree and FLANN's hierarchical k-means tree, same run"};
   std::string db, config_path;
   std::vector<int> checks{16, 32, 64, 128};
   int branching = 32;
@@ -107,6 +108,9 @@ int main(int argc, char** argv) {
   auto timed = [&](const char* use, const Rows& index, const Rows& queries, int k) {
     std::vector<std::vector<std::uint32_t>> truth;
     const Figures exact = run(index, queries, k, FeatureSearch{}, &truth, nullptr);
+    FeatureSearch by_tree;
+    by_tree.scan = false;
+    const Figures tree = run(index, queries, k, by_tree, nullptr, &truth);
     std::vector<std::pair<int, Figures>> approx;
     for (int c : checks) {
       FeatureSearch s;
@@ -115,7 +119,7 @@ int main(int argc, char** argv) {
       s.checks = c;
       approx.emplace_back(c, run(index, queries, k, s, nullptr, &truth));
     }
-    report(use, index.size(), queries.size(), k, exact, approx);
+    report(use, index.size(), queries.size(), k, exact, tree, approx);
   };
 
   // Votes: even views indexed, odd views query.
@@ -146,7 +150,7 @@ int main(int argc, char** argv) {
   // the pairs one after the other through the same figures.
   {
     std::vector<std::vector<std::uint32_t>> truth_all;
-    double exact_us = 0, n_queries = 0;
+    double exact_us = 0, tree_us = 0, tree_found = 0, n_queries = 0;
     std::vector<double> approx_us(checks.size(), 0), found(checks.size(), 0);
     double wanted = 0, index_rows = 0, pairs = 0;
     const int k = rp.ransac.feature_neighbours;
@@ -161,10 +165,17 @@ int main(int argc, char** argv) {
           std::vector<std::vector<std::uint32_t>> truth;
           const Figures e = run(index, queries, k, FeatureSearch{}, &truth, nullptr);
           exact_us += e.us_per_query * double(queries.size());
+          FeatureSearch by_tree;
+          by_tree.scan = false;
+          const Figures t = run(index, queries, k, by_tree, nullptr, &truth);
+          tree_us += t.us_per_query * double(queries.size());
           n_queries += double(queries.size());
           index_rows += double(index.size());
           pairs += 1;
-          for (const auto& t : truth) wanted += double(t.size());
+          double pair_wanted = 0;
+          for (const auto& t : truth) pair_wanted += double(t.size());
+          wanted += pair_wanted;
+          tree_found += t.recall * pair_wanted;
           for (std::size_t c = 0; c < checks.size(); ++c) {
             FeatureSearch s;
             s.approximate = true;
@@ -178,10 +189,10 @@ int main(int argc, char** argv) {
           }
         }
     if (n_queries > 0) {
-      Figures exact{exact_us / n_queries, 1.0};
+      Figures exact{exact_us / n_queries, 1.0}, tree{tree_us / n_queries, tree_found / wanted};
       std::vector<std::pair<int, Figures>> approx;
       for (std::size_t c = 0; c < checks.size(); ++c) approx.emplace_back(checks[c], Figures{approx_us[c] / n_queries, found[c] / wanted});
-      report("correspondences", std::size_t(index_rows / pairs), std::size_t(n_queries), k, exact, approx);
+      report("correspondences", std::size_t(index_rows / pairs), std::size_t(n_queries), k, exact, tree, approx);
     }
   }
 

@@ -417,6 +417,72 @@ TEST(Registration, ApproximateFeatureSearchIsRepeatableAndFindsMostExactNeighbou
   EXPECT_GT(double(found) / double(queries * k), 0.5);
 }
 
+// The exact descriptor search scans the rows: it must answer exactly as the k-d tree does (same rows, same
+// distances, nearest first), also for k above the row count and for a row count that is not a multiple of the
+// scan's block.
+TEST(Registration, ExactFeatureScanAnswersAsTheKdTree) {
+  std::mt19937 rng(12);
+  std::gamma_distribution<float> g(0.5f, 1.f);
+  const int dim = 33, queries = 100;
+  for (const int rows : {1, 7, 590, 1003}) {
+    std::vector<float> data(std::size_t(rows * dim)), q(std::size_t(queries * dim));
+    for (float& x : data) x = g(rng);
+    for (float& x : q) x = g(rng);
+    FeatureSearch by_tree;
+    by_tree.scan = false;
+    const FeatureIndex scan(data, dim), tree(data, dim, by_tree);
+    for (const int k : {1, 3, 8}) {
+      std::vector<std::uint32_t> is(static_cast<std::size_t>(k)), it(static_cast<std::size_t>(k));
+      std::vector<float> ds(static_cast<std::size_t>(k)), dt(static_cast<std::size_t>(k));
+      for (int i = 0; i < queries; ++i) {
+        const float* row = q.data() + std::size_t(i * dim);
+        const int ns = scan.knn(row, k, is.data(), ds.data()), nt = tree.knn(row, k, it.data(), dt.data());
+        ASSERT_EQ(ns, std::min(k, rows));
+        ASSERT_EQ(ns, nt);
+        for (int j = 0; j < ns; ++j) {
+          EXPECT_EQ(is[std::size_t(j)], it[std::size_t(j)]) << rows << " rows, k " << k << ", query " << i;
+          EXPECT_EQ(ds[std::size_t(j)], dt[std::size_t(j)]);
+        }
+      }
+    }
+  }
+}
+
+// The bounded nearest-point search: the same point and distance as the unbounded one when that is within the
+// radius (inclusive), nothing otherwise.
+TEST(Registration, NearestWithinARadiusIsTheNearestPointOrNothing) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<float> u(-0.1f, 0.1f);
+  Points3f pts(3000);
+  for (auto& p : pts) p = {u(rng), u(rng), u(rng)};
+  const PointIndex index(pts);
+  int inside = 0, outside = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Eigen::Vector3f q(2.f * u(rng), 2.f * u(rng), 2.f * u(rng));
+    std::uint32_t m, mw;
+    float d2, d2w;
+    ASSERT_TRUE(index.nearest(q, m, d2));
+    const float radius = 0.01f;
+    if (index.nearestWithin(q, radius, mw, d2w)) {
+      ++inside;
+      EXPECT_EQ(mw, m);
+      EXPECT_EQ(d2w, d2);
+    } else {
+      ++outside;
+      EXPECT_GT(d2, radius * radius);
+    }
+  }
+  EXPECT_GT(inside, 100);
+  EXPECT_GT(outside, 100);
+  // A point exactly at the radius counts as within; an empty index has nothing.
+  std::uint32_t m = 0;
+  float d2 = 0;
+  EXPECT_TRUE(PointIndex(Points3f{{0.5f, 0.f, 0.f}}).nearestWithin({0, 0, 0}, 0.5f, m, d2));
+  EXPECT_EQ(d2, 0.25f);
+  EXPECT_FALSE(PointIndex(Points3f{{0.5f, 0.f, 0.f}}).nearestWithin({0, 0, 0}, 0.49f, m, d2));
+  EXPECT_FALSE(PointIndex(Points3f{}).nearestWithin({0, 0, 0}, 1.f, m, d2));
+}
+
 // The shortlist's votes: each cluster keypoint votes for the objects among its nearest model keypoints. The
 // rendered object gets the most votes, also with a third of it removed, so it is shortlisted even when the global
 // descriptor may pick only one object.
