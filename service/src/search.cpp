@@ -85,56 +85,75 @@ void PointIndex::within(const Eigen::Vector3f& q, float radius, std::vector<std:
 
 namespace {
 
-// Exact k nearest rows by a scan over rows stored in blocks of 8 (dimension-major inside a block), two SSE
-// registers a block. Each lane sums its squared differences in dimension order with separate multiply and add,
-// as nanoflann's L2_Simple_Adaptor does, so distances are bit for bit those of the k-d tree. In 30-odd
-// dimensions a k-d tree visits most leaves anyway.
+// Squared distances from `query` to every row of `blocks` blocks of 8 rows (dimension-major inside a block).
+// Each lane sums its squared differences in dimension order with separate multiply and add, as nanoflann's
+// L2_Simple_Adaptor does, so the distances are bit for bit those of the k-d tree. AVX2 where the CPU has it
+// (without FMA, which would round differently), SSE otherwise.
+__attribute__((target("avx2"))) void blockDistancesAvx2(const float* blocked, std::size_t blocks, std::size_t dim,
+                                                        const float* query, float* out) {
+  for (std::size_t b = 0; b < blocks; ++b, blocked += dim * 8) {
+    __m256 sum = _mm256_setzero_ps();
+    for (std::size_t d = 0; d < dim; ++d) {
+      const __m256 diff = _mm256_sub_ps(_mm256_set1_ps(query[d]), _mm256_loadu_ps(blocked + d * 8));
+      sum = _mm256_add_ps(sum, _mm256_mul_ps(diff, diff));
+    }
+    _mm256_storeu_ps(out + b * 8, sum);
+  }
+}
+
+void blockDistancesSse(const float* blocked, std::size_t blocks, std::size_t dim, const float* query, float* out) {
+  for (std::size_t b = 0; b < blocks; ++b, blocked += dim * 8) {
+    __m128 lo = _mm_setzero_ps(), hi = _mm_setzero_ps();
+    for (std::size_t d = 0; d < dim; ++d) {
+      const __m128 q = _mm_set1_ps(query[d]);
+      const __m128 dl = _mm_sub_ps(q, _mm_loadu_ps(blocked + d * 8));
+      const __m128 dh = _mm_sub_ps(q, _mm_loadu_ps(blocked + d * 8 + 4));
+      lo = _mm_add_ps(lo, _mm_mul_ps(dl, dl));
+      hi = _mm_add_ps(hi, _mm_mul_ps(dh, dh));
+    }
+    _mm_storeu_ps(out + b * 8, lo);
+    _mm_storeu_ps(out + b * 8 + 4, hi);
+  }
+}
+
+// Exact k nearest rows by a scan of every row. In 30-odd dimensions a k-d tree visits most leaves anyway.
 class RowScan {
  public:
   static constexpr std::size_t kLanes = 8;
 
-  RowScan(const std::vector<float>& rows, int dim) : dim_(std::size_t(dim)), size_(dim ? rows.size() / std::size_t(dim) : 0) {
-    const std::size_t blocks = (size_ + kLanes - 1) / kLanes;
-    blocked_.assign(blocks * dim_ * kLanes, 0.f);
+  RowScan(const std::vector<float>& rows, int dim, bool avx2)
+      : dim_(std::size_t(dim)), size_(dim ? rows.size() / std::size_t(dim) : 0),
+        distances_(avx2 && __builtin_cpu_supports("avx2") ? blockDistancesAvx2 : blockDistancesSse) {
+    blocks_ = (size_ + kLanes - 1) / kLanes;
+    blocked_.assign(blocks_ * dim_ * kLanes, 0.f);
     for (std::size_t r = 0; r < size_; ++r)
       for (std::size_t d = 0; d < dim_; ++d) blocked_[(r / kLanes * dim_ + d) * kLanes + r % kLanes] = rows[r * dim_ + d];
   }
 
   int knn(const float* query, int k, std::uint32_t* indices, float* squared_distances) const {
+    thread_local std::vector<float> all;
+    all.resize(blocks_ * kLanes);
+    distances_(blocked_.data(), blocks_, dim_, query, all.data());
     k = std::min<int>(k, int(size_));
     int count = 0;
-    alignas(16) float acc[kLanes];
-    for (std::size_t b = 0; b * kLanes < size_; ++b) {
-      const float* block = blocked_.data() + b * dim_ * kLanes;
-      __m128 lo = _mm_setzero_ps(), hi = _mm_setzero_ps();
-      for (std::size_t d = 0; d < dim_; ++d) {
-        const __m128 q = _mm_set1_ps(query[d]);
-        const __m128 dl = _mm_sub_ps(q, _mm_loadu_ps(block + d * kLanes));
-        const __m128 dh = _mm_sub_ps(q, _mm_loadu_ps(block + d * kLanes + 4));
-        lo = _mm_add_ps(lo, _mm_mul_ps(dl, dl));
-        hi = _mm_add_ps(hi, _mm_mul_ps(dh, dh));
+    for (std::size_t r = 0; r < size_; ++r) {
+      const float dist = all[r];
+      if (count == k && !(dist < squared_distances[k - 1])) continue;
+      // Keep the nearest first; an equal distance goes after the rows already kept.
+      int i = count < k ? count++ : k - 1;
+      for (; i > 0 && squared_distances[i - 1] > dist; --i) {
+        squared_distances[i] = squared_distances[i - 1];
+        indices[i] = indices[i - 1];
       }
-      _mm_store_ps(acc, lo);
-      _mm_store_ps(acc + 4, hi);
-      const std::size_t lanes = std::min(kLanes, size_ - b * kLanes);
-      for (std::size_t l = 0; l < lanes; ++l) {
-        const float dist = acc[l];
-        if (count == k && !(dist < squared_distances[k - 1])) continue;
-        // Keep the nearest first; an equal distance goes after the rows already kept.
-        int i = count < k ? count++ : k - 1;
-        for (; i > 0 && squared_distances[i - 1] > dist; --i) {
-          squared_distances[i] = squared_distances[i - 1];
-          indices[i] = indices[i - 1];
-        }
-        squared_distances[i] = dist;
-        indices[i] = std::uint32_t(b * kLanes + l);
-      }
+      squared_distances[i] = dist;
+      indices[i] = std::uint32_t(r);
     }
     return count;
   }
 
  private:
-  std::size_t dim_, size_;
+  std::size_t dim_, size_, blocks_ = 0;
+  void (*distances_)(const float*, std::size_t, std::size_t, const float*, float*);
   std::vector<float> blocked_;
 };
 
@@ -154,7 +173,7 @@ struct FeatureIndex::Impl {
   Impl(std::vector<float> rows, int dim, const FeatureSearch& search) : data{std::move(rows), dim} {
     if (!search.approximate || data.kdtree_get_point_count() == 0) {
       if (search.scan && data.kdtree_get_point_count() <= kMaxScannedRows) {
-        scan = std::make_unique<RowScan>(data.rows, dim);
+        scan = std::make_unique<RowScan>(data.rows, dim, search.avx2);
         return;
       }
       tree = std::make_unique<RowTree>(dim, data, nanoflann::KDTreeSingleIndexAdaptorParams(10));

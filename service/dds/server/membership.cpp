@@ -57,7 +57,7 @@ void Membership::poll(Clock::time_point now) {
   // A member silent past takeover_ms stays in the table (clients still list it) but no longer holds the paths.
   std::set<std::string> silent;
   for (const auto& m : table_.live()) {
-    if (m.service_id == id_ || now - m.seen <= std::chrono::milliseconds(params_.takeover_ms)) continue;
+    if (m.service_id == id_ || heardRecently(m, now)) continue;
     silent.insert(m.service_id);
     if (!silent_.count(m.service_id))
       spdlog::warn("event=member_silent service_id={} for_ms={:.0f}", m.service_id,
@@ -76,13 +76,13 @@ bool Membership::servesDefaultPath(Clock::time_point now) const {
   if (joining(now)) return false;
   std::vector<std::string> ids = {id_};
   for (const auto& m : table_.live())
-    if (now - m.seen <= std::chrono::milliseconds(params_.takeover_ms)) ids.push_back(m.service_id);
+    if (heardRecently(m, now)) ids.push_back(m.service_id);
   return fleet::defaultPathHolder(ids) == id_;
 }
 
 bool Membership::alone(Clock::time_point now) const {
   for (const auto& m : table_.live())
-    if (m.service_id != id_ && now - m.seen <= std::chrono::milliseconds(params_.takeover_ms)) return false;
+    if (m.service_id != id_ && heardRecently(m, now)) return false;
   return true;
 }
 

@@ -54,6 +54,11 @@ class Membership {
   dds::Writer<dds::ServiceStatusMsg> writer_;
   dds::Reader<dds::ServiceStatusMsg> reader_;
   dds::fleet::MemberTable table_;
+  /// Heard within fleet.takeover_ms: the member still holds its share of the paths.
+  bool heardRecently(const dds::fleet::Member& m, Clock::time_point now) const {
+    return now - m.seen <= std::chrono::milliseconds(params_.takeover_ms);
+  }
+
   bool serving_ = false;          // the role last logged
   std::set<std::string> silent_;  // members past takeover_ms but not yet past member_timeout_ms (logged once)
 };

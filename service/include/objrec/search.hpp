@@ -47,6 +47,7 @@ class PointIndex {
 struct FeatureSearch {
   bool approximate = false;
   bool scan = true;    ///< exact search of up to 16,384 rows by a vectorised scan (same answers as the tree, faster)
+  bool avx2 = true;    ///< the scan uses AVX2 when the CPU has it (false: SSE; both give the same answers)
   int branching = 32;  ///< children per k-means node (approximate only)
   int checks = 64;     ///< leaves visited per query: more is slower and closer to exact (approximate only)
 };

@@ -417,9 +417,9 @@ TEST(Registration, ApproximateFeatureSearchIsRepeatableAndFindsMostExactNeighbou
   EXPECT_GT(double(found) / double(queries * k), 0.5);
 }
 
-// The exact descriptor search scans the rows: it must answer exactly as the k-d tree does (same rows, same
-// distances, nearest first), also for k above the row count and for a row count that is not a multiple of the
-// scan's block.
+// The exact descriptor search scans the rows (AVX2 or SSE): it must answer exactly as the k-d tree does (same
+// rows, same distances, nearest first), also for k above the row count and for a row count that is not a multiple
+// of the scan's block.
 TEST(Registration, ExactFeatureScanAnswersAsTheKdTree) {
   std::mt19937 rng(12);
   std::gamma_distribution<float> g(0.5f, 1.f);
@@ -428,17 +428,22 @@ TEST(Registration, ExactFeatureScanAnswersAsTheKdTree) {
     std::vector<float> data(std::size_t(rows * dim)), q(std::size_t(queries * dim));
     for (float& x : data) x = g(rng);
     for (float& x : q) x = g(rng);
-    FeatureSearch by_tree;
+    FeatureSearch by_tree, by_sse;
     by_tree.scan = false;
-    const FeatureIndex scan(data, dim), tree(data, dim, by_tree);
+    by_sse.avx2 = false;
+    const FeatureIndex scan(data, dim), sse(data, dim, by_sse), tree(data, dim, by_tree);
     for (const int k : {1, 3, 8}) {
-      std::vector<std::uint32_t> is(static_cast<std::size_t>(k)), it(static_cast<std::size_t>(k));
-      std::vector<float> ds(static_cast<std::size_t>(k)), dt(static_cast<std::size_t>(k));
+      std::vector<std::uint32_t> is(static_cast<std::size_t>(k)), ie(static_cast<std::size_t>(k)),
+          it(static_cast<std::size_t>(k));
+      std::vector<float> ds(static_cast<std::size_t>(k)), de(static_cast<std::size_t>(k)), dt(static_cast<std::size_t>(k));
       for (int i = 0; i < queries; ++i) {
         const float* row = q.data() + std::size_t(i * dim);
         const int ns = scan.knn(row, k, is.data(), ds.data()), nt = tree.knn(row, k, it.data(), dt.data());
         ASSERT_EQ(ns, std::min(k, rows));
         ASSERT_EQ(ns, nt);
+        ASSERT_EQ(sse.knn(row, k, ie.data(), de.data()), nt);
+        EXPECT_EQ(ie, is);
+        EXPECT_EQ(de, ds);
         for (int j = 0; j < ns; ++j) {
           EXPECT_EQ(is[std::size_t(j)], it[std::size_t(j)]) << rows << " rows, k " << k << ", query " << i;
           EXPECT_EQ(ds[std::size_t(j)], dt[std::size_t(j)]);
