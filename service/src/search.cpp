@@ -261,9 +261,18 @@ ProximityGrid::ProximityGrid(const Points3f& points, const Points3f& normals, fl
     }
     const Eigen::Vector3f g = (p - origin_) * inv_cell_;
     const int cx = int(g.x()), cy = int(g.y()), cz = int(g.z());
-    for (int z = std::max(0, cz - reach); z <= std::min(int(nz_) - 1, cz + reach); ++z)
-      for (int y = std::max(0, cy - reach); y <= std::min(int(ny_) - 1, cy + reach); ++y)
+    // A plane, row or cell farther than `distance` along one axis alone cannot be within it: skipped before the
+    // full distance (which is never below one axis's square), so 27-odd of the 343 cells are computed.
+    const auto axisFar = [&](int i, int axis) {
+      const float d = origin_[axis] + (float(i) + 0.5f) * cell - p[axis];
+      return d * d > limit2;
+    };
+    for (int z = std::max(0, cz - reach); z <= std::min(int(nz_) - 1, cz + reach); ++z) {
+      if (axisFar(z, 2)) continue;
+      for (int y = std::max(0, cy - reach); y <= std::min(int(ny_) - 1, cy + reach); ++y) {
+        if (axisFar(y, 1)) continue;
         for (int x = std::max(0, cx - reach); x <= std::min(int(nx_) - 1, cx + reach); ++x) {
+          if (axisFar(x, 0)) continue;
           const Eigen::Vector3f centre = origin_ + (Eigen::Vector3f(float(x), float(y), float(z)) + Eigen::Vector3f::Constant(0.5f)) * cell;
           const float d2 = (centre - p).squaredNorm();
           const std::size_t i = (std::size_t(z) * ny_ + std::size_t(y)) * nx_ + std::size_t(x);
@@ -271,6 +280,8 @@ ProximityGrid::ProximityGrid(const Points3f& points, const Points3f& normals, fl
           nearest[i] = d2;
           cells_[i] = code;
         }
+      }
+    }
   }
 }
 
