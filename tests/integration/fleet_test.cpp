@@ -78,7 +78,14 @@ TEST(FleetRules, TheSmallestLiveIdServesTheUnaddressedPath) {
   n.seen = Clock::now();
   n.status_writer = 8;
   t.update(n);
-  EXPECT_EQ(t.expire(Clock::now(), std::chrono::seconds(3)), std::vector<std::string>{"a"});
+  // A refresh keeps when the member was first heard (a newcomer's join wait is counted from it).
+  const auto first = t.find("b")->first_seen;
+  EXPECT_EQ(first, n.seen);
+  n.seen += std::chrono::seconds(1);
+  t.update(n);
+  EXPECT_EQ(t.find("b")->first_seen, first);
+  EXPECT_EQ(t.find("b")->seen, n.seen);
+  EXPECT_EQ(t.expire(n.seen, std::chrono::seconds(3)), std::vector<std::string>{"a"});
   t.keepWriters({7});
   EXPECT_EQ(t.size(), 0u) << "a member whose status writer left is gone";
 }
@@ -448,6 +455,75 @@ TEST_F(Fleet, KillingTheRos2HolderHandsTheTopicsToTheOtherInstance) {
   EXPECT_LT(*takeover_ms, 3000.0) << b->log();
   expectCleanStop(b);
   EXPECT_NE(b->log().find("event=default_path service_id=fleet_b serving=yes"), std::string::npos) << b->log();
+}
+
+// An instance with a smaller id joins while fleet_b serves the ROS 2 topics alone and a cloud is published every
+// 50 ms: the topics pass to the newcomer when its join wait ends, with no cloud lost meanwhile. The newcomer is
+// heard during its join wait, but the holder only yields to it once that wait is over, so the handover can
+// overlap (both answer a cloud) for about the time the two take to discover each other, and leaves no gap.
+// Printed: the clouds answered by none and by both around the handover.
+TEST_F(Fleet, ASmallerIdJoiningTakesTheRos2TopicsWithoutAGap) {
+  RosNode node(domain);
+  std::unique_ptr<ServiceProcess> b = start("fleet_b", true);
+  ASSERT_TRUE(node.waitForService(30s, 1)) << b->log();
+  {
+    const auto end = Clock::now() + 30s;
+    while (Clock::now() < end && b->log().find("event=default_path service_id=fleet_b serving=yes") == std::string::npos)
+      std::this_thread::sleep_for(50ms);
+    ASSERT_NE(b->log().find("event=default_path service_id=fleet_b serving=yes"), std::string::npos) << b->log();
+  }
+  PointCloud small;
+  for (std::size_t i = 0; i < clouds.front().size(); i += 20) small.points.push_back(clouds.front().points[i]);
+  RosCloud ros(small, "fleet_ros", 0, 0);
+  constexpr std::int32_t kSec = 1700000000;
+  constexpr int kBefore = 20, kAfter = 120;  // 1 s before fleet_a starts, 6 s after
+  constexpr auto kPeriod = 50ms;
+  std::vector<Clock::time_point> published;
+  std::map<std::int32_t, std::vector<dds_instance_handle_t>> answers;
+  RosNode::Array out;
+  auto drainUntil = [&](Clock::time_point until) {
+    do {
+      if (node.take(out, 1ms)) answers[out.sec].push_back(out.writer);
+    } while (Clock::now() < until);
+  };
+  std::unique_ptr<ServiceProcess> a;
+  Clock::time_point started_a;
+  for (int i = 0; i < kBefore + kAfter; ++i) {
+    if (i == kBefore) {
+      started_a = Clock::now();
+      a = start("fleet_a", true);
+    }
+    ros.msg.header.stamp.sec = kSec + i;
+    published.push_back(Clock::now());
+    node.publish(ros.msg);
+    drainUntil(published.back() + kPeriod);
+  }
+  drainUntil(Clock::now() + 5s);
+
+  dds_instance_handle_t writer_b = 0;
+  for (int i = 0; i < kBefore && !writer_b; ++i)
+    if (answers.count(kSec + i)) writer_b = answers[kSec + i].front();
+  ASSERT_NE(writer_b, 0u) << "no answer before fleet_a started" << b->log();
+  int unanswered = 0, twice = 0, late = 0, late_by_a = 0;
+  for (int i = kBefore; i < kBefore + kAfter; ++i) {
+    const auto it = answers.find(kSec + i);
+    const std::size_t n = it == answers.end() ? 0 : it->second.size();
+    unanswered += n == 0 ? 1 : 0;
+    twice += n > 1 ? 1 : 0;
+    if (std::chrono::duration<double>(published[std::size_t(i)] - started_a).count() <= 4.0) continue;
+    ++late;
+    late_by_a += n == 1 && it->second.front() != writer_b ? 1 : 0;
+  }
+  std::printf("ROS 2 handover to a smaller id joining: of %d clouds published after it started, %d answered by "
+              "none, %d by both (a cloud every 50 ms; join wait 1.5 s)\n", kAfter, unanswered, twice);
+  // The join wait is 30 clouds: losing them was the failure this guards. A loaded machine may drop a cloud from a
+  // reader's history, and discovery takes some hundreds of ms at most.
+  EXPECT_LE(unanswered, 6) << a->log() << b->log();
+  EXPECT_LE(twice, 10) << a->log() << b->log();
+  EXPECT_GE(late_by_a, late * 9 / 10) << "of " << late << " clouds published more than 4 s after fleet_a started";
+  expectCleanStop(a);
+  expectCleanStop(b);
+  EXPECT_NE(a->log().find("event=default_path service_id=fleet_a serving=yes"), std::string::npos) << a->log();
 }
 
 }  // namespace

@@ -76,8 +76,15 @@ bool Membership::servesDefaultPath(Clock::time_point now) const {
   if (joining(now)) return false;
   std::vector<std::string> ids = {id_};
   for (const auto& m : table_.live())
-    if (heardRecently(m, now)) ids.push_back(m.service_id);
-  return fleet::defaultPathHolder(ids) == id_;
+    if (m.service_id != id_ && heardRecently(m, now) && !stillJoining(m, now)) ids.push_back(m.service_id);
+  if (fleet::defaultPathHolder(ids) != id_) return false;
+  // Members that were here before this instance's join wait ended, with larger ids: the holder among them yields
+  // join_wait_ms after it first heard this one. Take over then, not before.
+  for (const auto& m : table_.live())
+    if (m.service_id != id_ && heardRecently(m, now) && !newcomer(m) &&
+        now - m.first_seen < std::chrono::milliseconds(params_.join_wait_ms))
+      return false;
+  return true;
 }
 
 bool Membership::alone(Clock::time_point now) const {

@@ -32,7 +32,11 @@ class Membership {
   /// fleet.member_timeout_ms).
   void poll(Clock::time_point now);
   /// Whether this instance serves the unaddressed path and the ROS 2 topics now: after fleet.join_wait_ms, when no
-  /// instance heard within fleet.takeover_ms has a smaller service id.
+  /// instance heard within fleet.takeover_ms has a smaller service id. A newcomer counts once its own join wait is
+  /// over (join_wait_ms after it was first heard), so that the holder keeps serving meanwhile; and a newcomer with
+  /// the smaller id takes over only when the holder, which heard it at about the time it heard the holder, counts
+  /// it. So the paths pass from one to the other with neither a gap nor (but for the discovery's asymmetry) an
+  /// overlap.
   bool servesDefaultPath(Clock::time_point now) const;
   /// Still in fleet.join_wait_ms after start (listening for the others before it may serve).
   bool joining(Clock::time_point now) const { return now - started_ < std::chrono::milliseconds(params_.join_wait_ms); }
@@ -57,6 +61,14 @@ class Membership {
   /// Heard within fleet.takeover_ms: the member still holds its share of the paths.
   bool heardRecently(const dds::fleet::Member& m, Clock::time_point now) const {
     return now - m.seen <= std::chrono::milliseconds(params_.takeover_ms);
+  }
+  /// First heard after this instance's own join wait: a newcomer, itself in its join wait until join_wait_ms
+  /// after that.
+  bool newcomer(const dds::fleet::Member& m) const {
+    return m.first_seen >= started_ + std::chrono::milliseconds(params_.join_wait_ms);
+  }
+  bool stillJoining(const dds::fleet::Member& m, Clock::time_point now) const {
+    return newcomer(m) && now - m.first_seen < std::chrono::milliseconds(params_.join_wait_ms);
   }
 
   bool serving_ = false;          // the role last logged

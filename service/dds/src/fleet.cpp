@@ -31,6 +31,8 @@ Member memberOf(const ServiceStatus& s, std::int64_t status_writer, Clock::time_
 double Member::load() const { return double(queue_depth + in_flight) / double(std::max<std::uint32_t>(1, workers)); }
 
 void MemberTable::update(Member m) {
+  const auto it = members_.find(m.service_id);
+  m.first_seen = it == members_.end() ? m.seen : it->second.first_seen;
   const std::string id = m.service_id;
   members_[id] = std::move(m);
 }
