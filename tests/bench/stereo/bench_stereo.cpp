@@ -7,6 +7,9 @@
 //                                          plain StereoSGBM call of issue 14, in the same process
 //   objrec-bench-stereo cloud [REPS]       640x480 rendered pair -> organized cloud, ms per stage (median of REPS)
 //   objrec-bench-stereo roi [REPS]         the same pair with matching restricted to the projected crop box
+//   objrec-bench-stereo speed [REPS] [--only fast]  issue 14's fast-mode target: fast, pair -> cloud at 640x480 on
+//                                          one thread, as ms and as a ratio to OpenCV's StereoBM (Table I) timed in
+//                                          the same process, repetitions interleaved, medians of REPS
 #include "support/middlebury.hpp"
 #include "support/scene.hpp"
 
@@ -14,12 +17,16 @@
 
 #include "objrec/stereo/pipeline.hpp"
 
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -248,6 +255,75 @@ int roi(int reps) {
   return 0;
 }
 
+
+// issue 14's fast-mode target, honestly: one thread (cv::setNumThreads(1); objrec's own matcher has no threads),
+// the 640x480 table-top pair, and every contender timed in the same loop: repetition i runs each of them once, in
+// an order that rotates with i, so that a change of machine load hits all of them alike. Printed: the median ms
+// of each, and fast's time as a ratio to OpenCV's StereoBM (Table I) -- the median of the per-repetition ratios,
+// which is what stays put when the machine is shared.
+int speed(int reps, bool only_fast) {
+  cv::setNumThreads(1);
+  const tst::StereoScene s = benchScene();
+  struct Contender {
+    std::string name;
+    std::function<double()> run;  // one pair, returns ms
+    std::vector<double> ms;
+  };
+  std::vector<Contender> cs;
+  const cv::Mat left = s.left.mat, right = s.right.mat;
+  // OpenCV's own StereoBM with Table I's parameters, on the grey pair: what the ratio is taken against.
+  cv::Ptr<cv::StereoMatcher> bm = st::createOpenCvMatcher(st::MatcherParams{});
+  if (!only_fast)
+    cs.push_back({"opencv StereoBM (Table I), match only", [&] {
+                    cv::Mat d16;
+                    const auto t0 = Clock::now();
+                    bm->compute(left, right, d16);
+                    return msSince(t0);
+                  }, {}});
+  std::vector<std::unique_ptr<st::StereoPipeline>> pipes;
+  auto pipeline = [&](const std::string& name, const std::function<void(st::StereoParams&)>& set) {
+    st::StereoParams p;
+    set(p);
+    pipes.push_back(std::make_unique<st::StereoPipeline>(s.calib, p));
+    st::StereoPipeline* pipe = pipes.back().get();
+    cs.push_back({name, [pipe, &s] {
+                    const auto t0 = Clock::now();
+                    const st::StereoFrame f = pipe->process(s.left, s.right);
+                    return msSince(t0);
+                  }, {}});
+  };
+  if (!only_fast) {
+    pipeline("objrec bm (Table I), pair -> cloud", [](st::StereoParams&) {});
+    pipeline("objrec sgbm w5 3way, pair -> cloud", [](st::StereoParams& p) {
+      p.matcher.algorithm = st::MatcherKind::SemiGlobal; p.matcher.correlation_window_size = 5; p.matcher.P1 = 8 * 25;
+      p.matcher.P2 = 32 * 25; p.matcher.sgbm_mode = st::SgbmMode::Sgbm3Way; });
+  }
+  pipeline("objrec fast, pair -> cloud", [](st::StereoParams& p) { p.matcher.algorithm = st::MatcherKind::Fast; });
+  for (auto& c : cs) c.run();  // warm-up: first-call allocations, caches
+  for (int i = 0; i < reps; ++i)
+    for (std::size_t j = 0; j < cs.size(); ++j) {
+      Contender& c = cs[(j + std::size_t(i)) % cs.size()];
+      c.ms.push_back(c.run());
+    }
+  std::printf("640x480 generated table-top pair, 128 disparities, one thread (cv::setNumThreads(1)), %d interleaved "
+              "repetitions\n", reps);
+  std::printf("%-40s %9s %9s %9s\n", "", "median ms", "min ms", "max ms");
+  for (const auto& c : cs)
+    std::printf("%-40s %9.2f %9.2f %9.2f\n", c.name.c_str(), median(c.ms), *std::min_element(c.ms.begin(), c.ms.end()),
+                *std::max_element(c.ms.begin(), c.ms.end()));
+  if (only_fast) return 0;
+  auto ratio = [&](std::size_t a, std::size_t b) {
+    std::vector<double> r;
+    for (int i = 0; i < reps; ++i) r.push_back(cs[a].ms[std::size_t(i)] / cs[b].ms[std::size_t(i)]);
+    return median(r);
+  };
+  const std::size_t fast = cs.size() - 1;
+  std::printf("fast (pair -> cloud) / opencv StereoBM Table I (match only): %.2f  (median of per-repetition ratios)\n", ratio(fast, 0));
+  std::printf("fast (pair -> cloud) / objrec bm Table I (pair -> cloud):    %.2f\n", ratio(fast, 1));
+  std::printf("fast (pair -> cloud) / objrec sgbm w5 3way (pair -> cloud):  %.2f\n", ratio(fast, 2));
+  std::printf("target: fast <= 30 ms a pair; median here %.2f ms\n", median(cs[fast].ms));
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -265,10 +341,19 @@ int main(int argc, char** argv) {
     if (what == "middlebury") return middlebury(argc > 2 ? argv[2] : OBJREC_SHARED_DATA);
     if (what == "cloud") return cloud(argc > 2 ? std::max(1, std::atoi(argv[2])) : 30);
     if (what == "roi") return roi(argc > 2 ? std::max(1, std::atoi(argv[2])) : 30);
+    if (what == "speed") {
+      int reps = 31;
+      bool only_fast = false;
+      for (int i = 2; i < argc; ++i) {
+        if (std::string(argv[i]) == "--only" && i + 1 < argc && std::string(argv[i + 1]) == "fast") only_fast = true, ++i;
+        else reps = std::max(1, std::atoi(argv[i]));
+      }
+      return speed(reps, only_fast);
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
   }
-  std::fprintf(stderr, "usage: %s middlebury [DATA] | pairs [DATA] [--csv] | cloud [REPS] | roi [REPS]\n", argv[0]);
+  std::fprintf(stderr, "usage: %s middlebury [DATA] | pairs [DATA] [--csv] | cloud [REPS] | roi [REPS] | speed [REPS] [--only fast]\n", argv[0]);
   return 2;
 }
