@@ -24,6 +24,8 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <limits>
 #include <functional>
 #include <map>
 #include <memory>
@@ -311,6 +313,23 @@ int speed(int reps, bool only_fast) {
   for (const auto& c : cs)
     std::printf("%-40s %9.2f %9.2f %9.2f\n", c.name.c_str(), median(c.ms), *std::min_element(c.ms.begin(), c.ms.end()),
                 *std::max_element(c.ms.begin(), c.ms.end()));
+  {
+    // A fingerprint of fast's disparity on this pair (FNV-1a over the float bits): a speed-up that claims to change
+    // nothing must leave it unchanged.
+    st::StereoParams p;
+    p.matcher.algorithm = st::MatcherKind::Fast;
+    st::StereoPipeline pipe(s.calib, p);
+    const cv::Mat1f d = pipe.process(s.left, s.right).disparity.value;
+    std::uint64_t h = 1469598103934665603ULL;
+    for (int y = 0; y < d.rows; ++y)
+      for (int x = 0; x < d.cols; ++x) {
+        std::uint32_t bits;
+        std::memcpy(&bits, &d(y, x), 4);
+        h = (h ^ bits) * 1099511628211ULL;
+      }
+    std::printf("fast disparity: %d of %d pixels valid, fingerprint %016llx\n", cv::countNonZero(d < std::numeric_limits<float>::infinity()),
+                d.rows * d.cols, static_cast<unsigned long long>(h));
+  }
   if (only_fast) return 0;
   auto ratio = [&](std::size_t a, std::size_t b) {
     std::vector<double> r;
