@@ -13,6 +13,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <string>
+#include <vector>
 
 namespace objrec::stereo {
 namespace {
@@ -125,6 +129,45 @@ TEST(CensusSgm, IsDeterministic) {
   const SyntheticPair p = shiftedPair(9.75f, 21.5f);
   const cv::Mat1f a = match(MatcherKind::Accurate, p.left, p.right).value, b = match(MatcherKind::Accurate, p.left, p.right).value;
   EXPECT_EQ(cv::countNonZero(a != b), 0);
+}
+
+TEST(CensusSgm, SameResultOnEveryInstructionSet) {
+  // The hot loops run as AVX2 code where the CPU has it and as baseline code elsewhere (or with
+  // OBJREC_CENSUS_SGM_ISA=generic); all integer arithmetic, so the disparity and confidence must agree to the bit.
+  // Ranges that are and are not multiples of 16 lanes, a negative minimum disparity, both modes, 4 and 8 paths,
+  // with and without cost averaging, left-right check and uniqueness.
+  const SyntheticPair p = shiftedPair(9.75f, 21.5f);
+  cv::Mat l, r;
+  cv::cvtColor(p.left, l, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(p.right, r, cv::COLOR_BGR2GRAY);
+  const char* saved = std::getenv("OBJREC_CENSUS_SGM_ISA");
+  const std::string restore = saved ? saved : "";
+  struct Case { CensusSgmParams p; int min_d, range; };
+  std::vector<Case> cases;
+  cases.push_back({CensusSgmParams{}, 0, 48});
+  cases.push_back({fastCensusSgmDefaults(), 0, 64});
+  CensusSgmParams odd = fastCensusSgmDefaults();
+  odd.downscale = 1;
+  odd.cost_window = 3;
+  odd.uniqueness_ratio = 0;
+  odd.lr_max_diff = -1;
+  cases.push_back({odd, -3, 37});
+  CensusSgmParams eight = odd;
+  eight.paths = 8;
+  eight.lr_max_diff = 0;
+  eight.subpixel = false;
+  cases.push_back({eight, 2, 23});
+  for (const Case& c : cases) {
+    unsetenv("OBJREC_CENSUS_SGM_ISA");
+    const CensusSgmResult a = censusSgm(l, r, cv::Mat(), c.min_d, c.range, c.p);
+    setenv("OBJREC_CENSUS_SGM_ISA", "generic", 1);
+    const CensusSgmResult b = censusSgm(l, r, cv::Mat(), c.min_d, c.range, c.p);
+    EXPECT_EQ(cv::norm(a.disparity != b.disparity, cv::NORM_L1), 0.0) << "range " << c.range;
+    EXPECT_EQ(cv::norm(a.confidence != b.confidence, cv::NORM_L1), 0.0) << "range " << c.range;
+    EXPECT_GT(cv::countNonZero(a.disparity < std::numeric_limits<float>::infinity()), l.rows * l.cols / 2);
+  }
+  if (saved) setenv("OBJREC_CENSUS_SGM_ISA", restore.c_str(), 1);
+  else unsetenv("OBJREC_CENSUS_SGM_ISA");
 }
 
 TEST(CensusSgm, AnRoiMatchesOnlyInsideIt) {
