@@ -108,6 +108,30 @@ inline std::int16_t pathStep(const std::uint8_t* __restrict c, const std::int16_
   return m;
 }
 
+// The steps of N paths into the same pixel at once (every path has its predecessor): one pass over the
+// disparities, the sum stored once. s = [base +] v_0 + ... + v_{N-1} wraps exactly as N single steps would.
+template <int N, SumMode mode>
+inline void pathStepN(const std::uint8_t* __restrict c, const std::int16_t* const* lp, const std::int16_t* minp, std::int16_t p1,
+                      const std::int16_t* p2, std::int16_t* const* l, std::uint16_t* __restrict s, const std::uint16_t* __restrict base,
+                      int D, std::int16_t* m_out) {
+  const std::int16_t* __restrict q[N];
+  std::int16_t* __restrict o[N];
+  std::int16_t jump[N], mp[N], m[N];
+  for (int d = 0; d < N; ++d) q[d] = lp[d], o[d] = l[d], jump[d] = std::int16_t(minp[d] + p2[d]), mp[d] = minp[d], m[d] = kBig;
+  for (int k = 0; k < D; ++k) {
+    std::uint16_t sum = mode == SumMode::SetFrom ? base[k] : (mode == SumMode::Add ? s[k] : std::uint16_t(0));
+    for (int d = 0; d < N; ++d) {
+      const std::int16_t near = std::int16_t(std::min(q[d][k], q[d][k + 2]) + p1);
+      const std::int16_t v = std::int16_t(c[k] + std::min(std::min(q[d][k + 1], near), jump[d]) - mp[d]);
+      o[d][k + 1] = v;
+      sum = std::uint16_t(sum + v);
+      m[d] = std::min(m[d], v);
+    }
+    s[k] = sum;
+  }
+  for (int d = 0; d < N; ++d) m_out[d] = m[d];
+}
+
 template <SumMode mode>
 inline std::int16_t pathStart(const std::uint8_t* __restrict c, std::int16_t* __restrict l, std::uint16_t* __restrict s,
                               const std::uint16_t* __restrict base, int D) {
@@ -263,6 +287,28 @@ inline void aggregateAndSelect(const std::uint8_t* C, std::uint16_t* S1, const c
         const std::uint8_t* c = C + std::size_t(y) * WD + at;
         std::uint16_t* s = sweep == 0 ? S1 + std::size_t(y) * WD + at : srow.data() + at;
         const std::uint16_t* base = sweep == 0 ? nullptr : S1 + std::size_t(y) * WD + at;
+        if (xi > 0 && xi < W - 1 && yi > 0) {
+          // Inside the image every path has its predecessor: all of this sweep's paths in one pass.
+          const std::int16_t* lp[4];
+          std::int16_t* l[4];
+          std::int16_t minp[4], p2[4], m[4];
+          for (int dir = 0; dir < ndir; ++dir) {
+            const int px = x + sx * fdx[dir], par = fdy[dir] == 0 ? cur : prev;
+            lp[dir] = buf(dir, par, px);
+            l[dir] = buf(dir, cur, x);
+            minp[dir] = mins(dir, par, px);
+            p2[dir] = p2_of_step[std::abs(int(irow[x]) - int(fdy[dir] == 0 ? irow[px] : iprev[px]))];
+          }
+          if (ndir == 2) {
+            if (sweep == 0) pathStepN<2, SumMode::Set>(c, lp, minp, p1, p2, l, s, base, D, m);
+            else pathStepN<2, SumMode::SetFrom>(c, lp, minp, p1, p2, l, s, base, D, m);
+          } else {
+            if (sweep == 0) pathStepN<4, SumMode::Set>(c, lp, minp, p1, p2, l, s, base, D, m);
+            else pathStepN<4, SumMode::SetFrom>(c, lp, minp, p1, p2, l, s, base, D, m);
+          }
+          for (int dir = 0; dir < ndir; ++dir) mins(dir, cur, x) = m[dir];
+          continue;
+        }
         for (int dir = 0; dir < ndir; ++dir) {
           const int px = x + sx * fdx[dir], py_rel = fdy[dir];  // py_rel: 0 same row, -1 previous row of the sweep
           std::int16_t* l = buf(dir, cur, x);
