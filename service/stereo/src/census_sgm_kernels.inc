@@ -302,9 +302,10 @@ inline void aggregateAndSelect(const std::uint8_t* C, std::uint16_t* S1, const c
           if (ndir == 2) {
             if (sweep == 0) pathStepN<2, SumMode::Set>(c, lp, minp, p1, p2, l, s, base, D, m);
             else pathStepN<2, SumMode::SetFrom>(c, lp, minp, p1, p2, l, s, base, D, m);
-          } else {
-            if (sweep == 0) pathStepN<4, SumMode::Set>(c, lp, minp, p1, p2, l, s, base, D, m);
-            else pathStepN<4, SumMode::SetFrom>(c, lp, minp, p1, p2, l, s, base, D, m);
+          } else {  // two at a time: four at once run out of registers
+            if (sweep == 0) pathStepN<2, SumMode::Set>(c, lp, minp, p1, p2, l, s, base, D, m);
+            else pathStepN<2, SumMode::SetFrom>(c, lp, minp, p1, p2, l, s, base, D, m);
+            pathStepN<2, SumMode::Add>(c, lp + 2, minp + 2, p1, p2 + 2, l + 2, s, base, D, m + 2);
           }
           for (int dir = 0; dir < ndir; ++dir) mins(dir, cur, x) = m[dir];
           continue;
