@@ -240,9 +240,10 @@ int roi(int reps) {
   std::printf("ROI from the world crop box (marker frame) projected into the left image, median of %d runs [ms]\n", reps);
   std::printf("%-34s %8s %8s %8s %8s %9s %8s %9s  roi\n", "configuration", "rectify", "world", "match", "post", "reproject", "total", "points");
   const st::WorldBox box{{0.1f, -0.35f, 0.005f}, {0.5f, 0.35f, 0.4f}};  // test_scene.cpp's crop box
-  for (const char* kind : {"bm", "sgbm"}) {
+  for (const char* kind : {"bm", "sgbm", "fast"}) {
     st::StereoParams p;
     if (std::string(kind) == "sgbm") p.matcher.algorithm = st::MatcherKind::SemiGlobal;
+    if (std::string(kind) == "fast") p.matcher.algorithm = st::MatcherKind::Fast;
     p.world.source = st::WorldSource::Marker;
     p.world.marker = s.marker;
     st::StereoPipeline full(s.calib, p, box);
