@@ -52,7 +52,34 @@ inline void costVolume(const std::vector<std::uint64_t>& cl, const std::vector<s
       std::fill(c, c + k_lo, std::uint8_t(nbits * scale));
       const std::uint64_t ax = a[x];
       const std::uint64_t* b = right_rev.data() + (W - 1 - (x - min_d));  // b[k] = right census at x - (min_d + k)
-      for (int k = k_lo; k < k_hi; ++k) c[k] = std::uint8_t(OBJREC_POPCOUNT64(ax ^ b[k]) * scale);
+      int k = k_lo;
+#if OBJREC_KERNELS_AVX2
+      // 16 disparities at a time: popcounts by nibble look-up (pshufb), summed per 64-bit word (psadbw), the 16
+      // word counts packed down to bytes in disparity order.
+      const __m256i vax = _mm256_set1_epi64x(static_cast<long long>(ax));
+      const __m256i lut = _mm256_setr_epi8(0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4, 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4);
+      const __m256i low4 = _mm256_set1_epi8(0x0f), zero = _mm256_setzero_si256();
+      const __m256i order = _mm256_setr_epi8(0, 2, 8, 10, 4, 6, 12, 14, -1, -1, -1, -1, -1, -1, -1, -1, 0, 2, 8, 10, 4, 6, 12, 14, -1, -1, -1,
+                                             -1, -1, -1, -1, -1);
+      auto counts4 = [&](const std::uint64_t* q) {  // popcount(ax ^ q[i]) in the 4 64-bit lanes
+        const __m256i v = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(q)), vax);
+        const __m256i n = _mm256_add_epi8(_mm256_shuffle_epi8(lut, _mm256_and_si256(v, low4)),
+                                          _mm256_shuffle_epi8(lut, _mm256_and_si256(_mm256_srli_epi16(v, 4), low4)));
+        return _mm256_sad_epu8(n, zero);
+      };
+      for (; k + 16 <= k_hi; k += 16) {
+        // Lanes (128-bit) after the packs: [a0 a1 b0 b1 c0 c1 d0 d1 | a2 a3 b2 b3 c2 c3 d2 d3] as every other byte.
+        const __m256i ab = _mm256_packus_epi32(counts4(b + k), counts4(b + k + 4));
+        const __m256i cd = _mm256_packus_epi32(counts4(b + k + 8), counts4(b + k + 12));
+        __m256i v = _mm256_permute4x64_epi64(_mm256_packus_epi16(ab, cd), 0xd8);  // [a b (lane 0), a b (lane 1) | c d, c d]
+        v = _mm256_permute4x64_epi64(_mm256_shuffle_epi8(v, order), 0x08);      // a0..a3 b0..b3 | c0..c3 d0..d3 in the low half
+        __m128i out = _mm256_castsi256_si128(v);
+        static_assert(kCostScale == 4, "the shift below scales by kCostScale");
+        if (scale != 1) out = _mm_slli_epi16(out, 2);  // every byte <= 63 * 4: nothing crosses into its neighbour
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(c + k), out);
+      }
+#endif
+      for (; k < k_hi; ++k) c[k] = std::uint8_t(OBJREC_POPCOUNT64(ax ^ b[k]) * scale);
       std::fill(c + std::max(k_lo, k_hi), c + D, std::uint8_t(nbits * scale));
     }
     if (box == 1) continue;
