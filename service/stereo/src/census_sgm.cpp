@@ -65,8 +65,13 @@ namespace generic {
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
 #define OBJREC_CENSUS_SGM_AVX2 1
 // The same loops for CPUs with AVX2 and POPCNT (16 lanes of 16 bits; a popcount instruction per census word).
+// GCC takes the target for a region by pragma; clang (the fuzz build) by an attribute applied to each function.
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx2,popcnt"))), apply_to = function)
+#else
 #pragma GCC push_options
 #pragma GCC target("avx2,popcnt")
+#endif
 #define OBJREC_POPCOUNT64(v) std::uint64_t(__builtin_popcountll(v))
 #define OBJREC_KERNELS_AVX2 1  // (the pragma does not define __AVX2__ for C++)
 namespace avx2 {
@@ -74,7 +79,11 @@ namespace avx2 {
 }  // namespace avx2
 #undef OBJREC_POPCOUNT64
 #undef OBJREC_KERNELS_AVX2
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
 #pragma GCC pop_options
+#endif
 #endif
 
 // Which build of the kernels runs: AVX2 where the CPU has it, unless OBJREC_CENSUS_SGM_ISA=generic (for the test
