@@ -1,14 +1,16 @@
 // Census + semi-global matching on the CPU (the `accurate` and `fast` matchers, issue 14).
 //
-// Stages, each on plain row-major buffers so that the compiler vectorises the loops over disparities:
+// Stages, each on plain row-major buffers so that the loops over disparities vectorise (stages 1-4 live in
+// census_sgm_kernels.inc, compiled for baseline x86-64 and for AVX2, picked at run time; the same bits either way):
 //  1. census transform of both images (one bit per window pixel: darker than the centre), which only keeps the
 //     order of the grey values and so is indifferent to gain and offset differences between the cameras;
 //  2. matching cost = Hamming distance of the two census strings, averaged over a small square (fixed point,
 //     kCostScale steps per differing bit), as a W x H x D volume of bytes;
 //  3. semi-global aggregation along 4 or 8 straight paths (Hirschmueller 2008) with a P2 that shrinks across
-//     intensity edges, summed into one 16-bit volume;
-//  4. winner-take-all with a uniqueness test, the right image's disparities from the same volume for the
-//     left-right check, and a parabola through the aggregated costs for the sub-pixel part;
+//     intensity edges: the first sweep's paths summed into a 16-bit volume, the second sweep's added onto it row
+//     by row in a one-row buffer;
+//  4. on that row at once: winner-take-all with a uniqueness test, the right image's disparities from the same
+//     costs for the left-right check, and a parabola through the aggregated costs for the sub-pixel part;
 //  5. speckle removal, then hole filling: each hole takes the farther (smaller) of the nearest valid disparities
 //     left and right on its row (occlusions belong to the background), and the filled pixels are replaced by an
 //     image-guided weighted median, so fills follow the colour edges instead of streaking across them.
