@@ -552,6 +552,7 @@ CheckReport Enroller::check() {
   const FeatureParams& features = config_.recognition.features;
   const int global_dim = globalDescriptorSize(features.fpfh_radii.size());
   for (const auto& o : db_.listObjects()) {
+    if (o.primitive) continue;  // no views by design; integrityCheck validated its shape
     if (o.view_count == 0) report.warnings.push_back("object '" + o.name + "' has no views (remove it or add one)");
     for (const auto& v : db_.listViews(o.name)) {
       std::vector<std::string> missing;

@@ -119,6 +119,48 @@ void validateView(const std::string& path, const ModelViewData& view) {
   validateDescriptors(path, what, view.fpfh, view.cloud.points.size());
 }
 
+// ---- primitives ----------------------------------------------------------------------------------------------
+
+// The shortest decimal that reads back as `v` ("0.05", not "0.050000").
+std::string decimal(double v) {
+  char buf[32];
+  for (int digits = 1; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+// "" when `p` is a valid primitive, else what is wrong with it.
+std::string primitiveProblem(const Primitive& p) {
+  const auto positive = [](double v) { return std::isfinite(v) && v > 0; };
+  switch (p.shape) {
+    case PrimitiveShape::Cylinder:
+      if (!positive(p.radius)) return "the cylinder's radius must be > 0 m (got " + decimal(p.radius) + ")";
+      if (!(std::isfinite(p.length) && p.length >= 0))
+        return "the cylinder's length must be > 0 (or 0: not given) m (got " + decimal(p.length) + ")";
+      return "";
+    case PrimitiveShape::Box:
+      for (int i = 0; i < 3; ++i)
+        if (!positive(p.sides[i]))
+          return "box side " + std::to_string(i + 1) + " must be > 0 m (got " + decimal(p.sides[i]) + ")";
+      return "";
+  }
+  return "unknown shape";
+}
+
+// Reads a primitive from columns shape, radius, length, size_x, size_y, size_z starting at `first`.
+Primitive decodePrimitive(const Query& q, int first) {
+  Primitive p;
+  p.shape = q.text(first) == "box" ? PrimitiveShape::Box : PrimitiveShape::Cylinder;
+  auto value = [&](int i) { return q.isNull(first + i) ? 0.0 : q.real(first + i); };
+  p.radius = value(1);
+  p.length = value(2);
+  p.sides = Eigen::Vector3d(value(3), value(4), value(5));
+  return p;
+}
+#define OBJREC_PRIMITIVE_COLUMNS "p.shape, p.radius, p.length, p.size_x, p.size_y, p.size_z"
+
 // ---- decoding of stored rows --------------------------------------------------------------------------------
 
 // Columns of a view row, in this order, for every query that decodes views.
@@ -239,6 +281,20 @@ struct ModelDatabase::Impl {
     }
   }
 
+  // A schema-2 file opened ReadOnly has no primitives table (schema.cpp: migration 3 is readable without).
+  bool hasPrimitives() {
+    auto q = db.use("SELECT 1 FROM sqlite_schema WHERE type = 'table' AND name = 'primitives'");
+    return q.step();
+  }
+
+  std::optional<Primitive> findPrimitive(std::int64_t object_id) {
+    if (!hasPrimitives()) return std::nullopt;
+    auto q = db.use("SELECT " OBJREC_PRIMITIVE_COLUMNS " FROM primitives p WHERE p.object_id = ?");
+    q.bind(1, object_id);
+    if (!q.step()) return std::nullopt;
+    return decodePrimitive(q, 0);
+  }
+
   std::vector<std::string> objectNames() {
     std::vector<std::string> names;
     auto q = db.use("SELECT name FROM objects ORDER BY name");
@@ -355,6 +411,32 @@ struct ModelDatabase::Impl {
   }
 };
 
+// ---- primitives --------------------------------------------------------------------------------------------
+
+const char* toString(PrimitiveShape shape) { return shape == PrimitiveShape::Box ? "box" : "cylinder"; }
+
+Primitive Primitive::cylinder(double radius, double length) {
+  Primitive p;
+  p.shape = PrimitiveShape::Cylinder;
+  p.radius = radius;
+  p.length = length;
+  return p;
+}
+
+Primitive Primitive::box(double a, double b, double c) {
+  Primitive p;
+  p.shape = PrimitiveShape::Box;
+  p.sides = Eigen::Vector3d(a, b, c);
+  return p;
+}
+
+std::string describe(const Primitive& p) {
+  if (p.shape == PrimitiveShape::Box)
+    return "box, sides " + decimal(p.sides.x()) + " x " + decimal(p.sides.y()) + " x " + decimal(p.sides.z()) + " m";
+  return "cylinder, radius " + decimal(p.radius) + " m, length " +
+         (p.length > 0 ? decimal(p.length) + " m" : std::string("not given"));
+}
+
 // ---- ModelDatabase ------------------------------------------------------------------------------------------
 
 int ModelDatabase::supportedSchemaVersion() { return schema::currentVersion(); }
@@ -410,6 +492,12 @@ std::int64_t ModelDatabase::addView(const ModelViewData& view, IfViewExists if_e
   return impl_->change("add view '" + view.object + "/" + view.name + "'", [&] {
     auto& db = impl_->db;
     std::optional<std::int64_t> object_id = impl_->findObject(view.object);
+    if (object_id) {
+      if (const auto p = impl_->findPrimitive(*object_id))
+        invalid(path(), "view '" + view.object + "/" + view.name + "'",
+                "object '" + view.object + "' is a primitive (" + describe(*p) +
+                    "), which has no views; enrol the views under another name or remove the primitive first");
+    }
     if (!object_id) {
       db.use("INSERT INTO objects (name, created_at) VALUES (?, ?)").bind(1, view.object).bind(2, schema::utcNow()).run();
       object_id = sqlite3_last_insert_rowid(db.handle());
@@ -489,6 +577,56 @@ void ModelDatabase::removeObject(const std::string& object) {
   });
 }
 
+std::int64_t ModelDatabase::addPrimitive(const std::string& object, const Primitive& primitive, bool replace) {
+  const std::string what = "primitive '" + object + "'";
+  if (object.empty()) invalid(path(), what, "the object name is empty");
+  if (const std::string why = primitiveProblem(primitive); !why.empty()) invalid(path(), what, why);
+  return impl_->change("add " + what, [&] {
+    auto& db = impl_->db;
+    std::optional<std::int64_t> object_id = impl_->findObject(object);
+    if (object_id) {
+      const auto existing = impl_->findPrimitive(*object_id);
+      if (!existing) {
+        std::int64_t views = 0;
+        {
+          auto q = db.use("SELECT count(*) FROM views WHERE object_id = ?");
+          q.bind(1, *object_id);
+          if (q.step()) views = q.integer(0);
+        }
+        invalid(path(), what, "object '" + object + "' already exists with " + std::to_string(views) +
+                                  (views == 1 ? " view" : " views") +
+                                  " and is not a primitive; choose another name or remove that object first");
+      }
+      if (!replace)
+        invalid(path(), what, "primitive '" + object + "' already exists (" + describe(*existing) +
+                                  "); remove it first or replace it");
+      db.use("DELETE FROM primitives WHERE object_id = ?").bind(1, *object_id).run();
+    } else {
+      db.use("INSERT INTO objects (name, created_at) VALUES (?, ?)").bind(1, object).bind(2, schema::utcNow()).run();
+      object_id = sqlite3_last_insert_rowid(db.handle());
+    }
+    auto q = db.use(
+        "INSERT INTO primitives (object_id, shape, radius, length, size_x, size_y, size_z) VALUES (?, ?, ?, ?, ?, ?, ?)");
+    q.bind(1, *object_id).bind(2, std::string(toString(primitive.shape)));
+    if (primitive.shape == PrimitiveShape::Cylinder) {
+      q.bind(3, primitive.radius);
+      if (primitive.length > 0) q.bind(4, primitive.length);
+      else q.bindNull(4);
+      for (int i = 5; i <= 7; ++i) q.bindNull(i);
+    } else {
+      q.bindNull(3).bindNull(4);
+      for (int i = 0; i < 3; ++i) q.bind(5 + i, primitive.sides[i]);
+    }
+    q.run();
+    return *object_id;
+  });
+}
+
+std::optional<Primitive> ModelDatabase::getPrimitive(const std::string& object) {
+  Transaction tx(impl_->db, Transaction::Kind::Read);
+  return impl_->findPrimitive(impl_->objectId(object));
+}
+
 void ModelDatabase::setObjectMetadata(const std::string& object, const std::string& metadata_json) {
   if (!metadata_json.empty() && !nlohmann::json::accept(metadata_json)) {
     throw Error(ErrorCode::InvalidInput, "cannot store the metadata of object '" + object + "' in " + path() +
@@ -507,9 +645,15 @@ std::uint64_t ModelDatabase::catalogueVersion() { return schema::catalogueVersio
 
 std::vector<ObjectInfo> ModelDatabase::listObjects() {
   std::vector<ObjectInfo> objects;
+  Transaction tx(impl_->db, Transaction::Kind::Read);
+  const bool primitives = impl_->hasPrimitives();
   auto q = impl_->db.use(
-      "SELECT o.id, o.name, o.created_at, o.metadata, count(v.id), coalesce(sum(v.point_count), 0) "
-      "FROM objects o LEFT JOIN views v ON v.object_id = o.id GROUP BY o.id ORDER BY o.name");
+      primitives ? "SELECT o.id, o.name, o.created_at, o.metadata, count(v.id), coalesce(sum(v.point_count), 0), "
+                   "p.object_id IS NOT NULL, " OBJREC_PRIMITIVE_COLUMNS
+                   " FROM objects o LEFT JOIN views v ON v.object_id = o.id LEFT JOIN primitives p ON p.object_id = o.id "
+                   "GROUP BY o.id ORDER BY o.name"
+                 : "SELECT o.id, o.name, o.created_at, o.metadata, count(v.id), coalesce(sum(v.point_count), 0) "
+                   "FROM objects o LEFT JOIN views v ON v.object_id = o.id GROUP BY o.id ORDER BY o.name");
   while (q.step()) {
     ObjectInfo info;
     info.id = q.integer(0);
@@ -518,6 +662,7 @@ std::vector<ObjectInfo> ModelDatabase::listObjects() {
     info.metadata = q.text(3);
     info.view_count = static_cast<std::size_t>(q.integer(4));
     info.total_points = static_cast<std::size_t>(q.integer(5));
+    if (primitives && q.integer(6) != 0) info.primitive = decodePrimitive(q, 7);
     objects.push_back(std::move(info));
   }
   return objects;
@@ -625,6 +770,29 @@ std::vector<std::string> ModelDatabase::integrityCheck() {
     schema::catalogueVersion(db);
   } catch (const Error& e) {
     problems.push_back(e.what());
+  }
+  // Every primitive: a valid shape (CHECK constraints can be switched off by another writer) and no views.
+  if (impl_->hasPrimitives()) {
+    auto q = db.use("SELECT o.name, (SELECT count(*) FROM views v WHERE v.object_id = o.id), " OBJREC_PRIMITIVE_COLUMNS
+                    " FROM primitives p JOIN objects o ON o.id = p.object_id ORDER BY o.name");
+    while (q.step()) {
+      const std::string name = q.text(0);
+      const std::int64_t views = q.integer(1);
+      const std::string shape = q.text(2);
+      if (views > 0)
+        problems.push_back("primitive '" + name + "' has " + std::to_string(views) +
+                           (views == 1 ? " view" : " views") + " (a primitive has none; remove them or the primitive)");
+      if (shape != "cylinder" && shape != "box") {
+        problems.push_back("primitive '" + name + "' has the unknown shape '" + shape + "'");
+        continue;
+      }
+      const Primitive p = decodePrimitive(q, 2);
+      std::string why = primitiveProblem(p);
+      const bool is_box = p.shape == PrimitiveShape::Box;
+      if (why.empty() && (is_box ? !(q.isNull(3) && q.isNull(4)) : !(q.isNull(5) && q.isNull(6) && q.isNull(7))))
+        why = std::string("it has sizes of the other shape (") + (is_box ? "radius or length" : "box sides") + ")";
+      if (!why.empty()) problems.push_back("primitive '" + name + "': " + why);
+    }
   }
   // Decode every view with its descriptors: checks blob sizes, counts and keypoint indices.
   std::vector<std::int64_t> ids;

@@ -70,18 +70,40 @@ CREATE TABLE descriptors (
 ) STRICT;
 )sql";
 
+// Version 3: an object can be a parametric primitive instead of a set of views (issue 11 section 2). One row per
+// primitive object; a cylinder has a radius and an optional length (NULL: not given), a box its three sides.
+// The columns of the other shape are NULL. A primitive object has no views (checked by the code and by check).
+constexpr const char* kSchemaV3Sql = R"sql(
+CREATE TABLE primitives (
+  object_id INTEGER PRIMARY KEY REFERENCES objects(id) ON DELETE CASCADE,
+  shape     TEXT NOT NULL CHECK (shape IN ('cylinder', 'box')),
+  radius    REAL CHECK (radius IS NULL OR radius > 0),
+  length    REAL CHECK (length IS NULL OR length > 0),
+  size_x    REAL CHECK (size_x IS NULL OR size_x > 0),
+  size_y    REAL CHECK (size_y IS NULL OR size_y > 0),
+  size_z    REAL CHECK (size_z IS NULL OR size_z > 0),
+  CHECK ((shape = 'cylinder' AND radius IS NOT NULL AND size_x IS NULL AND size_y IS NULL AND size_z IS NULL) OR
+         (shape = 'box' AND radius IS NULL AND length IS NULL AND size_x IS NOT NULL AND size_y IS NOT NULL AND
+          size_z IS NOT NULL))
+) STRICT;
+)sql";
+
 // Migration N takes a file from schema version N-1 to N. Append new ones (e.g. {2, "...", "ALTER TABLE ..."});
 // never edit one that has shipped. Each runs inside the write transaction of the open that applies it.
+// `readable_without`: this build can read a file that lacks the migration (it only adds something that such a
+// file cannot hold yet), so a ReadOnly open of that file works without migrating it first.
 struct Migration {
   int version;
   const char* description;
   const char* sql;
+  bool readable_without;
 };
 const std::vector<Migration>& migrations() {
   static const std::vector<Migration> all = {
-      {1, "objects, views and descriptors", kSchemaV1Sql},
+      {1, "objects, views and descriptors", kSchemaV1Sql, false},
       {2, "views remember the feature parameters of their descriptors",
-       "ALTER TABLE views ADD COLUMN descriptor_signature TEXT NOT NULL DEFAULT ''"},
+       "ALTER TABLE views ADD COLUMN descriptor_signature TEXT NOT NULL DEFAULT ''", false},
+      {3, "objects can be parametric primitives (cylinder, box) without views", kSchemaV3Sql, true},
   };
   return all;
 }
@@ -192,6 +214,12 @@ void create(sqlite::Connection& connection) {
 
 int currentVersion() { return migrations().back().version; }
 
+static bool readableWithoutMigrating(int version) {
+  for (const auto& m : migrations())
+    if (m.version > version && !m.readable_without) return false;
+  return true;
+}
+
 void initialise(sqlite::Connection& connection, bool read_write, bool create_if_empty) {
   // Per-connection setting, it does not touch the file: foreign_keys makes ON DELETE CASCADE work.
   connection.exec("PRAGMA foreign_keys = ON", "enabling foreign keys");
@@ -217,7 +245,7 @@ void initialise(sqlite::Connection& connection, bool read_write, bool create_if_
                                          std::to_string(currentVersion()) + "); upgrade objrec");
   }
   if (!read_write) {
-    if (found.schema_version < currentVersion()) {
+    if (found.schema_version < currentVersion() && !readableWithoutMigrating(found.schema_version)) {
       throw Error(ErrorCode::Database, "model database " + connection.path() + ": schema version " +
                                            std::to_string(found.schema_version) + " is older than this build's (" +
                                            std::to_string(currentVersion()) +

@@ -107,7 +107,7 @@ struct CheckReport {
   std::vector<std::string> problems;  ///< damage to the file (ModelDatabase::integrityCheck); empty = sound
   /// Things that make recognition worse but that the file is fine with: views without descriptors for a
   /// configured FPFH radius (recognition computes them at every start; run reindex), views filtered at another
-  /// voxel size, objects without views.
+  /// voxel size, view-based objects without views (a primitive has none by design).
   std::vector<std::string> warnings;
   bool ok() const { return problems.empty(); }
 };

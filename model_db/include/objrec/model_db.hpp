@@ -34,6 +34,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,30 @@ enum class IfViewExists {
   Replace,  ///< delete the old view (and its descriptors) and store the new one, in the same transaction
 };
 
+/// The shapes a parametric primitive can have (issue 11 section 2).
+enum class PrimitiveShape {
+  Cylinder,  ///< radius, optional length; object z along the axis
+  Box,       ///< three sides
+};
+/// "cylinder" or "box": the text stored in the file and printed by the tools.
+const char* toString(PrimitiveShape shape);
+
+/// An object known by its shape and size rather than by views: a pipe of known radius, a box of known sides.
+/// It has no views, so the cloud recogniser does not match it; the underwater mono pose (objrec-underwater
+/// detect --db --object) takes its size from here.
+struct Primitive {
+  PrimitiveShape shape = PrimitiveShape::Cylinder;
+  double radius = 0;  ///< [m] cylinder: > 0
+  double length = 0;  ///< [m] cylinder: > 0, or 0 when not given
+  Eigen::Vector3d sides = Eigen::Vector3d::Zero();  ///< [m] box: the three sides (object x, y, z), each > 0
+
+  static Primitive cylinder(double radius, double length = 0);
+  static Primitive box(double a, double b, double c);
+};
+/// "cylinder, radius 0.05 m, length 1.2 m" / "cylinder, radius 0.05 m, length not given" /
+/// "box, sides 0.4 x 0.3 x 0.2 m" (shortest round-trip decimals).
+std::string describe(const Primitive& primitive);
+
 /// One row of `listObjects()`.
 struct ObjectInfo {
   std::int64_t id = 0;
@@ -58,6 +83,7 @@ struct ObjectInfo {
   std::size_t total_points = 0;  ///< sum of the views' point counts
   std::string created_at;        ///< ISO-8601 UTC
   std::string metadata;          ///< JSON text set by `setObjectMetadata`, empty when none
+  std::optional<Primitive> primitive;  ///< set for a parametric primitive (then view_count is 0)
 };
 
 /// Which descriptor a view has stored (one row of the descriptors table, without the data).
@@ -124,8 +150,8 @@ class ModelDatabase {
   /// Throws InvalidInput (nothing stored) when: object or view name is empty; there are no points; normals are
   /// neither empty nor one per point; voxel_size is negative or not finite; frames < 1; the viewpoint is partly
   /// NaN or infinite; an FPFH set has a radius that is not > 0 and finite, a duplicate radius, values that are
-  /// not keypoints * kFpfhSize, or a keypoint index >= the number of points; or the view exists and
-  /// `if_exists` is Fail.
+  /// not keypoints * kFpfhSize, or a keypoint index >= the number of points; the view exists and
+  /// `if_exists` is Fail; or `view.object` is a primitive (which has no views).
   std::int64_t addView(const ModelViewData& view, IfViewExists if_exists = IfViewExists::Fail);
 
   /// Replaces all descriptors of view `view_id` by `fpfh` and `global_descriptor` (empty = none), e.g. after
@@ -138,8 +164,14 @@ class ModelDatabase {
   /// removeObject). NotFound if the object or view does not exist.
   void removeView(const std::string& object, const std::string& view);
 
-  /// Removes an object with all its views and descriptors. NotFound if it does not exist.
+  /// Removes an object with all its views and descriptors, or a primitive. NotFound if it does not exist.
   void removeObject(const std::string& object);
+
+  /// Stores `object` as the parametric primitive `primitive` and returns the object's id. With `replace`, an
+  /// existing primitive of that name gets the new shape (same id). Throws InvalidInput (nothing stored) when the
+  /// name is empty; a radius or box side is not > 0 and finite; a length is negative or not finite; the name is
+  /// a view-based object (even one whose views were all removed); or it is a primitive and `replace` is false.
+  std::int64_t addPrimitive(const std::string& object, const Primitive& primitive, bool replace = false);
 
   /// Sets an object's free-form metadata (JSON text; empty clears it). InvalidInput if it is not valid JSON,
   /// NotFound if the object does not exist.
@@ -153,7 +185,10 @@ class ModelDatabase {
   /// All objects, ordered by name.
   std::vector<ObjectInfo> listObjects();
 
-  /// The views of `object`, ordered by name. NotFound if the object does not exist.
+  /// The primitive `object` is, or nullopt for a view-based object. NotFound if the object does not exist.
+  std::optional<Primitive> getPrimitive(const std::string& object);
+
+  /// The views of `object`, ordered by name (none for a primitive). NotFound if the object does not exist.
   std::vector<ViewInfo> listViews(const std::string& object);
 
   /// One view with points, normals and descriptors (FPFH sets ordered by radius).
@@ -161,14 +196,14 @@ class ModelDatabase {
   ModelViewData getView(const std::string& object, const std::string& view);
   ModelViewData getView(std::int64_t view_id);
 
-  /// Every view of every object, ordered by (object name, view name) byte-wise (the order of std::string's
+  /// Every view of every object (primitives have none), ordered by (object name, view name) byte-wise (the order of std::string's
   /// operator<), read from one consistent snapshot. When `catalogue_version` is given it receives the version
   /// of that same snapshot, so a caller that builds a library from the result labels it correctly even if a
   /// writer commits meanwhile. Database if a stored blob has the wrong size (the message names the view).
   std::vector<ModelViewData> loadAllViews(std::uint64_t* catalogue_version = nullptr);
 
-  /// Checks the file: SQLite's `PRAGMA integrity_check` and `foreign_key_check`, and that every stored blob has
-  /// the size its counts say. Returns the problems found, empty when the database is sound. Reads every page:
+  /// Checks the file: SQLite's `PRAGMA integrity_check` and `foreign_key_check`, that every stored blob has
+  /// the size its counts say, and that every primitive has a valid shape and no views. Returns the problems found, empty when the database is sound. Reads every page:
   /// takes time proportional to the file size.
   std::vector<std::string> integrityCheck();
 

@@ -7,6 +7,8 @@ target_link_libraries(model_db_test_helper PRIVATE objrec_model_db SQLite::SQLit
 
 objrec_add_test(model_db_store_test SOURCES model_db_store_test.cpp LIBS objrec_model_db SQLite::SQLite3)
 objrec_add_test(model_db_errors_test SOURCES model_db_errors_test.cpp LIBS objrec_model_db SQLite::SQLite3)
+objrec_add_test(model_db_primitive_test SOURCES model_db_primitive_test.cpp LIBS objrec_model_db SQLite::SQLite3)
+target_compile_definitions(model_db_primitive_test PRIVATE OBJREC_MODEL_DB_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 objrec_add_test(model_db_process_test SOURCES model_db_process_test.cpp LIBS objrec_model_db SQLite::SQLite3)
 target_compile_definitions(model_db_process_test PRIVATE
   OBJREC_MODEL_DB_HELPER="$<TARGET_FILE:model_db_test_helper>")
