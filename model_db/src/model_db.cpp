@@ -599,7 +599,7 @@ std::int64_t ModelDatabase::addPrimitive(const std::string& object, const Primit
       }
       if (!replace)
         invalid(path(), what, "primitive '" + object + "' already exists (" + describe(*existing) +
-                                  "); remove it first or replace it");
+                                  "); remove it first or replace it (objrec-enroll add-primitive --replace)");
       db.use("DELETE FROM primitives WHERE object_id = ?").bind(1, *object_id).run();
     } else {
       db.use("INSERT INTO objects (name, created_at) VALUES (?, ?)").bind(1, object).bind(2, schema::utcNow()).run();
