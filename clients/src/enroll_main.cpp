@@ -5,10 +5,11 @@
 //   objrec-enroll --db models.db --dataset DIR     (the short form of import, as scripts outside the project use it)
 //   objrec-enroll --db models.db list | show OBJECT [VIEW] | remove OBJECT [VIEW] | export OBJECT VIEW OUT.pcd
 //   objrec-enroll --db models.db reindex | check
+//   objrec-enroll --db models.db add-primitive --object pipe (--cylinder RADIUS[,LENGTH] | --box A,B,C) [--replace]
 //   objrec-enroll [--config FILE] print-config
 //
-// Results go to stdout (text, or JSON with --json), logs and progress to stderr. Only `add` and `import` create
-// a missing database file: for the other commands a missing file is an error (exit 3), so that a typo in the
+// Results go to stdout (text, or JSON with --json), logs and progress to stderr. Only `add`, `import` and
+// `add-primitive` create a missing database file: for the other commands a missing file is an error (exit 3), so that a typo in the
 // path never silently creates an empty database.
 //
 // The target is --db (a local file) or --service (a running objrec-service over DDS, objrec::Client):
@@ -16,7 +17,8 @@
 // add sends the frames (read here) to the service; import names a dataset folder on the service's host (the
 // path is sent as given); list and show read the service's catalogue topic; remove removes a view or an object.
 // The service applies each change atomically before it replies; a recognition sent after the reply sees it.
-// export, reindex and check work on a database file only. No service in time: exit code 7.
+// export, reindex, check and add-primitive work on a database file only (a service on that file republishes its
+// catalogue when it next polls the file's version). No service in time: exit code 7.
 #include "cli_common.hpp"
 
 #include "objrec/client.hpp"
@@ -75,6 +77,11 @@ struct ImportCliOptions {
   bool replace = false;
   bool stop_on_error = false;
   int jobs = 0;
+};
+
+struct PrimitiveOptions {
+  std::string object, cylinder, box;
+  bool replace = false;
 };
 
 struct NameArgs {
@@ -292,19 +299,42 @@ int cmdImport(const GlobalOptions& g, const objrec::Config& config, const Import
   return report.errors.empty() ? 0 : objrec::exitCodeFor(report.errors.front().code);
 }
 
+// {"shape": "cylinder", "radius": R, "length": L or null} / {"shape": "box", "sides": [a, b, c]}; null for views.
+ojson primitiveJson(const std::optional<objrec::Primitive>& p) {
+  if (!p) return nullptr;
+  if (p->shape == objrec::PrimitiveShape::Box)
+    return {{"shape", "box"}, {"sides", {p->sides.x(), p->sides.y(), p->sides.z()}}};
+  return {{"shape", "cylinder"}, {"radius", p->radius}, {"length", p->length > 0 ? ojson(p->length) : ojson(nullptr)}};
+}
+
+// The SHAPE column of `list`: "views", "cylinder:r=0.05,l=1.2" (l only when given), "box:0.4x0.3x0.2" [m].
+std::string shapeText(const std::optional<objrec::Primitive>& p) {
+  if (!p) return "views";
+  const auto num = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v);
+    return std::string(buf);
+  };
+  if (p->shape == objrec::PrimitiveShape::Box)
+    return "box:" + num(p->sides.x()) + "x" + num(p->sides.y()) + "x" + num(p->sides.z());
+  return "cylinder:r=" + num(p->radius) + (p->length > 0 ? ",l=" + num(p->length) : "");
+}
+
 int cmdList(const GlobalOptions& g) {
   auto db = openDatabase(g, "list", objrec::OpenMode::ReadOnly, false);
   const auto objects = db.listObjects();
   if (g.json) {
     ojson arr = ojson::array();
     for (const auto& o : objects)
-      arr.push_back({{"object", o.name}, {"views", o.view_count}, {"points", o.total_points}, {"created_at", o.created_at}});
+      arr.push_back({{"object", o.name}, {"views", o.view_count}, {"points", o.total_points}, {"created_at", o.created_at},
+                     {"primitive", primitiveJson(o.primitive)}});
     std::cout << arr.dump() << "\n";
     return 0;
   }
-  std::printf("%-28s %6s %10s  %s\n", "OBJECT", "VIEWS", "POINTS", "CREATED");
+  std::printf("%-28s %6s %10s  %-20s  %s\n", "OBJECT", "VIEWS", "POINTS", "CREATED", "SHAPE");
   for (const auto& o : objects)
-    std::printf("%-28s %6zu %10zu  %s\n", o.name.c_str(), o.view_count, o.total_points, o.created_at.c_str());
+    std::printf("%-28s %6zu %10zu  %-20s  %s\n", o.name.c_str(), o.view_count, o.total_points, o.created_at.c_str(),
+                shapeText(o.primitive).c_str());
   std::printf("%zu object(s), catalogue version %llu\n", objects.size(), (unsigned long long)db.catalogueVersion());
   return 0;
 }
@@ -320,7 +350,15 @@ std::string descriptorsText(const objrec::ViewInfo& v) {
 
 int cmdShow(const GlobalOptions& g, const NameArgs& n) {
   auto db = openDatabase(g, "show", objrec::OpenMode::ReadOnly, false);
-  const auto views = db.listViews(n.object);  // NotFound names the known objects
+  if (const auto p = db.getPrimitive(n.object)) {  // NotFound names the known objects
+    if (!n.view.empty())
+      throw Error(ErrorCode::NotFound, "object '" + n.object + "' is a primitive (" + objrec::describe(*p) +
+                                           ") and has no views, so no view '" + n.view + "'");
+    if (g.json) std::cout << ojson({{"object", n.object}, {"primitive", primitiveJson(p)}, {"views", ojson::array()}}).dump() << "\n";
+    else std::cout << "object " << n.object << ": primitive " << objrec::describe(*p) << ", no views\n";
+    return 0;
+  }
+  const auto views = db.listViews(n.object);
   auto viewJson = [](const objrec::ViewInfo& v) {
     ojson j;
     j["id"] = v.id;
@@ -372,12 +410,60 @@ int cmdShow(const GlobalOptions& g, const NameArgs& n) {
 int cmdRemove(const GlobalOptions& g, const NameArgs& n) {
   auto db = openDatabase(g, "remove", objrec::OpenMode::ReadWrite, false);
   if (n.view.empty()) {
+    if (const auto p = db.getPrimitive(n.object)) {
+      db.removeObject(n.object);
+      std::cout << "removed primitive " << n.object << " (" << objrec::describe(*p) << ")\n";
+      return 0;
+    }
     const std::size_t count = db.listViews(n.object).size();
     db.removeObject(n.object);
     std::cout << "removed object " << n.object << " with " << count << " view(s)\n";
   } else {
     db.removeView(n.object, n.view);
     std::cout << "removed view " << n.object << "/" << n.view << "\n";
+  }
+  return 0;
+}
+
+int cmdAddPrimitive(const GlobalOptions& g, const PrimitiveOptions& o) {
+  objrec::Primitive p;
+  if (!o.cylinder.empty()) {
+    const auto v = objrec::cli::parseNumbers("--cylinder", o.cylinder, 0);
+    if (v.size() > 2)
+      throw Error(ErrorCode::InvalidInput, "--cylinder '" + o.cylinder + "': expected RADIUS or RADIUS,LENGTH in metres, got " +
+                                               std::to_string(v.size()) + " numbers");
+    p = objrec::Primitive::cylinder(v[0], v.size() == 2 ? v[1] : 0.0);
+    if (v.size() == 2 && !(v[1] > 0))  // 0 means "not given" to the store: refuse it here as a given length
+      throw Error(ErrorCode::InvalidInput, "--cylinder '" + o.cylinder + "': the length must be > 0 m (leave it out if unknown)");
+  } else if (!o.box.empty()) {
+    const auto v = objrec::cli::parseNumbers("--box", o.box, 3);
+    p = objrec::Primitive::box(v[0], v[1], v[2]);
+  } else {
+    throw Error(ErrorCode::InvalidInput, "add-primitive needs --cylinder RADIUS[,LENGTH] or --box A,B,C (metres)");
+  }
+  NewDatabaseGuard guard(g.db);
+  std::int64_t id = 0;
+  std::uint64_t version = 0;
+  bool replaced = false;
+  try {
+    auto db = openDatabase(g, "add-primitive", objrec::OpenMode::ReadWrite, true);
+    if (o.replace) {
+      for (const auto& info : db.listObjects()) replaced = replaced || (info.name == o.object && info.primitive);
+    }
+    id = db.addPrimitive(o.object, p, o.replace);
+    version = db.catalogueVersion();
+  } catch (...) {
+    guard.cleanUpIfEmpty();
+    throw;
+  }
+  if (g.json) {
+    std::cout << ojson({{"object", o.object}, {"object_id", id}, {"primitive", primitiveJson(p)}, {"replaced", replaced},
+                        {"catalogue_version", version}})
+                     .dump()
+              << "\n";
+  } else {
+    std::cout << (replaced ? "replaced" : "stored") << " primitive " << o.object << " (id " << id << ", "
+              << objrec::describe(p) << "); catalogue version " << version << "\n";
   }
   return 0;
 }
@@ -643,6 +729,14 @@ int main(int argc, char** argv) {
   auto* reindex_cmd = app.add_subcommand("reindex", "recompute every view's descriptors for the current config");
   reindex_cmd->add_option("--jobs", reindex_jobs, "threads; 0 = all cores (default)");
 
+  PrimitiveOptions prim;
+  auto* prim_cmd = app.add_subcommand("add-primitive", "enrol a parametric primitive (a cylinder or a box of known size; no views)");
+  prim_cmd->add_option("--object", prim.object, "object name (not a view-based object's)")->required();
+  auto* cyl_opt = prim_cmd->add_option("--cylinder", prim.cylinder, "RADIUS[,LENGTH] [m]: a cylinder (length optional)");
+  auto* box_opt = prim_cmd->add_option("--box", prim.box, "A,B,C [m]: a box's three sides (object x, y, z)");
+  cyl_opt->excludes(box_opt);
+  prim_cmd->add_flag("--replace", prim.replace, "replace the shape of an existing primitive of that name");
+
   auto* check_cmd = app.add_subcommand("check", "check the file's integrity and the descriptors against the config");
   auto* print_cmd = app.add_subcommand("print-config", "print the effective config, every key documented");
 
@@ -654,7 +748,8 @@ int main(int argc, char** argv) {
     if (short_import) {
       if (short_dataset.empty())
         throw Error(ErrorCode::InvalidInput, "a command is needed (add, import, list, show, remove, export, reindex, "
-                                             "check, print-config), or --dataset DIR to import a dataset folder");
+                                             "check, add-primitive, print-config), or --dataset DIR to import a "
+                                             "dataset folder");
       imp.dataset = short_dataset;
     } else if (!short_dataset.empty()) {
       throw Error(ErrorCode::InvalidInput, "--dataset before the command is the short form of import; give it after "
@@ -673,6 +768,9 @@ int main(int argc, char** argv) {
       if (*list_cmd) return svcList(g);
       if (*show_cmd) return svcShow(g, show);
       if (*remove_cmd) return svcRemove(g, rm);
+      if (*prim_cmd)
+        throw Error(ErrorCode::InvalidInput, "add-primitive works on a database file only (--db FILE); a service on "
+                                             "that file publishes the primitive when it next polls the file");
       throw Error(ErrorCode::InvalidInput, "export, reindex and check work on a database file only (--db FILE)");
     }
     if (*add_cmd) return cmdAdd(g, config, add);
@@ -683,6 +781,7 @@ int main(int argc, char** argv) {
     if (*export_cmd) return cmdExport(g, config, ex);
     if (*reindex_cmd) return cmdReindex(g, config, reindex_jobs);
     if (*check_cmd) return cmdCheck(g, config);
+    if (*prim_cmd) return cmdAddPrimitive(g, prim);
     throw Error(ErrorCode::Internal, "no command handled");
   });
 }

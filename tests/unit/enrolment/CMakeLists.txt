@@ -9,5 +9,6 @@ objrec_add_test(enrolment_cli_test
   LIBS objrec_model_db objrec_datagen nlohmann_json::nlohmann_json)
 target_compile_definitions(enrolment_cli_test PRIVATE
   OBJREC_ENROLL_EXE="$<TARGET_FILE:objrec-enroll>"
-  OBJREC_RECOGNIZE_EXE="$<TARGET_FILE:objrec-recognize>")
+  OBJREC_RECOGNIZE_EXE="$<TARGET_FILE:objrec-recognize>"
+  OBJREC_MODEL_DB_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/../model_db/data")
 add_dependencies(enrolment_cli_test objrec-enroll objrec-recognize)

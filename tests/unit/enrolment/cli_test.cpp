@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <map>
 #include <string>
 
 namespace objrec {
@@ -368,5 +369,186 @@ TEST(RecognizeCli, RunLevelErrorsStopBeforeAnyFile) {
   EXPECT_NE(r.out.find("threads: 3"), std::string::npos) << r.out;
 }
 
+
+// ---- objrec-enroll add-primitive (issue 11 section 2) -----------------------------------------------------
+
+// "N object(s), catalogue version V" of `list`: V.
+std::uint64_t listedVersion(const TempDir& tmp, const std::string& db) {
+  const auto r = enroll(tmp, "--db " + q(db) + " list");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const auto at = r.out.find("catalogue version ");
+  if (at == std::string::npos) {
+    ADD_FAILURE() << r.out;
+    return 0;
+  }
+  return std::stoull(r.out.substr(at + 18));
+}
+
 }  // namespace
+
+TEST(EnrollCli, PrimitivesAreAddedListedShownCheckedAndRemoved) {
+  TempDir tmp("enroll-prim");
+  const Enrolled e(tmp, 2);
+  const std::uint64_t v0 = listedVersion(tmp, e.db);
+  EXPECT_EQ(v0, 4u);
+
+  auto r = enroll(tmp, "--db " + q(e.db) + " add-primitive --object pipe --cylinder 0.05,1.2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("stored primitive pipe"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("cylinder, radius 0.05 m, length 1.2 m"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("catalogue version 5"), std::string::npos) << r.out;
+  r = enroll(tmp, "--db " + q(e.db) + " --json add-primitive --object crate --box 0.4,0.3,0.2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["primitive"]["shape"], "box");
+  EXPECT_EQ(j["primitive"]["sides"], nlohmann::json::array({0.4, 0.3, 0.2}));
+  EXPECT_EQ(j["catalogue_version"], 6);
+  EXPECT_EQ(j["replaced"], false);
+  r = enroll(tmp, "add-primitive --object hose --cylinder 0.02 --db " + q(e.db) + " --json");  // options after the command
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(nlohmann::json::parse(r.out)["primitive"]["length"].is_null());
+
+  r = enroll(tmp, "--db " + q(e.db) + " list");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("SHAPE"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("cylinder:r=0.05,l=1.2"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("cylinder:r=0.02\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("box:0.4x0.3x0.2"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("5 object(s), catalogue version 7"), std::string::npos) << r.out;
+  r = enroll(tmp, "--db " + q(e.db) + " --json list");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j.size(), 5u);
+  std::map<std::string, nlohmann::json> by_name;
+  for (const auto& o : j) by_name[o["object"].get<std::string>()] = o;
+  EXPECT_EQ(by_name["pipe"]["views"], 0);
+  EXPECT_EQ(by_name["pipe"]["primitive"]["shape"], "cylinder");
+  EXPECT_EQ(by_name["pipe"]["primitive"]["radius"], 0.05);
+  EXPECT_EQ(by_name["pipe"]["primitive"]["length"], 1.2);
+  EXPECT_TRUE(by_name["mug"]["primitive"].is_null());
+  EXPECT_EQ(by_name["mug"]["views"], 2);  // the existing fields are unchanged
+
+  r = enroll(tmp, "--db " + q(e.db) + " show pipe");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("object pipe: primitive cylinder, radius 0.05 m, length 1.2 m, no views"), std::string::npos) << r.out;
+  r = enroll(tmp, "--db " + q(e.db) + " --json show crate");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["primitive"]["shape"], "box");
+  r = enroll(tmp, "--db " + q(e.db) + " show pipe front");
+  EXPECT_EQ(r.exit_code, kNotFound) << r.err;
+  EXPECT_NE(r.err.find("is a primitive"), std::string::npos) << r.err;
+
+  // check: sound, and no "has no views" warning for a primitive.
+  r = enroll(tmp, "--db " + q(e.db) + " --json check");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["ok"].get<bool>());
+  for (const auto& w : j["warnings"]) EXPECT_EQ(w.get<std::string>().find("pipe"), std::string::npos) << w;
+
+  // The recogniser on a database with primitives: they have no views and are not matched; the rest works.
+  std::string files;
+  for (const auto& row : test::readCsv(fs::path(e.data) / "queries.csv"))
+    if (row[0] != "id") files += " " + q(e.data + "/queries/" + row[0] + ".pcd");
+  r = recognize(tmp, "--db " + q(e.db) + files);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto docs = test::lines(r.out);
+  ASSERT_EQ(docs.size(), 2u) << r.out;
+  for (const auto& d : docs) {
+    const auto doc = nlohmann::json::parse(d);
+    ASSERT_TRUE(doc.contains("clusters")) << d;
+    for (const auto& c : doc["clusters"]) {
+      const std::string object = c["object"].get<std::string>();
+      EXPECT_TRUE(object == "mug" || object == "hammer" || object == "unknown") << object;
+    }
+  }
+
+  // --replace changes the shape, remove removes the primitive; each a catalogue change.
+  r = enroll(tmp, "--db " + q(e.db) + " add-primitive --object pipe --cylinder 0.06 --replace");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("replaced primitive pipe"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("catalogue version 8"), std::string::npos) << r.out;
+  r = enroll(tmp, "--db " + q(e.db) + " remove pipe");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("removed primitive pipe (cylinder, radius 0.06 m, length not given)"), std::string::npos) << r.out;
+  EXPECT_EQ(listedVersion(tmp, e.db), 9u);
+  EXPECT_EQ(enroll(tmp, "--db " + q(e.db) + " show pipe").exit_code, kNotFound);
+  EXPECT_EQ(enroll(tmp, "--db " + q(e.db) + " remove pipe").exit_code, kNotFound);
+}
+
+TEST(EnrollCli, BadPrimitivesAreRefusedByNameAndChangeNothing) {
+  TempDir tmp("enroll-prim-bad");
+  const Enrolled e(tmp, 0);
+  ASSERT_EQ(enroll(tmp, "--db " + q(e.db) + " add-primitive --object pipe --cylinder 0.05").exit_code, 0);
+  const std::uint64_t v0 = listedVersion(tmp, e.db);
+  const std::string add = "--db " + q(e.db) + " add-primitive --object ";
+  struct Case {
+    std::string args, message;
+  };
+  const std::vector<Case> cases = {
+      {"valve --cylinder -0.05", "the cylinder's radius must be > 0 m (got -0.05)"},
+      {"valve --cylinder=-0.05", "radius must be > 0"},
+      {"valve --cylinder 0", "radius must be > 0"},
+      {"valve --cylinder", "--cylinder"},  // the value is missing
+      {"valve --cylinder abc", "'abc' is not a finite number"},
+      {"valve --cylinder 0.05,1,2", "expected RADIUS or RADIUS,LENGTH"},
+      {"valve --cylinder 0.05,0", "the length must be > 0 m"},
+      {"valve --cylinder 0.05,-1", "the length must be > 0 m"},
+      {"valve --box 0.4,0.3", "expected 3 comma-separated numbers, got 2"},
+      {"valve --box 0.4,-0.3,0.2", "box side 2 must be > 0 m (got -0.3)"},
+      {"valve", "add-primitive needs --cylinder RADIUS[,LENGTH] or --box A,B,C"},
+      {"valve --cylinder 0.05 --box 1,1,1", "excludes"},
+      {"mug --cylinder 0.04", "object 'mug' already exists with 2 views and is not a primitive"},
+      {"mug --cylinder 0.04 --replace", "object 'mug' already exists with 2 views"},
+      {"pipe --cylinder 0.06", "primitive 'pipe' already exists (cylinder, radius 0.05 m, length not given)"},
+  };
+  for (const auto& c : cases) {
+    const auto r = enroll(tmp, add + c.args);
+    EXPECT_EQ(r.exit_code, kInvalid) << c.args << ": " << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << ": " << r.err;
+  }
+  auto r = enroll(tmp, "--db " + q(e.db) + " add-primitive --cylinder 0.05");  // no --object
+  EXPECT_EQ(r.exit_code, kInvalid) << r.err;
+  EXPECT_NE(r.err.find("--object is required"), std::string::npos) << r.err;
+  // A view under a primitive's name.
+  ASSERT_EQ(enroll(tmp, "--db " + q(e.db) + " export mug view_00 " + q(tmp / "mug.ply")).exit_code, 0);
+  r = enroll(tmp, "--db " + q(e.db) + " add --object pipe --view front " + q(tmp / "mug.ply"));
+  EXPECT_EQ(r.exit_code, kInvalid) << r.err;
+  EXPECT_NE(r.err.find("object 'pipe' is a primitive"), std::string::npos) << r.err;
+  EXPECT_EQ(listedVersion(tmp, e.db), v0);
+  // Over DDS there is no primitive enrolment (the IDL's enrolment request is @final): refused before connecting.
+  r = enroll(tmp, "--service --domain 231 --timeout-ms 300 add-primitive --object valve --cylinder 0.05");
+  EXPECT_EQ(r.exit_code, kInvalid) << r.err;
+  EXPECT_NE(r.err.find("add-primitive works on a database file only"), std::string::npos) << r.err;
+  // A refused first primitive leaves no new database behind; a good one creates it.
+  const std::string fresh = tmp / "fresh.db";
+  EXPECT_EQ(enroll(tmp, "--db " + q(fresh) + " add-primitive --object valve --cylinder -1").exit_code, kInvalid);
+  EXPECT_FALSE(fs::exists(fresh));
+  ASSERT_EQ(enroll(tmp, "--db " + q(fresh) + " add-primitive --object valve --box 0.1,0.2,0.3").exit_code, 0);
+  EXPECT_EQ(listedVersion(tmp, fresh), 1u);
+}
+
+// A database written by the build before primitives (schema 2, ../model_db/data/schema_v2.db): read as it is,
+// migrated by the first change, checked sound.
+TEST(EnrollCli, ASchema2DatabaseIsReadAsItIsAndMigratedByAddPrimitive) {
+  TempDir tmp("enroll-prim-migrate");
+  const std::string db = tmp / "v2.db";
+  fs::copy_file(std::string(OBJREC_MODEL_DB_TEST_DATA) + "/schema_v2.db", db);
+  auto r = enroll(tmp, "--db " + q(db) + " list");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 object(s), catalogue version 3"), std::string::npos) << r.out;
+  r = enroll(tmp, "--db " + q(db) + " add-primitive --object pipe --cylinder 0.045,3");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("catalogue version 4"), std::string::npos) << r.out;
+  r = enroll(tmp, "--db " + q(db) + " check");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  r = enroll(tmp, "--db " + q(db) + " --json list");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j.size(), 3u);
+  EXPECT_EQ(j[0]["object"], "ball");
+  EXPECT_EQ(j[0]["views"], 2);
+  EXPECT_EQ(j[2]["object"], "pipe");
+  EXPECT_EQ(j[2]["primitive"]["radius"], 0.045);
+}
+
 }  // namespace objrec
