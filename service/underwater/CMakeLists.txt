@@ -19,3 +19,5 @@ target_link_libraries(objrec_underwater
 add_executable(objrec-underwater tools/underwater_main.cpp)
 target_link_libraries(objrec-underwater PRIVATE objrec_underwater objrec_cli_common opencv_imgproc opencv_imgcodecs
                                                 nlohmann_json::nlohmann_json spdlog::spdlog)
+# --db/--object read a cylinder primitive's radius from the model database (the library itself stays DB-free).
+target_link_libraries(objrec-underwater PRIVATE objrec_model_db)

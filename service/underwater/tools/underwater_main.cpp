@@ -2,16 +2,20 @@
 // (enhance, roiShape / roiArea / roiColour, monoCylinderPose) that a service would make.
 //
 //   objrec-underwater detect --image F [--detector shape|area|colour] [--out-mask F] [--overlay F] [--json]
-//                            [--camera fx,fy,cx,cy --radius R] [--exclusion MASK] [--config F] [--set KEY=VALUE]...
+//                            [--camera fx,fy,cx,cy [--radius R | --db models.db --object NAME]]
+//                            [--exclusion MASK] [--config F] [--set KEY=VALUE]...
 //   objrec-underwater eval --dataset DIR [--detector ...] [--predictions OUT.csv] [--report OUT.json]
 //                          [--per-group] [--config F] [--set KEY=VALUE]...
 //   objrec-underwater print-config [--config F] [--set KEY=VALUE]...
 //
 // --config: a YAML file with an `underwater:` section (config/objrec.yaml); --set overrides one key of the
-// section, e.g. --set shape.clusters=4 --set enhance.clahe=false. Exit codes as every objrec tool (--help).
+// section, e.g. --set shape.clusters=4 --set enhance.clahe=false. --db/--object take the cylinder's radius from
+// a primitive enrolled with `objrec-enroll add-primitive` (the database is opened read-only). Exit codes as every
+// objrec tool (--help).
 #include "cli_common.hpp"
 
 #include "objrec/error.hpp"
+#include "objrec/model_db.hpp"
 #include "objrec/underwater/dataset.hpp"
 #include "objrec/underwater/underwater.hpp"
 #include "objrec/underwater/underwater_config.hpp"
@@ -151,6 +155,21 @@ cv::Mat readExclusion(const std::string& path, cv::Size size) {
   return m > 127;
 }
 
+// The radius of the cylinder `object` enrolled in `db` as a primitive. NotFound for an unknown object,
+// InvalidInput for a view-based object or a box (only the cylinder's mono pose exists).
+double primitiveRadius(const std::string& db_path, const std::string& object) {
+  auto db = ModelDatabase::open(db_path, OpenMode::ReadOnly);
+  const std::optional<Primitive> p = db.getPrimitive(object);  // NotFound names the known objects
+  if (!p)
+    throw Error(ErrorCode::InvalidInput, "object '" + object + "' in " + db_path +
+                                             " is view-based, not a primitive: the mono pose needs a cylinder "
+                                             "(objrec-enroll add-primitive --object NAME --cylinder RADIUS)");
+  if (p->shape != PrimitiveShape::Cylinder)
+    throw Error(ErrorCode::InvalidInput, "object '" + object + "' in " + db_path + " is a " + describe(*p) +
+                                             ": the mono pose is implemented for cylinders only");
+  return p->radius;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -159,6 +178,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::string config, detector = "shape", image, out_mask, overlay, camera, exclusion, dataset, predictions, report;
   std::vector<std::string> sets;
+  std::string db_path, object;
   double radius = 0;
   bool json = false, per_group = false, verbose = false;
   auto common = [&](CLI::App* c) {
@@ -174,8 +194,13 @@ int main(int argc, char** argv) {
   det->add_option("--out-mask", out_mask, "write the detections' mask (PNG, 255 = detected)");
   det->add_option("--overlay", overlay, "write the image with contours and boxes drawn on it");
   det->add_option("--exclusion", exclusion, "mask image (255 = excluded, e.g. the vehicle's arm); default: the config's");
-  det->add_option("--camera", camera, "fx,fy,cx,cy [px]: with --radius, the mono pose of the detected cylinder");
-  det->add_option("--radius", radius, "cylinder radius [m] for the mono pose (default: the config's cylinder.radius)");
+  det->add_option("--camera", camera, "fx,fy,cx,cy [px]: the mono pose of the detected cylinder (radius from --radius, --db/--object or the config)");
+  auto* radius_opt =
+      det->add_option("--radius", radius, "cylinder radius [m] for the mono pose (default: the config's cylinder.radius)");
+  auto* db_opt = det->add_option("--db", db_path, "model database (objrec-enroll): with --object, the cylinder's radius");
+  auto* object_opt = det->add_option("--object", object, "a cylinder primitive of --db: its radius for the mono pose");
+  db_opt->excludes(radius_opt);
+  object_opt->excludes(radius_opt);
   det->add_flag("--json", json, "print the detections as JSON");
   CLI::App* ev = app.add_subcommand("eval", "score the detector on a labelled image dataset (seed Tables 1-2)");
   common(ev);
@@ -196,6 +221,14 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (det->parsed()) {
+      if (db_path.empty() != object.empty())
+        throw Error(ErrorCode::InvalidInput, "--db and --object go together (the cylinder primitive OBJECT of database DB)");
+      if (!object.empty() && camera.empty())
+        throw Error(ErrorCode::InvalidInput, "--object needs --camera fx,fy,cx,cy: the mono pose needs the camera matrix");
+      if (radius_opt->count() > 0 && !(radius > 0 && std::isfinite(radius)))
+        throw Error(ErrorCode::InvalidInput, "--radius must be a positive number of metres, not " + std::to_string(radius));
+      // Read the database before the image work: a wrong name fails at once.
+      const double db_radius = object.empty() ? 0.0 : primitiveRadius(db_path, object);
       const cv::Mat img = readImage(image);
       const cv::Mat excl = readExclusion(exclusion.empty() ? params.exclusion_mask : exclusion, img.size());
       FrameOutput out;
@@ -228,6 +261,8 @@ int main(int argc, char** argv) {
       }
       MonoCylinderParams cyl = params.cylinder;
       if (radius > 0) cyl.radius = radius;
+      if (db_radius > 0) cyl.radius = db_radius;
+      if (!object.empty()) j["object"] = object;
       for (const auto& d : out.detections) {
         nlohmann::json dj = {{"box", boxJson(d.box)}, {"score", d.score}, {"peak_ratio", d.peak_ratio}, {"area_px", d.area},
                              {"cluster", d.cluster}, {"segments", d.segments.size()}};
@@ -238,7 +273,7 @@ int main(int argc, char** argv) {
           CylinderPose pose;
           if (lines) pose = monoCylinderPose(lines->first, lines->second, K, cyl);
           else pose.reason = "no two contour lines along the dominant direction";
-          nlohmann::json pj = {{"valid", pose.valid}, {"reason", pose.reason}};
+          nlohmann::json pj = {{"valid", pose.valid}, {"reason", pose.reason}, {"radius_m", cyl.radius}};
           if (pose.valid) {
             pj["distance_m"] = pose.distance;
             pj["axis_direction"] = {pose.axis_direction.x(), pose.axis_direction.y(), pose.axis_direction.z()};

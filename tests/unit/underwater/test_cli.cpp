@@ -1,6 +1,12 @@
 // objrec-underwater as a process: bad input gets a message naming the problem and a non-zero exit; eval writes
-// the predictions CSV with the columns scripts outside the project read.
+// the predictions CSV with the columns scripts outside the project read; detect takes a cylinder's radius from
+// a primitive of a real model database (--db/--object).
+#include "cylinder_scene.hpp"
+#include "objrec/model_db.hpp"
+
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <cstdio>
 #include <cstdlib>
@@ -25,6 +31,20 @@ int run(const std::string& args, std::string* out) {
   s << in.rdbuf();
   *out = s.str();
   std::filesystem::remove(log);
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+// Runs `args` with stdout alone in `out` (JSON) and stderr in `err`.
+int run(const std::string& args, std::string* out, std::string* err) {
+  const std::string base = std::filesystem::temp_directory_path() / ("objrec_uw_cli_" + std::to_string(::getpid()));
+  const int rc = std::system((kTool + " " + args + " > " + base + ".out 2> " + base + ".err").c_str());
+  for (auto [file, text] : {std::pair{base + ".out", out}, std::pair{base + ".err", err}}) {
+    std::ifstream in(file);
+    std::stringstream s;
+    s << in.rdbuf();
+    *text = s.str();
+    std::filesystem::remove(file);
+  }
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
@@ -64,4 +84,74 @@ TEST(Cli, EvalWritesThePredictionsColumns) {
   }
   EXPECT_GE(rows, 8);  // at least one row per frame
   std::filesystem::remove(csv);
+}
+
+// --db/--object: the radius of the enrolled cylinder drives the mono pose (eq. 5: the distance is proportional to
+// it), exactly as --radius would; what is not a cylinder primitive is refused by name before any image work.
+TEST(Cli, DetectTakesTheCylinderRadiusFromTheModelDatabase) {
+  namespace fs = std::filesystem;
+  using namespace objrec::underwater::test;
+  const auto dir = fs::temp_directory_path() / ("objrec_uw_cli_db_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const Cylinder c = makeCylinder(1.5, 330, 250, 0.3);  // r = 50 mm
+  cv::Mat truth;
+  const std::string image = (dir / "pipe.png").string();
+  ASSERT_TRUE(cv::imwrite(image, render(c, &truth)));
+  const std::string db = (dir / "models.db").string();
+  {
+    auto m = objrec::ModelDatabase::open(db, objrec::OpenMode::ReadWrite, true);
+    m.addPrimitive("pipe", objrec::Primitive::cylinder(c.radius, c.length));
+    m.addPrimitive("thick", objrec::Primitive::cylinder(2 * c.radius));
+    m.addPrimitive("crate", objrec::Primitive::box(0.4, 0.3, 0.2));
+    objrec::ModelViewData mug;
+    mug.object = "mug";
+    mug.name = "front";
+    mug.cloud.points = {{0, 0, 0}, {0.01f, 0, 0}, {0, 0.01f, 0}};
+    m.addView(mug);
+  }
+  const std::string base = "detect --image " + image + " --camera 800,800,320,240 --set shape.working_width=0 --json";
+  std::string out, err;
+  auto distance = [&](const std::string& args, double* radius) {
+    EXPECT_EQ(run(base + " " + args, &out, &err), 0) << args << ": " << err;
+    const auto j = nlohmann::json::parse(out);
+    EXPECT_EQ(j["detections"].size(), 1u) << out;
+    const auto& cyl = j["detections"][0]["cylinder"];
+    EXPECT_TRUE(cyl["valid"].get<bool>()) << out;
+    *radius = cyl["radius_m"].get<double>();
+    return cyl["distance_m"].get<double>();
+  };
+  double r_db = 0, r_opt = 0, r_thick = 0;
+  const double d_db = distance("--db " + db + " --object pipe", &r_db);
+  EXPECT_EQ(nlohmann::json::parse(out)["object"], "pipe");
+  EXPECT_EQ(r_db, 0.05);
+  EXPECT_NEAR(d_db / 1.5, 1.0, 0.01);  // the rendered-cylinder accuracy of underwater_mono_pose_test
+  EXPECT_EQ(distance("--radius 0.05", &r_opt), d_db);
+  EXPECT_EQ(r_opt, 0.05);
+  EXPECT_NEAR(distance("--db " + db + " --object thick", &r_thick) / d_db, 2.0, 1e-9);
+  EXPECT_EQ(r_thick, 0.1);
+
+  struct Case {
+    std::string args;
+    int code;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {"--db " + db + " --object crate", 2, "is a box, sides 0.4 x 0.3 x 0.2 m: the mono pose is implemented for cylinders only"},
+      {"--db " + db + " --object mug", 2, "object 'mug' in " + db + " is view-based, not a primitive"},
+      {"--db " + db + " --object valve", 3, "no object 'valve' (4 objects: 'crate', 'mug', 'pipe', 'thick')"},
+      {"--db " + db, 2, "--db and --object go together"},
+      {"--object pipe", 2, "--db and --object go together"},
+      {"--db " + db + " --object pipe --radius 0.05", 2, "excludes"},
+      {"--db " + (dir / "none.db").string() + " --object pipe", 3, "does not exist"},
+      {"--radius -0.05", 2, "--radius must be a positive number of metres"},
+  };
+  for (const auto& k : cases) {
+    EXPECT_EQ(run(base + " " + k.args, &out, &err), k.code) << k.args << ": " << err;
+    EXPECT_NE(err.find(k.message), std::string::npos) << k.args << ": " << err;
+    EXPECT_TRUE(out.empty()) << k.args << ": " << out;
+  }
+  EXPECT_EQ(run("detect --image " + image + " --db " + db + " --object pipe", &out, &err), 2);
+  EXPECT_NE(err.find("--object needs --camera"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir / "none.db"));
+  fs::remove_all(dir);
 }
