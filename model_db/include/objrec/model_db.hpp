@@ -114,17 +114,19 @@ struct ViewInfo {
 class ModelDatabase {
  public:
   /// Schema version this build writes and reads. Files with a lower version are migrated when opened
-  /// ReadWrite; files with a higher one are refused.
+  /// ReadWrite; files with a higher one are refused. Opened ReadOnly, a lower version is read as it is when
+  /// the missing migrations only add what such a file cannot hold (2 -> 3: primitives), else refused.
   static int supportedSchemaVersion();
 
   static constexpr std::chrono::milliseconds kDefaultBusyTimeout{5000};
 
   /// Opens (or, with `create_if_missing` and ReadWrite, creates) the database at `path`.
   /// Sets WAL mode, synchronous=FULL and foreign keys, checks that the file is an objrec database of a
-  /// supported schema version (migrating an older one when ReadWrite). `busy_timeout` is how long any
+  /// supported schema version (migrating an older one, in one transaction, when ReadWrite). `busy_timeout` is how long any
   /// operation waits for another process's lock before failing.
   /// Throws: NotFound if the file (or, when creating, its directory) does not exist; Database if it is not an
-  /// SQLite file or is corrupt, belongs to another application, has a newer schema, or is read-only (file or
+  /// SQLite file or is corrupt, belongs to another application, has a newer schema (or, ReadOnly, an older one
+  /// this build cannot read unmigrated), or is read-only (file or
   /// directory) while ReadWrite was asked for; Busy if it is locked longer than `busy_timeout` (then, or by any
   /// later call, so that a caller can tell "retry" from "broken").
   static ModelDatabase open(const std::string& path, OpenMode mode = OpenMode::ReadWrite,
