@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <thread>
+
 namespace objrec::itest {
 namespace {
 
@@ -156,6 +158,44 @@ TEST_F(DdsCli, EnrollTalksToTheRunningService) {
   r = enroll("check");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("database file only"), std::string::npos) << r.err;
+}
+
+// Issue 11 section 2: a primitive enrolled into the service's file with --db is published (the service polls the
+// file's catalogue version, 2 s) as an object without views; recognition goes on; over DDS it can be removed but
+// not added, and no view may be added under its name.
+TEST_F(DdsCli, APrimitiveAddedToTheServicesFileIsPublishedAndCanBeRemoved) {
+  const std::string db = q(tmp / "models.db");
+  ProcessResult r = runProcess(std::string(OBJREC_ENROLL_EXE) + " --db " + db + " add-primitive --object pipe --cylinder 0.05,1.2",
+                               tmp.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  nlohmann::json pipe;
+  for (int i = 0; i < 40 && pipe.is_null(); ++i) {
+    r = enroll("list --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    for (const auto& o : nlohmann::json::parse(r.out))
+      if (o["object"] == "pipe") pipe = o;
+    if (pipe.is_null()) std::this_thread::sleep_for(250ms);
+  }
+  ASSERT_FALSE(pipe.is_null()) << "the service never published the primitive: " << r.out;
+  EXPECT_EQ(pipe["views"], 0);
+
+  const Query q0 = readQueries(dataset).front();
+  r = runProcess(std::string(OBJREC_RECOGNIZE_EXE) + dds() + " --timeout-ms 20000 " + q(q0.file), tmp.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto status = nlohmann::json::parse(lines(r.out).at(0))["status"];
+  EXPECT_TRUE(status == "OK" || status == "NO_MATCH") << r.out;
+
+  r = enroll("add-primitive --object valve --cylinder 0.05");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("database file only"), std::string::npos) << r.err;
+  r = enroll("add --object pipe --view v0 " + q(dataset + "/models/hammer/view_00.pcd"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("object 'pipe' is a primitive"), std::string::npos) << r.err;
+  r = enroll("remove pipe");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = runProcess(std::string(OBJREC_ENROLL_EXE) + " --db " + db + " --json list", tmp.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const auto& o : nlohmann::json::parse(r.out)) EXPECT_NE(o["object"], "pipe");
 }
 
 TEST_F(DdsCli, EnrollWithoutAServiceFailsWithAClearMessage) {
