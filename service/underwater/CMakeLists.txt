@@ -1,19 +1,20 @@
 # objrec_underwater: seed 000's image pipeline for underwater colour images (enhancement, ROI_area, ROI_colour,
 # ROI_shape) and the mono pose of a cylinder of known radius (issue 11). OpenCV and Eigen only in its headers;
 # it links objrec_core for Error and the config visitors, and never the middleware.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 
 add_library(objrec_underwater
   src/enhance.cpp
   src/roi.cpp
   src/mono_pose.cpp
+  src/box_pose.cpp
   src/dataset.cpp
   src/underwater_config.cpp
 )
 target_include_directories(objrec_underwater PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(objrec_underwater
   PUBLIC objrec_core Eigen3::Eigen opencv_core
-  PRIVATE opencv_imgproc opencv_imgcodecs yaml-cpp)
+  PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d yaml-cpp)
 
 # objrec-underwater: detect in one image, or score a labelled image dataset (TrashCan, SUIM).
 add_executable(objrec-underwater tools/underwater_main.cpp)

@@ -1,5 +1,5 @@
 // objrec_underwater: seed paper 000's image pipeline for murky colour images (sections 3.1-3.2) and the
-// monocular pose of a cylinder of known radius (eq. 4-5). OpenCV only: no DDS, no PCL.
+// monocular pose of a cylinder of known radius (eq. 4-5) and of a box of known sides. OpenCV only: no DDS, no PCL.
 //
 // Every step is a function taking its own parameter struct (params.hpp). Images are 8-bit BGR (CV_8UC3) as
 // cv::imread gives them; masks are CV_8UC1 with 255 = inside, 0 = outside, of the input image's size. Every
@@ -110,5 +110,32 @@ CylinderPose monoCylinderPose(const Line2& l1, const Line2& l2, const Eigen::Mat
 /// along its normal (sub-pixel) and fitted again: the region's contour lies inside the object's true edge.
 /// Empty when a side has no segment.
 std::optional<std::pair<Line2, Line2>> cylinderContourLines(const Detection& d, const cv::Mat& image = cv::Mat(), int search = 4);
+
+// ---- Mono box pose (issue 11 section 2; seed 000 only suggests it) ----------------------------------------
+
+struct BoxPose {
+  /// Object frame: origin at the box centre, x, y, z along the sides given as sides[0], [1], [2]. A box's pose is
+  /// defined up to its symmetries (turns by 180 degrees about an axis, and more for equal sides).
+  Eigen::Isometry3d T_camera_object = Eigen::Isometry3d::Identity();
+  double distance = 0;  ///< [m] camera centre to box centre
+  double rms_px = 0;    ///< reprojection RMS of the silhouette corners
+  int corners = 0;      ///< silhouette corners used: 6 (two or three faces seen) or 4 (one face square on)
+  bool valid = false;
+  std::string reason;
+};
+
+/// The corners of a box-like detection's silhouette, in order around it: the convex hull of its contour
+/// simplified to 4 or 6 vertices (Douglas-Peucker), each side then fitted by a robust line through the contour
+/// points along its middle 70 %, and neighbouring lines intersected (sub-pixel). With `image` (the one the
+/// detection came from) and `search` > 0 [px], each side's points first move to the strongest image edge within
+/// `search` px along its normal, as for the cylinder's contour lines. Empty for another count.
+std::optional<std::vector<cv::Point2d>> boxSilhouetteCorners(const Detection& d, const cv::Mat& image = cv::Mat(),
+                                                             int search = 4);
+/// The pose of a box of known `sides` [m] from its silhouette corners (in order, either direction) and K [px]:
+/// every correspondence a convex box silhouette allows (240 for a hexagon, 24 for a quadrilateral) solved by
+/// PnP, the best reprojection among poses that see the box from outside. Invalid (with the pose found) when its
+/// RMS is above `max_rms_px`.
+BoxPose monoBoxPose(const std::vector<cv::Point2d>& corners, const Eigen::Matrix3d& K, const Eigen::Vector3d& sides,
+                    double max_rms_px = 3.0);
 
 }  // namespace objrec::underwater
