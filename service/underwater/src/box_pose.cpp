@@ -78,7 +78,41 @@ std::optional<std::vector<cv::Point2d>> boxSilhouetteCorners(const Detection& d,
   std::vector<cv::Point> hull, poly;
   cv::convexHull(d.contour, hull);
   const double perimeter = cv::arcLength(hull, true);
-  // Douglas-Peucker with a growing tolerance, up to the first fit with at most 6 vertices. 6 or 5 are
+  using Side = std::pair<cv::Point2d, cv::Point2d>;
+  std::vector<Side> sides;
+  {
+    // First the long straight runs of the hull: Douglas-Peucker at 1 px, pieces under 6 % of the perimeter
+    // dropped (the region's corners are cut and rounded by the morphology), neighbours within 4 degrees merged.
+    std::vector<cv::Point> fine_poly;
+    cv::approxPolyDP(hull, fine_poly, 1.0, true);
+    std::vector<Side> runs;
+    for (std::size_t i = 0; i < fine_poly.size(); ++i) {
+      const cv::Point2d a = fine_poly[i], b = fine_poly[(i + 1) % fine_poly.size()];
+      if (std::hypot(b.x - a.x, b.y - a.y) >= 0.06 * perimeter) runs.emplace_back(a, b);
+    }
+    auto angle = [](const Side& r) { return std::atan2(r.second.y - r.first.y, r.second.x - r.first.x); };
+    for (const auto& r : runs) {
+      if (!sides.empty()) {
+        double turn = std::abs(angle(r) - angle(sides.back()));
+        turn = std::min(turn, 2 * 3.14159265358979323846 - turn);
+        if (turn < 4.0 * 3.14159265358979323846 / 180.0) {
+          sides.back().second = r.second;
+          continue;
+        }
+      }
+      sides.push_back(r);
+    }
+    if (sides.size() > 1) {  // the last run may continue the first
+      double turn = std::abs(angle(sides.front()) - angle(sides.back()));
+      turn = std::min(turn, 2 * 3.14159265358979323846 - turn);
+      if (turn < 4.0 * 3.14159265358979323846 / 180.0) {
+        sides.front().first = sides.back().first;
+        sides.pop_back();
+      }
+    }
+    if (sides.size() != 4 && sides.size() != 6) sides.clear();
+  }
+  // Otherwise Douglas-Peucker with a growing tolerance, up to the first fit with at most 6 vertices. 6 or 5 are
   // ambiguous: a hexagon (5: a two-face view whose shared-edge corner turns little), or a quadrilateral with
   // rounded corners left. Both are built -- 6 from the fit (or by dropping the least-turning vertices of the last
   // fit with more), 4 by going on -- and the hexagon is kept only when it follows the hull better by more than a
@@ -114,7 +148,9 @@ std::optional<std::vector<cv::Point2d>> boxSilhouetteCorners(const Detection& d,
     };
     poly = (four.size() == 4 && deviation(four) <= deviation(six) + 1.0) ? four : six;
   }
-  const std::size_t n = poly.size();
+  if (sides.empty() && (poly.size() == 4 || poly.size() == 6))
+    for (std::size_t i = 0; i < poly.size(); ++i) sides.emplace_back(poly[i], poly[(i + 1) % poly.size()]);
+  const std::size_t n = sides.size();
   if (n != 4 && n != 6) return std::nullopt;
   cv::Mat mag;
   if (!image.empty() && search > 0) {
@@ -129,7 +165,7 @@ std::optional<std::vector<cv::Point2d>> boxSilhouetteCorners(const Detection& d,
   // the region's corners are rounded), intersected with its neighbours.
   std::vector<Eigen::Vector3d> lines(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const cv::Point2d a = poly[i], b = poly[(i + 1) % n];
+    const cv::Point2d a = sides[i].first, b = sides[i].second;
     const cv::Point2d ab = b - a;
     const double len = std::hypot(ab.x, ab.y);
     if (len < 4) return std::nullopt;

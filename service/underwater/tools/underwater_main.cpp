@@ -9,9 +9,9 @@
 //   objrec-underwater print-config [--config F] [--set KEY=VALUE]...
 //
 // --config: a YAML file with an `underwater:` section (config/objrec.yaml); --set overrides one key of the
-// section, e.g. --set shape.clusters=4 --set enhance.clahe=false. --db/--object take the cylinder's radius from
-// a primitive enrolled with `objrec-enroll add-primitive` (the database is opened read-only). Exit codes as every
-// objrec tool (--help).
+// section, e.g. --set shape.clusters=4 --set enhance.clahe=false. --db/--object take the cylinder's radius, or
+// the box's sides (then the mono pose is the box's, monoBoxPose), from a primitive enrolled with `objrec-enroll
+// add-primitive` (the database is opened read-only). Exit codes as every objrec tool (--help).
 #include "cli_common.hpp"
 
 #include "objrec/error.hpp"
@@ -155,19 +155,22 @@ cv::Mat readExclusion(const std::string& path, cv::Size size) {
   return m > 127;
 }
 
-// The radius of the cylinder `object` enrolled in `db` as a primitive. NotFound for an unknown object,
-// InvalidInput for a view-based object or a box (only the cylinder's mono pose exists).
-double primitiveRadius(const std::string& db_path, const std::string& object) {
+// The primitive `object` enrolled in `db`. NotFound for an unknown object, InvalidInput for a view-based one
+// (the mono pose needs a known shape).
+Primitive loadPrimitive(const std::string& db_path, const std::string& object) {
   auto db = ModelDatabase::open(db_path, OpenMode::ReadOnly);
   const std::optional<Primitive> p = db.getPrimitive(object);  // NotFound names the known objects
   if (!p)
     throw Error(ErrorCode::InvalidInput, "object '" + object + "' in " + db_path +
-                                             " is view-based, not a primitive: the mono pose needs a cylinder "
-                                             "(objrec-enroll add-primitive --object NAME --cylinder RADIUS)");
-  if (p->shape != PrimitiveShape::Cylinder)
-    throw Error(ErrorCode::InvalidInput, "object '" + object + "' in " + db_path + " is a " + describe(*p) +
-                                             ": the mono pose is implemented for cylinders only");
-  return p->radius;
+                                             " is view-based, not a primitive: the mono pose needs a cylinder or a box "
+                                             "(objrec-enroll add-primitive --object NAME --cylinder R | --box A,B,C)");
+  return *p;
+}
+
+nlohmann::json poseJson(const Eigen::Isometry3d& T) {
+  const Eigen::Quaterniond q(T.linear());
+  const Eigen::Vector3d t = T.translation();
+  return {t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()};
 }
 
 }  // namespace
@@ -194,11 +197,11 @@ int main(int argc, char** argv) {
   det->add_option("--out-mask", out_mask, "write the detections' mask (PNG, 255 = detected)");
   det->add_option("--overlay", overlay, "write the image with contours and boxes drawn on it");
   det->add_option("--exclusion", exclusion, "mask image (255 = excluded, e.g. the vehicle's arm); default: the config's");
-  det->add_option("--camera", camera, "fx,fy,cx,cy [px]: the mono pose of the detected cylinder (radius from --radius, --db/--object or the config)");
+  det->add_option("--camera", camera, "fx,fy,cx,cy [px]: the mono pose of the detected cylinder (radius from --radius, --db/--object or the config) or box (--db/--object)");
   auto* radius_opt =
       det->add_option("--radius", radius, "cylinder radius [m] for the mono pose (default: the config's cylinder.radius)");
   auto* db_opt = det->add_option("--db", db_path, "model database (objrec-enroll): with --object, the cylinder's radius");
-  auto* object_opt = det->add_option("--object", object, "a cylinder primitive of --db: its radius for the mono pose");
+  auto* object_opt = det->add_option("--object", object, "a primitive of --db: a cylinder's radius, or a box's sides, for the mono pose");
   db_opt->excludes(radius_opt);
   object_opt->excludes(radius_opt);
   det->add_flag("--json", json, "print the detections as JSON");
@@ -228,7 +231,8 @@ int main(int argc, char** argv) {
       if (radius_opt->count() > 0 && !(radius > 0 && std::isfinite(radius)))
         throw Error(ErrorCode::InvalidInput, "--radius must be a positive number of metres, not " + std::to_string(radius));
       // Read the database before the image work: a wrong name fails at once.
-      const double db_radius = object.empty() ? 0.0 : primitiveRadius(db_path, object);
+      const std::optional<Primitive> primitive = object.empty() ? std::nullopt : std::optional(loadPrimitive(db_path, object));
+      const bool box = primitive && primitive->shape == PrimitiveShape::Box;
       const cv::Mat img = readImage(image);
       const cv::Mat excl = readExclusion(exclusion.empty() ? params.exclusion_mask : exclusion, img.size());
       FrameOutput out;
@@ -261,14 +265,32 @@ int main(int argc, char** argv) {
       }
       MonoCylinderParams cyl = params.cylinder;
       if (radius > 0) cyl.radius = radius;
-      if (db_radius > 0) cyl.radius = db_radius;
+      if (primitive && !box) cyl.radius = primitive->radius;
       if (!object.empty()) j["object"] = object;
       for (const auto& d : out.detections) {
         nlohmann::json dj = {{"box", boxJson(d.box)}, {"score", d.score}, {"peak_ratio", d.peak_ratio}, {"area_px", d.area},
                              {"cluster", d.cluster}, {"segments", d.segments.size()}};
         dj["dominant_directions_deg"] = nlohmann::json::array();
         for (double a : d.dominant_directions) dj["dominant_directions_deg"].push_back(a * 180.0 / M_PI);
-        if (!camera.empty()) {
+        if (!camera.empty() && box) {
+          const auto corners = boxSilhouetteCorners(d, img);
+          BoxPose pose;
+          if (corners) pose = monoBoxPose(*corners, K, primitive->sides);
+          else pose.reason = "the silhouette does not simplify to 4 or 6 corners";
+          nlohmann::json bj = {{"valid", pose.valid},
+                               {"reason", pose.reason},
+                               {"sides_m", {primitive->sides.x(), primitive->sides.y(), primitive->sides.z()}}};
+          if (corners) {
+            bj["corners_px"] = nlohmann::json::array();
+            for (const auto& c : *corners) bj["corners_px"].push_back({c.x, c.y});
+          }
+          if (pose.valid || pose.rms_px > 0) {  // also the pose found when it reprojects too far off
+            bj["distance_m"] = pose.distance;
+            bj["rms_px"] = pose.rms_px;
+            bj["T_camera_object"] = poseJson(pose.T_camera_object);
+          }
+          dj["box"] = bj;
+        } else if (!camera.empty()) {
           const auto lines = cylinderContourLines(d, img);
           CylinderPose pose;
           if (lines) pose = monoCylinderPose(lines->first, lines->second, K, cyl);
@@ -278,8 +300,7 @@ int main(int argc, char** argv) {
             pj["distance_m"] = pose.distance;
             pj["axis_direction"] = {pose.axis_direction.x(), pose.axis_direction.y(), pose.axis_direction.z()};
             pj["axis_point_m"] = {pose.axis_point.x(), pose.axis_point.y(), pose.axis_point.z()};
-            const Eigen::Quaterniond q(pose.T_camera_object.linear());
-            pj["T_camera_object"] = {pose.axis_point.x(), pose.axis_point.y(), pose.axis_point.z(), q.x(), q.y(), q.z(), q.w()};
+            pj["T_camera_object"] = poseJson(pose.T_camera_object);
           }
           dj["cylinder"] = pj;
         }

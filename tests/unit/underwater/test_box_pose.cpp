@@ -30,6 +30,7 @@ std::vector<View> views() {
       {"three faces, 2.5 m", makeBox(2.5, 350, 220, turn(-0.4, 2.2, 0.9)), 6},
       {"three faces, 1.8 m", makeBox(1.8, 280, 300, turn(0.9, -0.5, 1.4)), 6},
       {"three faces, 2.0 m", makeBox(2.0, 360, 200, turn(-0.7, -0.9, -0.3)), 6},
+      {"three faces, 1.8 m (CLI)", makeBox(1.8, 300, 260, turn(0.5, 0.6, 0.3)), 6},
       // Centred on the optical axis: a turn about it changes which faces are seen by nothing. (Left level, the
       // square-on views are axis-aligned filled rectangles, which ROI_shape drops as overlay boxes.)
       {"two faces, 2.0 m", makeBox(2.0, 320, 240, turn(0, 0.6, 0.25)), 6},

@@ -136,7 +136,6 @@ TEST(Cli, DetectTakesTheCylinderRadiusFromTheModelDatabase) {
     std::string message;
   };
   const std::vector<Case> cases = {
-      {"--db " + db + " --object crate", 2, "is a box, sides 0.4 x 0.3 x 0.2 m: the mono pose is implemented for cylinders only"},
       {"--db " + db + " --object mug", 2, "object 'mug' in " + db + " is view-based, not a primitive"},
       {"--db " + db + " --object valve", 3, "no object 'valve' (4 objects: 'crate', 'mug', 'pipe', 'thick')"},
       {"--db " + db, 2, "--db and --object go together"},
@@ -153,5 +152,48 @@ TEST(Cli, DetectTakesTheCylinderRadiusFromTheModelDatabase) {
   EXPECT_EQ(run("detect --image " + image + " --db " + db + " --object pipe", &out, &err), 2);
   EXPECT_NE(err.find("--object needs --camera"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(dir / "none.db"));
+  fs::remove_all(dir);
+}
+
+// --db/--object naming a box: the box's mono pose from its silhouette corners (monoBoxPose) with the enrolled
+// sides. ROI_shape's peak test is opened: a hexagon's three edge directions are not the parallel pair it wants.
+TEST(Cli, DetectGivesTheMonoPoseOfAnEnrolledBox) {
+  namespace fs = std::filesystem;
+  using namespace objrec::underwater::test;
+  const auto dir = fs::temp_directory_path() / ("objrec_uw_cli_box_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const Box b = makeBox(1.8, 300, 260,
+                        (Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitY()) *
+                         Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX()))
+                            .toRotationMatrix());
+  const std::string image = (dir / "crate.png").string();
+  ASSERT_TRUE(cv::imwrite(image, render(b)));
+  const std::string db = (dir / "models.db").string();
+  {
+    auto m = objrec::ModelDatabase::open(db, objrec::OpenMode::ReadWrite, true);
+    m.addPrimitive("crate", objrec::Primitive::box(b.sides.x(), b.sides.y(), b.sides.z()));
+    m.addPrimitive("big", objrec::Primitive::box(2 * b.sides.x(), 2 * b.sides.y(), 2 * b.sides.z()));
+  }
+  const std::string base = "detect --image " + image +
+                           " --camera 800,800,320,240 --set shape.working_width=0 --set shape.sigma_th=1 --json --db " + db;
+  std::string out, err;
+  ASSERT_EQ(run(base + " --object crate", &out, &err), 0) << err;
+  auto j = nlohmann::json::parse(out);
+  ASSERT_EQ(j["detections"].size(), 1u) << out;
+  const auto& box = j["detections"][0]["box"];
+  ASSERT_TRUE(box.contains("valid")) << out;
+  ASSERT_TRUE(box["valid"].get<bool>()) << out;
+  EXPECT_EQ(box["corners_px"].size(), 6u);
+  EXPECT_EQ(box["sides_m"], nlohmann::json::array({0.4, 0.3, 0.2}));
+  const double d = box["distance_m"].get<double>();
+  EXPECT_NEAR(d / 1.8, 1.0, 0.01) << out;
+  const auto& T = box["T_camera_object"];
+  ASSERT_EQ(T.size(), 7u);
+  EXPECT_NEAR((Eigen::Vector3d(T[0], T[1], T[2]) - b.T_camera_object.translation()).norm(), 0.0, 0.02) << out;
+  EXPECT_FALSE(j["detections"][0].contains("cylinder"));
+  // Twice the sides: twice the distance.
+  ASSERT_EQ(run(base + " --object big", &out, &err), 0) << err;
+  j = nlohmann::json::parse(out);
+  EXPECT_NEAR(j["detections"][0]["box"]["distance_m"].get<double>() / d, 2.0, 1e-6) << out;
   fs::remove_all(dir);
 }

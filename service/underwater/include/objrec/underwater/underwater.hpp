@@ -124,9 +124,11 @@ struct BoxPose {
   std::string reason;
 };
 
-/// The corners of a box-like detection's silhouette, in order around it: the convex hull of its contour
-/// simplified to 4 or 6 vertices (Douglas-Peucker), each side then fitted by a robust line through the contour
-/// points along its middle 70 %, and neighbouring lines intersected (sub-pixel). With `image` (the one the
+/// The corners of a box-like detection's silhouette, in order around it: the sides are the 4 or 6 long straight
+/// runs of its contour's convex hull (pieces under 6 % of the perimeter dropped: the region's corners are cut
+/// and rounded; neighbours within 4 degrees merged), or failing that the hull simplified to 4 or 6 vertices;
+/// each side is fitted by a robust line through the contour points along its middle 70 %, and neighbouring
+/// lines are intersected (sub-pixel). With `image` (the one the
 /// detection came from) and `search` > 0 [px], each side's points first move to the strongest image edge within
 /// `search` px along its normal, as for the cylinder's contour lines. Empty for another count.
 std::optional<std::vector<cv::Point2d>> boxSilhouetteCorners(const Detection& d, const cv::Mat& image = cv::Mat(),
