@@ -1,5 +1,5 @@
 # objrec_underwater: seed 000's image pipeline for underwater colour images (enhancement, ROI_area, ROI_colour,
-# ROI_shape) and the mono pose of a cylinder of known radius (issue 11). OpenCV and Eigen only in its headers;
+# ROI_shape) and the mono pose of a cylinder of known radius or a box of known sides (issue 11). OpenCV and Eigen only in its headers;
 # it links objrec_core for Error and the config visitors, and never the middleware.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 
