@@ -289,7 +289,7 @@ int main(int argc, char** argv) {
             bj["rms_px"] = pose.rms_px;
             bj["T_camera_object"] = poseJson(pose.T_camera_object);
           }
-          dj["box"] = bj;
+          dj["box_pose"] = bj;  // "box" is the 2-D bounding box
         } else if (!camera.empty()) {
           const auto lines = cylinderContourLines(d, img);
           CylinderPose pose;

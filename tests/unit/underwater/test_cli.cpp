@@ -180,7 +180,8 @@ TEST(Cli, DetectGivesTheMonoPoseOfAnEnrolledBox) {
   ASSERT_EQ(run(base + " --object crate", &out, &err), 0) << err;
   auto j = nlohmann::json::parse(out);
   ASSERT_EQ(j["detections"].size(), 1u) << out;
-  const auto& box = j["detections"][0]["box"];
+  EXPECT_TRUE(j["detections"][0]["box"].contains("x0")) << out;  // the 2-D box keeps its key
+  const auto& box = j["detections"][0]["box_pose"];
   ASSERT_TRUE(box.contains("valid")) << out;
   ASSERT_TRUE(box["valid"].get<bool>()) << out;
   EXPECT_EQ(box["corners_px"].size(), 6u);
@@ -194,6 +195,14 @@ TEST(Cli, DetectGivesTheMonoPoseOfAnEnrolledBox) {
   // Twice the sides: twice the distance.
   ASSERT_EQ(run(base + " --object big", &out, &err), 0) << err;
   j = nlohmann::json::parse(out);
-  EXPECT_NEAR(j["detections"][0]["box"]["distance_m"].get<double>() / d, 2.0, 1e-6) << out;
+  EXPECT_NEAR(j["detections"][0]["box_pose"]["distance_m"].get<double>() / d, 2.0, 1e-6) << out;
+  // The text output prints the 2-D box as before.
+  ASSERT_EQ(run("detect --image " + image + " --camera 800,800,320,240 --set shape.working_width=0 --set shape.sigma_th=1 --db " +
+                    db + " --object crate",
+                &out, &err),
+            0)
+      << err;
+  EXPECT_EQ(out.rfind("box ", 0), 0u) << out;
+  EXPECT_EQ(out.find("null"), std::string::npos) << out;
   fs::remove_all(dir);
 }
