@@ -10,6 +10,8 @@
 // iterative solver, then Levenberg-Marquardt) and the one that reprojects best while being seen from outside wins.
 #include "objrec/underwater/underwater.hpp"
 
+#include "edges.hpp"
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -27,15 +29,6 @@ cv::Point3d corner(int i, const Eigen::Vector3d& sides) {
 }
 
 Eigen::Vector3d toEigen(const cv::Point3d& p) { return {p.x, p.y, p.z}; }
-
-// Bilinear sample of a CV_32F image (0 outside).
-float sampleBilinear(const cv::Mat& m, cv::Point2f q) {
-  const int x = int(std::floor(q.x)), y = int(std::floor(q.y));
-  if (x < 0 || y < 0 || x + 1 >= m.cols || y + 1 >= m.rows) return 0.f;
-  const float fx = q.x - float(x), fy = q.y - float(y);
-  return (1 - fy) * ((1 - fx) * m.at<float>(y, x) + fx * m.at<float>(y, x + 1)) +
-         fy * ((1 - fx) * m.at<float>(y + 1, x) + fx * m.at<float>(y + 1, x + 1));
-}
 
 struct Solution {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -153,14 +146,7 @@ std::optional<std::vector<cv::Point2d>> boxSilhouetteCorners(const Detection& d,
   const std::size_t n = sides.size();
   if (n != 4 && n != 6) return std::nullopt;
   cv::Mat mag;
-  if (!image.empty() && search > 0) {
-    cv::Mat grey, gx, gy;
-    if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-    else grey = image;
-    cv::Sobel(grey, gx, CV_32F, 1, 0, 3);
-    cv::Sobel(grey, gy, CV_32F, 0, 1, 3);
-    cv::magnitude(gx, gy, mag);
-  }
+  if (!image.empty() && search > 0) mag = gradientMagnitude(image);
   // Sub-pixel corners: a robust line through the contour points along each side (away from its ends, where
   // the region's corners are rounded), intersected with its neighbours.
   std::vector<Eigen::Vector3d> lines(n);

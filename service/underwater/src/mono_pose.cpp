@@ -2,6 +2,8 @@
 // contour and the camera matrix (eq. 4-5).
 #include "objrec/underwater/underwater.hpp"
 
+#include "edges.hpp"
+
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
@@ -53,15 +55,6 @@ CylinderPose monoCylinderPose(const Line2& l1, const Line2& l2, const Eigen::Mat
 
 namespace {
 
-// Bilinear sample of a CV_32F image (0 outside).
-float sample(const cv::Mat& m, cv::Point2f q) {
-  const int x = int(std::floor(q.x)), y = int(std::floor(q.y));
-  if (x < 0 || y < 0 || x + 1 >= m.cols || y + 1 >= m.rows) return 0.f;
-  const float fx = q.x - float(x), fy = q.y - float(y);
-  return (1 - fy) * ((1 - fx) * m.at<float>(y, x) + fx * m.at<float>(y, x + 1)) +
-         fy * ((1 - fx) * m.at<float>(y + 1, x) + fx * m.at<float>(y + 1, x + 1));
-}
-
 Line2 fit(const std::vector<cv::Point2f>& pts, cv::Vec4f* raw = nullptr) {
   cv::Vec4f f;
   cv::fitLine(pts, f, cv::DIST_HUBER, 0, 0.01, 0.01);  // robust to a bent end of the contour
@@ -94,14 +87,7 @@ std::optional<std::pair<Line2, Line2>> cylinderContourLines(const Detection& d, 
   if (side[0].size() < 2 || side[1].size() < 2) return std::nullopt;
 
   cv::Mat mag;
-  if (!image.empty() && search > 0) {
-    cv::Mat grey, gx, gy;
-    if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-    else grey = image;
-    cv::Sobel(grey, gx, CV_32F, 1, 0, 3);
-    cv::Sobel(grey, gy, CV_32F, 0, 1, 3);
-    cv::magnitude(gx, gy, mag);
-  }
+  if (!image.empty() && search > 0) mag = gradientMagnitude(image);
   Line2 lines[2];
   for (int k = 0; k < 2; ++k) {
     cv::Vec4f f;
@@ -116,11 +102,11 @@ std::optional<std::pair<Line2, Line2>> cylinderContourLines(const Detection& d, 
       int best = 0;
       float bv = -1;
       for (int o = -search; o <= search; ++o) {
-        const float v = sample(mag, q + n * float(o));
+        const float v = sampleBilinear(mag, q + n * float(o));
         if (v > bv) bv = v, best = o;
       }
       if (best == -search || best == search || bv <= 0) continue;  // no peak inside the window
-      const float l = sample(mag, q + n * float(best - 1)), r = sample(mag, q + n * float(best + 1));
+      const float l = sampleBilinear(mag, q + n * float(best - 1)), r = sampleBilinear(mag, q + n * float(best + 1));
       const float den = l - 2 * bv + r;
       const float off = den < 0 ? 0.5f * (l - r) / den : 0.f;
       moved.push_back(q + n * (float(best) + off));
