@@ -78,14 +78,12 @@ TEST(FleetRules, TheSmallestLiveIdServesTheUnaddressedPath) {
   n.seen = Clock::now();
   n.status_writer = 8;
   t.update(n);
-  // A refresh keeps when the member was first heard (a newcomer's join wait is counted from it).
-  const auto first = t.find("b")->first_seen;
-  EXPECT_EQ(first, n.seen);
-  n.seen += std::chrono::seconds(1);
-  t.update(n);
-  EXPECT_EQ(t.find("b")->first_seen, first);
-  EXPECT_EQ(t.find("b")->seen, n.seen);
-  EXPECT_EQ(t.expire(n.seen, std::chrono::seconds(3)), std::vector<std::string>{"a"});
+  // A member's uptime comes from its status (the others tell from it whether its join wait is over).
+  dds::ServiceStatus st;
+  st.service_id = "c";
+  st.uptime_s = 2.5;
+  EXPECT_EQ(fleet::memberOf(st, 9, Clock::now()).uptime_s, 2.5);
+  EXPECT_EQ(t.expire(Clock::now(), std::chrono::seconds(3)), std::vector<std::string>{"a"});
   t.keepWriters({7});
   EXPECT_EQ(t.size(), 0u) << "a member whose status writer left is gone";
 }

@@ -10,8 +10,9 @@ namespace objrec::service {
 
 namespace fleet = dds::fleet;
 
-Membership::Membership(const dds::Participant& participant, std::string service_id, fleet::FleetParams params)
-    : id_(std::move(service_id)), params_(params), started_(Clock::now()) {
+Membership::Membership(const dds::Participant& participant, std::string service_id, fleet::FleetParams params,
+                       Clock::time_point started)
+    : id_(std::move(service_id)), params_(params), started_(started) {
   topic_ = dds::Topic<dds::ServiceStatusMsg>(participant, dds::topics::kStatus, dds::TopicEncoding::Xcdr1Only);
   dds::Qos q;
   dds::topics::statusQos(q);
@@ -77,14 +78,7 @@ bool Membership::servesDefaultPath(Clock::time_point now) const {
   std::vector<std::string> ids = {id_};
   for (const auto& m : table_.live())
     if (m.service_id != id_ && heardRecently(m, now) && !stillJoining(m, now)) ids.push_back(m.service_id);
-  if (fleet::defaultPathHolder(ids) != id_) return false;
-  // Members that were here before this instance's join wait ended, with larger ids: the holder among them yields
-  // join_wait_ms after it first heard this one. Take over then, not before.
-  for (const auto& m : table_.live())
-    if (m.service_id != id_ && heardRecently(m, now) && !newcomer(m) &&
-        now - m.first_seen < std::chrono::milliseconds(params_.join_wait_ms))
-      return false;
-  return true;
+  return fleet::defaultPathHolder(ids) == id_;
 }
 
 bool Membership::alone(Clock::time_point now) const {

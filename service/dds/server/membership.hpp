@@ -24,7 +24,10 @@ class Membership {
 
   Membership() = default;
   /// Creates the status writer and the reader of every instance's status (its own included).
-  Membership(const dds::Participant& participant, std::string service_id, dds::fleet::FleetParams params);
+  /// The join wait counts from `started`, the instant the status's uptime_s counts from, so that the others can
+  /// tell from it when this instance's join wait ends.
+  Membership(const dds::Participant& participant, std::string service_id, dds::fleet::FleetParams params,
+             Clock::time_point started);
 
   /// Publishes `status` with this instance's id and the current time filled in.
   void publish(dds::ServiceStatusMsg& status, dds::Arena& arena) const;
@@ -32,11 +35,9 @@ class Membership {
   /// fleet.member_timeout_ms).
   void poll(Clock::time_point now);
   /// Whether this instance serves the unaddressed path and the ROS 2 topics now: after fleet.join_wait_ms, when no
-  /// instance heard within fleet.takeover_ms has a smaller service id. A newcomer counts once its own join wait is
-  /// over (join_wait_ms after it was first heard), so that the holder keeps serving meanwhile; and a newcomer with
-  /// the smaller id takes over only when the holder, which heard it at about the time it heard the holder, counts
-  /// it. So the paths pass from one to the other with neither a gap nor (but for the discovery's asymmetry) an
-  /// overlap.
+  /// instance heard within fleet.takeover_ms and past its own join wait has a smaller service id. A newcomer in its
+  /// join wait does not count yet, so the holder serves until the newcomer begins to: the paths pass from one to
+  /// the other with no gap.
   bool servesDefaultPath(Clock::time_point now) const;
   /// Still in fleet.join_wait_ms after start (listening for the others before it may serve).
   bool joining(Clock::time_point now) const { return now - started_ < std::chrono::milliseconds(params_.join_wait_ms); }
@@ -62,13 +63,10 @@ class Membership {
   bool heardRecently(const dds::fleet::Member& m, Clock::time_point now) const {
     return now - m.seen <= std::chrono::milliseconds(params_.takeover_ms);
   }
-  /// First heard after this instance's own join wait: a newcomer, itself in its join wait until join_wait_ms
-  /// after that.
-  bool newcomer(const dds::fleet::Member& m) const {
-    return m.first_seen >= started_ + std::chrono::milliseconds(params_.join_wait_ms);
-  }
+  /// In its own join wait still: its uptime when it sent its last status, plus the time since.
   bool stillJoining(const dds::fleet::Member& m, Clock::time_point now) const {
-    return newcomer(m) && now - m.first_seen < std::chrono::milliseconds(params_.join_wait_ms);
+    const auto uptime = std::chrono::duration<double>(m.uptime_s) + (now - m.seen);
+    return uptime < std::chrono::milliseconds(params_.join_wait_ms);
   }
 
   bool serving_ = false;          // the role last logged

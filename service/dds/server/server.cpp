@@ -302,7 +302,7 @@ void Server::Impl::start() {
     dds::topics::catalogueQos(q);
     catalogue_writer = dds::Writer<dds::CatalogueMsg>(participant, catalogue_topic, q);
   }
-  membership = Membership(participant, options.service_id, options.fleet);
+  membership = Membership(participant, options.service_id, options.fleet, started);
   publishCatalogue();
   {
     dds::Qos q;

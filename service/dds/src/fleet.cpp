@@ -23,6 +23,7 @@ Member memberOf(const ServiceStatus& s, std::int64_t status_writer, Clock::time_
   m.queue_depth = s.queue_depth;
   m.in_flight = s.in_flight;
   m.catalogue_version = s.catalogue_version;
+  m.uptime_s = s.uptime_s;
   m.status_writer = status_writer;
   m.seen = seen;
   return m;
@@ -31,8 +32,6 @@ Member memberOf(const ServiceStatus& s, std::int64_t status_writer, Clock::time_
 double Member::load() const { return double(queue_depth + in_flight) / double(std::max<std::uint32_t>(1, workers)); }
 
 void MemberTable::update(Member m) {
-  const auto it = members_.find(m.service_id);
-  m.first_seen = it == members_.end() ? m.seen : it->second.first_seen;
   const std::string id = m.service_id;
   members_[id] = std::move(m);
 }

@@ -67,7 +67,7 @@ struct Member {
   std::string shard;              ///< always "" for now: one shard (ServiceStatus_ has no field for it yet)
   std::int64_t status_writer = 0; ///< instance handle of its status writer (to drop it when the writer goes)
   Clock::time_point seen{};       ///< when its last status arrived (the receiver's clock)
-  Clock::time_point first_seen{}; ///< when its first status arrived (kept by MemberTable::update)
+  double uptime_s = 0;            ///< its uptime when it sent that status (its own clock, from its start)
   /// Requests per worker, waiting or running: (queue_depth + in_flight) / max(1, workers).
   double load() const;
 };
@@ -78,8 +78,7 @@ Member memberOf(const ServiceStatus& status, std::int64_t status_writer, Clock::
 /// The live instances, by service id.
 class MemberTable {
  public:
-  /// A status arrived: adds or refreshes the member (m.seen must be set; first_seen is m.seen for a new member and
-  /// kept for a known one).
+  /// A status arrived: adds or refreshes the member (m.seen must be set).
   void update(Member m);
   /// Removes the members whose status writer is not among `alive_writers` (a clean exit unmatches at once).
   void keepWriters(const std::set<std::int64_t>& alive_writers);
