@@ -22,6 +22,7 @@
 #   scenes           40 table-top scenes of 2-4 objects (plane removal and clustering)
 #   near-confusers   60 queries of a held-out cup, which sensor noise makes a copy of the can or the mug
 #   benchmark-turbidN  tuning: the benchmark's objects and views, queries through turbid water (N = 1..3)
+#   wide, wide-turbidN tuning: the same objects, views and queries from almost the whole sphere at 0.4-1.2 m
 #   heldout*         held out: objrec-scansim presets heldout (ToF), heldout-structured, heldout-water1..3
 #   heldout-vs-1000  held out: the heldout queries against its views plus benchmark-1000's (~1,100 views)
 #   realscans-*      held out: real scans (Stanford bunny, Happy Buddha), each against views of the others, with
@@ -58,16 +59,22 @@ evaluate() {  # run dataset db [objrec-eval options...]
 levels="0.1:0.2,0.2:0.3,0.3:0.4"
 generate benchmark
 enrol benchmark
-evaluate benchmark benchmark benchmark --occlude "$levels"
+evaluate benchmark benchmark benchmark --occlude "$levels" --evidence "$out/benchmark.ev.csv"
 if [ "$mode" = all ] || [ "$mode" = heldout ]; then
-  # Tuning sets beside the benchmark: its objects and views, queries through turbid water.
-  for level in turbid1 turbid2 turbid3; do
-    if [ ! -f "$out/benchmark-$level/queries.csv" ]; then
-      echo "== rendering benchmark-$level"
-      "$bin/tests/datagen/objrec-datagen" --preset benchmark --noise "$level" --model-noise stereo \
-        --out "$out/benchmark-$level" --force --quiet
-    fi
-    evaluate "benchmark-$level" "benchmark-$level" benchmark --occlude "$levels"
+  # Tuning sets beside the benchmark: its objects and views, queries through turbid water; the wide preset (the same
+  # objects from almost the whole sphere at 0.4-1.2 m) with the same four noise levels.
+  generate wide
+  enrol wide
+  evaluate wide wide wide --occlude "$levels" --evidence "$out/wide.ev.csv"
+  for preset in benchmark wide; do
+    for level in turbid1 turbid2 turbid3; do
+      if [ ! -f "$out/$preset-$level/queries.csv" ]; then
+        echo "== rendering $preset-$level"
+        "$bin/tests/datagen/objrec-datagen" --preset "$preset" --noise "$level" --model-noise stereo \
+          --out "$out/$preset-$level" --force --quiet
+      fi
+      evaluate "$preset-$level" "$preset-$level" "$preset" --occlude "$levels" --evidence "$out/$preset-$level.ev.csv"
+    done
   done
   # Held-out sets: real meshes (Debian's libcgal-demo), ray cast with other sensor and water models.
   meshes="${OBJREC_MESHES:-$out/meshes}"
@@ -78,8 +85,14 @@ if [ "$mode" = all ] || [ "$mode" = heldout ]; then
       "$bin/tests/scansim/objrec-scansim" --preset "$preset" --meshes "$meshes" --out "$out/$preset" --force --quiet
     fi
     enrol "$preset"
-    evaluate "$preset" "$preset" "$preset" --occlude "$levels"
+    evaluate "$preset" "$preset" "$preset" --occlude "$levels" --evidence "$out/$preset.ev.csv"
   done
+  # The acceptance model refitted on the 8 tuning sets' evidence, and checked on the held-out sets' (it prints both;
+  # nothing is written: `--write my.yaml` would).
+  echo "== objrec-fit-acceptance: tuning sets -> held-out sets"
+  tuning=(); for f in benchmark wide {benchmark,wide}-turbid{1,2,3}; do tuning+=(--evidence "$out/$f.ev.csv"); done
+  heldout=(); for f in heldout heldout-structured heldout-water{1,2,3}; do heldout+=(--validate "$out/$f.ev.csv"); done
+  "$bin/clients/src/eval/objrec-fit-acceptance" "${tuning[@]}" "${heldout[@]}" --unknown-rejection 0.97
   # ~1,100 views: the held-out views plus benchmark-1000's as distractors.
   generate benchmark-1000
   if [ ! -f "$out/heldout-1000.db" ]; then
@@ -146,7 +159,8 @@ print()
 print(f"{'set':22} {'kind':8} {'level':10} {'identity':>8} {'right acc':>9} {'unk.rej':>7} {'pose e2e':>8} "
       f"{'RRE50':>6} {'p50 ms':>7} {'p95 ms':>7}")
 sets = [("benchmark", "tuning"), ("benchmark-turbid1", "tuning"), ("benchmark-turbid2", "tuning"),
-        ("benchmark-turbid3", "tuning"), ("heldout", "held-out"), ("heldout-structured", "held-out"),
+        ("benchmark-turbid3", "tuning"), ("wide", "tuning"), ("wide-turbid1", "tuning"), ("wide-turbid2", "tuning"),
+        ("wide-turbid3", "tuning"), ("heldout", "held-out"), ("heldout-structured", "held-out"),
         ("heldout-water1", "held-out"), ("heldout-water2", "held-out"), ("heldout-water3", "held-out"),
         ("heldout-vs-1000", "held-out")]
 for run, kind in sets:

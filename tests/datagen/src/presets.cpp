@@ -47,7 +47,7 @@ const std::vector<std::string> kBenchmarkObjects{"cereal_box", "book", "tea_box"
 }  // namespace
 
 std::vector<std::string> presetNames() {
-  return {"demo", "test-small", "benchmark", "benchmark-1000", "scenes", "near-confusers"};
+  return {"demo", "test-small", "benchmark", "benchmark-1000", "scenes", "near-confusers", "wide"};
 }
 
 DatasetSpec presetSpec(const std::string& name, const std::string& meshes_dir) {
@@ -81,6 +81,21 @@ DatasetSpec presetSpec(const std::string& name, const std::string& meshes_dir) {
     s.queries = 400;
     s.unknown_fraction = 0.15f;
     s.scenes = 0;
+  } else if (name == "wide") {
+    // The benchmark's objects seen from almost the whole sphere (from below too) at 0.4-1.2 m: a second tuning set
+    // whose views and distances the benchmark does not cover. Seed 5, so that its queries differ from the
+    // benchmark's (--seed overrides it).
+    s = presetSpec("benchmark", meshes_dir);
+    s.preset = name;
+    s.seed = 5;
+    s.view_sphere.elevation_min_deg = -80.f;
+    s.view_sphere.elevation_max_deg = 85.f;
+    s.view_sphere.radius_min_m = 0.4f;
+    s.view_sphere.radius_max_m = 1.2f;
+    s.query_pose.elevation_min_deg = -80.f;
+    s.query_pose.elevation_max_deg = 85.f;
+    s.query_pose.distance_min_m = 0.4f;
+    s.query_pose.distance_max_m = 1.2f;
   } else if (name == "scenes") {
     // Table-top scenes of the benchmark's objects (2-4 per scene, occluding each other, 15 % unknown).
     s.objects = kBenchmarkObjects;

@@ -326,6 +326,12 @@ TEST(datagenDataset, PresetsHaveTheDocumentedSizes) {
   EXPECT_EQ(presetSpec("scenes").queries, 0);
   EXPECT_GT(presetSpec("scenes").scenes, 20);
   EXPECT_EQ(presetSpec("near-confusers").unknown, std::vector<std::string>{"cup"});
+  const DatasetSpec wide = presetSpec("wide");  // the benchmark's objects, other views, distances and seed
+  EXPECT_EQ(wide.objects, bench.objects);
+  EXPECT_NE(wide.seed, bench.seed);
+  EXPECT_LT(wide.view_sphere.elevation_min_deg, bench.view_sphere.elevation_min_deg);
+  EXPECT_LT(wide.query_pose.distance_min_m, bench.query_pose.distance_min_m);
+  EXPECT_GT(wide.query_pose.distance_max_m, bench.query_pose.distance_max_m);
   const DatasetSpec demo = presetSpec("demo");
   EXPECT_EQ(demo.objects.size(), 6u);
   EXPECT_EQ(demo.unknown.size(), 1u);

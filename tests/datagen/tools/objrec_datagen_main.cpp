@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
   std::optional<float> unknown_fraction, voxel, variation, query_roll, query_offset, view_jitter, scene_visible, scene_gap;
   bool list = false, force = false, quiet = false;
   app.add_option("--out", out, "output dataset folder (created; must be empty unless --force)");
-  app.add_option("--preset", preset, "demo | test-small | benchmark | benchmark-1000 (default demo)");
+  app.add_option("--preset", preset, "demo | test-small | benchmark | benchmark-1000 | scenes | near-confusers | wide (default demo)");
   app.add_option("--objects", objects, "enrolled objects, comma-separated: catalogue shapes or mesh names in --meshes");
   app.add_option("--unknown", unknown, "objects that are not enrolled (queries labelled 'unknown'); 'none' for none");
   app.add_option("--views", views, "model views per enrolled object");
