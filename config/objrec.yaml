@@ -202,6 +202,8 @@ recognition:
     w_size: 0
     # x = unobserved_silhouette: unobserved model surface beyond the cluster's silhouette (not behind a cut) (range -1000 .. 1000)
     w_silhouette: 0
+    # x = -ln(1.02 - fitness): the seed's fitness, cluster points within verification.inlier_distance of the model (range -1000 .. 1000)
+    w_seed_fit: 0
     # the margin the model is given when no other object was scored (range 0 .. 1)
     lone_margin: 0.1
   # Sanity limits for every input cloud.

@@ -7,16 +7,17 @@ namespace objrec {
 
 const std::array<const char*, kAcceptanceFeatures>& acceptanceFeatureNames() {
   static const std::array<const char*, kAcceptanceFeatures> names{"fit", "surface", "unobserved", "free_space",
-                                                                  "residual", "margin", "size", "silhouette"};
+                                                                  "residual", "margin", "size", "silhouette",
+                                                                  "seed_fit"};
   return names;
 }
 
 const std::array<int, kAcceptanceFeatures>& acceptanceFeatureSigns() {
-  static const std::array<int, kAcceptanceFeatures> signs{+1, +1, -1, +1, -1, +1, +1, -1};
+  static const std::array<int, kAcceptanceFeatures> signs{+1, +1, -1, +1, -1, +1, +1, -1, +1};
   return signs;
 }
 
-AcceptanceVector acceptanceFeatures(const Evidence& e, std::size_t cluster_size) {
+AcceptanceVector acceptanceFeatures(const Evidence& e, std::size_t cluster_size, double fitness) {
   // Shares near 1 matter most (0.99 against 0.95 is the difference between a known and a look-alike): log-odds
   // like transforms spread them; the 0.02 keeps them finite.
   const auto near_one = [](double share) { return -std::log(1.02 - std::clamp(share, 0.0, 1.0)); };
@@ -28,7 +29,8 @@ AcceptanceVector acceptanceFeatures(const Evidence& e, std::size_t cluster_size)
           e.cluster_explained <= 0 ? 10.0 : e.noise_m > 1e-5 ? std::min(e.residual_m / e.noise_m, 10.0) : 1.0,
           std::clamp(e.margin, -1.0, 1.0),
           std::log10(double(std::max<std::size_t>(cluster_size, 1))),
-          std::clamp(e.unobserved_silhouette, 0.0, 1.0)};
+          std::clamp(e.unobserved_silhouette, 0.0, 1.0),
+          near_one(fitness)};
 }
 
 double acceptanceProbability(const AcceptanceParams& params, const AcceptanceVector& x) {

@@ -171,7 +171,8 @@ void visitConfig(Config& c, V& v) {
         "x = residual_m / noise_m: RMS distance of the explained points, in noise sigmas (10 if none)",
         "x = margin: identity-score lead over the next object (lone_margin if none was scored)",
         "x = log10(cluster points)",
-        "x = unobserved_silhouette: unobserved model surface beyond the cluster's silhouette (not behind a cut)"};
+        "x = unobserved_silhouette: unobserved model surface beyond the cluster's silhouette (not behind a cut)",
+        "x = -ln(1.02 - fitness): the seed's fitness, cluster points within verification.inlier_distance of the model"};
     static std::array<std::string, kAcceptanceFeatures> keys;
     for (std::size_t k = 0; k < kAcceptanceFeatures; ++k) {
       keys[k] = std::string("w_") + acceptanceFeatureNames()[k];

@@ -70,6 +70,9 @@ std::vector<Row> readEvidence(const std::string& path) {
   const bool has_silhouette = col.count("unobserved_silhouette") > 0;
   if (!has_silhouette)
     std::cerr << "objrec-fit-acceptance: " << path << " has no column 'unobserved_silhouette': its silhouette feature is 0\n";
+  const bool has_fitness = col.count("fitness") > 0;
+  if (!has_fitness)
+    std::cerr << "objrec-fit-acceptance: " << path << " has no column 'fitness': its seed_fit feature is that of a fitness of 0\n";
   std::vector<Row> rows;
   std::size_t line_no = 1;
   while (std::getline(in, line)) {
@@ -100,7 +103,7 @@ std::vector<Row> readEvidence(const std::string& path) {
     r.level = f[col.at("level")];
     r.enrolled = f[col.at("object")] != "unknown";
     r.positive = f[col.at("identity_right")] == "1";
-    r.x = objrec::acceptanceFeatures(e, std::size_t(std::max(1.0, num("cluster_size"))));
+    r.x = objrec::acceptanceFeatures(e, std::size_t(std::max(1.0, num("cluster_size"))), has_fitness ? num("fitness") : 0.0);
     rows.push_back(r);
   }
   if (rows.empty()) throw Error(ErrorCode::InvalidInput, path + " holds no rows");

@@ -25,7 +25,8 @@ namespace objrec {
 ///   margin       margin                         identity-score lead over the next object (AcceptanceParams::lone_margin if none was scored)
 ///   size         log10(cluster points)
 ///   silhouette   unobserved_silhouette          unobserved surface beyond the cluster's silhouette (not a cut)
-constexpr std::size_t kAcceptanceFeatures = 8;
+///   seed_fit     -ln(1.02 - fitness)            the seed's fitness (cluster points within verification.inlier_distance)
+constexpr std::size_t kAcceptanceFeatures = 9;
 using AcceptanceVector = std::array<double, kAcceptanceFeatures>;
 
 /// Names of the features, in order (also the config keys of their weights, prefixed "w_").
@@ -37,7 +38,9 @@ const std::array<const char*, kAcceptanceFeatures>& acceptanceFeatureNames();
 /// could score high on the intercept alone.
 const std::array<int, kAcceptanceFeatures>& acceptanceFeatureSigns();
 
-AcceptanceVector acceptanceFeatures(const Evidence& evidence, std::size_t cluster_size);
+/// `fitness` is the seed's fitness of the same pose (CandidateScore::fitness). Unlike cluster_explained, its inlier
+/// distance is a constant, not scaled from the measured noise, so a noise model unlike the tuning sets' moves it less.
+AcceptanceVector acceptanceFeatures(const Evidence& evidence, std::size_t cluster_size, double fitness);
 
 /// sigma(bias + weights . features): the probability that the candidate is the right object.
 double acceptanceProbability(const AcceptanceParams& params, const AcceptanceVector& features);

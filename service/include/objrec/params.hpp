@@ -203,8 +203,8 @@ struct ScoringParams {
 /// its own surface unobserved and fits it less tightly.
 struct AcceptanceParams {
   double bias = 0.7794967;
-  ///                              fit     surface  unobserved  free_space  residual   margin  size silhouette
-  std::array<double, 8> weights{0.9750128, 0.0, -6.992158, 0.0, -3.487334, 9.690441, 0.0, 0.0};
+  ///                              fit     surface  unobserved  free_space  residual   margin  size silhouette seed_fit
+  std::array<double, 9> weights{0.9750128, 0.0, -6.992158, 0.0, -3.487334, 9.690441, 0.0, 0.0, 0.0};
   /// The margin the model is given when no other object was scored (a one-object database, a shortlist of one):
   /// nothing was measured, so a value between the unknown objects' typical margin (0.06) and the right objects'
   /// (0.18) on the tuning sets, their 75th and 25th percentiles.

@@ -52,7 +52,7 @@ void decide(ClusterJob& job) {
     c.evidence.margin = k == 0 ? result.evidence.margin : c.identity_score - best.identity_score;
     Evidence for_model = c.evidence;
     if (result.candidates.size() == 1) for_model.margin = params.acceptance.lone_margin;
-    c.evidence.acceptance = acceptanceProbability(params.acceptance, acceptanceFeatures(for_model, job.cluster.cloud.size()));
+    c.evidence.acceptance = acceptanceProbability(params.acceptance, acceptanceFeatures(for_model, job.cluster.cloud.size(), c.fitness));
     if (params.scoring.decide_by == ScoreKind::Calibrated) c.score = c.evidence.acceptance;
   }
   result.evidence.acceptance = result.candidates.front().evidence.acceptance;
