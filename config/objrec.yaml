@@ -508,6 +508,62 @@ underwater:
     radius: 0.05
     # tangent planes closer than this give no distance [deg] (range 0 .. 90)
     min_angle_deg: 0.05
+  # Stereo cylinder fits (seed 3.4): RANSAC, PSO, DE with the distance of eq. 6-8, then least squares.
+  cylinder_fit:
+    # w of eq. 8: w d_E [m] + (1 - w) d_N [rad]; 1 = no normals (range 0 .. 1)
+    weight: 0.9
+    # inlier threshold on eq. 8 (range 1e-06 .. 10)
+    threshold: 0.01
+    # PCA normal neighbourhood when the cloud has none [m] (range 0.0001 .. 10)
+    normal_radius: 0.015
+    # smallest radius searched [m] (range 0 .. 100)
+    radius_min: 0.01
+    # largest radius searched [m] (range 0.0001 .. 100)
+    radius_max: 0.2
+    # known radius: search window +- this, and the check [m] (range 0 .. 100)
+    radius_tolerance: 0.005
+    # candidates are scored on this many points (seeded draw); 0 = all (range 0 .. 1e+08)
+    score_points: 2000
+    # fewer finite points is an error (range 3 .. 1e+08)
+    min_points: 20
+    # least-squares rounds on the inliers; 0 = none (range 0 .. 100)
+    refine_rounds: 2
+    # Levenberg-Marquardt iterations per round (range 1 .. 1000)
+    refine_iterations: 10
+    # random seed (range 0 .. 1e+09)
+    seed: 1
+    # PSO / DE start from cylinders of random oriented point pairs, not uniform draws
+    sample_init: true
+    # RANSAC on pairs of oriented points.
+    ransac:
+      # hypotheses at most (range 1 .. 1000000)
+      max_iterations: 1000
+      # hypotheses at least (range 1 .. 1000000)
+      min_iterations: 50
+      # stop once an all-inlier sample was drawn with this probability (range 0 .. 1)
+      confidence: 0.999
+    # Particle swarm over axis point, axis angles and radius.
+    pso:
+      # swarm size (range 2 .. 10000)
+      particles: 20
+      # swarm updates (range 1 .. 100000)
+      iterations: 50
+      # velocity kept per update (range 0 .. 2)
+      inertia: 0.7298
+      # pull towards a particle's own best (range 0 .. 5)
+      cognitive: 1.49618
+      # pull towards the swarm's best (range 0 .. 5)
+      social: 1.49618
+    # Differential evolution DE/rand/1/bin over the same parameters.
+    de:
+      # members (range 4 .. 10000)
+      population: 20
+      # generations (range 1 .. 100000)
+      generations: 50
+      # F: scale of the difference vector (range 0 .. 2)
+      differential: 0.6
+      # CR: share of coordinates from the mutant (range 0 .. 1)
+      crossover: 0.9
   # optional mask image (255 = the vehicle's own arm) ROI_shape ignores; empty = none
   exclusion_mask: ""
 # DDS settings of every objrec program (objrec_dds).

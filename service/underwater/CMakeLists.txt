@@ -10,11 +10,20 @@ add_library(objrec_underwater
   src/box_pose.cpp
   src/dataset.cpp
   src/underwater_config.cpp
+  src/cylinder_fit.cpp
+  src/cylinder_synth.cpp
 )
 target_include_directories(objrec_underwater PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(objrec_underwater
   PUBLIC objrec_core Eigen3::Eigen opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d yaml-cpp)
+
+# objrec_underwater_pcl: PCL's SACMODEL_CYLINDER, the reference of the stereo cylinder fits, behind an Eigen-only
+# header; the tool and the tests link it, objrec_underwater does not.
+add_library(objrec_underwater_pcl src/pcl_cylinder.cpp)
+target_link_libraries(objrec_underwater_pcl PUBLIC objrec_underwater PRIVATE ${PCL_LIBRARIES})
+target_include_directories(objrec_underwater_pcl SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(objrec_underwater_pcl PRIVATE ${PCL_DEFINITIONS})
 
 # objrec-underwater: detect in one image, or score a labelled image dataset (TrashCan, SUIM).
 add_executable(objrec-underwater tools/underwater_main.cpp)
@@ -22,3 +31,5 @@ target_link_libraries(objrec-underwater PRIVATE objrec_underwater objrec_cli_com
                                                 nlohmann_json::nlohmann_json spdlog::spdlog)
 # --db/--object read a cylinder primitive's radius from the model database (the library itself stays DB-free).
 target_link_libraries(objrec-underwater PRIVATE objrec_model_db)
+# fit-cylinder / bench-cylinder: PCL's cylinder segmentation as the reference.
+target_link_libraries(objrec-underwater PRIVATE objrec_underwater_pcl)

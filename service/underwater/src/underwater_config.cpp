@@ -21,6 +21,8 @@ void validateUnderwaterParams(const UnderwaterParams& params) {
   if (params.area.open_size > 0 && params.area.open_size % 2 == 0) bad("area.open_size", "must be odd or 0");
   if (params.shape.close_size > 0 && params.shape.close_size % 2 == 0) bad("shape.close_size", "must be odd or 0");
   if (!(params.shape.min_area < params.shape.max_area)) bad("shape.min_area", "must be below max_area");
+  if (!(params.cylinder_fit.common.radius_min < params.cylinder_fit.common.radius_max))
+    bad("cylinder_fit.radius_min", "must be below radius_max");
 }
 
 namespace {

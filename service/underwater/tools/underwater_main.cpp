@@ -6,6 +6,9 @@
 //                            [--exclusion MASK] [--config F] [--set KEY=VALUE]...
 //   objrec-underwater eval --dataset DIR [--detector ...] [--predictions OUT.csv] [--report OUT.json]
 //                          [--per-group] [--config F] [--set KEY=VALUE]...
+//   objrec-underwater fit-cylinder --cloud F.pcd [--method ransac|pso|de|pcl|all] [--radius R | --db DB --object NAME]
+//                                  [--mask M.png] [--max-z Z] [--remove-plane] [--json] [--config F] [--set KEY=VALUE]...
+//   objrec-underwater bench-cylinder [--clouds N] [--first-seed S] [--points P] [--method ...] [--known-radius] [--json]
 //   objrec-underwater print-config [--config F] [--set KEY=VALUE]...
 //
 // --config: a YAML file with an `underwater:` section (config/objrec.yaml); --set overrides one key of the
@@ -14,9 +17,13 @@
 // add-primitive` (the database is opened read-only). Exit codes as every objrec tool (--help).
 #include "cli_common.hpp"
 
+#include "objrec/cloud_io.hpp"
 #include "objrec/error.hpp"
+#include "objrec/features.hpp"
 #include "objrec/model_db.hpp"
+#include "objrec/underwater/cylinder_fit.hpp"
 #include "objrec/underwater/dataset.hpp"
+#include "objrec/underwater/pcl_cylinder.hpp"
 #include "objrec/underwater/underwater.hpp"
 #include "objrec/underwater/underwater_config.hpp"
 
@@ -173,6 +180,60 @@ nlohmann::json poseJson(const Eigen::Isometry3d& T) {
   return {t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()};
 }
 
+
+// ---- Stereo cylinder fits (seed 3.4) ------------------------------------------------------------------------
+
+std::vector<std::string> fitMethods(const std::string& method) {
+  if (method == "all") return {"ransac", "pso", "de", "pcl"};
+  return {method};
+}
+
+CylinderFit runFit(const std::string& method, const Cloud3f& points, const Cloud3f& normals, const CylinderFitConfig& cfg,
+                   std::optional<double> known) {
+  if (method == "pcl") return fitCylinderPcl(points, normals, cfg, known);
+  const CylinderMethod m = method == "ransac" ? CylinderMethod::Ransac : method == "pso" ? CylinderMethod::Pso : CylinderMethod::De;
+  return fitCylinder(points, normals, m, cfg, known);
+}
+
+nlohmann::json fitJson(const std::string& method, const CylinderFit& f) {
+  const auto& c = f.cylinder;
+  nlohmann::json j = {{"method", method},
+                      {"valid", f.valid},
+                      {"reason", f.reason},
+                      {"radius_m", c.radius},
+                      {"axis_point_m", {c.point.x(), c.point.y(), c.point.z()}},
+                      {"axis_direction", {c.direction.x(), c.direction.y(), c.direction.z()}},
+                      {"points", f.points},
+                      {"dropped", f.dropped},
+                      {"inliers", f.inliers},
+                      {"inlier_share", f.inlier_share},
+                      {"rms_m", f.rms},
+                      {"iterations", f.iterations},
+                      {"evaluations", f.evaluations},
+                      {"ms_fit", f.ms_fit}};
+  if (f.known_radius) {
+    j["known_radius_m"] = *f.known_radius;
+    j["radius_ok"] = f.radius_ok;
+  }
+  return j;
+}
+
+void printFit(const std::string& method, const CylinderFit& f) {
+  const auto& c = f.cylinder;
+  std::printf("%-6s %s r %.2f mm  axis (%.4f %.4f %.4f) dir (%.4f %.4f %.4f)  inliers %zu/%zu (%.1f %%) rms %.2f mm  iterations %d "
+              "evaluations %lld  %.2f ms%s%s\n",
+              method.c_str(), f.valid ? "ok " : "BAD", c.radius * 1e3, c.point.x(), c.point.y(), c.point.z(), c.direction.x(),
+              c.direction.y(), c.direction.z(), f.inliers, f.points, 100 * f.inlier_share, f.rms * 1e3, f.iterations, f.evaluations,
+              f.ms_fit, f.reason.empty() ? "" : "  ", f.reason.c_str());
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -212,6 +273,37 @@ int main(int argc, char** argv) {
   ev->add_option("--predictions", predictions, "CSV: image,instance,x0,y0,x1,y1,score (one row `none` per empty frame)");
   ev->add_option("--report", report, "JSON report: totals, per group, per frame, timings");
   ev->add_flag("--per-group", per_group, "also print the figures of each group (TrashCan video)");
+  CLI::App* fc = app.add_subcommand("fit-cylinder", "fit a cylinder to a (masked) stereo cloud: RANSAC, PSO, DE, PCL (seed 3.4)");
+  common(fc);
+  std::string cloud_path, mask_path, method = "all";
+  double max_z = 0;
+  bool remove_plane = false;
+  fc->add_option("--cloud", cloud_path, "point cloud (.pcd / .ply), camera frame [m]")->required();
+  fc->add_option("--method", method, "ransac | pso | de | pcl (PCL's SACMODEL_CYLINDER, the reference) | all")
+      ->check(CLI::IsMember({"ransac", "pso", "de", "pcl", "all"}));
+  auto* fc_radius = fc->add_option("--radius", radius, "known radius [m]: search within cylinder_fit.radius_tolerance of it, and check");
+  auto* fc_db = fc->add_option("--db", db_path, "model database: with --object, the known radius of an enrolled cylinder");
+  auto* fc_obj = fc->add_option("--object", object, "a cylinder primitive of --db");
+  fc_db->excludes(fc_radius);
+  fc_obj->excludes(fc_radius);
+  fc->add_option("--mask", mask_path, "detection mask (PNG, 255 = inside) of an organized cloud's size: fit only its points");
+  fc->add_option("--max-z", max_z, "keep points with 0 < z <= this [m] (PCL's tutorial: 1.5); 0 = all");
+  fc->add_flag("--remove-plane", remove_plane, "remove the dominant plane first (PCL's tutorial: a table under the object)");
+  fc->add_flag("--json", json, "print the fits as JSON");
+  CLI::App* bc = app.add_subcommand("bench-cylinder", "the cylinder fits on generated stereo clouds of pipes with known truth");
+  common(bc);
+  int clouds = 20, first_seed = 1000, bench_points = 20000;
+  double outlier_share = 0.1, disparity_sigma = 0.2;
+  bool known_radius = false;
+  bc->add_option("--clouds", clouds, "number of generated clouds")->check(CLI::Range(1, 100000));
+  bc->add_option("--first-seed", first_seed, "seed of the first cloud (settings were chosen on seeds 1-20; report on 1000 on)");
+  bc->add_option("--points", bench_points, "surface points per cloud")->check(CLI::Range(10, 10000000));
+  bc->add_option("--outliers", outlier_share, "outliers as a share of the surface points")->check(CLI::Range(0.0, 10.0));
+  bc->add_option("--disparity-sigma", disparity_sigma, "[px] disparity noise of the simulated rig (f 800 px, baseline 0.12 m)")
+      ->check(CLI::Range(0.0, 100.0));
+  bc->add_option("--method", method, "ransac | pso | de | pcl | all")->check(CLI::IsMember({"ransac", "pso", "de", "pcl", "all"}));
+  bc->add_flag("--known-radius", known_radius, "give every fit the true radius (an enrolled primitive's)");
+  bc->add_flag("--json", json, "print the figures as JSON");
   CLI::App* pc = app.add_subcommand("print-config", "print the underwater section (with --config and --set applied)");
   common(pc);
   app.footer(cli::exitCodeHelp());
@@ -314,6 +406,138 @@ int main(int argc, char** argv) {
                     << " score " << dj["score"] << "\n";
         if (out.detections.empty()) std::cout << "no detection\n";
       }
+      return 0;
+    }
+
+    if (fc->parsed()) {
+      if (db_path.empty() != object.empty())
+        throw Error(ErrorCode::InvalidInput, "--db and --object go together (the cylinder primitive OBJECT of database DB)");
+      if (fc_radius->count() > 0 && !(radius > 0 && std::isfinite(radius)))
+        throw Error(ErrorCode::InvalidInput, "--radius must be a positive number of metres, not " + std::to_string(radius));
+      std::optional<double> known;
+      if (radius > 0) known = radius;
+      if (!object.empty()) {
+        const Primitive prim = loadPrimitive(db_path, object);
+        if (prim.shape != PrimitiveShape::Cylinder)
+          throw Error(ErrorCode::InvalidInput, "object '" + object + "' is a box, not a cylinder: fit-cylinder needs a cylinder's radius");
+        known = prim.radius;
+      }
+      const PointCloud cloud = loadCloud(cloud_path);
+      cv::Mat mask;
+      if (!mask_path.empty()) {
+        if (!std::filesystem::exists(mask_path)) throw Error(ErrorCode::NotFound, "mask '" + mask_path + "' does not exist");
+        mask = cv::imread(mask_path, cv::IMREAD_GRAYSCALE);
+        if (mask.empty()) throw Error(ErrorCode::InvalidInput, "mask '" + mask_path + "' cannot be decoded");
+        if (!cloud.organized() || mask.cols != int(cloud.width) || mask.rows != int(cloud.height))
+          throw Error(ErrorCode::InvalidInput, "mask '" + mask_path + "' is " + std::to_string(mask.cols) + "x" + std::to_string(mask.rows) +
+                                                   ", the cloud " + std::to_string(cloud.width) + "x" + std::to_string(cloud.height) +
+                                                   (cloud.organized() ? "" : " (not organized: a mask needs one point per pixel)"));
+      }
+      // The cloud restricted to the mask and to 0 < z <= max-z, finite points only.
+      Cloud3f pts;
+      for (std::size_t i = 0; i < cloud.points.size(); ++i) {
+        const auto& p = cloud.points[i];
+        if (!p.allFinite()) continue;
+        if (max_z > 0 && !(p.z() > 0 && p.z() <= max_z)) continue;
+        if (!mask.empty() && mask.at<uchar>(int(i / cloud.width), int(i % cloud.width)) < 128) continue;
+        pts.push_back(p);
+      }
+      if (pts.size() < std::size_t(params.cylinder_fit.common.min_points))
+        throw Error(ErrorCode::InvalidInput, "cloud '" + cloud_path + "': " + std::to_string(pts.size()) + " of its " +
+                                                 std::to_string(cloud.points.size()) + " points are finite" +
+                                                 (mask.empty() && max_z <= 0 ? "" : " and inside the mask / max-z") +
+                                                 "; a cylinder fit needs at least " +
+                                                 std::to_string(params.cylinder_fit.common.min_points));
+      // Normals once, shared by every method (PCA over normal_radius, towards the camera centre).
+      auto t0 = Clock::now();
+      Cloud3f normals = estimateNormals(pts, float(params.cylinder_fit.common.normal_radius), Eigen::Vector3f::Zero());
+      const double ms_normals = msSince(t0);
+      nlohmann::json j;
+      j["cloud"] = cloud_path;
+      j["points"] = pts.size();
+      j["ms_normals"] = ms_normals;
+      if (remove_plane) {
+        Eigen::Vector4d plane = Eigen::Vector4d::Zero();
+        const auto keep = removeDominantPlane(pts, normals, 0.03, 0.1, 100, &plane);  // the tutorial's settings
+        Cloud3f p2, n2;
+        for (auto i : keep) {
+          p2.push_back(pts[i]);
+          n2.push_back(normals[i]);
+        }
+        j["plane"] = {plane(0), plane(1), plane(2), plane(3)};
+        j["points_off_plane"] = p2.size();
+        pts.swap(p2);
+        normals.swap(n2);
+      }
+      if (!json) {
+        std::printf("%s: %zu points%s, normals %.1f ms\n", cloud_path.c_str(), pts.size(), remove_plane ? " off the plane" : "", ms_normals);
+      }
+      j["fits"] = nlohmann::json::array();
+      for (const auto& m : fitMethods(method)) {
+        const CylinderFit f = runFit(m, pts, normals, params.cylinder_fit, known);
+        j["fits"].push_back(fitJson(m, f));
+        if (!json) printFit(m, f);
+      }
+      if (json) std::cout << j.dump(2) << "\n";
+      return 0;
+    }
+    if (bc->parsed()) {
+      SyntheticCylinderParams sp;
+      sp.points = bench_points;
+      sp.outlier_share = outlier_share;
+      sp.disparity_sigma_px = disparity_sigma;
+      const auto methods = fitMethods(method);
+      struct Acc {
+        std::vector<double> radius_mm, angle_deg, offset_mm, share, ms;
+        int valid = 0;
+      };
+      std::map<std::string, Acc> acc;
+      std::vector<double> ms_normals;
+      for (int k = 0; k < clouds; ++k) {
+        const SyntheticCylinderCloud sc = makeSyntheticCylinder(sp, unsigned(first_seed + k));
+        auto t0 = Clock::now();
+        const Cloud3f normals = estimateNormals(sc.points, float(params.cylinder_fit.common.normal_radius), Eigen::Vector3f::Zero());
+        ms_normals.push_back(msSince(t0));
+        for (const auto& m : methods) {
+          const CylinderFit f = runFit(m, sc.points, normals, params.cylinder_fit,
+                                       known_radius ? std::optional<double>(sc.truth.radius) : std::nullopt);
+          Acc& a = acc[m];
+          a.radius_mm.push_back(std::abs(f.cylinder.radius - sc.truth.radius) * 1e3);
+          a.angle_deg.push_back(axisAngle(f.cylinder.direction, sc.truth.direction) * 180 / M_PI);
+          a.offset_mm.push_back(axisOffset(f.cylinder, sc.truth, sc.truth.point) * 1e3);
+          a.share.push_back(f.inlier_share);
+          a.ms.push_back(f.ms_fit);
+          a.valid += f.valid;
+          spdlog::debug("cloud {} {}: r {:.1f} mm (true {:.1f}), axis {:.2f} deg, {:.1f} ms", first_seed + k, m, f.cylinder.radius * 1e3,
+                        sc.truth.radius * 1e3, a.angle_deg.back(), f.ms_fit);
+        }
+      }
+      nlohmann::json j;
+      j["clouds"] = clouds;
+      j["first_seed"] = first_seed;
+      j["points"] = bench_points;
+      j["outliers"] = outlier_share;
+      j["disparity_sigma_px"] = disparity_sigma;
+      j["known_radius"] = known_radius;
+      j["ms_normals_median"] = median(ms_normals);
+      if (!json)
+        std::printf("%d clouds from seed %d: %d surface points + %.0f %% outliers, disparity sigma %.2f px%s; normals %.1f ms median\n"
+                    "method  radius err mm (med/p90)  axis err deg (med/p90)  axis offset mm (med)  inlier share (med)  ms (med/p90)  valid\n",
+                    clouds, first_seed, bench_points, 100 * outlier_share, disparity_sigma, known_radius ? ", known radius" : "",
+                    median(ms_normals));
+      for (const auto& m : methods) {
+        const Acc& a = acc[m];
+        j["methods"][m] = {{"radius_error_mm_median", median(a.radius_mm)}, {"radius_error_mm_p90", percentile(a.radius_mm, 0.9)},
+                           {"axis_error_deg_median", median(a.angle_deg)},  {"axis_error_deg_p90", percentile(a.angle_deg, 0.9)},
+                           {"axis_offset_mm_median", median(a.offset_mm)},  {"inlier_share_median", median(a.share)},
+                           {"ms_median", median(a.ms)},                      {"ms_p90", percentile(a.ms, 0.9)},
+                           {"valid", a.valid}};
+        if (!json)
+          std::printf("%-7s %8.2f / %-8.2f %14.2f / %-8.2f %14.2f %18.3f %12.2f / %-7.2f %3d/%d\n", m.c_str(), median(a.radius_mm),
+                      percentile(a.radius_mm, 0.9), median(a.angle_deg), percentile(a.angle_deg, 0.9), median(a.offset_mm),
+                      median(a.share), median(a.ms), percentile(a.ms, 0.9), a.valid, clouds);
+      }
+      if (json) std::cout << j.dump(2) << "\n";
       return 0;
     }
 
