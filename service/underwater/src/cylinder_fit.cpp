@@ -93,6 +93,12 @@ struct Model {
   double r;
 };
 
+// acos on [0, 1] by Abramowitz & Stegun 4.4.45, within 7e-5 rad (0.004 degrees): the search evaluates eq. 7
+// millions of times, and std::acos was most of its time.
+inline double acosUnit(double x) {
+  return std::sqrt(1 - x) * (1.5707288 + x * (-0.2121144 + x * (0.0742610 - 0.0187293 * x)));
+}
+
 // Scores a model over `idx` (empty = all points) by eq. 8 truncated at thr (MSAC); counts the inliers.
 struct Scorer {
   const Data& data;
@@ -108,7 +114,7 @@ struct Scorer {
     if (d >= thr || w == 1) return d;
     if (!(rho > 0)) return thr;
     const double cosine = std::min(1.0, std::abs(data.n[i].dot(radial)) / rho);
-    return d + (1 - w) * std::acos(cosine);       // eq. 7-8: min(alpha, pi - alpha) = acos |cos alpha|
+    return d + (1 - w) * acosUnit(cosine);        // eq. 7-8: min(alpha, pi - alpha) = acos |cos alpha|
   }
   double score(const Model& m, const std::vector<std::uint32_t>& idx, std::size_t* inliers) const {
     double s = 0;
@@ -213,7 +219,7 @@ Model refine(const Data& data, const std::vector<std::uint32_t>& in, Model m, in
         f = fn;
         lambda = std::max(1e-9, lambda * 0.1);
         improved = true;
-        if (gain < 1e-12 * (1 + f)) return m;
+        if (gain < 1e-8 * f) return m;  // converged: the cost moves by less than 1e-8 of itself
       } else {
         lambda *= 10;
       }
@@ -517,8 +523,11 @@ CylinderFit fitCylinder(const Cloud3f& points, const Cloud3f& normals, CylinderM
   std::vector<std::uint32_t> in = inliersOf(sc, m);
   for (int round = 0; round < cp.refine_rounds; ++round) {
     const Model r = refine(data, in, m, cp.refine_iterations);
+    // A round that leaves the radius limits (a few inliers on a flat patch fit any large cylinder) or loses half
+    // the inliers ran off: keep the model before it.
+    if (r.r < cp.radius_min || r.r > cp.radius_max) break;
     std::vector<std::uint32_t> rin = inliersOf(sc, r);
-    if (rin.size() < in.size() / 2) break;  // the refinement ran off: keep the search's model
+    if (rin.size() < in.size() / 2) break;
     m = r;
     in = std::move(rin);
   }

@@ -2,7 +2,9 @@
 // the predictions CSV with the columns scripts outside the project read; detect takes a cylinder's radius from
 // a primitive of a real model database (--db/--object).
 #include "cylinder_scene.hpp"
+#include "objrec/cloud_io.hpp"
 #include "objrec/model_db.hpp"
+#include "objrec/underwater/cylinder_fit.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -12,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
@@ -205,4 +208,45 @@ TEST(Cli, DetectGivesTheMonoPoseOfAnEnrolledBox) {
   EXPECT_EQ(out.rfind("box ", 0), 0u) << out;
   EXPECT_EQ(out.find("null"), std::string::npos) << out;
   fs::remove_all(dir);
+}
+
+// fit-cylinder on bad clouds: a clear message and exit 2 (3 for a missing file), never a crash; on a generated pipe
+// the JSON carries every method's radius, axis, inlier share, iterations and time, and a known radius is checked.
+TEST(Cli, FitCylinderRefusesBadCloudsAndReportsEveryMethod) {
+  const auto dir = std::filesystem::temp_directory_path() / ("objrec_uw_cyl_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  objrec::saveCloud((dir / "nan.pcd").string(), objrec::Points3f(300, Eigen::Vector3f(nan, nan, nan)));
+  objrec::saveCloud((dir / "few.pcd").string(), objrec::Points3f{{0, 0, 1}, {0.1f, 0, 1}, {0, 0.1f, 1}});
+  std::ofstream((dir / "empty.pcd").string()).close();
+  const auto pipe = objrec::underwater::makeSyntheticCylinder(objrec::underwater::SyntheticCylinderParams{}, 4);
+  objrec::saveCloud((dir / "pipe.pcd").string(), pipe.points);
+  cv::imwrite((dir / "mask.png").string(), cv::Mat(48, 64, CV_8UC1, cv::Scalar(255)));
+  std::string out, err;
+  EXPECT_EQ(run("fit-cylinder --cloud " + (dir / "missing.pcd").string(), &out), 3) << out;
+  EXPECT_NE(run("fit-cylinder --cloud " + (dir / "empty.pcd").string(), &out), 0) << out;
+  EXPECT_EQ(run("fit-cylinder --cloud " + (dir / "nan.pcd").string(), &out), 2) << out;
+  EXPECT_NE(out.find("0 of its 300 points are finite"), std::string::npos) << out;
+  EXPECT_EQ(run("fit-cylinder --cloud " + (dir / "few.pcd").string() + " --method pso", &out), 2) << out;
+  EXPECT_NE(out.find("needs at least 20"), std::string::npos) << out;
+  EXPECT_EQ(run("fit-cylinder --cloud " + (dir / "pipe.pcd").string() + " --mask " + (dir / "mask.png").string(), &out), 2) << out;
+  EXPECT_NE(out.find("not organized"), std::string::npos) << out;
+  EXPECT_EQ(run("fit-cylinder --cloud " + (dir / "pipe.pcd").string() + " --radius -1", &out), 2) << out;
+
+  ASSERT_EQ(run("fit-cylinder --json --cloud " + (dir / "pipe.pcd").string() + " --radius " + std::to_string(pipe.truth.radius), &out, &err), 0)
+      << err;
+  const auto j = nlohmann::json::parse(out);
+  ASSERT_EQ(j["fits"].size(), 4u);
+  for (const auto& f : j["fits"]) {
+    SCOPED_TRACE(f["method"].get<std::string>());
+    EXPECT_TRUE(f["valid"].get<bool>()) << f.dump();
+    EXPECT_TRUE(f["radius_ok"].get<bool>());
+    EXPECT_NEAR(f["radius_m"].get<double>(), pipe.truth.radius, 3e-3);
+    const Eigen::Vector3d d(f["axis_direction"][0], f["axis_direction"][1], f["axis_direction"][2]);
+    EXPECT_LT(objrec::underwater::axisAngle(d, pipe.truth.direction), 2 * M_PI / 180);
+    EXPECT_GT(f["inlier_share"].get<double>(), 0.25);  // this pipe is at 1.9 m: depth noise ~8 mm against a 10 mm band
+    EXPECT_GT(f["ms_fit"].get<double>(), 0);
+    EXPECT_TRUE(f.contains("iterations") && f.contains("axis_point_m"));
+  }
+  std::filesystem::remove_all(dir);
 }
