@@ -232,6 +232,15 @@ TEST(Cli, FitCylinderRefusesBadCloudsAndReportsEveryMethod) {
   EXPECT_EQ(run("fit-cylinder --cloud " + (dir / "pipe.pcd").string() + " --mask " + (dir / "mask.png").string(), &out), 2) << out;
   EXPECT_NE(out.find("not organized"), std::string::npos) << out;
   EXPECT_EQ(run("fit-cylinder --cloud " + (dir / "pipe.pcd").string() + " --radius -1", &out), 2) << out;
+  // The mask restricts an organized cloud (PCL's 640x480 mug): an empty mask leaves no point, a wrong size is refused.
+  const std::string mug = std::string(OBJREC_SHARED_DATA) + "/pcl/table_scene_mug_stereo_textured.pcd";
+  if (std::filesystem::exists(mug)) {
+    cv::imwrite((dir / "none.png").string(), cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)));
+    EXPECT_EQ(run("fit-cylinder --cloud " + mug + " --mask " + (dir / "none.png").string(), &out), 2) << out;
+    EXPECT_NE(out.find("inside the mask"), std::string::npos) << out;
+    EXPECT_EQ(run("fit-cylinder --cloud " + mug + " --mask " + (dir / "mask.png").string(), &out), 2) << out;
+    EXPECT_NE(out.find("is 64x48, the cloud 640x480"), std::string::npos) << out;
+  }
 
   ASSERT_EQ(run("fit-cylinder --json --cloud " + (dir / "pipe.pcd").string() + " --radius " + std::to_string(pipe.truth.radius), &out, &err), 0)
       << err;

@@ -224,3 +224,29 @@ TEST(CylinderFitMug, EveryMethodAgreesWithPclOnTheMug) {
     EXPECT_GT(f.inlier_share, 0.2);
   }
 }
+
+// The masked cloud of issue 11: the mug's pixels of the organized 640x480 cloud (those within 8 cm of the tutorial's
+// axis point, as a detection's mask would give them), no table removal; the table points left in it are outliers.
+TEST(CylinderFitMug, TheMaskedCloudGivesTheSameMug) {
+  const std::string path = std::string(OBJREC_SHARED_DATA) + "/pcl/table_scene_mug_stereo_textured.pcd";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent";
+  const PointCloud cloud = loadCloud(path);
+  ASSERT_TRUE(cloud.organized());
+  const Eigen::Vector3f centre(0.0452105f, 0.0924601f, 0.790215f);
+  Cloud3f masked;
+  for (const auto& p : cloud.points)
+    if (p.allFinite() && (p - centre).norm() < 0.08f) masked.push_back(p);
+  ASSERT_GT(masked.size(), 3000u);
+  const CylinderFitConfig cfg;
+  const Cloud3f n = normalsOf(masked, cfg);
+  const CylinderFit pcl = fitCylinderPcl(masked, n, cfg);
+  for (CylinderMethod m : kMethods) {
+    const CylinderFit f = fitCylinder(masked, n, m, cfg);
+    std::printf("masked %-6s r %.2f mm, %.2f deg from PCL's axis, %.1f %% of %zu points inliers, %.1f ms (PCL r %.2f mm, %.1f ms)\n",
+                toString(m), f.cylinder.radius * 1e3, axisAngle(f.cylinder.direction, pcl.cylinder.direction) / kDeg,
+                100 * f.inlier_share, f.points, f.ms_fit, pcl.cylinder.radius * 1e3, pcl.ms_fit);
+    EXPECT_TRUE(f.valid) << toString(m) << ": " << f.reason;
+    EXPECT_NEAR(f.cylinder.radius, 0.0396354, 2e-3) << toString(m);
+    EXPECT_LT(axisAngle(f.cylinder.direction, pcl.cylinder.direction), 1 * kDeg) << toString(m);
+  }
+}
