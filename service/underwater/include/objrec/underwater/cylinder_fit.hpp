@@ -5,8 +5,9 @@
 // Contracts of every fit: non-finite points (and points whose given normal is not finite) are dropped and
 // counted; fewer than `min_points` finite points, normals of another count than the points, or parameters out of
 // range are Error(InvalidInput) naming the problem. The same cloud, normals and parameters (seed included) give
-// the same fit. Without normals and with weight < 1 the normals are estimated (PCA over normal_radius, oriented
-// towards the camera centre), and that time is `ms_normals`, apart from `ms_fit`.
+// the same fit. Normals are needed by eq. 8 (w < 1), by RANSAC's samples and by PSO / DE's sample_init start;
+// when the caller gives none they are estimated (PCA over normal_radius, oriented towards the camera centre),
+// and that time is `ms_normals`, apart from `ms_fit`. Points whose needed normal is not finite are dropped too.
 #pragma once
 
 #include "objrec/underwater/params.hpp"
