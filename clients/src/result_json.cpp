@@ -129,6 +129,7 @@ ojson toJson(const RecognitionOutput& out) {
   j["catalogue_version"] = out.catalogue_version;
   j["input_points"] = out.input_points;
   j["finite_points"] = out.finite_points;
+  if (out.low_confidence_points) j["low_confidence_points"] = out.low_confidence_points;
   j["dropped_clusters"] = out.dropped_clusters;
   j["merged_clusters"] = out.merged_clusters;
   j["depth_noise_m"] = num(out.depth_noise_m, kMetreDecimals);

@@ -21,6 +21,7 @@ PointCloud removeNonFinite(const PointCloud& cloud) {
     out.points.push_back(cloud.points[i]);
     if (cloud.hasRgb()) out.rgb.push_back(cloud.rgb[i]);
     if (cloud.hasIntensity()) out.intensity.push_back(cloud.intensity[i]);
+    if (cloud.hasConfidence()) out.confidence.push_back(cloud.confidence[i]);
   }
   out.width = static_cast<std::uint32_t>(out.points.size());
   out.height = 1;

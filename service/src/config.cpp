@@ -29,6 +29,8 @@ void visitConfig(Config& c, V& v) {
   v.field("crop_enabled", p.crop_enabled, "", {}, "keep only points inside [crop_min, crop_max] (world frame when transformed)");
   v.vec3("crop_min", p.crop_min, "m", "crop box corner [x, y, z]");
   v.vec3("crop_max", p.crop_max, "m", "crop box corner [x, y, z]");
+  v.field("min_point_confidence", p.min_point_confidence, "", Range{0, 1},
+          "drop points whose sensor confidence is below this (stereo: objrec's census matcher); clouds without one keep every point");
   v.field("voxel_size", p.voxel_size, "m", Range{0.0005, 0.05}, "scene downsampling before outlier removal");
   v.field("outlier_mean_k", p.outlier_mean_k, "", Range{0, 200}, "neighbours of statistical outlier removal; 0 disables it");
   v.field("outlier_stddev", p.outlier_stddev, "", Range{0.1, 10}, "drop points farther than mean + k * stddev from their neighbours");

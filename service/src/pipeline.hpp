@@ -30,6 +30,7 @@ struct Scene {
   float voxel_size = 0;              ///< [m] of `points`
   std::size_t input_points = 0;
   std::size_t finite_points = 0;
+  std::size_t doubtful_points = 0;   ///< finite points dropped below PreprocessParams::min_point_confidence
   float depth_noise = 0;             ///< [m] measured along the rays (smoothNoisySurfaces)
   bool smoothed = false;
 };

@@ -71,9 +71,24 @@ Scene prepareScene(const PointCloud& cloud, const PreprocessParams& params, cons
   scene.T_sensor_work = T_work_sensor.inverse();
   Points3f points;
   points.reserve(cloud.size());
-  for (const auto& p : cloud.points)
-    if (p.allFinite() && p.cwiseAbs().maxCoeff() <= limits.max_abs_coordinate) points.push_back(T_work_sensor * p);
-  scene.finite_points = points.size();
+  const bool by_confidence = params.min_point_confidence > 0 && cloud.hasConfidence();
+  if (cloud.hasConfidence() && cloud.confidence.size() != cloud.size())
+    throw Error(ErrorCode::InvalidInput, "cloud has " + std::to_string(cloud.size()) + " points but " +
+                                             std::to_string(cloud.confidence.size()) + " confidences");
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3f& p = cloud.points[i];
+    if (!p.allFinite() || p.cwiseAbs().maxCoeff() > limits.max_abs_coordinate) continue;
+    if (by_confidence && !(cloud.confidence[i] >= params.min_point_confidence)) {
+      ++scene.doubtful_points;
+      continue;
+    }
+    points.push_back(T_work_sensor * p);
+  }
+  scene.finite_points = points.size() + scene.doubtful_points;
+  if (points.empty() && scene.doubtful_points > 0)
+    throw Error(ErrorCode::InvalidInput, "cloud has no point of confidence >= " + std::to_string(params.min_point_confidence) +
+                                             " (recognition.preprocess.min_point_confidence); all " +
+                                             std::to_string(scene.doubtful_points) + " finite points are below it");
   if (points.empty())
     throw Error(ErrorCode::InvalidInput, "cloud has no finite points (all " + std::to_string(cloud.size()) +
                                              " points are NaN, infinite or beyond " +

@@ -200,6 +200,7 @@ RecognitionOutput Recognizer::recognize(const PointCloud& cloud, const RequestOp
   pipeline::Scene scene = pipeline::prepareScene(cloud, params.preprocess, params.input);
   out.input_points = scene.input_points;
   out.finite_points = scene.finite_points;
+  out.low_confidence_points = scene.doubtful_points;
   pipeline::smoothNoisySurfaces(scene, params.preprocess);
   pipeline::addSceneNormals(scene, params.features);  // once for all clusters
   pipeline::removeVeils(scene, params.preprocess);

@@ -6,7 +6,8 @@
 // coverage / score 4, times 2 (10 us), other metres 6. Non-finite numbers are written as null.
 //
 // Document (one per input cloud):
-//   {"frame_id", "catalogue_version", "input_points", "finite_points", "dropped_clusters", "merged_clusters",
+//   {"frame_id", "catalogue_version", "input_points", "finite_points", ["low_confidence_points" when > 0,]
+//    "dropped_clusters", "merged_clusters",
 //    "timings": {preprocess_ms, features_ms, shortlist_ms, ransac_ms, icp_ms, verify_ms, total_ms},
 //    "clusters": [ {"valid", "reason", "object", "best_candidate", "view_id", "view_name",
 //                   "pose": {"t": [x, y, z], "q": [x, y, z, w]},      // T_sensor_object, metres, w >= 0

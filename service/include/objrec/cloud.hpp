@@ -19,11 +19,16 @@ using Points3f = std::vector<Eigen::Vector3f>;
 
 /// A point cloud in metres, in the frame named by `frame_id`.
 /// Organized clouds (height > 1) keep one entry per pixel, row-major, with NaN coordinates for invalid pixels;
-/// unorganized clouds have height == 1. `rgb` and `intensity` are either empty or the same size as `points`.
+/// unorganized clouds have height == 1. `rgb`, `intensity` and `confidence` are either empty or the same size as
+/// `points`.
 struct PointCloud {
   Points3f points;
   std::vector<std::array<std::uint8_t, 3>> rgb;
   std::vector<float> intensity;
+  /// Per-point confidence in [0, 1] from the sensor (objrec's census matcher: the cost peak ratio after the
+  /// left-right check, 0 where the disparity was filled in). Empty when the source has none; the recogniser then
+  /// keeps every point (`recognition.preprocess.min_point_confidence`).
+  std::vector<float> confidence;
   std::uint32_t width = 0;   ///< points per row (== points.size() when unorganized)
   std::uint32_t height = 1;  ///< rows; > 1 means organized
   std::string frame_id;
@@ -35,6 +40,7 @@ struct PointCloud {
   bool organized() const { return height > 1; }
   bool hasRgb() const { return !rgb.empty(); }
   bool hasIntensity() const { return !intensity.empty(); }
+  bool hasConfidence() const { return !confidence.empty(); }
 };
 
 /// Points with unit normals, e.g. a model view in its object's frame. `normals` is empty or matches `points`.

@@ -25,6 +25,9 @@ struct PreprocessParams {
   bool crop_enabled = false;  ///< keep only points inside [crop_min, crop_max] (world frame when transformed)
   Eigen::Vector3f crop_min{-10.f, -10.f, -10.f};  ///< [m]
   Eigen::Vector3f crop_max{10.f, 10.f, 10.f};     ///< [m]
+  /// Points whose sensor confidence (PointCloud::confidence, in [0, 1]) is below this are dropped first; a cloud
+  /// without confidence keeps every point, and 0 keeps every point of any cloud.
+  float min_point_confidence = 0.f;
   float voxel_size = 0.004f;    ///< [m] scene downsampling before outlier removal, (0.0005, 0.05]
   int outlier_mean_k = 20;      ///< neighbours of statistical outlier removal; 0 disables it
   float outlier_stddev = 2.0f;  ///< SOR: drop points whose mean neighbour distance exceeds mean + k*stddev

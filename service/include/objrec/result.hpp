@@ -107,6 +107,8 @@ struct RecognitionOutput {
   std::vector<ClusterResult> clusters;  ///< one per object cluster, largest cluster first
   std::size_t input_points = 0;         ///< points in the input (including invalid ones)
   std::size_t finite_points = 0;        ///< of which finite
+  /// of which dropped for a sensor confidence below PreprocessParams::min_point_confidence (not sent over DDS)
+  std::size_t low_confidence_points = 0;
   std::size_t dropped_clusters = 0;     ///< clusters beyond max_clusters
   std::size_t merged_clusters = 0;      ///< clusters merged into a detection whose model explains them
   std::uint64_t catalogue_version = 0;  ///< catalogue the answer was computed against

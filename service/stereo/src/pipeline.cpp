@@ -83,6 +83,7 @@ StereoFrame StereoPipeline::process(const Image& left, const Image& right) {
   t0 = Clock::now();
   const std::string frame = rectifier_.calibration().left.frame_id.empty() ? "left_rectified" : rectifier_.calibration().left.frame_id;
   f.cloud = disparityToCloud(f.disparity.value, rectifier_.Q(), f.left_rectified, params_.reproject, frame);
+  attachConfidence(f.cloud, f.disparity.confidence);
   f.times.reproject_ms = msSince(t0);
   f.times.total_ms = msSince(t_start);
   return f;

@@ -5,6 +5,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -56,6 +57,23 @@ PointCloud disparityToCloud(const cv::Mat1f& disparity, const cv::Matx44d& Q, co
     }
   });
   return cloud;
+}
+
+void attachConfidence(PointCloud& cloud, const cv::Mat1f& confidence) {
+  if (confidence.empty()) {
+    cloud.confidence.clear();
+    return;
+  }
+  if (std::size_t(confidence.cols) != cloud.width || std::size_t(confidence.rows) != cloud.height)
+    throw Error(ErrorCode::InvalidInput, "attachConfidence: confidence map is " + std::to_string(confidence.cols) + "x" +
+                                             std::to_string(confidence.rows) + ", cloud " + std::to_string(cloud.width) + "x" +
+                                             std::to_string(cloud.height));
+  cloud.confidence.resize(cloud.points.size());
+  for (int v = 0; v < confidence.rows; ++v) {
+    const float* c = confidence.ptr<float>(v);
+    float* out = cloud.confidence.data() + std::size_t(v) * cloud.width;
+    for (int u = 0; u < confidence.cols; ++u) out[u] = std::isfinite(c[u]) ? std::clamp(c[u], 0.f, 1.f) : 0.f;
+  }
 }
 
 }  // namespace objrec::stereo

@@ -34,6 +34,7 @@ TEST(Config, EveryChangedValueRoundTrips) {
   c.recognition.scoring.accept_threshold = 0.66f;
   c.recognition.preprocess.crop_enabled = true;
   c.recognition.preprocess.crop_min = {-0.5f, -0.4f, 0.2f};
+  c.recognition.preprocess.min_point_confidence = 0.25f;
   c.recognition.preprocess.use_world_transform = true;
   c.recognition.preprocess.T_world_sensor.translation() = Eigen::Vector3d(0.1, 0.2, 0.3);
   c.recognition.ransac.seed = 7;
@@ -43,6 +44,7 @@ TEST(Config, EveryChangedValueRoundTrips) {
   EXPECT_EQ(back.recognition.features.fpfh_radii.size(), 3u);
   EXPECT_EQ(back.recognition.scoring.decide_by, ScoreKind::Fitness);
   EXPECT_NEAR(back.recognition.preprocess.T_world_sensor.translation().y(), 0.2, 1e-6);
+  EXPECT_FLOAT_EQ(back.recognition.preprocess.min_point_confidence, 0.25f);
 }
 
 TEST(Config, PartialFilesKeepDefaults) {
@@ -64,6 +66,8 @@ TEST(Config, BadKeysAndValuesAreNamed) {
   EXPECT_NE(configError("recognition:\n  scoring: {acept_threshold: 0.7}\n").find("recognition.scoring.acept_threshold"),
             std::string::npos);
   EXPECT_NE(configError("recognition:\n  scoring: {accept_threshold: 1.7}\n").find("outside its valid range"), std::string::npos);
+  EXPECT_NE(configError("recognition:\n  preprocess: {min_point_confidence: 1.5}\n").find("recognition.preprocess.min_point_confidence"),
+            std::string::npos);
   EXPECT_NE(configError("recognition:\n  threads: many\n").find("recognition.threads"), std::string::npos);
   EXPECT_NE(configError("recognition:\n  threads: 1.5\n").find("integer"), std::string::npos);
   EXPECT_NE(configError("recognition:\n  scoring: {decide_by: votes}\n").find("fitness, coverage, combined or calibrated"), std::string::npos);

@@ -8,6 +8,7 @@
 #include "objrec/pose.hpp"
 #include "objrec/recognizer.hpp"
 #include "objrec/stereo/pipeline.hpp"
+#include "objrec/stereo/stereo.hpp"
 #include "synthetic.hpp"  // tests/unit/core: model views rendered as enrolment builds them
 
 #include <gtest/gtest.h>
@@ -150,6 +151,124 @@ TEST(StereoScene, DepthImageWithIntensityGivesTheWorldFrameAndTheObjects) {
       if (r.valid && r.object == spec.objects[k].shape) hit = &r;
     ASSERT_NE(hit, nullptr) << spec.objects[k].shape;
     EXPECT_LT(translationError(hit->T_sensor_object.translation(), s.T_camera_object[k].translation()), 0.015) << spec.objects[k].shape;
+  }
+}
+
+// Issue 14: the census matcher's per-pixel confidence reaches the cloud, one value per point (organized, so
+// point i is pixel (i % width, i / width)), and filled-in pixels carry 0.
+TEST(StereoScene, TheCloudCarriesTheMatchersConfidence) {
+  const testing::StereoScene s = testing::renderStereoScene(twoObjects());
+  for (const MatcherKind kind : {MatcherKind::Fast, MatcherKind::Accurate}) {
+    SCOPED_TRACE(toString(kind));
+    StereoParams p;
+    p.reproject.max_depth = 2.0f;
+    p.matcher.algorithm = kind;
+    const StereoFrame f = StereoPipeline(s.calib, p).process(s.left, s.right);
+    ASSERT_EQ(f.cloud.confidence.size(), f.cloud.points.size());
+    ASSERT_EQ(f.disparity.confidence.size(), cv::Size(int(f.cloud.width), int(f.cloud.height)));
+    std::size_t mismatched = 0, low = 0, high = 0;
+    for (std::size_t i = 0; i < f.cloud.size(); ++i) {
+      const float c = f.disparity.confidence(int(i / f.cloud.width), int(i % f.cloud.width));
+      mismatched += f.cloud.confidence[i] != c;
+      if (f.cloud.points[i].allFinite()) (f.cloud.confidence[i] < 0.05f ? low : high) += 1;
+    }
+    EXPECT_EQ(mismatched, 0u);
+    EXPECT_GT(low, 1000u);  // holes filled in (left border, occlusions)
+    EXPECT_GT(high, 50000u);
+    // Every point that exists only because holes were filled has confidence 0.
+    p.accurate.fill_holes = p.fast.fill_holes = false;
+    const StereoFrame raw = StereoPipeline(s.calib, p).process(s.left, s.right);
+    std::size_t filled = 0, filled_confident = 0;
+    for (std::size_t i = 0; i < f.cloud.size(); ++i)
+      if (f.cloud.points[i].allFinite() && !std::isfinite(raw.disparity.value(int(i / f.cloud.width), int(i % f.cloud.width)))) {
+        ++filled;
+        filled_confident += f.cloud.confidence[i] > 0;
+      }
+    EXPECT_GT(filled, 1000u);
+    EXPECT_EQ(filled_confident, 0u);
+  }
+  // Block matching has no confidence: the cloud carries none, and the recogniser keeps every point.
+  StereoParams bm;
+  bm.reproject.max_depth = 2.0f;
+  EXPECT_TRUE(StereoPipeline(s.calib, bm).process(s.left, s.right).cloud.confidence.empty());
+  // A confidence map of another size is refused.
+  PointCloud cloud = disparityToCloud(cv::Mat1f(4, 6, 10.f), cv::Matx44d::eye(), {}, ReprojectParams{});
+  EXPECT_THROW(attachConfidence(cloud, cv::Mat1f(6, 4, 1.f)), Error);
+  attachConfidence(cloud, cv::Mat1f(4, 6, 2.f));
+  EXPECT_EQ(cloud.confidence, std::vector<float>(24, 1.f));  // clamped to [0, 1]
+}
+
+TEST(StereoScene, TheRecogniserDropsThePointsBelowMinPointConfidence) {
+  const testing::SceneSpec spec = twoObjects();
+  const testing::StereoScene s = testing::renderStereoScene(spec);
+  StereoParams p = sceneParams(s);
+  p.matcher.algorithm = MatcherKind::Fast;
+  const StereoFrame f = StereoPipeline(s.calib, p).process(s.left, s.right);
+  ASSERT_TRUE(f.world.valid);
+  std::size_t finite = 0, below = 0;
+  for (std::size_t i = 0; i < f.cloud.size(); ++i)
+    if (f.cloud.points[i].allFinite()) {
+      ++finite;
+      below += f.cloud.confidence[i] < 0.3f;
+    }
+  ASSERT_GT(below, 1000u);
+  Config c;
+  RecognitionParams rp = c.recognition;
+  RequestOptions opt;
+  opt.T_world_sensor = f.world.T_world_camera;
+  rp.preprocess.min_point_confidence = 0.3f;
+  const RecognitionOutput out = Recognizer(rp, library()).recognize(f.cloud, opt);
+  EXPECT_EQ(out.finite_points, finite);
+  EXPECT_EQ(out.low_confidence_points, below);
+  rp.preprocess.min_point_confidence = 0;
+  EXPECT_EQ(Recognizer(rp, library()).recognize(f.cloud, opt).low_confidence_points, 0u);
+
+  // The points dropped are the doubtful ones: a drill seen alone (confidence 1) next to a flat patch of
+  // doubtful points (confidence 0.1). Without the threshold the patch is a cluster of its own; with it, it is
+  // gone and the drill is still recognised.
+  const Eigen::Isometry3f T = objrec::testing::cameraAt(30, 35);
+  PointCloud q = objrec::testing::renderQuery("drill", T);
+  q.confidence.assign(q.size(), 1.f);
+  const Eigen::Vector3f patch = T.translation() + Eigen::Vector3f(0.2f, 0, 0);
+  for (int a = 0; a < 30; ++a)
+    for (int b = 0; b < 30; ++b) {
+      q.points.push_back(patch + Eigen::Vector3f(0.002f * a, 0.002f * b, 0));
+      q.confidence.push_back(0.1f);
+    }
+  q.width = std::uint32_t(q.points.size());
+  auto nearPatch = [&](const RecognitionOutput& o) {
+    for (const auto& r : o.clusters)
+      if ((r.cluster_centroid - (patch + Eigen::Vector3f(0.03f, 0.03f, 0))).norm() < 0.05f) return true;
+    return false;
+  };
+  rp.preprocess.remove_plane = false;
+  const RecognitionOutput keep = Recognizer(rp, library()).recognize(q);
+  EXPECT_TRUE(nearPatch(keep));
+  rp.preprocess.min_point_confidence = 0.5f;
+  const RecognitionOutput drop = Recognizer(rp, library()).recognize(q);
+  EXPECT_EQ(drop.low_confidence_points, 900u);
+  EXPECT_FALSE(nearPatch(drop));
+  bool drill = false;
+  for (const auto& r : drop.clusters) drill |= r.valid && r.object == "drill";
+  EXPECT_TRUE(drill);
+
+  // Every point doubtful, or a confidence array of the wrong length: a clear error, not an empty answer.
+  PointCloud doubtful = q;
+  std::fill(doubtful.confidence.begin(), doubtful.confidence.end(), 0.f);
+  try {
+    Recognizer(rp, library()).recognize(doubtful);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::InvalidInput);
+    EXPECT_NE(std::string(e.what()).find("min_point_confidence"), std::string::npos) << e.what();
+  }
+  doubtful.confidence.pop_back();
+  try {
+    Recognizer(rp, library()).recognize(doubtful);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::InvalidInput);
+    EXPECT_NE(std::string(e.what()).find("confidences"), std::string::npos) << e.what();
   }
 }
 

@@ -92,6 +92,12 @@ cv::Ptr<cv::StereoMatcher> createOpenCvMatcher(const MatcherParams& p);
 PointCloud disparityToCloud(const cv::Mat1f& disparity, const cv::Matx44d& Q, const cv::Mat& colour,
                             const ReprojectParams& params, const std::string& frame_id = "left_rectified");
 
+/// Carries a per-pixel confidence map (Disparity::confidence, same size as the organized `cloud`) into
+/// `cloud.confidence`, one value per point in [0, 1] (0 where it is not finite); an empty map clears it. The
+/// recogniser drops points below `recognition.preprocess.min_point_confidence`. StereoPipeline::process calls it.
+/// Error(InvalidInput) when the sizes differ.
+void attachConfidence(PointCloud& cloud, const cv::Mat1f& confidence);
+
 /// Share of `valid`-marked pixels of a disparity map (0..1).
 double density(const cv::Mat1f& disparity);
 
