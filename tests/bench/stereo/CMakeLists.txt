@@ -12,3 +12,10 @@ if(TARGET objrec-service AND TARGET objrec_client)
   target_compile_definitions(objrec-bench-stereo-dds PRIVATE OBJREC_SERVICE_EXE="$<TARGET_FILE:objrec-service>")
   add_dependencies(objrec-bench-stereo-dds objrec-service)
 endif()
+
+# objrec-bench-stereo-recognise: pair -> answer against the same scenes as clean clouds (issue 14), per matcher and
+# stereo confidence threshold.
+if(TARGET objrec_eval AND TARGET objrec_model_db)
+  add_executable(objrec-bench-stereo-recognise bench_stereo_recognise.cpp)
+  target_link_libraries(objrec-bench-stereo-recognise PRIVATE objrec_stereo_testing objrec_datagen objrec_eval objrec_model_db objrec_core)
+endif()
