@@ -15,7 +15,7 @@ recognition:
     # crop box corner [x, y, z] [m]
     crop_max: [10, 10, 10]
     # drop points whose sensor confidence is below this (stereo: objrec's census matcher); clouds without one keep every point (range 0 .. 1)
-    min_point_confidence: 0
+    min_point_confidence: 0.02
     # scene downsampling before outlier removal [m] (range 0.0005 .. 0.05)
     voxel_size: 0.004
     # neighbours of statistical outlier removal; 0 disables it (range 0 .. 200)

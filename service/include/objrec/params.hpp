@@ -26,8 +26,11 @@ struct PreprocessParams {
   Eigen::Vector3f crop_min{-10.f, -10.f, -10.f};  ///< [m]
   Eigen::Vector3f crop_max{10.f, 10.f, 10.f};     ///< [m]
   /// Points whose sensor confidence (PointCloud::confidence, in [0, 1]) is below this are dropped first; a cloud
-  /// without confidence keeps every point, and 0 keeps every point of any cloud.
-  float min_point_confidence = 0.f;
+  /// without confidence keeps every point, and 0 keeps every point of any cloud. Stereo with objrec's census
+  /// matcher: filled-in pixels carry 0, so any threshold drops them. 0.02 was best of {0, 0.02, 0.1, 0.2, 0.3} on the
+  /// tune set of objrec-bench-stereo-recognise (48 table-top scenes; accurate: accepted as right 71.6 -> 91.4 %,
+  /// fast 43.2 -> 54.3 %); on the report set accurate 70.8 -> 91.7 %, fast 54.2 -> 52.8 % (docs/stereo.md).
+  float min_point_confidence = 0.02f;
   float voxel_size = 0.004f;    ///< [m] scene downsampling before outlier removal, (0.0005, 0.05]
   int outlier_mean_k = 20;      ///< neighbours of statistical outlier removal; 0 disables it
   float outlier_stddev = 2.0f;  ///< SOR: drop points whose mean neighbour distance exceeds mean + k*stddev

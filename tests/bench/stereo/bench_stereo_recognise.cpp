@@ -15,9 +15,9 @@
 // - an unknown object (not enrolled) is rejected when no valid cluster lies within 8 cm of it.
 //
 //   objrec-bench-stereo-recognise [--set tune|report|both] [--scenes N] [--views V] [--frames F]
-//                                 [--conf 0,0.05,...] [--no-crop] [--only clean,fast,accurate] [--csv] [--verbose]
+//                                 [--conf 0,0.05,...] [--no-crop] [--crop-zmin 0.005] [--only clean,fast,accurate] [--csv] [--verbose]
 //                                 [--library views|datagen]
-//   objrec-bench-stereo-recognise --drill [--grid 4,2,8,2,12,4] [--conf 0.1] [--yaws 8]
+//   objrec-bench-stereo-recognise --drill [--grid 4,2,8,2,12,4] [--conf 0,0.1] [--yaws 8]
 #include "support/scene.hpp"
 
 #include "objrec/config.hpp"
@@ -198,7 +198,13 @@ Tally score(const Scene& sc, const RecognitionOutput& out, double ms, const std:
     ++t.enrolled;
     if (verbose) {
       std::fprintf(stderr, "  %-36s %-12s ", what.c_str(), shape.c_str());
-      if (best < 0) std::fprintf(stderr, "no cluster within 8 cm\n");
+      if (best < 0) {
+        float nearest = 1e9f;
+        std::size_t size = 0;
+        for (const auto& r : out.clusters)
+          if ((r.cluster_centroid - centre).norm() < nearest) nearest = (r.cluster_centroid - centre).norm(), size = r.cluster_size;
+        std::fprintf(stderr, "no cluster within 8 cm (nearest %.0f mm, %zu pts; %zu clusters)\n", 1000 * nearest, size, out.clusters.size());
+      }
       else {
         const ClusterResult& r = out.clusters[std::size_t(best)];
         std::fprintf(stderr, "%s %s/%s %zu pts score %.3f %s\n", r.valid ? "valid" : "rejected", r.object.c_str(), r.best_candidate.c_str(),
@@ -237,7 +243,7 @@ struct Variant {
 // them; "pass" is StereoOverDds's check: both objects valid within 15 mm, the drill within 5 degrees. With
 // yaws > 1 the drill is also turned in place (yaw 0.6 rad + k * 2 pi / yaws, the test's scene being k = 0) and
 // the passes are counted.
-int drillMode(const std::vector<std::pair<int, int>>& grid, float conf, int yaws) {
+int drillMode(const std::vector<std::pair<int, int>>& grid, std::vector<float> confs, int yaws) {
   Config c;
   c.recognition.threads = 1;
   struct Input { std::string name; std::vector<PointCloud> clouds; };
@@ -266,7 +272,7 @@ int drillMode(const std::vector<std::pair<int, int>>& grid, float conf, int yaws
     const auto lib = datagenLibrary({"drill", "cereal_box"}, nv, nf, c);
     for (const Input& in : inputs)
       for (const bool world : {false, true})
-        for (const float cf : {0.f, conf}) {
+        for (const float cf : confs) {
           if (cf > 0 && !in.clouds[0].hasConfidence()) continue;
           RecognitionParams rp = c.recognition;
           rp.preprocess.min_point_confidence = cf;
@@ -331,6 +337,7 @@ int main(int argc, char** argv) {
   std::string set = "both", only = "clean,fast,accurate";
   int n_scenes = 24, n_views = 8, n_frames = 2, yaws = 1;
   bool crop = true, csv = false, drill = false, datagen_lib = false;
+  float crop_zmin = 0.005f;
   std::vector<float> grid;
   std::vector<float> confs{0.f, 0.02f, 0.05f, 0.1f, 0.2f, 0.3f};
   for (int i = 1; i < argc; ++i) {
@@ -346,6 +353,7 @@ int main(int argc, char** argv) {
     else if (a == "--conf") confs = parseList(next());
     else if (a == "--only") only = next();
     else if (a == "--no-crop") crop = false;
+    else if (a == "--crop-zmin") crop_zmin = std::stof(next());
     else if (a == "--csv") csv = true;
     else if (a == "--verbose") verbose = true;
     else if (a == "--drill") drill = true;
@@ -358,13 +366,11 @@ int main(int argc, char** argv) {
   auto wanted = [&](const std::string& what) { return ("," + only + ",").find("," + what + ",") != std::string::npos; };
 
   if (drill) {
-    // --grid v1,f1,v2,f2,...: the libraries to try (views, frames); --conf: its first value > 0 is the threshold.
+    // --grid v1,f1,v2,f2,...: the libraries to try (views, frames); --conf: the thresholds to try.
     std::vector<std::pair<int, int>> g;
     for (std::size_t i = 0; i + 1 < grid.size(); i += 2) g.emplace_back(int(grid[i]), int(grid[i + 1]));
     if (g.empty()) g = {{4, 2}, {6, 2}, {8, 2}, {8, 4}, {12, 2}, {12, 4}};
-    float cf = 0;
-    for (float x : confs) if (x > 0 && cf == 0) cf = x;
-    return drillMode(g, cf > 0 ? cf : 0.1f, yaws);
+    return drillMode(g, confs, yaws);
   }
   Config c;
   c.recognition.threads = 1;
@@ -375,9 +381,9 @@ int main(int argc, char** argv) {
     all.insert(all.end(), v.begin(), v.end());
   }
   const auto library = datagen_lib ? datagenLibrary(kEnrolled, n_views, n_frames, c) : ModelLibrary::build(all, c.recognition, 1);
-  std::printf("# %zu objects x %d views (%d frames each, %s); %d scenes a set; crop box %s\n", kEnrolled.size(), n_views, n_frames,
-              datagen_lib ? "objrec-datagen test-small, enrolled" : "model views as tests/unit/core renders them", n_scenes,
-              crop ? "on" : "off (plane removal)");
+  std::printf("# %zu objects x %d views (%d frames each, %s); %d scenes a set; crop box %s (z from %.3f m)\n", kEnrolled.size(),
+              n_views, n_frames, datagen_lib ? "objrec-datagen test-small, enrolled" : "model views as tests/unit/core renders them",
+              n_scenes, crop ? "on" : "off (plane removal)", crop ? crop_zmin : 0.f);
 
   std::vector<Variant> variants;
   if (wanted("clean")) variants.push_back({"clean", true, 0});
@@ -402,7 +408,7 @@ int main(int argc, char** argv) {
       opt.T_world_sensor = sc.s.T_camera_world.inverse();
       if (crop) {
         Aabb box;
-        box.min = Eigen::Vector3f(0.1f, -0.35f, 0.005f);
+        box.min = Eigen::Vector3f(0.1f, -0.35f, crop_zmin);
         box.max = Eigen::Vector3f(0.5f, 0.35f, 0.4f);
         opt.crop_box = box;
       }
