@@ -152,14 +152,24 @@ struct Verification {
 /// Z-buffer around the sensor on the plane z = 1 of the sensor frame: per cell, the smallest range seen.
 class DepthBuffer {
  public:
+  /// A cell by its column and row on the z = 1 plane.
+  struct Cell {
+    std::int64_t u = 0, v = 0;
+  };
   /// `cell` is the cell side on the z = 1 plane (about the angular resolution in radians).
   DepthBuffer(const Eigen::Isometry3f& T_sensor_work, float cell);
   void insert(const Eigen::Vector3f& p_work);
   /// Cell of a work-frame point and its range from the sensor; false when the point is behind the sensor.
   bool locate(const Eigen::Vector3f& p_work, std::int64_t& cell, float& range) const;
+  bool locate(const Eigen::Vector3f& p_work, Cell& cell, float& range) const;
   /// Smallest range inserted in `cell`, or +inf.
   float depth(std::int64_t cell) const;
-  bool empty() const { return cells_.empty(); }
+  float depth(const Cell& cell) const;
+  /// Replaces the content by these located cells and ranges (as many of each). When the cells' bounding window
+  /// is small enough the buffer is a dense array over it: a lookup is then an index, not a hash. Either way
+  /// depth() answers what inserting every point would give.
+  void assign(const std::vector<Cell>& cells, const std::vector<float>& ranges);
+  bool empty() const { return cells_.empty() && !filled_; }
   /// A buffer with the same frame and cell size and no content.
   DepthBuffer emptyLike() const;
 
@@ -170,6 +180,10 @@ class DepthBuffer {
   Eigen::Isometry3f T_sensor_work_;
   float inv_cell_;
   std::unordered_map<std::int64_t, float> cells_;
+  // The dense window (when assign() made one): columns u0_ .. u0_ + width_ - 1, rows v0_ .. v0_ + height_ - 1.
+  std::vector<float> dense_;
+  std::int64_t u0_ = 0, v0_ = 0, width_ = 0, height_ = 0;
+  bool filled_ = false;  // the dense window holds at least one range
 };
 
 /// The evidence's inlier distance [m] for a cluster and a model of the given noise (ScoringParams).

@@ -337,11 +337,8 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
 
   // Fitness (eq. 1 on the cluster's score points, against the fused model) decides between radii and views.
   int inliers = 0;
-  for (std::uint32_t i : sp) {
-    std::uint32_t m;
-    float d2;
-    if (object.index->fused->nearestWithin(best_T * cp[i], fitness_distance, m, d2)) ++inliers;
-  }
+  for (std::uint32_t i : sp)
+    if (object.index->fused->anyWithin(best_T * cp[i], fitness_distance)) ++inliers;
   best.valid = true;
   best.T_object_work = best_T;
   best.inliers = inliers;
@@ -397,11 +394,8 @@ Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, c
   out.iterations = it;
   // Quick fitness on the ICP points; the verification computes the reported one.
   int inliers = 0;
-  for (std::uint32_t i : src) {
-    std::uint32_t m;
-    float d2;
-    if (model.nearestWithin(out.T_object_work * source.points[i], fitness_distance, m, d2)) ++inliers;
-  }
+  for (std::uint32_t i : src)
+    if (model.anyWithin(out.T_object_work * source.points[i], fitness_distance)) ++inliers;
   out.inliers = inliers;
   out.fitness = src.empty() ? 0.f : float(inliers) / float(src.size());
   return out;

@@ -71,10 +71,49 @@ int PointIndex::knn(const Eigen::Vector3f& q, int k, std::uint32_t* indices, flo
   return int(impl_->tree.knnSearch(q.data(), std::size_t(k), indices, squared_distances));
 }
 
+namespace {
+
+// nanoflann's k = 1 result set (KNNResultSet) with a bound from the start, that also ends the search at the first
+// point within `stop` (squared). Until then it keeps what KNNResultSet keeps, in the same traversal, so the
+// search finds the same nearest point; once it stops, what it holds is within `stop`, and so is the nearest.
+struct NearestUntil {
+  float worst;  // squared; points strictly closer are taken
+  float stop;   // squared; a point at most this far ends the search
+  std::uint32_t index = 0;
+  std::size_t count = 0;
+  std::size_t size() const { return count; }
+  bool full() const { return count > 0; }
+  float worstDist() const { return worst; }
+  bool addPoint(float dist, std::uint32_t i) {
+    // Within one leaf nanoflann compares with the bound the leaf started with; like KNNResultSet, keep only
+    // strictly closer points, so that of equal distances the first one stays.
+    if (count == 0 || dist < worst) {
+      worst = dist;
+      index = i;
+      count = 1;
+    }
+    return !(dist <= stop);
+  }
+};
+
+}  // namespace
+
+bool PointIndex::nearestWithinUntil(const Eigen::Vector3f& q, float radius, float stop_squared, std::uint32_t& index,
+                                    float& squared_distance) const {
+  if (impl_->data.pts.empty() || !(radius >= 0)) return false;
+  NearestUntil result{std::nextafter(radius * radius, std::numeric_limits<float>::infinity()), stop_squared};
+  impl_->tree.findNeighbors(result, q.data(), nanoflann::SearchParams());
+  if (!result.count) return false;
+  index = result.index;
+  squared_distance = result.worst;
+  return true;
+}
+
 bool PointIndex::anyWithin(const Eigen::Vector3f& q, float radius) const {
   std::uint32_t i;
   float d2;
-  return nearestWithin(q, radius, i, d2);
+  // The first point strictly closer than the bound answers it: nearestWithin finds one exactly when it does.
+  return nearestWithinUntil(q, radius, std::numeric_limits<float>::infinity(), i, d2);
 }
 
 void PointIndex::within(const Eigen::Vector3f& q, float radius, std::vector<std::pair<std::uint32_t, float>>& out) const {

@@ -12,13 +12,19 @@ namespace objrec::pipeline {
 DepthBuffer::DepthBuffer(const Eigen::Isometry3f& T_sensor_work, float cell)
     : T_sensor_work_(T_sensor_work), inv_cell_(1.f / cell) {}
 
-bool DepthBuffer::locate(const Eigen::Vector3f& p_work, std::int64_t& cell, float& range) const {
+bool DepthBuffer::locate(const Eigen::Vector3f& p_work, Cell& cell, float& range) const {
   const Eigen::Vector3f p = T_sensor_work_ * p_work;
   if (p.z() <= 1e-4f) return false;
-  const auto iu = std::int64_t(std::floor(p.x() / p.z() * inv_cell_));
-  const auto iv = std::int64_t(std::floor(p.y() / p.z() * inv_cell_));
-  cell = key(iu, iv);
+  cell.u = std::int64_t(std::floor(p.x() / p.z() * inv_cell_));
+  cell.v = std::int64_t(std::floor(p.y() / p.z() * inv_cell_));
   range = p.norm();
+  return true;
+}
+
+bool DepthBuffer::locate(const Eigen::Vector3f& p_work, std::int64_t& cell, float& range) const {
+  Cell c;
+  if (!locate(p_work, c, range)) return false;
+  cell = key(c.u, c.v);
   return true;
 }
 
@@ -30,11 +36,60 @@ void DepthBuffer::insert(const Eigen::Vector3f& p_work) {
   if (!added && range < it->second) it->second = range;
 }
 
+void DepthBuffer::assign(const std::vector<Cell>& cells, const std::vector<float>& ranges) {
+  cells_.clear();
+  dense_.clear();
+  width_ = height_ = 0;
+  filled_ = false;
+  if (cells.empty()) return;
+  std::int64_t u1 = cells[0].u, v1 = cells[0].v;
+  u0_ = u1;
+  v0_ = v1;
+  for (const Cell& c : cells) {
+    u0_ = std::min(u0_, c.u);
+    u1 = std::max(u1, c.u);
+    v0_ = std::min(v0_, c.v);
+    v1 = std::max(v1, c.v);
+  }
+  // Dense when the window costs at most 64 bytes per point (a hash map costs about as much per occupied cell).
+  const std::uint64_t w = std::uint64_t(u1 - u0_) + 1, h = std::uint64_t(v1 - v0_) + 1;
+  const std::uint64_t max_cells = 16 * std::uint64_t(cells.size()) + 65536;
+  if (w > max_cells || h > max_cells || w * h > max_cells) {
+    for (std::size_t k = 0; k < cells.size(); ++k) {
+      auto [it, added] = cells_.emplace(key(cells[k].u, cells[k].v), ranges[k]);
+      if (!added && ranges[k] < it->second) it->second = ranges[k];
+    }
+    return;
+  }
+  width_ = std::int64_t(w);
+  height_ = std::int64_t(h);
+  dense_.assign(w * h, std::numeric_limits<float>::infinity());
+  for (std::size_t k = 0; k < cells.size(); ++k) {
+    float& d = dense_[std::size_t((cells[k].u - u0_) * height_ + (cells[k].v - v0_))];
+    d = std::min(d, ranges[k]);
+  }
+  filled_ = true;
+}
+
 DepthBuffer DepthBuffer::emptyLike() const { return DepthBuffer(T_sensor_work_, 1.f / inv_cell_); }
 
+float DepthBuffer::depth(const Cell& cell) const {
+  float d = std::numeric_limits<float>::infinity();
+  const std::int64_t du = cell.u - u0_, dv = cell.v - v0_;
+  if (du >= 0 && du < width_ && dv >= 0 && dv < height_) d = dense_[std::size_t(du * height_ + dv)];
+  if (!cells_.empty()) {
+    const auto it = cells_.find(key(cell.u, cell.v));
+    if (it != cells_.end()) d = std::min(d, it->second);
+  }
+  return d;
+}
+
 float DepthBuffer::depth(std::int64_t cell) const {
-  const auto it = cells_.find(cell);
-  return it == cells_.end() ? std::numeric_limits<float>::infinity() : it->second;
+  // key() inverted: v lies in [-2^31, 2^31), so u is the key rounded to the nearest multiple of kRow.
+  Cell c;
+  c.u = (cell + (kRow >> 1)) >> 32;
+  c.v = cell - c.u * kRow;
+  return depth(c);
 }
 
 // Whether the cluster's surface nearest to `p_work` had turned away from the sensor: `p_work` is then beyond the
@@ -100,34 +155,52 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
   const float tolerance = std::max(2.f * voxel_size, 2.f * delta);
   const float e_tolerance = std::max(2.f * voxel_size, 2.f * on_plane);
   const float e_near = std::hypot(0.75f * voxel_size, on_plane);
+  // Facing points with their cells and ranges, located once for the model's z-buffer and the lookups below
+  // (points behind the sensor enter neither).
   DepthBuffer model_depth = scene_depth.emptyLike();
-  std::vector<std::uint32_t> facing;
-  Points3f model_work(object.fused.size());
+  struct Facing {
+    Eigen::Vector3f p, n;  // work frame
+    float r;
+  };
+  thread_local std::vector<Facing> facing;
+  thread_local std::vector<DepthBuffer::Cell> cells;
+  thread_local std::vector<float> ranges;
+  facing.clear();
+  cells.clear();
+  ranges.clear();
   for (std::uint32_t i = 0; i < object.fused.size(); ++i) {
     const Eigen::Vector3f p = T_work_object * object.fused.points[i];
-    model_work[i] = p;
-    if ((R * object.fused.normals[i]).dot(p - cluster.sensor_origin) >= 0) continue;
-    facing.push_back(i);
-    model_depth.insert(p);
+    const Eigen::Vector3f n = R * object.fused.normals[i];
+    if (n.dot(p - cluster.sensor_origin) >= 0) continue;
+    DepthBuffer::Cell c;
+    float r;
+    if (!model_depth.locate(p, c, r)) continue;
+    facing.push_back({p, n, r});
+    cells.push_back(c);
+    ranges.push_back(r);
   }
+  model_depth.assign(cells, ranges);
+  // One search answers both radii below (the evidence's and delta_th); it may stop at the first scene point
+  // within the smaller one, which then answers both.
+  const float near2 = e_near * e_near;
+  const float stop2 = std::min(near2, delta2);
   // Each visible point counts with the cosine of its viewing angle: a sensor samples a surface in proportion
   // to it, and drops grazing surfaces first, so a missing grazing patch is weak evidence against the model.
   double explained = 0, seen = 0, seen_past = 0;
   double ex = 0, occ = 0, con = 0, unobs = 0, unobs_silhouette = 0;
-  for (std::uint32_t i : facing) {
-    std::int64_t c;
-    float r;
-    if (!model_depth.locate(model_work[i], c, r)) continue;
+  for (std::size_t k = 0; k < facing.size(); ++k) {
+    const Eigen::Vector3f& p = facing[k].p;
+    const DepthBuffer::Cell& c = cells[k];
+    const float r = facing[k].r;
     if (r > model_depth.depth(c) + tolerance) continue;  // behind the model's own front surface
-    const Eigen::Vector3f ray = (model_work[i] - cluster.sensor_origin) / r;
-    const double w = std::max(0.f, -(R * object.fused.normals[i]).dot(ray));
+    const Eigen::Vector3f ray = (p - cluster.sensor_origin) / r;
+    const double w = std::max(0.f, -facing[k].n.dot(ray));
     const float scene_range = scene_depth.depth(c);
-    // One nearest-neighbour query answers both radii below (the evidence's and delta_th).
     std::uint32_t nearest_scene;
     float d2_scene;
-    const bool any_scene = scene_index.nearestWithin(model_work[i], std::max(e_near, delta), nearest_scene, d2_scene);
+    const bool any_scene = scene_index.nearestWithinUntil(p, std::max(e_near, delta), stop2, nearest_scene, d2_scene);
     // The evidence: explained, occluded, contradicted or unobserved (Evidence).
-    if (any_scene && d2_scene <= e_near * e_near)
+    if (any_scene && d2_scene <= near2)
       ex += w;
     else if (scene_range < r - e_tolerance)
       occ += w;
@@ -137,7 +210,7 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
       ex += w;  // a return at this depth, within the cell: the surface is there, sampled a little aside
     else {
       unobs += w;
-      if (beyondSilhouette(cluster, model_work[i], params.silhouette_cos)) unobs_silhouette += w;
+      if (beyondSilhouette(cluster, p, params.silhouette_cos)) unobs_silhouette += w;
     }
     // Today's coverage and identity coverage, at the fixed inlier distance.
     if (scene_range < r - tolerance) continue;  // something in the scene is in front of it
@@ -191,8 +264,19 @@ DepthBuffer sceneDepthFor(const Scene& scene, const ClusterFeatures& cluster, co
   const float range = (cluster.centroid - cluster.sensor_origin).norm();
   DepthBuffer buffer(scene.T_sensor_work, params.visibility_cell_voxels * voxel_size / std::max(range, 0.05f));
   // What hides parts of a model from the sensor: the objects and the table.
-  for (const auto& p : scene.points) buffer.insert(p);
-  for (const auto& p : scene.plane) buffer.insert(p);
+  std::vector<DepthBuffer::Cell> cells;
+  std::vector<float> ranges;
+  cells.reserve(scene.points.size() + scene.plane.size());
+  ranges.reserve(cells.capacity());
+  for (const Points3f* points : {&scene.points, &scene.plane})
+    for (const auto& p : *points) {
+      DepthBuffer::Cell c;
+      float r;
+      if (!buffer.locate(p, c, r)) continue;
+      cells.push_back(c);
+      ranges.push_back(r);
+    }
+  buffer.assign(cells, ranges);
   return buffer;
 }
 

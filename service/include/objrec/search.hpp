@@ -28,6 +28,11 @@ class PointIndex {
   /// Nearest point to `q` within `radius` (inclusive). Same answer as nearest() when that one is within `radius`,
   /// false otherwise; much cheaper for far queries, since the search prunes at `radius` from the start.
   bool nearestWithin(const Eigen::Vector3f& q, float radius, std::uint32_t& index, float& squared_distance) const;
+  /// nearestWithin() that ends the search at the first point found within `stop_squared` (a squared distance):
+  /// the same answer when the nearest point is farther than that; otherwise some point at most that far.
+  /// Whether the nearest lies within any distance at or above sqrt(stop_squared) is answered exactly either way.
+  bool nearestWithinUntil(const Eigen::Vector3f& q, float radius, float stop_squared, std::uint32_t& index,
+                          float& squared_distance) const;
   /// The k nearest points (nearest first); returns how many were found.
   int knn(const Eigen::Vector3f& q, int k, std::uint32_t* indices, float* squared_distances) const;
   /// Whether any point lies within `radius` of `q`.
