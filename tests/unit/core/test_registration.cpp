@@ -488,6 +488,87 @@ TEST(Registration, NearestWithinARadiusIsTheNearestPointOrNothing) {
   EXPECT_FALSE(PointIndex(Points3f{}).nearestWithin({0, 0, 0}, 1.f, m, d2));
 }
 
+// The search that stops at the first point within a smaller distance: the nearest point when that is farther,
+// otherwise a point within it; anyWithin agrees with nearestWithin. Points on a 2 mm grid make exact ties common.
+TEST(Registration, NearestWithinUntilAnswersBothRadiiAsTheFullSearch) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> u(-0.1f, 0.1f);
+  std::uniform_int_distribution<int> g(-50, 50);
+  Points3f pts(4000);
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    pts[i] = i % 2 ? Eigen::Vector3f(u(rng), u(rng), u(rng)) : Eigen::Vector3f(0.002f * Eigen::Vector3f(g(rng), g(rng), g(rng)));
+  const PointIndex index(pts);
+  const float radius = 0.006f, stop2 = 0.003f * 0.003f;
+  int stopped = 0, nearest = 0, none = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const Eigen::Vector3f q = i % 3 ? Eigen::Vector3f(u(rng), u(rng), u(rng))
+                                    : Eigen::Vector3f(0.001f * Eigen::Vector3f(g(rng), g(rng), g(rng)));
+    std::uint32_t m, mu;
+    float d2, d2u;
+    const bool within = index.nearestWithin(q, radius, m, d2);
+    ASSERT_EQ(index.nearestWithinUntil(q, radius, stop2, mu, d2u), within);
+    EXPECT_EQ(index.anyWithin(q, radius), within);
+    if (!within) {
+      ++none;
+      continue;
+    }
+    EXPECT_FLOAT_EQ((pts[mu] - q).squaredNorm(), d2u);
+    if (d2 <= stop2) {
+      ++stopped;
+      EXPECT_LE(d2u, stop2);  // some point within the smaller distance, not necessarily the nearest
+    } else {
+      ++nearest;
+      EXPECT_EQ(mu, m);
+      EXPECT_EQ(d2u, d2);
+    }
+  }
+  EXPECT_GT(stopped, 100);
+  EXPECT_GT(nearest, 100);
+  EXPECT_GT(none, 100);
+}
+
+// A z-buffer filled at once (dense over its window, or a hash map when the window is too wide for its points)
+// answers what inserting each point answers.
+TEST(Registration, DepthBufferAssignedAtOnceMatchesInsertedPoints) {
+  std::mt19937 rng(19);
+  std::uniform_real_distribution<float> u(-0.3f, 0.3f), z(0.5f, 1.5f);
+  for (const bool wide : {false, true}) {
+    pipeline::DepthBuffer inserted(Eigen::Isometry3f::Identity(), 0.005f);
+    pipeline::DepthBuffer assigned = inserted.emptyLike();
+    std::vector<pipeline::DepthBuffer::Cell> cells;
+    std::vector<float> ranges;
+    Points3f pts(2000);
+    for (auto& p : pts) p = {u(rng), u(rng), z(rng)};
+    if (wide) pts.push_back({500.f, 0.f, 1.f});  // 100,000 cells away: no dense window for 2,001 points
+    pts.push_back({0.f, 0.f, -1.f});               // behind the sensor: in neither
+    for (const auto& p : pts) {
+      inserted.insert(p);
+      pipeline::DepthBuffer::Cell c;
+      float r;
+      if (!assigned.locate(p, c, r)) continue;
+      cells.push_back(c);
+      ranges.push_back(r);
+    }
+    EXPECT_EQ(cells.size(), pts.size() - 1);
+    assigned.assign(cells, ranges);
+    int finite = 0;
+    for (int i = 0; i < 4000; ++i) {
+      const Eigen::Vector3f q(1.2f * u(rng), 1.2f * u(rng), z(rng));
+      std::int64_t key;
+      pipeline::DepthBuffer::Cell c;
+      float r, rc;
+      ASSERT_TRUE(inserted.locate(q, key, r));
+      ASSERT_TRUE(assigned.locate(q, c, rc));
+      EXPECT_EQ(rc, r);
+      EXPECT_EQ(assigned.depth(c), inserted.depth(key));
+      EXPECT_EQ(assigned.depth(key), inserted.depth(key));
+      finite += std::isfinite(inserted.depth(key));
+    }
+    EXPECT_GT(finite, 200);  // queries both where points fell and where none did
+    EXPECT_LT(finite, 3800);
+  }
+}
+
 // The shortlist's votes: each cluster keypoint votes for the objects among its nearest model keypoints. The
 // rendered object gets the most votes, also with a third of it removed, so it is shortlisted even when the global
 // descriptor may pick only one object.
