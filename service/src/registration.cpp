@@ -360,16 +360,23 @@ Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, c
   const auto src = evenSubset(source.size(), std::size_t(std::max(max_points, 1)));
   Eigen::Isometry3d T = initial.T_object_work.cast<double>();
   const double conv_rot = params.convergence_rotation_deg * M_PI / 180.0;
+  // Each source point's search starts from the model point it found in the last iteration (the pose moves
+  // little between iterations), or else from the previous source point's.
+  std::vector<std::uint32_t> last(src.size(), std::uint32_t(-1));
   int it = 0;
   for (; it < max_iterations; ++it) {
     Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
     int pairs = 0;
-    for (std::uint32_t i : src) {
+    std::uint32_t previous = std::uint32_t(-1);
+    for (std::size_t s = 0; s < src.size(); ++s) {
+      const std::uint32_t i = src[s];
       const Eigen::Vector3d x = T * source.points[i].cast<double>();
       std::uint32_t m;
       float d2;
-      if (!model.nearestWithin(x.cast<float>(), params.max_correspondence_distance, m, d2)) continue;
+      const std::uint32_t hint = last[s] != std::uint32_t(-1) ? last[s] : previous;
+      if (!model.nearestWithin(x.cast<float>(), params.max_correspondence_distance, hint, m, d2)) continue;
+      last[s] = previous = m;
       const Eigen::Vector3d nm = model_normals[m].cast<double>();
       // Pairs whose normals disagree are the far side of a thin part, or a wrong pose: not evidence.
       if (nm.dot(T.linear() * source.normals[i].cast<double>()) < 0.5) continue;

@@ -109,6 +109,27 @@ bool PointIndex::nearestWithinUntil(const Eigen::Vector3f& q, float radius, floa
   return true;
 }
 
+bool PointIndex::nearestWithin(const Eigen::Vector3f& q, float radius, std::uint32_t hint, std::uint32_t& index,
+                               float& squared_distance) const {
+  const Points3f& pts = impl_->data.pts;
+  if (pts.empty() || !(radius >= 0)) return false;
+  // The search keeps points strictly closer than its bound, and the nearest is at most as far as the hint: a
+  // bound a little above the hint's distance (above any rounding of it) still holds the nearest, so the search
+  // finds the same point, visiting fewer nodes.
+  float bound = std::isinf(radius) ? std::numeric_limits<float>::max()
+                                   : std::nextafter(radius * radius, std::numeric_limits<float>::infinity());
+  if (hint < pts.size()) {
+    const float d2 = (pts[hint] - q).squaredNorm();
+    bound = std::min(bound, std::nextafter(d2 * (1.f + 1e-5f), std::numeric_limits<float>::infinity()));
+  }
+  NearestUntil result{bound, -1.f};
+  impl_->tree.findNeighbors(result, q.data(), nanoflann::SearchParams());
+  if (!result.count) return false;
+  index = result.index;
+  squared_distance = result.worst;
+  return true;
+}
+
 bool PointIndex::anyWithin(const Eigen::Vector3f& q, float radius) const {
   std::uint32_t i;
   float d2;

@@ -94,10 +94,15 @@ float DepthBuffer::depth(std::int64_t cell) const {
 
 // Whether the cluster's surface nearest to `p_work` had turned away from the sensor: `p_work` is then beyond the
 // object's silhouette, where a sensor that saw the cluster would have seen a surface that was there.
-bool beyondSilhouette(const ClusterFeatures& cluster, const Eigen::Vector3f& p_work, float silhouette_cos) {
+// `hint` is the answer for the previous point (updated; -1 for none): consecutive model points lie close together.
+bool beyondSilhouette(const ClusterFeatures& cluster, const Eigen::Vector3f& p_work, float silhouette_cos,
+                      std::uint32_t& hint) {
   std::uint32_t k;
   float d2;
-  if (!cluster.index || !cluster.index->nearest(p_work, k, d2)) return true;
+  if (!cluster.index ||
+      !cluster.index->nearestWithin(p_work, std::numeric_limits<float>::infinity(), hint, k, d2))
+    return true;
+  hint = k;
   const Eigen::Vector3f& q = cluster.cloud.points[k];
   const Eigen::Vector3f ray = (q - cluster.sensor_origin).normalized();
   return std::abs(cluster.cloud.normals[k].dot(ray)) < silhouette_cos;
@@ -127,11 +132,14 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
   // Eq. 1: share of cluster points with a model point within delta_th.
   double sum_d2 = 0, sum_plane2 = 0;
   int on_surface = 0;
+  // Consecutive cluster points lie close together: each search starts from the model point the last one found.
+  std::uint32_t hint = std::uint32_t(-1);
   for (std::size_t k = 0; k < cluster.cloud.size(); ++k) {
     const Eigen::Vector3f x = T_object_work * cluster.cloud.points[k];
     std::uint32_t m;
     float d2;
-    if (!model.nearestWithin(x, std::max(delta, lateral), m, d2)) continue;
+    if (!model.nearestWithin(x, std::max(delta, lateral), hint, m, d2)) continue;
+    hint = m;
     if (d2 <= delta2) {
       ++v.inliers;
       sum_d2 += d2;
@@ -188,6 +196,7 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
   // to it, and drops grazing surfaces first, so a missing grazing patch is weak evidence against the model.
   double explained = 0, seen = 0, seen_past = 0;
   double ex = 0, occ = 0, con = 0, unobs = 0, unobs_silhouette = 0;
+  std::uint32_t silhouette_hint = std::uint32_t(-1);
   for (std::size_t k = 0; k < facing.size(); ++k) {
     const Eigen::Vector3f& p = facing[k].p;
     const DepthBuffer::Cell& c = cells[k];
@@ -210,7 +219,7 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
       ex += w;  // a return at this depth, within the cell: the surface is there, sampled a little aside
     else {
       unobs += w;
-      if (beyondSilhouette(cluster, p, params.silhouette_cos)) unobs_silhouette += w;
+      if (beyondSilhouette(cluster, p, params.silhouette_cos, silhouette_hint)) unobs_silhouette += w;
     }
     // Today's coverage and identity coverage, at the fixed inlier distance.
     if (scene_range < r - tolerance) continue;  // something in the scene is in front of it

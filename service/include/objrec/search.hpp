@@ -28,6 +28,10 @@ class PointIndex {
   /// Nearest point to `q` within `radius` (inclusive). Same answer as nearest() when that one is within `radius`,
   /// false otherwise; much cheaper for far queries, since the search prunes at `radius` from the start.
   bool nearestWithin(const Eigen::Vector3f& q, float radius, std::uint32_t& index, float& squared_distance) const;
+  /// nearestWithin() (nearest() when `radius` is infinite) that starts from the bound that point `hint` gives, e.g.
+  /// the answer of a nearby query: the same answer, sooner when the hint is close. Any hint is valid (none: -1).
+  bool nearestWithin(const Eigen::Vector3f& q, float radius, std::uint32_t hint, std::uint32_t& index,
+                     float& squared_distance) const;
   /// nearestWithin() that ends the search at the first point found within `stop_squared` (a squared distance):
   /// the same answer when the nearest point is farther than that; otherwise some point at most that far.
   /// Whether the nearest lies within any distance at or above sqrt(stop_squared) is answered exactly either way.
