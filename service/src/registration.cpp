@@ -337,8 +337,9 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
 
   // Fitness (eq. 1 on the cluster's score points, against the fused model) decides between radii and views.
   int inliers = 0;
+  std::uint32_t hint = std::uint32_t(-1);
   for (std::uint32_t i : sp)
-    if (object.index->fused->anyWithin(best_T * cp[i], fitness_distance)) ++inliers;
+    if (object.index->fused->anyWithin(best_T * cp[i], fitness_distance, hint)) ++inliers;
   best.valid = true;
   best.T_object_work = best_T;
   best.inliers = inliers;
@@ -401,8 +402,8 @@ Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, c
   out.iterations = it;
   // Quick fitness on the ICP points; the verification computes the reported one.
   int inliers = 0;
-  for (std::uint32_t i : src)
-    if (model.anyWithin(out.T_object_work * source.points[i], fitness_distance)) ++inliers;
+  for (std::size_t s = 0; s < src.size(); ++s)
+    if (model.anyWithin(out.T_object_work * source.points[src[s]], fitness_distance, last[s])) ++inliers;
   out.inliers = inliers;
   out.fitness = src.empty() ? 0.f : float(inliers) / float(src.size());
   return out;

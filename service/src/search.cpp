@@ -98,10 +98,49 @@ struct NearestUntil {
 
 }  // namespace
 
+namespace {
+
+// The squared distance as nanoflann's L2_Simple_Adaptor sums it (dimension order).
+float treeDistance(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+  float sum = 0;
+  for (int d = 0; d < 3; ++d) {
+    const float diff = a[d] - b[d];
+    sum += diff * diff;
+  }
+  return sum;
+}
+
+// The search's starting bound: within `radius` (inclusive; infinite: any distance) and, with a hint, a little
+// above the hint's distance (above any rounding of it), which still holds the nearest point.
+float startBound(const Points3f& pts, const Eigen::Vector3f& q, float radius, std::uint32_t hint) {
+  float bound = std::isinf(radius) ? std::numeric_limits<float>::max()
+                                   : std::nextafter(radius * radius, std::numeric_limits<float>::infinity());
+  if (hint < pts.size())
+    bound = std::min(bound, std::nextafter(treeDistance(pts[hint], q) * (1.f + 1e-5f), std::numeric_limits<float>::infinity()));
+  return bound;
+}
+
+}  // namespace
+
 bool PointIndex::nearestWithinUntil(const Eigen::Vector3f& q, float radius, float stop_squared, std::uint32_t& index,
                                     float& squared_distance) const {
-  if (impl_->data.pts.empty() || !(radius >= 0)) return false;
-  NearestUntil result{std::nextafter(radius * radius, std::numeric_limits<float>::infinity()), stop_squared};
+  return nearestWithinUntil(q, radius, stop_squared, std::uint32_t(-1), index, squared_distance);
+}
+
+bool PointIndex::nearestWithinUntil(const Eigen::Vector3f& q, float radius, float stop_squared, std::uint32_t hint,
+                                    std::uint32_t& index, float& squared_distance) const {
+  const Points3f& pts = impl_->data.pts;
+  if (pts.empty() || !(radius >= 0)) return false;
+  if (hint < pts.size()) {
+    // A hint well within the stop distance (a margin above any rounding) answers without a search.
+    const float d2 = treeDistance(pts[hint], q);
+    if (d2 <= stop_squared * (1.f - 1e-5f) && d2 <= radius * radius * (1.f - 1e-5f)) {
+      index = hint;
+      squared_distance = d2;
+      return true;
+    }
+  }
+  NearestUntil result{startBound(pts, q, radius, hint), stop_squared};
   impl_->tree.findNeighbors(result, q.data(), nanoflann::SearchParams());
   if (!result.count) return false;
   index = result.index;
@@ -113,16 +152,9 @@ bool PointIndex::nearestWithin(const Eigen::Vector3f& q, float radius, std::uint
                                float& squared_distance) const {
   const Points3f& pts = impl_->data.pts;
   if (pts.empty() || !(radius >= 0)) return false;
-  // The search keeps points strictly closer than its bound, and the nearest is at most as far as the hint: a
-  // bound a little above the hint's distance (above any rounding of it) still holds the nearest, so the search
+  // The search keeps points strictly closer than its bound, and the nearest is at most as far as the hint: it
   // finds the same point, visiting fewer nodes.
-  float bound = std::isinf(radius) ? std::numeric_limits<float>::max()
-                                   : std::nextafter(radius * radius, std::numeric_limits<float>::infinity());
-  if (hint < pts.size()) {
-    const float d2 = (pts[hint] - q).squaredNorm();
-    bound = std::min(bound, std::nextafter(d2 * (1.f + 1e-5f), std::numeric_limits<float>::infinity()));
-  }
-  NearestUntil result{bound, -1.f};
+  NearestUntil result{startBound(pts, q, radius, hint), -1.f};
   impl_->tree.findNeighbors(result, q.data(), nanoflann::SearchParams());
   if (!result.count) return false;
   index = result.index;
@@ -135,6 +167,14 @@ bool PointIndex::anyWithin(const Eigen::Vector3f& q, float radius) const {
   float d2;
   // The first point strictly closer than the bound answers it: nearestWithin finds one exactly when it does.
   return nearestWithinUntil(q, radius, std::numeric_limits<float>::infinity(), i, d2);
+}
+
+bool PointIndex::anyWithin(const Eigen::Vector3f& q, float radius, std::uint32_t& hint) const {
+  std::uint32_t i;
+  float d2;
+  if (!nearestWithinUntil(q, radius, std::numeric_limits<float>::infinity(), hint, i, d2)) return false;
+  hint = i;
+  return true;
 }
 
 void PointIndex::within(const Eigen::Vector3f& q, float radius, std::vector<std::pair<std::uint32_t, float>>& out) const {

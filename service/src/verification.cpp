@@ -196,7 +196,8 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
   // to it, and drops grazing surfaces first, so a missing grazing patch is weak evidence against the model.
   double explained = 0, seen = 0, seen_past = 0;
   double ex = 0, occ = 0, con = 0, unobs = 0, unobs_silhouette = 0;
-  std::uint32_t silhouette_hint = std::uint32_t(-1);
+  // Consecutive model points lie close together: the scene point found for one is where the next search starts.
+  std::uint32_t silhouette_hint = std::uint32_t(-1), scene_hint = std::uint32_t(-1);
   for (std::size_t k = 0; k < facing.size(); ++k) {
     const Eigen::Vector3f& p = facing[k].p;
     const DepthBuffer::Cell& c = cells[k];
@@ -207,7 +208,9 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
     const float scene_range = scene_depth.depth(c);
     std::uint32_t nearest_scene;
     float d2_scene;
-    const bool any_scene = scene_index.nearestWithinUntil(p, std::max(e_near, delta), stop2, nearest_scene, d2_scene);
+    const bool any_scene =
+        scene_index.nearestWithinUntil(p, std::max(e_near, delta), stop2, scene_hint, nearest_scene, d2_scene);
+    if (any_scene) scene_hint = nearest_scene;
     // The evidence: explained, occluded, contradicted or unobserved (Evidence).
     if (any_scene && d2_scene <= near2)
       ex += w;

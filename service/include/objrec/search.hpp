@@ -37,10 +37,15 @@ class PointIndex {
   /// Whether the nearest lies within any distance at or above sqrt(stop_squared) is answered exactly either way.
   bool nearestWithinUntil(const Eigen::Vector3f& q, float radius, float stop_squared, std::uint32_t& index,
                           float& squared_distance) const;
+  /// The same with a hint (see above); a hint within `stop_squared` (and `radius`) answers without a search.
+  bool nearestWithinUntil(const Eigen::Vector3f& q, float radius, float stop_squared, std::uint32_t hint,
+                          std::uint32_t& index, float& squared_distance) const;
   /// The k nearest points (nearest first); returns how many were found.
   int knn(const Eigen::Vector3f& q, int k, std::uint32_t* indices, float* squared_distances) const;
   /// Whether any point lies within `radius` of `q`.
   bool anyWithin(const Eigen::Vector3f& q, float radius) const;
+  /// The same, checking point `hint` first (any value; -1 for none); a point found becomes the hint.
+  bool anyWithin(const Eigen::Vector3f& q, float radius, std::uint32_t& hint) const;
   /// All points within `radius` of `q` as (index, squared distance), in no particular (but deterministic) order.
   void within(const Eigen::Vector3f& q, float radius, std::vector<std::pair<std::uint32_t, float>>& out) const;
 
