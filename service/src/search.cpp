@@ -189,9 +189,31 @@ namespace {
 // Each lane sums its squared differences in dimension order with separate multiply and add, as nanoflann's
 // L2_Simple_Adaptor does, so the distances are bit for bit those of the k-d tree. AVX2 where the CPU has it
 // (without FMA, which would round differently), SSE otherwise.
+// Four blocks go through the dimensions together: each lane's sum still runs in dimension order, but four
+// independent sums hide the latency of the additions, which one sum a block waits on.
 __attribute__((target("avx2"))) void blockDistancesAvx2(const float* blocked, std::size_t blocks, std::size_t dim,
                                                         const float* query, float* out) {
-  for (std::size_t b = 0; b < blocks; ++b, blocked += dim * 8) {
+  const std::size_t stride = dim * 8;
+  std::size_t b = 0;
+  for (; b + 4 <= blocks; b += 4, blocked += 4 * stride) {
+    __m256 s0 = _mm256_setzero_ps(), s1 = _mm256_setzero_ps(), s2 = _mm256_setzero_ps(), s3 = _mm256_setzero_ps();
+    for (std::size_t d = 0; d < dim; ++d) {
+      const __m256 q = _mm256_set1_ps(query[d]);
+      const __m256 d0 = _mm256_sub_ps(q, _mm256_loadu_ps(blocked + d * 8));
+      const __m256 d1 = _mm256_sub_ps(q, _mm256_loadu_ps(blocked + stride + d * 8));
+      const __m256 d2 = _mm256_sub_ps(q, _mm256_loadu_ps(blocked + 2 * stride + d * 8));
+      const __m256 d3 = _mm256_sub_ps(q, _mm256_loadu_ps(blocked + 3 * stride + d * 8));
+      s0 = _mm256_add_ps(s0, _mm256_mul_ps(d0, d0));
+      s1 = _mm256_add_ps(s1, _mm256_mul_ps(d1, d1));
+      s2 = _mm256_add_ps(s2, _mm256_mul_ps(d2, d2));
+      s3 = _mm256_add_ps(s3, _mm256_mul_ps(d3, d3));
+    }
+    _mm256_storeu_ps(out + b * 8, s0);
+    _mm256_storeu_ps(out + b * 8 + 8, s1);
+    _mm256_storeu_ps(out + b * 8 + 16, s2);
+    _mm256_storeu_ps(out + b * 8 + 24, s3);
+  }
+  for (; b < blocks; ++b, blocked += stride) {
     __m256 sum = _mm256_setzero_ps();
     for (std::size_t d = 0; d < dim; ++d) {
       const __m256 diff = _mm256_sub_ps(_mm256_set1_ps(query[d]), _mm256_loadu_ps(blocked + d * 8));

@@ -424,7 +424,7 @@ TEST(Registration, ExactFeatureScanAnswersAsTheKdTree) {
   std::mt19937 rng(12);
   std::gamma_distribution<float> g(0.5f, 1.f);
   const int dim = 33, queries = 100;
-  for (const int rows : {1, 7, 590, 1003}) {
+  for (const int rows : {1, 7, 32, 40, 590, 1003}) {  // 4, 5, 74 blocks of 8: the AVX2 scan runs four at once
     std::vector<float> data(std::size_t(rows * dim)), q(std::size_t(queries * dim));
     for (float& x : data) x = g(rng);
     for (float& x : q) x = g(rng);
