@@ -197,14 +197,19 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
   const std::size_t n = cf.size();
   Points3f q(n), qn(n);
   std::vector<Eigen::Vector3f> p(n * std::size_t(k)), pn(n * std::size_t(k));
-  std::vector<std::uint32_t> nn(static_cast<std::size_t>(k));
-  std::vector<float> nd(static_cast<std::size_t>(k));
+  thread_local std::vector<std::uint32_t> nn;
+  thread_local std::vector<float> nd;
+  thread_local std::vector<int> found;
+  nn.resize(n * std::size_t(k));
+  nd.resize(n * std::size_t(k));
+  found.resize(n);
+  feature_tree.knn(cf.row(0), n, k, nn.data(), nd.data(), found.data());
   for (std::size_t i = 0; i < n; ++i) {
     q[i] = cluster.cloud.points[cf.keypoints[i]];
     qn[i] = cluster.cloud.normals[cf.keypoints[i]];
-    const int got = feature_tree.knn(cf.row(i), k, nn.data(), nd.data());
+    const int got = found[i];
     for (int a = 0; a < k; ++a) {
-      const std::uint32_t m = mf.keypoints[nn[std::size_t(std::min(a, got - 1))]];
+      const std::uint32_t m = mf.keypoints[nn[i * std::size_t(k) + std::size_t(std::min(a, got - 1))]];
       p[i * k + a] = view.data.cloud.points[m];
       pn[i * k + a] = view.data.cloud.normals[m];
     }

@@ -223,6 +223,31 @@ __attribute__((target("avx2"))) void blockDistancesAvx2(const float* blocked, st
   }
 }
 
+// Four queries against every row: each block is loaded once for all four (the scan of ~600 rows of 33 floats
+// streams from L2), each lane's sum in dimension order as above.
+__attribute__((target("avx2"))) void blockDistances4Avx2(const float* blocked, std::size_t blocks, std::size_t dim,
+                                                         const float* const* queries, float* const* out) {
+  const float *q0 = queries[0], *q1 = queries[1], *q2 = queries[2], *q3 = queries[3];
+  for (std::size_t b = 0; b < blocks; ++b, blocked += dim * 8) {
+    __m256 s0 = _mm256_setzero_ps(), s1 = _mm256_setzero_ps(), s2 = _mm256_setzero_ps(), s3 = _mm256_setzero_ps();
+    for (std::size_t d = 0; d < dim; ++d) {
+      const __m256 row = _mm256_loadu_ps(blocked + d * 8);
+      const __m256 d0 = _mm256_sub_ps(_mm256_set1_ps(q0[d]), row);
+      const __m256 d1 = _mm256_sub_ps(_mm256_set1_ps(q1[d]), row);
+      const __m256 d2 = _mm256_sub_ps(_mm256_set1_ps(q2[d]), row);
+      const __m256 d3 = _mm256_sub_ps(_mm256_set1_ps(q3[d]), row);
+      s0 = _mm256_add_ps(s0, _mm256_mul_ps(d0, d0));
+      s1 = _mm256_add_ps(s1, _mm256_mul_ps(d1, d1));
+      s2 = _mm256_add_ps(s2, _mm256_mul_ps(d2, d2));
+      s3 = _mm256_add_ps(s3, _mm256_mul_ps(d3, d3));
+    }
+    _mm256_storeu_ps(out[0] + b * 8, s0);
+    _mm256_storeu_ps(out[1] + b * 8, s1);
+    _mm256_storeu_ps(out[2] + b * 8, s2);
+    _mm256_storeu_ps(out[3] + b * 8, s3);
+  }
+}
+
 void blockDistancesSse(const float* blocked, std::size_t blocks, std::size_t dim, const float* query, float* out) {
   for (std::size_t b = 0; b < blocks; ++b, blocked += dim * 8) {
     __m128 lo = _mm_setzero_ps(), hi = _mm_setzero_ps();
@@ -245,7 +270,7 @@ class RowScan {
 
   RowScan(const std::vector<float>& rows, int dim, bool avx2)
       : dim_(std::size_t(dim)), size_(dim ? rows.size() / std::size_t(dim) : 0),
-        distances_(avx2 && __builtin_cpu_supports("avx2") ? blockDistancesAvx2 : blockDistancesSse) {
+        avx2_(avx2 && __builtin_cpu_supports("avx2")), distances_(avx2_ ? blockDistancesAvx2 : blockDistancesSse) {
     blocks_ = (size_ + kLanes - 1) / kLanes;
     blocked_.assign(blocks_ * dim_ * kLanes, 0.f);
     for (std::size_t r = 0; r < size_; ++r)
@@ -256,12 +281,50 @@ class RowScan {
     thread_local std::vector<float> all;
     all.resize(blocks_ * kLanes);
     distances_(blocked_.data(), blocks_, dim_, query, all.data());
+    return select(all.data(), k, indices, squared_distances);
+  }
+
+  // `count` queries (rows of dim floats); the k nearest of query q go to indices / squared_distances + q * k.
+  void knn(const float* queries, std::size_t count, int k, std::uint32_t* indices, float* squared_distances,
+           int* found) const {
+    std::size_t q = 0;
+    if (avx2_) {
+      thread_local std::vector<float> all;
+      all.resize(4 * blocks_ * kLanes);
+      for (; q + 4 <= count; q += 4) {
+        const float* in[4];
+        float* out[4];
+        for (int j = 0; j < 4; ++j) {
+          in[j] = queries + (q + std::size_t(j)) * dim_;
+          out[j] = all.data() + std::size_t(j) * blocks_ * kLanes;
+        }
+        blockDistances4Avx2(blocked_.data(), blocks_, dim_, in, out);
+        for (std::size_t j = 0; j < 4; ++j)
+          found[q + j] = select(out[j], k, indices + (q + j) * std::size_t(k), squared_distances + (q + j) * std::size_t(k));
+      }
+    }
+    for (; q < count; ++q)
+      found[q] = knn(queries + q * dim_, k, indices + q * std::size_t(k), squared_distances + q * std::size_t(k));
+  }
+
+ private:
+  // The k smallest of the rows' distances `all`, nearest first; an equal distance goes after the rows already
+  // kept. Once k are kept, a block of 8 rows none of which is closer than the k-th is passed over at once.
+  int select(const float* all, int k, std::uint32_t* indices, float* squared_distances) const {
     k = std::min<int>(k, int(size_));
     int count = 0;
     for (std::size_t r = 0; r < size_; ++r) {
+      if (count == k && r % kLanes == 0 && r + kLanes <= size_) {
+        const float worst = squared_distances[k - 1];
+        bool closer = false;
+        for (std::size_t j = 0; j < kLanes; ++j) closer |= all[r + j] < worst;
+        if (!closer) {
+          r += kLanes - 1;
+          continue;
+        }
+      }
       const float dist = all[r];
       if (count == k && !(dist < squared_distances[k - 1])) continue;
-      // Keep the nearest first; an equal distance goes after the rows already kept.
       int i = count < k ? count++ : k - 1;
       for (; i > 0 && squared_distances[i - 1] > dist; --i) {
         squared_distances[i] = squared_distances[i - 1];
@@ -275,6 +338,7 @@ class RowScan {
 
  private:
   std::size_t dim_, size_, blocks_ = 0;
+  bool avx2_;
   void (*distances_)(const float*, std::size_t, std::size_t, const float*, float*);
   std::vector<float> blocked_;
 };
@@ -320,6 +384,14 @@ FeatureIndex::~FeatureIndex() = default;
 
 std::size_t FeatureIndex::size() const { return impl_->data.kdtree_get_point_count(); }
 int FeatureIndex::dim() const { return impl_->data.dim; }
+
+void FeatureIndex::knn(const float* queries, std::size_t count, int k, std::uint32_t* indices, float* squared_distances,
+                       int* found) const {
+  if (impl_->scan && k > 0) return impl_->scan->knn(queries, count, k, indices, squared_distances, found);
+  const std::size_t dim = std::size_t(impl_->data.dim);
+  for (std::size_t q = 0; q < count; ++q)
+    found[q] = knn(queries + q * dim, k, indices + q * std::size_t(std::max(k, 0)), squared_distances + q * std::size_t(std::max(k, 0)));
+}
 
 int FeatureIndex::knn(const float* query, int k, std::uint32_t* indices, float* squared_distances) const {
   if (size() == 0 || k <= 0) return 0;

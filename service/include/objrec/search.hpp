@@ -79,6 +79,11 @@ class FeatureIndex {
   int dim() const;
   /// The k nearest rows to `query` (dim floats), nearest first; returns how many were found (<= k).
   int knn(const float* query, int k, std::uint32_t* indices, float* squared_distances) const;
+  /// The same for `count` queries (rows of dim floats, one after the other): query q's k nearest go to
+  /// indices + q * k and squared_distances + q * k, their number to found[q]. The same answers as one knn()
+  /// each; the scan computes the distances of four queries in one pass over the rows.
+  void knn(const float* queries, std::size_t count, int k, std::uint32_t* indices, float* squared_distances,
+           int* found) const;
 
  private:
   struct Impl;

@@ -423,7 +423,7 @@ TEST(Registration, ApproximateFeatureSearchIsRepeatableAndFindsMostExactNeighbou
 TEST(Registration, ExactFeatureScanAnswersAsTheKdTree) {
   std::mt19937 rng(12);
   std::gamma_distribution<float> g(0.5f, 1.f);
-  const int dim = 33, queries = 100;
+  const int dim = 33, queries = 102;  // not a multiple of the batch scan's 4
   for (const int rows : {1, 7, 32, 40, 590, 1003}) {  // 4, 5, 74 blocks of 8: the AVX2 scan runs four at once
     std::vector<float> data(std::size_t(rows * dim)), q(std::size_t(queries * dim));
     for (float& x : data) x = g(rng);
@@ -447,6 +447,22 @@ TEST(Registration, ExactFeatureScanAnswersAsTheKdTree) {
         for (int j = 0; j < ns; ++j) {
           EXPECT_EQ(is[std::size_t(j)], it[std::size_t(j)]) << rows << " rows, k " << k << ", query " << i;
           EXPECT_EQ(ds[std::size_t(j)], dt[std::size_t(j)]);
+        }
+      }
+      // All queries at once (four at a time by the AVX2 scan), by each index: the answers of one query at a time.
+      for (const FeatureIndex* index : {&scan, &sse, &tree}) {
+        const std::size_t kk = std::size_t(k);
+        std::vector<std::uint32_t> bi(queries * kk);
+        std::vector<float> bd(queries * kk);
+        std::vector<int> found(queries);
+        index->knn(q.data(), queries, k, bi.data(), bd.data(), found.data());
+        for (int i = 0; i < queries; ++i) {
+          const int n1 = index->knn(q.data() + std::size_t(i * dim), k, is.data(), ds.data());
+          ASSERT_EQ(found[std::size_t(i)], n1);
+          for (int j = 0; j < n1; ++j) {
+            EXPECT_EQ(bi[std::size_t(i) * kk + std::size_t(j)], is[std::size_t(j)]) << rows << " rows, k " << k << ", query " << i;
+            EXPECT_EQ(bd[std::size_t(i) * kk + std::size_t(j)], ds[std::size_t(j)]);
+          }
         }
       }
     }
