@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 #include <set>
@@ -541,6 +543,51 @@ TEST(Registration, NearestWithinUntilAnswersBothRadiiAsTheFullSearch) {
   EXPECT_GT(stopped, 100);
   EXPECT_GT(nearest, 100);
   EXPECT_GT(none, 100);
+}
+
+// A hint only bounds the search: the same point and distance as without it, whatever the hint (near, far, out of
+// range, none), also where points on a grid are equally distant; with a hint, anyWithin still answers exactly.
+TEST(Registration, HintedSearchesFindTheSamePoint) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<float> u(-0.1f, 0.1f);
+  std::uniform_int_distribution<int> g(-50, 50);
+  Points3f pts(4000);
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    pts[i] = i % 2 ? Eigen::Vector3f(u(rng), u(rng), u(rng)) : Eigen::Vector3f(0.002f * Eigen::Vector3f(g(rng), g(rng), g(rng)));
+  pts.push_back(pts[10]);  // an exact duplicate
+  const PointIndex index(pts);
+  std::uniform_int_distribution<std::uint32_t> any(0, std::uint32_t(pts.size() + 10));
+  std::uint32_t previous = std::uint32_t(-1);
+  int found = 0, missed = 0;  // within the finite radius or not
+  for (int i = 0; i < 3000; ++i) {
+    const Eigen::Vector3f q = i % 3 ? Eigen::Vector3f(u(rng), u(rng), u(rng))
+                                    : Eigen::Vector3f(0.001f * Eigen::Vector3f(g(rng), g(rng), g(rng)));
+    std::uint32_t m, mh;
+    float d2, d2h;
+    for (const float radius : {0.004f, std::numeric_limits<float>::infinity()}) {
+      const bool within = std::isinf(radius) ? index.nearest(q, m, d2) : index.nearestWithin(q, radius, m, d2);
+      if (!std::isinf(radius)) ++(within ? found : missed);
+      for (const std::uint32_t hint : {previous, any(rng), within ? m : 0u}) {
+        ASSERT_EQ(index.nearestWithin(q, radius, hint, mh, d2h), within);
+        if (within) {
+          EXPECT_EQ(mh, m);
+          EXPECT_EQ(d2h, d2);
+        }
+        if (std::isinf(radius)) continue;
+        std::uint32_t h = hint;
+        EXPECT_EQ(index.anyWithin(q, radius, h), within);
+        std::uint32_t mu;
+        float d2u;
+        ASSERT_EQ(index.nearestWithinUntil(q, radius, 0.002f * 0.002f, hint, mu, d2u), within);
+        if (within) {
+          EXPECT_TRUE(d2 <= 0.002f * 0.002f ? d2u <= 0.002f * 0.002f : mu == m && d2u == d2);
+        }
+      }
+      if (within) previous = m;
+    }
+  }
+  EXPECT_GT(found, 200);
+  EXPECT_GT(missed, 200);
 }
 
 // A z-buffer filled at once (dense over its window, or a hash map when the window is too wide for its points)
