@@ -74,11 +74,35 @@ Figures run(const Rows& index, const Rows& queries, int k, const FeatureSearch& 
   return f;
 }
 
+/// The exact scan given all queries at once (as RANSAC's correspondences ask, four per pass over the rows); recall
+/// against the one-at-a-time answers, which it must match (1.000).
+Figures runBatched(const Rows& index, const Rows& queries, int k, const std::vector<std::vector<std::uint32_t>>& exact) {
+  const FeatureIndex fi(index.values, index.dim);
+  const std::size_t kk = std::size_t(k);
+  std::vector<std::uint32_t> nn(queries.size() * kk);
+  std::vector<float> d2(queries.size() * kk);
+  std::vector<int> found(queries.size());
+  const auto t0 = std::chrono::steady_clock::now();
+  if (queries.size()) fi.knn(queries.row(0), queries.size(), k, nn.data(), d2.data(), found.data());
+  const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+  std::size_t same = 0, wanted = 0;
+  for (std::size_t q = 0; q < queries.size(); ++q) {
+    const auto& truth = exact[q];
+    for (std::size_t j = 0; j < truth.size(); ++j) same += int(j) < found[q] && nn[q * kk + j] == truth[j];
+    wanted += truth.size();
+  }
+  Figures f;
+  f.us_per_query = queries.size() ? us / double(queries.size()) : 0;
+  f.recall = wanted ? double(same) / double(wanted) : 1.0;
+  return f;
+}
+
 void report(const char* use, std::size_t index_rows, std::size_t queries, int k, const Figures& exact,
-            const Figures& tree, const std::vector<std::pair<int, Figures>>& approx) {
-  std::printf("%-16s index %7zu rows, %6zu queries, k %3d | exact %8.1f us/query | k-d tree %7.1f us (%.1fx) recall %.3f",
-              use, index_rows, queries, k, exact.us_per_query, tree.us_per_query, exact.us_per_query / tree.us_per_query,
-              tree.recall);
+            const Figures& batched, const Figures& tree, const std::vector<std::pair<int, Figures>>& approx) {
+  std::printf("%-16s index %7zu rows, %6zu queries, k %3d | exact %8.1f us/query, batched %6.1f us (same %.3f) | "
+              "k-d tree %7.1f us (%.1fx) recall %.3f",
+              use, index_rows, queries, k, exact.us_per_query, batched.us_per_query, batched.recall, tree.us_per_query,
+              exact.us_per_query / tree.us_per_query, tree.recall);
   for (const auto& [checks, f] : approx)
     std::printf(" | checks %3d: %7.1f us (%.1fx) recall %.3f", checks, f.us_per_query, exact.us_per_query / f.us_per_query,
                 f.recall);
@@ -108,6 +132,7 @@ int main(int argc, char** argv) {
   auto timed = [&](const char* use, const Rows& index, const Rows& queries, int k) {
     std::vector<std::vector<std::uint32_t>> truth;
     const Figures exact = run(index, queries, k, FeatureSearch{}, &truth, nullptr);
+    const Figures batched = runBatched(index, queries, k, truth);
     FeatureSearch by_tree;
     by_tree.scan = false;
     const Figures tree = run(index, queries, k, by_tree, nullptr, &truth);
@@ -119,7 +144,7 @@ int main(int argc, char** argv) {
       s.checks = c;
       approx.emplace_back(c, run(index, queries, k, s, nullptr, &truth));
     }
-    report(use, index.size(), queries.size(), k, exact, tree, approx);
+    report(use, index.size(), queries.size(), k, exact, batched, tree, approx);
   };
 
   // Votes: even views indexed, odd views query.
@@ -150,7 +175,7 @@ int main(int argc, char** argv) {
   // the pairs one after the other through the same figures.
   {
     std::vector<std::vector<std::uint32_t>> truth_all;
-    double exact_us = 0, tree_us = 0, tree_found = 0, n_queries = 0;
+    double exact_us = 0, batched_us = 0, batched_same = 0, tree_us = 0, tree_found = 0, n_queries = 0;
     std::vector<double> approx_us(checks.size(), 0), found(checks.size(), 0);
     double wanted = 0, index_rows = 0, pairs = 0;
     const int k = rp.ransac.feature_neighbours;
@@ -165,6 +190,8 @@ int main(int argc, char** argv) {
           std::vector<std::vector<std::uint32_t>> truth;
           const Figures e = run(index, queries, k, FeatureSearch{}, &truth, nullptr);
           exact_us += e.us_per_query * double(queries.size());
+          const Figures bt = runBatched(index, queries, k, truth);
+          batched_us += bt.us_per_query * double(queries.size());
           FeatureSearch by_tree;
           by_tree.scan = false;
           const Figures t = run(index, queries, k, by_tree, nullptr, &truth);
@@ -176,6 +203,7 @@ int main(int argc, char** argv) {
           for (const auto& t : truth) pair_wanted += double(t.size());
           wanted += pair_wanted;
           tree_found += t.recall * pair_wanted;
+          batched_same += bt.recall * pair_wanted;
           for (std::size_t c = 0; c < checks.size(); ++c) {
             FeatureSearch s;
             s.approximate = true;
@@ -189,10 +217,11 @@ int main(int argc, char** argv) {
           }
         }
     if (n_queries > 0) {
-      Figures exact{exact_us / n_queries, 1.0}, tree{tree_us / n_queries, tree_found / wanted};
+      Figures exact{exact_us / n_queries, 1.0}, batched{batched_us / n_queries, batched_same / wanted},
+          tree{tree_us / n_queries, tree_found / wanted};
       std::vector<std::pair<int, Figures>> approx;
       for (std::size_t c = 0; c < checks.size(); ++c) approx.emplace_back(checks[c], Figures{approx_us[c] / n_queries, found[c] / wanted});
-      report("correspondences", std::size_t(index_rows / pairs), std::size_t(n_queries), k, exact, tree, approx);
+      report("correspondences", std::size_t(index_rows / pairs), std::size_t(n_queries), k, exact, batched, tree, approx);
     }
   }
 
