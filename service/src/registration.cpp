@@ -197,14 +197,19 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
   const std::size_t n = cf.size();
   Points3f q(n), qn(n);
   std::vector<Eigen::Vector3f> p(n * std::size_t(k)), pn(n * std::size_t(k));
-  std::vector<std::uint32_t> nn(static_cast<std::size_t>(k));
-  std::vector<float> nd(static_cast<std::size_t>(k));
+  thread_local std::vector<std::uint32_t> nn;
+  thread_local std::vector<float> nd;
+  thread_local std::vector<int> found;
+  nn.resize(n * std::size_t(k));
+  nd.resize(n * std::size_t(k));
+  found.resize(n);
+  feature_tree.knn(cf.row(0), n, k, nn.data(), nd.data(), found.data());
   for (std::size_t i = 0; i < n; ++i) {
     q[i] = cluster.cloud.points[cf.keypoints[i]];
     qn[i] = cluster.cloud.normals[cf.keypoints[i]];
-    const int got = feature_tree.knn(cf.row(i), k, nn.data(), nd.data());
+    const int got = found[i];
     for (int a = 0; a < k; ++a) {
-      const std::uint32_t m = mf.keypoints[nn[std::size_t(std::min(a, got - 1))]];
+      const std::uint32_t m = mf.keypoints[nn[i * std::size_t(k) + std::size_t(std::min(a, got - 1))]];
       p[i * k + a] = view.data.cloud.points[m];
       pn[i * k + a] = view.data.cloud.normals[m];
     }
@@ -337,11 +342,9 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
 
   // Fitness (eq. 1 on the cluster's score points, against the fused model) decides between radii and views.
   int inliers = 0;
-  for (std::uint32_t i : sp) {
-    std::uint32_t m;
-    float d2;
-    if (object.index->fused->nearestWithin(best_T * cp[i], fitness_distance, m, d2)) ++inliers;
-  }
+  std::uint32_t hint = std::uint32_t(-1);
+  for (std::uint32_t i : sp)
+    if (object.index->fused->anyWithin(best_T * cp[i], fitness_distance, hint)) ++inliers;
   best.valid = true;
   best.T_object_work = best_T;
   best.inliers = inliers;
@@ -363,16 +366,23 @@ Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, c
   const auto src = evenSubset(source.size(), std::size_t(std::max(max_points, 1)));
   Eigen::Isometry3d T = initial.T_object_work.cast<double>();
   const double conv_rot = params.convergence_rotation_deg * M_PI / 180.0;
+  // Each source point's search starts from the model point it found in the last iteration (the pose moves
+  // little between iterations), or else from the previous source point's.
+  std::vector<std::uint32_t> last(src.size(), std::uint32_t(-1));
   int it = 0;
   for (; it < max_iterations; ++it) {
     Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
     int pairs = 0;
-    for (std::uint32_t i : src) {
+    std::uint32_t previous = std::uint32_t(-1);
+    for (std::size_t s = 0; s < src.size(); ++s) {
+      const std::uint32_t i = src[s];
       const Eigen::Vector3d x = T * source.points[i].cast<double>();
       std::uint32_t m;
       float d2;
-      if (!model.nearestWithin(x.cast<float>(), params.max_correspondence_distance, m, d2)) continue;
+      const std::uint32_t hint = last[s] != std::uint32_t(-1) ? last[s] : previous;
+      if (!model.nearestWithin(x.cast<float>(), params.max_correspondence_distance, hint, m, d2)) continue;
+      last[s] = previous = m;
       const Eigen::Vector3d nm = model_normals[m].cast<double>();
       // Pairs whose normals disagree are the far side of a thin part, or a wrong pose: not evidence.
       if (nm.dot(T.linear() * source.normals[i].cast<double>()) < 0.5) continue;
@@ -397,11 +407,8 @@ Alignment icpRefine(const ClusterFeatures& cluster, const ObjectModel& object, c
   out.iterations = it;
   // Quick fitness on the ICP points; the verification computes the reported one.
   int inliers = 0;
-  for (std::uint32_t i : src) {
-    std::uint32_t m;
-    float d2;
-    if (model.nearestWithin(out.T_object_work * source.points[i], fitness_distance, m, d2)) ++inliers;
-  }
+  for (std::size_t s = 0; s < src.size(); ++s)
+    if (model.anyWithin(out.T_object_work * source.points[src[s]], fitness_distance, last[s])) ++inliers;
   out.inliers = inliers;
   out.fitness = src.empty() ? 0.f : float(inliers) / float(src.size());
   return out;

@@ -28,10 +28,24 @@ class PointIndex {
   /// Nearest point to `q` within `radius` (inclusive). Same answer as nearest() when that one is within `radius`,
   /// false otherwise; much cheaper for far queries, since the search prunes at `radius` from the start.
   bool nearestWithin(const Eigen::Vector3f& q, float radius, std::uint32_t& index, float& squared_distance) const;
+  /// nearestWithin() (nearest() when `radius` is infinite) that starts from the bound that point `hint` gives, e.g.
+  /// the answer of a nearby query: the same answer, sooner when the hint is close. Any hint is valid (none: -1).
+  bool nearestWithin(const Eigen::Vector3f& q, float radius, std::uint32_t hint, std::uint32_t& index,
+                     float& squared_distance) const;
+  /// nearestWithin() that ends the search at the first point found within `stop_squared` (a squared distance):
+  /// the same answer when the nearest point is farther than that; otherwise some point at most that far.
+  /// Whether the nearest lies within any distance at or above sqrt(stop_squared) is answered exactly either way.
+  bool nearestWithinUntil(const Eigen::Vector3f& q, float radius, float stop_squared, std::uint32_t& index,
+                          float& squared_distance) const;
+  /// The same with a hint (see above); a hint within `stop_squared` (and `radius`) answers without a search.
+  bool nearestWithinUntil(const Eigen::Vector3f& q, float radius, float stop_squared, std::uint32_t hint,
+                          std::uint32_t& index, float& squared_distance) const;
   /// The k nearest points (nearest first); returns how many were found.
   int knn(const Eigen::Vector3f& q, int k, std::uint32_t* indices, float* squared_distances) const;
   /// Whether any point lies within `radius` of `q`.
   bool anyWithin(const Eigen::Vector3f& q, float radius) const;
+  /// The same, checking point `hint` first (any value; -1 for none); a point found becomes the hint.
+  bool anyWithin(const Eigen::Vector3f& q, float radius, std::uint32_t& hint) const;
   /// All points within `radius` of `q` as (index, squared distance), in no particular (but deterministic) order.
   void within(const Eigen::Vector3f& q, float radius, std::vector<std::pair<std::uint32_t, float>>& out) const;
 
@@ -65,6 +79,11 @@ class FeatureIndex {
   int dim() const;
   /// The k nearest rows to `query` (dim floats), nearest first; returns how many were found (<= k).
   int knn(const float* query, int k, std::uint32_t* indices, float* squared_distances) const;
+  /// The same for `count` queries (rows of dim floats, one after the other): query q's k nearest go to
+  /// indices + q * k and squared_distances + q * k, their number to found[q]. The same answers as one knn()
+  /// each; the scan computes the distances of four queries in one pass over the rows.
+  void knn(const float* queries, std::size_t count, int k, std::uint32_t* indices, float* squared_distances,
+           int* found) const;
 
  private:
   struct Impl;

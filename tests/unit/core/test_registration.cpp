@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 #include <set>
@@ -423,8 +425,8 @@ TEST(Registration, ApproximateFeatureSearchIsRepeatableAndFindsMostExactNeighbou
 TEST(Registration, ExactFeatureScanAnswersAsTheKdTree) {
   std::mt19937 rng(12);
   std::gamma_distribution<float> g(0.5f, 1.f);
-  const int dim = 33, queries = 100;
-  for (const int rows : {1, 7, 590, 1003}) {
+  const int dim = 33, queries = 102;  // not a multiple of the batch scan's 4
+  for (const int rows : {1, 7, 32, 40, 590, 1003}) {  // 4, 5, 74 blocks of 8: the AVX2 scan runs four at once
     std::vector<float> data(std::size_t(rows * dim)), q(std::size_t(queries * dim));
     for (float& x : data) x = g(rng);
     for (float& x : q) x = g(rng);
@@ -447,6 +449,22 @@ TEST(Registration, ExactFeatureScanAnswersAsTheKdTree) {
         for (int j = 0; j < ns; ++j) {
           EXPECT_EQ(is[std::size_t(j)], it[std::size_t(j)]) << rows << " rows, k " << k << ", query " << i;
           EXPECT_EQ(ds[std::size_t(j)], dt[std::size_t(j)]);
+        }
+      }
+      // All queries at once (four at a time by the AVX2 scan), by each index: the answers of one query at a time.
+      for (const FeatureIndex* index : {&scan, &sse, &tree}) {
+        const std::size_t kk = std::size_t(k);
+        std::vector<std::uint32_t> bi(queries * kk);
+        std::vector<float> bd(queries * kk);
+        std::vector<int> found(queries);
+        index->knn(q.data(), queries, k, bi.data(), bd.data(), found.data());
+        for (int i = 0; i < queries; ++i) {
+          const int n1 = index->knn(q.data() + std::size_t(i * dim), k, is.data(), ds.data());
+          ASSERT_EQ(found[std::size_t(i)], n1);
+          for (int j = 0; j < n1; ++j) {
+            EXPECT_EQ(bi[std::size_t(i) * kk + std::size_t(j)], is[std::size_t(j)]) << rows << " rows, k " << k << ", query " << i;
+            EXPECT_EQ(bd[std::size_t(i) * kk + std::size_t(j)], ds[std::size_t(j)]);
+          }
         }
       }
     }
@@ -486,6 +504,132 @@ TEST(Registration, NearestWithinARadiusIsTheNearestPointOrNothing) {
   EXPECT_EQ(d2, 0.25f);
   EXPECT_FALSE(PointIndex(Points3f{{0.5f, 0.f, 0.f}}).nearestWithin({0, 0, 0}, 0.49f, m, d2));
   EXPECT_FALSE(PointIndex(Points3f{}).nearestWithin({0, 0, 0}, 1.f, m, d2));
+}
+
+// The search that stops at the first point within a smaller distance: the nearest point when that is farther,
+// otherwise a point within it; anyWithin agrees with nearestWithin. Points on a 2 mm grid make exact ties common.
+TEST(Registration, NearestWithinUntilAnswersBothRadiiAsTheFullSearch) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> u(-0.1f, 0.1f);
+  std::uniform_int_distribution<int> g(-50, 50);
+  Points3f pts(4000);
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    pts[i] = i % 2 ? Eigen::Vector3f(u(rng), u(rng), u(rng)) : Eigen::Vector3f(0.002f * Eigen::Vector3f(g(rng), g(rng), g(rng)));
+  const PointIndex index(pts);
+  const float radius = 0.006f, stop2 = 0.003f * 0.003f;
+  int stopped = 0, nearest = 0, none = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const Eigen::Vector3f q = i % 3 ? Eigen::Vector3f(u(rng), u(rng), u(rng))
+                                    : Eigen::Vector3f(0.001f * Eigen::Vector3f(g(rng), g(rng), g(rng)));
+    std::uint32_t m, mu;
+    float d2, d2u;
+    const bool within = index.nearestWithin(q, radius, m, d2);
+    ASSERT_EQ(index.nearestWithinUntil(q, radius, stop2, mu, d2u), within);
+    EXPECT_EQ(index.anyWithin(q, radius), within);
+    if (!within) {
+      ++none;
+      continue;
+    }
+    EXPECT_FLOAT_EQ((pts[mu] - q).squaredNorm(), d2u);
+    if (d2 <= stop2) {
+      ++stopped;
+      EXPECT_LE(d2u, stop2);  // some point within the smaller distance, not necessarily the nearest
+    } else {
+      ++nearest;
+      EXPECT_EQ(mu, m);
+      EXPECT_EQ(d2u, d2);
+    }
+  }
+  EXPECT_GT(stopped, 100);
+  EXPECT_GT(nearest, 100);
+  EXPECT_GT(none, 100);
+}
+
+// A hint only bounds the search: the same point and distance as without it, whatever the hint (near, far, out of
+// range, none), also where points on a grid are equally distant; with a hint, anyWithin still answers exactly.
+TEST(Registration, HintedSearchesFindTheSamePoint) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<float> u(-0.1f, 0.1f);
+  std::uniform_int_distribution<int> g(-50, 50);
+  Points3f pts(4000);
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    pts[i] = i % 2 ? Eigen::Vector3f(u(rng), u(rng), u(rng)) : Eigen::Vector3f(0.002f * Eigen::Vector3f(g(rng), g(rng), g(rng)));
+  pts.push_back(pts[10]);  // an exact duplicate
+  const PointIndex index(pts);
+  std::uniform_int_distribution<std::uint32_t> any(0, std::uint32_t(pts.size() + 10));
+  std::uint32_t previous = std::uint32_t(-1);
+  int found = 0, missed = 0;  // within the finite radius or not
+  for (int i = 0; i < 3000; ++i) {
+    const Eigen::Vector3f q = i % 3 ? Eigen::Vector3f(u(rng), u(rng), u(rng))
+                                    : Eigen::Vector3f(0.001f * Eigen::Vector3f(g(rng), g(rng), g(rng)));
+    std::uint32_t m, mh;
+    float d2, d2h;
+    for (const float radius : {0.004f, std::numeric_limits<float>::infinity()}) {
+      const bool within = std::isinf(radius) ? index.nearest(q, m, d2) : index.nearestWithin(q, radius, m, d2);
+      if (!std::isinf(radius)) ++(within ? found : missed);
+      for (const std::uint32_t hint : {previous, any(rng), within ? m : 0u}) {
+        ASSERT_EQ(index.nearestWithin(q, radius, hint, mh, d2h), within);
+        if (within) {
+          EXPECT_EQ(mh, m);
+          EXPECT_EQ(d2h, d2);
+        }
+        if (std::isinf(radius)) continue;
+        std::uint32_t h = hint;
+        EXPECT_EQ(index.anyWithin(q, radius, h), within);
+        std::uint32_t mu;
+        float d2u;
+        ASSERT_EQ(index.nearestWithinUntil(q, radius, 0.002f * 0.002f, hint, mu, d2u), within);
+        if (within) {
+          EXPECT_TRUE(d2 <= 0.002f * 0.002f ? d2u <= 0.002f * 0.002f : mu == m && d2u == d2);
+        }
+      }
+      if (within) previous = m;
+    }
+  }
+  EXPECT_GT(found, 200);
+  EXPECT_GT(missed, 200);
+}
+
+// A z-buffer filled at once (dense over its window, or a hash map when the window is too wide for its points)
+// answers what inserting each point answers.
+TEST(Registration, DepthBufferAssignedAtOnceMatchesInsertedPoints) {
+  std::mt19937 rng(19);
+  std::uniform_real_distribution<float> u(-0.3f, 0.3f), z(0.5f, 1.5f);
+  for (const bool wide : {false, true}) {
+    pipeline::DepthBuffer inserted(Eigen::Isometry3f::Identity(), 0.005f);
+    pipeline::DepthBuffer assigned = inserted.emptyLike();
+    std::vector<pipeline::DepthBuffer::Cell> cells;
+    std::vector<float> ranges;
+    Points3f pts(2000);
+    for (auto& p : pts) p = {u(rng), u(rng), z(rng)};
+    if (wide) pts.push_back({500.f, 0.f, 1.f});  // 100,000 cells away: no dense window for 2,001 points
+    pts.push_back({0.f, 0.f, -1.f});               // behind the sensor: in neither
+    for (const auto& p : pts) {
+      inserted.insert(p);
+      pipeline::DepthBuffer::Cell c;
+      float r;
+      if (!assigned.locate(p, c, r)) continue;
+      cells.push_back(c);
+      ranges.push_back(r);
+    }
+    EXPECT_EQ(cells.size(), pts.size() - 1);
+    assigned.assign(cells, ranges);
+    int finite = 0;
+    for (int i = 0; i < 4000; ++i) {
+      const Eigen::Vector3f q(1.2f * u(rng), 1.2f * u(rng), z(rng));
+      std::int64_t key;
+      pipeline::DepthBuffer::Cell c;
+      float r, rc;
+      ASSERT_TRUE(inserted.locate(q, key, r));
+      ASSERT_TRUE(assigned.locate(q, c, rc));
+      EXPECT_EQ(rc, r);
+      EXPECT_EQ(assigned.depth(c), inserted.depth(key));
+      EXPECT_EQ(assigned.depth(key), inserted.depth(key));
+      finite += std::isfinite(inserted.depth(key));
+    }
+    EXPECT_GT(finite, 200);  // queries both where points fell and where none did
+    EXPECT_LT(finite, 3800);
+  }
 }
 
 // The shortlist's votes: each cluster keypoint votes for the objects among its nearest model keypoints. The
