@@ -173,7 +173,7 @@ recognition:
     # between objects, model surface with no sensor return in its direction counts this much (seen-past surface 1) (range 0 .. 1)
     unobserved_weight: 0.25
     # below this score the cluster is 'unknown' (range 0 .. 1)
-    accept_threshold: 0.7758697
+    accept_threshold: 0.707
     # the evidence's inlier distance is this many sigmas of the measured noise of cluster and model... (range 0.5 .. 20)
     noise_inlier_factor: 3
     # ...at least this... [m] (range 0.0001 .. 0.1)
@@ -187,25 +187,25 @@ recognition:
   # The acceptance model (decide_by: calibrated): P(right object) = 1 / (1 + exp(-(bias + sum w_k x_k))) over the winning pose's evidence; refit with objrec-fit-acceptance.
   acceptance:
     # intercept (range -1000 .. 1000)
-    bias: -3.677082
+    bias: 0.7794967
     # x = -ln(1.02 - cluster_explained): cluster points on the model's surface within the noise (range -1000 .. 1000)
-    w_fit: 0.08083308
+    w_fit: 0.9750128
     # x = -ln(1.02 - explained): visible model surface the cluster explains (range -1000 .. 1000)
     w_surface: 0
     # x = unobserved: visible model surface with no return in its direction (range -1000 .. 1000)
-    w_unobserved: -6.212896
+    w_unobserved: -6.992158
     # x = -ln(1.02 - free_space): explained / (explained + contradicted) (range -1000 .. 1000)
     w_free_space: 0
     # x = residual_m / noise_m: RMS distance of the explained points, in noise sigmas (10 if none) (range -1000 .. 1000)
-    w_residual: -1.292987
+    w_residual: -3.487334
     # x = margin: identity-score lead over the next object (lone_margin if none was scored) (range -1000 .. 1000)
-    w_margin: 10.82656
+    w_margin: 9.690441
     # x = log10(cluster points) (range -1000 .. 1000)
-    w_size: 0.2185025
+    w_size: 0
     # x = unobserved_silhouette: unobserved model surface beyond the cluster's silhouette (not behind a cut) (range -1000 .. 1000)
-    w_silhouette: -0.1627798
+    w_silhouette: 0
     # x = -ln(1.02 - fitness): the seed's fitness, cluster points within verification.inlier_distance of the model (range -1000 .. 1000)
-    w_seed_fit: 1.346486
+    w_seed_fit: 0
     # the margin the model is given when no other object was scored (range 0 .. 1)
     lone_margin: 0.1
   # Sanity limits for every input cloud.

@@ -185,7 +185,7 @@ struct ScoringParams {
   /// Below this the cluster is "unknown", [0, 1]. For calibrated, the probability at which 97 % of the tuning sets'
   /// unknown objects are rejected (objrec-fit-acceptance --unknown-rejection 0.97: rejection measured on the data a
   /// model was fitted to overstates it elsewhere, and 0.95 is the target on held-out data); for combined, 0.8.
-  float accept_threshold = 0.7758697f;
+  float accept_threshold = 0.707f;
   /// The evidence (objrec::Evidence) is judged at an inlier distance scaled from the measured noise of the cluster
   /// and the model, sigma = sqrt(sigma_cluster^2 + sigma_model^2): noise_inlier_factor x sigma, within
   /// [min_inlier_distance, max_inlier_distance]. A constant cannot serve sensors whose noise differs by 5x.
@@ -202,16 +202,15 @@ struct ScoringParams {
 /// The acceptance model (objrec/acceptance.hpp): P(right object) = sigma(bias + weights . features), features in
 /// the order of acceptanceFeatureNames(). Fitted by objrec-fit-acceptance on objrec-eval --evidence files of the
 /// generated tuning sets (README, "Figures"); used when scoring.decide_by is calibrated.
-/// Defaults: fitted on the 8 tuning sets (the benchmark and wide presets, each with stereo and turbid1-3 noise, at
-/// every occlusion level; scripts/benchmark.sh heldout renders them and prints the fit) with objrec-fit-acceptance
-/// --unknown-rejection 0.97 --l2 0.01. Surface and free space came out with the wrong sign (acceptanceFeatureSigns)
-/// and were dropped. The identity margin, unexplained-but-visible surface, the seed's fitness and the residual in
-/// noise sigmas weigh most: a look-alike fits the cluster less well at the seed's fixed inlier distance, leaves more
-/// of its own surface unobserved and fits it less tightly.
+/// Defaults: fitted on the 8 tuning sets (benchmark and wide presets, stereo and turbid1-3 noise, every occlusion
+/// level) with objrec-fit-acceptance --unknown-rejection 0.97 --l2 0.01. Surface, free space and size came out with
+/// the wrong sign (acceptanceFeatureSigns) and were dropped. What remains: the identity margin, unexplained-but-
+/// visible surface and the residual in noise sigmas weigh most; a look-alike fits the cluster, but leaves more of
+/// its own surface unobserved and fits it less tightly.
 struct AcceptanceParams {
-  double bias = -3.677082;
-  ///                              fit      surface  unobserved  free_space  residual   margin     size      silhouette  seed_fit
-  std::array<double, 9> weights{0.08083308, 0.0, -6.212896, 0.0, -1.292987, 10.82656, 0.2185025, -0.1627798, 1.346486};
+  double bias = 0.7794967;
+  ///                              fit     surface  unobserved  free_space  residual   margin  size silhouette seed_fit
+  std::array<double, 9> weights{0.9750128, 0.0, -6.992158, 0.0, -3.487334, 9.690441, 0.0, 0.0, 0.0};
   /// The margin the model is given when no other object was scored (a one-object database, a shortlist of one):
   /// nothing was measured, so a value between the unknown objects' typical margin (0.06) and the right objects'
   /// (0.18) on the tuning sets, their 75th and 25th percentiles.
