@@ -431,6 +431,31 @@ SearchOut differentialEvolution(const Scorer& sc, const std::vector<std::uint32_
 
 }  // namespace
 
+void reportCylinderFit(Cylinder found, const std::vector<Eigen::Vector3d>& inlier_points, std::size_t fitted_points,
+                       const CylinderFitParams& cp, CylinderFit& fit) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : inlier_points) c += p;
+  if (!inlier_points.empty()) c /= double(inlier_points.size());
+  found.point += (c - found.point).dot(found.direction) * found.direction;
+  if (found.direction.dot(found.point) < 0) found.direction = -found.direction;
+  fit.cylinder = found;
+  fit.inliers = inlier_points.size();
+  fit.inlier_share = double(inlier_points.size()) / double(fitted_points);
+  double ss = 0;
+  for (const auto& p : inlier_points) ss += std::pow(euclideanDistance(found, p), 2);
+  fit.rms = inlier_points.empty() ? 0 : std::sqrt(ss / double(inlier_points.size()));
+  fit.valid = inlier_points.size() >= std::size_t(cp.min_points);
+  if (!fit.valid) fit.reason = "only " + std::to_string(inlier_points.size()) + " inliers";
+  if (fit.known_radius) {
+    fit.radius_ok = std::abs(found.radius - *fit.known_radius) <= cp.radius_tolerance;
+    if (!fit.radius_ok && fit.valid) {
+      fit.valid = false;
+      fit.reason = "radius " + std::to_string(found.radius) + " m is not within " + std::to_string(cp.radius_tolerance) +
+                   " m of the known " + std::to_string(*fit.known_radius) + " m";
+    }
+  }
+}
+
 CylinderFit fitCylinder(const Cloud3f& points, const Cloud3f& normals, CylinderMethod method, const CylinderFitConfig& config,
                         std::optional<double> known_radius) {
   validateCylinderFitConfig(config);
@@ -533,30 +558,14 @@ CylinderFit fitCylinder(const Cloud3f& points, const Cloud3f& normals, CylinderM
   }
   fit.ms_fit = msSince(t_search);
 
-  // Report: axis point nearest the inliers' centroid, direction pointing away from the camera centre.
-  Vec3 c = Vec3::Zero();
-  for (auto i : in) c += data.p[i];
-  if (!in.empty()) c /= double(in.size());
-  Cylinder& cyl = fit.cylinder;
-  cyl.direction = m.dir;
-  cyl.point = m.point + (c - m.point).dot(m.dir) * m.dir;
-  if (cyl.direction.dot(cyl.point) < 0) cyl.direction = -cyl.direction;
-  cyl.radius = m.r;
-  fit.inliers = in.size();
-  fit.inlier_share = double(in.size()) / double(data.size());
-  double ss = 0;
-  for (auto i : in) ss += std::pow(euclideanDistance(cyl, data.p[i]), 2);
-  fit.rms = in.empty() ? 0 : std::sqrt(ss / double(in.size()));
-  fit.valid = in.size() >= std::size_t(cp.min_points);
-  if (!fit.valid) fit.reason = "only " + std::to_string(in.size()) + " inliers";
-  if (known_radius) {
-    fit.radius_ok = std::abs(cyl.radius - *known_radius) <= cp.radius_tolerance;
-    if (!fit.radius_ok && fit.valid) {
-      fit.valid = false;
-      fit.reason = "radius " + std::to_string(cyl.radius) + " m is not within " + std::to_string(cp.radius_tolerance) +
-                   " m of the known " + std::to_string(*known_radius) + " m";
-    }
-  }
+  Cylinder found;
+  found.point = m.point;
+  found.direction = m.dir;
+  found.radius = m.r;
+  std::vector<Vec3> inlier_points;
+  inlier_points.reserve(in.size());
+  for (auto i : in) inlier_points.push_back(data.p[i]);
+  reportCylinderFit(found, inlier_points, data.size(), cp, fit);
   return fit;
 }
 

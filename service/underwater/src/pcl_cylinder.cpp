@@ -84,34 +84,12 @@ CylinderFit fitCylinderPcl(const Cloud3f& points, const Cloud3f& normals, const 
   c.point = Eigen::Vector3d(coeff.values[0], coeff.values[1], coeff.values[2]);
   c.direction = Eigen::Vector3d(coeff.values[3], coeff.values[4], coeff.values[5]).normalized();
   c.radius = coeff.values[6];
-  // Reported as fitCylinder reports: inliers by eq. 8, axis point nearest their centroid, direction away from the camera.
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  std::vector<std::size_t> in_idx;
-  for (std::size_t k = 0; k < in.index.size(); ++k) {
-    const std::size_t i = in.index[k];
-    if (weightedDistance(c, points[i].cast<double>(), normals[i].cast<double>(), cp.weight) < cp.threshold) {
-      in_idx.push_back(i);
-      centroid += points[i].cast<double>();
-    }
-  }
-  if (!in_idx.empty()) centroid /= double(in_idx.size());
-  c.point += (centroid - c.point).dot(c.direction) * c.direction;
-  if (c.direction.dot(c.point) < 0) c.direction = -c.direction;
-  fit.cylinder = c;
-  fit.inliers = in_idx.size();
-  fit.inlier_share = double(in_idx.size()) / double(fit.points);
-  double ss = 0;
-  for (auto i : in_idx) ss += std::pow(euclideanDistance(c, points[i].cast<double>()), 2);
-  fit.rms = in_idx.empty() ? 0 : std::sqrt(ss / double(in_idx.size()));
-  fit.valid = in_idx.size() >= std::size_t(cp.min_points);
-  if (!fit.valid) fit.reason = "only " + std::to_string(in_idx.size()) + " inliers";
-  if (known_radius) {
-    fit.radius_ok = std::abs(c.radius - *known_radius) <= cp.radius_tolerance;
-    if (!fit.radius_ok && fit.valid) {
-      fit.valid = false;
-      fit.reason = "radius not within the tolerance of the known one";
-    }
-  }
+  // Reported as fitCylinder reports, with the inliers by eq. 8.
+  std::vector<Eigen::Vector3d> inlier_points;
+  for (const std::size_t i : in.index)
+    if (weightedDistance(c, points[i].cast<double>(), normals[i].cast<double>(), cp.weight) < cp.threshold)
+      inlier_points.push_back(points[i].cast<double>());
+  reportCylinderFit(c, inlier_points, fit.points, cp, fit);
   return fit;
 }
 

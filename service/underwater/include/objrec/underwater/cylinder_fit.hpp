@@ -66,6 +66,12 @@ double weightedDistance(const Cylinder& c, const Eigen::Vector3d& p, const Eigen
 CylinderFit fitCylinder(const Cloud3f& points, const Cloud3f& normals, CylinderMethod method, const CylinderFitConfig& config,
                         std::optional<double> known_radius = std::nullopt);
 
+/// Fills the report every fit gives (fitCylinder's and fitCylinderPcl's): `found` moved to the axis point nearest the
+/// inliers' centroid with its direction pointing away from the camera centre, then the inliers' count, their share of
+/// the `fitted_points`, their RMS, validity and, when fit.known_radius is set, the check of the radius.
+void reportCylinderFit(Cylinder found, const std::vector<Eigen::Vector3d>& inlier_points, std::size_t fitted_points,
+                       const CylinderFitParams& common, CylinderFit& fit);
+
 /// Throws Error(InvalidInput) for parameters out of their ranges (params.hpp), naming the field.
 void validateCylinderFitConfig(const CylinderFitConfig& config);
 
