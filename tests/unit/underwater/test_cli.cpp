@@ -83,7 +83,9 @@ TEST(Cli, EvalWritesThePredictionsColumns) {
   int rows = 0;
   while (std::getline(in, line)) {
     ++rows;
-    if (line.find(",none,") != std::string::npos) EXPECT_EQ(line.substr(line.find(",none,")), ",none,,,,,");
+    if (line.find(",none,") != std::string::npos) {
+      EXPECT_EQ(line.substr(line.find(",none,")), ",none,,,,,");
+    }
   }
   EXPECT_GE(rows, 8);  // at least one row per frame
   std::filesystem::remove(csv);
