@@ -52,3 +52,9 @@ target_link_libraries(integration_faults_db_test PRIVATE SQLite::SQLite3)
 objrec_integration_test(integration_faults_clients_test faults_clients_test.cpp)
 # Several instances on one domain (issue 15 section 1): each request answered once, also across a kill -9.
 objrec_integration_test(integration_fleet_test fleet_test.cpp)
+# Two hosts (issue 15 section 4): network namespaces joined by a veth pair, unicast peers (docs/deployment.md),
+# a link cut mid-run. Needs root (ip netns), as CI and the development machines have.
+add_test(NAME Fleet.AcrossNamespacesALinkCutMidRunFailsOverToTheOtherHost
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_fleet.sh $<TARGET_FILE:objrec-service>
+                 $<TARGET_FILE:objrec-recognize> $<TARGET_FILE:objrec-enroll> $<TARGET_FILE:objrec-datagen>)
+set_tests_properties(Fleet.AcrossNamespacesALinkCutMidRunFailsOverToTheOtherHost PROPERTIES TIMEOUT 300)

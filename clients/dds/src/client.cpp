@@ -171,6 +171,8 @@ struct Client::Impl {
     Clock::time_point sent, expires;
     std::shared_ptr<Outgoing> out;
     std::string target;            // service id it was last sent to; "" = the unaddressed path
+    std::string holder;            // unaddressed: the instance the fleet's rule gave that path to ("" = none known)
+    bool holder_lost = false;      // unaddressed: an instance that may have held that path went
     std::set<std::string> tried;   // service ids it was sent to
     int attempts = 1;
     Clock::time_point resend_at = Clock::time_point::max();
@@ -289,6 +291,13 @@ struct Client::Impl {
     for (const auto& m : members.live())
       if (targetReady(m.service_id)) out.push_back(m);
     return out;
+  }
+  // Called with `mutex` held. The instance that serves objrec/request without a partition, by the fleet's rule
+  // over the live members ("" when none is known: a lone service from before the fleet, or no status yet).
+  std::string unaddressedHolder() const {
+    std::vector<std::string> ids;
+    for (const auto& m : members.live()) ids.push_back(m.service_id);
+    return fleet::defaultPathHolder(ids).value_or("");
   }
   // Called with `mutex` held.
   bool servicePresent() const { return result_matched > 0 && (request_matched > 0 || !readyMembers().empty()); }
@@ -516,6 +525,10 @@ struct Client::Impl {
           continue;
         }
         spdlog::info("objrec::Client {}: instance {} is gone; its requests go to another", client_id, it->first);
+        // An unaddressed request went to the smallest live id when it was sent; this client may not have heard
+        // that instance's status yet, so any instance whose id is not above the one it thought is suspect.
+        for (auto& [rid, p] : pending)
+          if (p.target.empty() && (p.holder.empty() || it->first <= p.holder)) p.holder_lost = true;
         gone.push_back(std::move(it->second));
         it = targets.erase(it);
       }
@@ -535,7 +548,8 @@ struct Client::Impl {
       std::map<std::string, int> outstanding;
       for (const auto& [id, p] : pending) ++outstanding[p.target];
       for (auto& [id, p] : pending) {
-        const bool lost = !p.target.empty() && !targets.count(p.target);
+        // Unaddressed: the instance that held that path when it was sent got it; if it goes, so does the request.
+        const bool lost = p.target.empty() ? p.holder_lost : !targets.count(p.target);
         const bool slow = now >= p.resend_at;
         if (!(lost || slow) || !p.out || p.attempts >= options.fleet.max_attempts) continue;
         std::optional<std::string> next = fleet::pickMember(ready, outstanding, p.tried, client_id);
@@ -695,9 +709,12 @@ struct Client::Impl {
         target = targets[*id];
         p.target = *id;
         p.tried.insert(*id);
-        p.out = out;
         if (options.fleet.resend_after.count() > 0) p.resend_at = Clock::now() + options.fleet.resend_after;
+      } else {
+        p.holder = unaddressedHolder();
       }
+      // Kept for a resend (its buffers are owned when the client follows the fleet), addressed or not.
+      if (member_reader) p.out = out;
       pending[fail.request_id] = std::move(p);
     }
     try {
