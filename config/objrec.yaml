@@ -184,6 +184,8 @@ recognition:
     noise_radius: 0.01
     # unobserved model surface next to cluster surface facing the sensor less than this (|cos| to its ray) is beyond the silhouette, else beyond a cut (range 0 .. 1)
     silhouette_cos: 0.5
+    # a model view could have seen a cluster point's surface only if it faced that view's sensor at least this much (|cos| to its ray); for the seen fitness (range 0 .. 1)
+    seen_facing_cos: 0.5
   # The acceptance model (decide_by: calibrated): P(right object) = 1 / (1 + exp(-(bias + sum w_k x_k))) over the winning pose's evidence; refit with objrec-fit-acceptance.
   acceptance:
     # intercept (range -1000 .. 1000)
@@ -206,6 +208,8 @@ recognition:
     w_silhouette: 0
     # x = -ln(1.02 - fitness): the seed's fitness, cluster points within verification.inlier_distance of the model (range -1000 .. 1000)
     w_seed_fit: 0
+    # x = -ln(1.02 - seen_fitness): the seed's fitness over the cluster points some model view could have seen (range -1000 .. 1000)
+    w_seen_fit: 0
     # the margin the model is given when no other object was scored (range 0 .. 1)
     lone_margin: 0.1
   # Sanity limits for every input cloud.

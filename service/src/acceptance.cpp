@@ -8,12 +8,12 @@ namespace objrec {
 const std::array<const char*, kAcceptanceFeatures>& acceptanceFeatureNames() {
   static const std::array<const char*, kAcceptanceFeatures> names{"fit", "surface", "unobserved", "free_space",
                                                                   "residual", "margin", "size", "silhouette",
-                                                                  "seed_fit"};
+                                                                  "seed_fit", "seen_fit"};
   return names;
 }
 
 const std::array<int, kAcceptanceFeatures>& acceptanceFeatureSigns() {
-  static const std::array<int, kAcceptanceFeatures> signs{+1, +1, -1, +1, -1, +1, +1, -1, +1};
+  static const std::array<int, kAcceptanceFeatures> signs{+1, +1, -1, +1, -1, +1, +1, -1, +1, +1};
   return signs;
 }
 
@@ -30,7 +30,8 @@ AcceptanceVector acceptanceFeatures(const Evidence& e, std::size_t cluster_size,
           std::clamp(e.margin, -1.0, 1.0),
           std::log10(double(std::max<std::size_t>(cluster_size, 1))),
           std::clamp(e.unobserved_silhouette, 0.0, 1.0),
-          near_one(fitness)};
+          near_one(fitness),
+          near_one(e.seen_fitness)};
 }
 
 double acceptanceProbability(const AcceptanceParams& params, const AcceptanceVector& x) {

@@ -157,6 +157,8 @@ void visitConfig(Config& c, V& v) {
   v.field("noise_radius", sc.noise_radius, "m", Range{0.001, 0.2}, "neighbourhood of the plane fits that measure the noise");
   v.field("silhouette_cos", sc.silhouette_cos, "", Range{0, 1},
           "unobserved model surface next to cluster surface facing the sensor less than this (|cos| to its ray) is beyond the silhouette, else beyond a cut");
+  v.field("seen_facing_cos", sc.seen_facing_cos, "", Range{0, 1},
+          "a model view could have seen a cluster point's surface only if it faced that view's sensor at least this much (|cos| to its ray); for the seen fitness");
   v.end();
 
   v.begin("acceptance",
@@ -174,7 +176,8 @@ void visitConfig(Config& c, V& v) {
         "x = margin: identity-score lead over the next object (lone_margin if none was scored)",
         "x = log10(cluster points)",
         "x = unobserved_silhouette: unobserved model surface beyond the cluster's silhouette (not behind a cut)",
-        "x = -ln(1.02 - fitness): the seed's fitness, cluster points within verification.inlier_distance of the model"};
+        "x = -ln(1.02 - fitness): the seed's fitness, cluster points within verification.inlier_distance of the model",
+        "x = -ln(1.02 - seen_fitness): the seed's fitness over the cluster points some model view could have seen"};
     static std::array<std::string, kAcceptanceFeatures> keys;
     for (std::size_t k = 0; k < kAcceptanceFeatures; ++k) {
       keys[k] = std::string("w_") + acceptanceFeatureNames()[k];

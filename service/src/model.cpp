@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <set>
 
 namespace objrec {
@@ -57,6 +58,37 @@ float diameterOf(const Points3f& points) {
   return std::sqrt(best);
 }
 
+// The view's points in a z-buffer around its sensor, looking at the view's middle (nothing when the viewpoint is
+// unknown). Cells as the scene's (ScoringParams::visibility_cell_voxels) at the view's distance.
+std::optional<ViewSight> viewSight(const ModelViewData& view, const ScoringParams& scoring, float voxel_size) {
+  if (!view.viewpoint.allFinite() || view.cloud.empty()) return std::nullopt;
+  Eigen::Vector3f middle = Eigen::Vector3f::Zero();
+  for (const auto& p : view.cloud.points) middle += p;
+  middle /= float(view.cloud.size());
+  const Eigen::Vector3f z = middle - view.viewpoint;
+  const float range = z.norm();
+  if (!(range > 1e-3f)) return std::nullopt;
+  Eigen::Matrix3f R_object_sensor;
+  R_object_sensor.col(2) = z / range;
+  R_object_sensor.col(0) = R_object_sensor.col(2).unitOrthogonal();
+  R_object_sensor.col(1) = R_object_sensor.col(2).cross(R_object_sensor.col(0));
+  Eigen::Isometry3f T_sensor_object = Eigen::Isometry3f::Identity();
+  T_sensor_object.linear() = R_object_sensor.transpose();
+  T_sensor_object.translation() = -(R_object_sensor.transpose() * view.viewpoint);
+  auto depth = std::make_shared<pipeline::DepthBuffer>(T_sensor_object, scoring.visibility_cell_voxels * voxel_size / range);
+  std::vector<pipeline::DepthBuffer::Cell> cells;
+  std::vector<float> ranges;
+  for (const auto& p : view.cloud.points) {
+    pipeline::DepthBuffer::Cell c;
+    float r;
+    if (!depth->locate(p, c, r)) continue;
+    cells.push_back(c);
+    ranges.push_back(r);
+  }
+  depth->assign(cells, ranges);
+  return ViewSight{view.viewpoint, std::move(depth)};
+}
+
 std::shared_ptr<const ObjectModel> makeObject(const std::string& name, std::vector<std::shared_ptr<const ModelView>> views,
                                               const RecognitionParams& recognition, float proximity_distance) {
   const FeatureParams& params = recognition.features;
@@ -78,6 +110,8 @@ std::shared_ptr<const ObjectModel> makeObject(const std::string& name, std::vect
   index->near = ProximityGrid(object->fused.points, object->fused.normals, proximity_distance);
   const std::size_t stride = std::max<std::size_t>(1, object->fused.size() / 400);
   for (std::size_t i = 0; i < object->fused.size(); i += stride) index->samples.push_back(std::uint32_t(i));
+  for (const auto& v : object->views)
+    if (auto sight = viewSight(v->data, recognition.scoring, params.voxel_size)) index->sights.push_back(std::move(*sight));
   object->index = std::move(index);
   object->near_symmetries =
       pipeline::nearSymmetries(*object, recognition.icp, recognition.alternatives, recognition.scoring.inlier_distance);
@@ -99,7 +133,8 @@ std::vector<double> symmetryInputs(const RecognitionParams& r) {
   const AlternativeParams& a = r.alternatives;
   return {double(i.max_iterations), i.max_correspondence_distance, i.convergence_translation, i.convergence_rotation_deg,
           double(i.max_points), double(i.screening_points), double(i.screening_iterations), double(a.enabled),
-          a.min_overlap, a.max_overlap, double(a.max_per_object), a.revolution_min_overlap, r.scoring.inlier_distance};
+          a.min_overlap, a.max_overlap, double(a.max_per_object), a.revolution_min_overlap, r.scoring.inlier_distance,
+          r.scoring.visibility_cell_voxels};  // and the views' sights
 }
 
 }  // namespace

@@ -108,6 +108,35 @@ bool beyondSilhouette(const ClusterFeatures& cluster, const Eigen::Vector3f& p_w
   return std::abs(cluster.cloud.normals[k].dot(ray)) < silhouette_cos;
 }
 
+// Whether a view of the object could have seen a surface at `x` facing `n` (object frame): the point faces that
+// view's sensor, and the view either has a return behind it (it saw past the point) or no return near its
+// direction (it saw past the object's outline). An empty cell among returns is a dropout, which says nothing.
+// When no view could have seen it, the model never saw that surface, and a cluster point there is no evidence
+// against it. A NaN normal faces every view.
+bool seenByAView(const ObjectModel& object, const Eigen::Vector3f& x, const Eigen::Vector3f& n, float facing_cos,
+                 float hidden_by) {
+  constexpr int kDropout = 2;  // cells around an empty one that tell a dropout from the outline
+  if (object.index->sights.empty()) return true;
+  for (const ViewSight& sight : object.index->sights) {
+    const Eigen::Vector3f to_sensor = sight.viewpoint - x;
+    if (n.dot(to_sensor) < facing_cos * to_sensor.norm()) continue;
+    DepthBuffer::Cell c;
+    float r;
+    if (!sight.depth->locate(x, c, r)) continue;
+    const float d = sight.depth->depth(c);
+    if (std::isfinite(d)) {
+      if (d > r - hidden_by) return true;
+      continue;
+    }
+    bool near_return = false;
+    for (std::int64_t du = -kDropout; du <= kDropout && !near_return; ++du)
+      for (std::int64_t dv = -kDropout; dv <= kDropout && !near_return; ++dv)
+        near_return = std::isfinite(sight.depth->depth(DepthBuffer::Cell{c.u + du, c.v + dv}));
+    if (!near_return) return true;
+  }
+  return false;
+}
+
 double noiseInlierDistance(float cluster_noise, float model_noise, const ScoringParams& params) {
   const double sigma = std::hypot(double(cluster_noise), double(model_noise));
   return std::clamp(params.noise_inlier_factor * sigma, double(params.min_inlier_distance), double(params.max_inlier_distance));
@@ -131,20 +160,23 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
 
   // Eq. 1: share of cluster points with a model point within delta_th.
   double sum_d2 = 0, sum_plane2 = 0;
-  int on_surface = 0;
+  int on_surface = 0, never_seen = 0;
+  const float hidden_by = std::max(2.f * voxel_size, 2.f * delta);
   // Consecutive cluster points lie close together: each search starts from the model point the last one found.
   std::uint32_t hint = std::uint32_t(-1);
   for (std::size_t k = 0; k < cluster.cloud.size(); ++k) {
     const Eigen::Vector3f x = T_object_work * cluster.cloud.points[k];
     std::uint32_t m;
     float d2;
-    if (!model.nearestWithin(x, std::max(delta, lateral), hint, m, d2)) continue;
-    hint = m;
-    if (d2 <= delta2) {
+    const bool near = model.nearestWithin(x, std::max(delta, lateral), hint, m, d2);
+    if (near) hint = m;
+    if (near && d2 <= delta2) {
       ++v.inliers;
       sum_d2 += d2;
+    } else if (!seenByAView(object, x, R_object_work * cluster.cloud.normals[k], params.seen_facing_cos, hidden_by)) {
+      ++never_seen;
     }
-    if (d2 > lateral * lateral) continue;
+    if (!near || d2 > lateral * lateral) continue;
     const Eigen::Vector3f& nm = object.fused.normals[m];
     const float off = std::abs(nm.dot(x - object.fused.points[m]));
     if (off <= on_plane && nm.dot(R_object_work * cluster.cloud.normals[k]) > 0.5f) {
@@ -154,6 +186,8 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
   }
   v.fitness = cluster.cloud.empty() ? 0.0 : double(v.inliers) / double(cluster.cloud.size());
   v.rmse = v.inliers ? std::sqrt(sum_d2 / v.inliers) : 0.0;
+  const std::size_t could_see = cluster.cloud.size() - std::size_t(never_seen);
+  e.seen_fitness = could_see > 0 ? double(v.inliers) / double(could_see) : 0.0;
   e.cluster_explained = cluster.cloud.empty() ? 0.0 : double(on_surface) / double(cluster.cloud.size());
   e.residual_m = on_surface ? std::sqrt(sum_plane2 / on_surface) : 0.0;
 

@@ -73,6 +73,10 @@ std::vector<Row> readEvidence(const std::string& path) {
   const bool has_fitness = col.count("fitness") > 0;
   if (!has_fitness)
     std::cerr << "objrec-fit-acceptance: " << path << " has no column 'fitness': its seed_fit feature is that of a fitness of 0\n";
+  // Files written before seen_fitness existed: their views' viewpoints were not used, which is the fitness.
+  const bool has_seen = col.count("seen_fitness") > 0;
+  if (!has_seen && has_fitness)
+    std::cerr << "objrec-fit-acceptance: " << path << " has no column 'seen_fitness': its seen_fit feature is that of the fitness\n";
   std::vector<Row> rows;
   std::size_t line_no = 1;
   while (std::getline(in, line)) {
@@ -98,6 +102,7 @@ std::vector<Row> readEvidence(const std::string& path) {
     e.free_space = num("free_space");
     e.margin = num("margin");
     if (has_silhouette) e.unobserved_silhouette = num("unobserved_silhouette");
+    e.seen_fitness = has_seen ? num("seen_fitness") : has_fitness ? num("fitness") : 0.0;
     Row r;
     r.file = path;
     r.level = f[col.at("level")];

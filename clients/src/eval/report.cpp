@@ -159,7 +159,7 @@ std::string outcomesCsv(const std::vector<QueryRecord>& records, const std::map<
 const char* const kEvidenceHeader =
     "id,level,object,candidate,identity_right,outcome,pose_correct,cluster_size,fitness,coverage,combined_score,"
     "identity_score,score,noise_m,inlier_distance_m,cluster_explained,residual_m,explained,occluded,contradicted,"
-    "unobserved,free_space,margin,acceptance,depth_noise_m,unobserved_silhouette";
+    "unobserved,free_space,margin,acceptance,depth_noise_m,unobserved_silhouette,seen_fitness";
 
 std::string evidenceCsv(const std::vector<QueryRecord>& records, const std::map<std::string, ObjectGeometry>& geometry,
                         double add_threshold_share) {
@@ -183,7 +183,7 @@ std::string evidenceCsv(const std::vector<QueryRecord>& records, const std::map<
           << fixed(e.margin, 4) << "," << fixed(e.acceptance, 4) << ",";
       const auto noise = rec.diagnostics.values.find("depth_noise_m");
       if (noise != rec.diagnostics.values.end()) out << fixed(noise->second, 6);
-      out << "," << fixed(e.unobserved_silhouette, 4) << "\n";
+      out << "," << fixed(e.unobserved_silhouette, 4) << "," << fixed(e.seen_fitness, 4) << "\n";
     }
   }
   return out.str();

@@ -26,7 +26,8 @@ namespace objrec {
 ///   size         log10(cluster points)
 ///   silhouette   unobserved_silhouette          unobserved surface beyond the cluster's silhouette (not a cut)
 ///   seed_fit     -ln(1.02 - fitness)            the seed's fitness (cluster points within verification.inlier_distance)
-constexpr std::size_t kAcceptanceFeatures = 9;
+///   seen_fit     -ln(1.02 - seen_fitness)       the same over the cluster points some model view could have seen
+constexpr std::size_t kAcceptanceFeatures = 10;
 using AcceptanceVector = std::array<double, kAcceptanceFeatures>;
 
 /// Names of the features, in order (also the config keys of their weights, prefixed "w_").

@@ -197,6 +197,10 @@ struct ScoringParams {
   /// ray) lies beyond the object's silhouette (Evidence::unobserved_silhouette): a sensor sees a surface up to
   /// where it turns away, while an occluder, or the seed's occlusion protocol, cuts a surface that still faces it.
   float silhouette_cos = 0.5f;
+  /// A model view could have seen the surface at a cluster point only if the point's normal faces that view's
+  /// sensor at least this much (|cos| to its ray): a sensor samples grazing surface too sparsely to say it is
+  /// absent (Evidence::seen_fitness). 0.5 as silhouette_cos: where a sensor stops seeing a surface.
+  float seen_facing_cos = 0.5f;
 };
 
 /// The acceptance model (objrec/acceptance.hpp): P(right object) = sigma(bias + weights . features), features in
@@ -209,8 +213,8 @@ struct ScoringParams {
 /// its own surface unobserved and fits it less tightly.
 struct AcceptanceParams {
   double bias = 0.7794967;
-  ///                              fit     surface  unobserved  free_space  residual   margin  size silhouette seed_fit
-  std::array<double, 9> weights{0.9750128, 0.0, -6.992158, 0.0, -3.487334, 9.690441, 0.0, 0.0, 0.0};
+  ///                              fit     surface  unobserved  free_space  residual   margin  size silhouette seed_fit seen_fit
+  std::array<double, 10> weights{0.9750128, 0.0, -6.992158, 0.0, -3.487334, 9.690441, 0.0, 0.0, 0.0, 0.0};
   /// The margin the model is given when no other object was scored (a one-object database, a shortlist of one):
   /// nothing was measured, so a value between the unknown objects' typical margin (0.06) and the right objects'
   /// (0.18) on the tuning sets, their 75th and 25th percentiles.

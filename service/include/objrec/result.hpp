@@ -56,6 +56,11 @@ struct Evidence {
   /// away from the sensor (ScoringParams::silhouette_cos). The rest lies beyond an edge where the seen surface
   /// still faced the sensor: a cut by an occluder that left no points. Only this part argues against the model.
   double unobserved_silhouette = 0;
+  /// The seed's fitness over the cluster points that some model view could have seen: a point that every view
+  /// with a known viewpoint had hidden behind its own surface, or turned away from, is surface the model never
+  /// saw (a real scan from below against views from above), not surface that is not there, and is left out.
+  /// Equal to the fitness when no view has a viewpoint.
+  double seen_fitness = 0;
   double free_space = 0;         ///< explained / (explained + contradicted): 1 when nothing seen contradicts the model
   double margin = 0;             ///< identity-score lead over the next object (of the winning candidate); 0 if none was scored
   double acceptance = 0;         ///< calibrated probability that this is the right object (AcceptanceParams)

@@ -234,6 +234,47 @@ TEST(Registration, EvidenceSaysWhatTheSensorSawOfTheModel) {
   EXPECT_GT(other.unobserved_silhouette, 5 * occluded.unobserved_silhouette);
 }
 
+TEST(Registration, SeenFitnessLeavesOutSurfaceNoModelViewCouldHaveSeen) {
+  // A mug enrolled from above only, queried from below: its outer bottom faces away from every view, so the model
+  // never saw it. The seed's fitness counts it against the mug; the seen fitness leaves it out.
+  Config config;
+  const RecognitionParams& p = config.recognition;
+  std::vector<ModelViewData> views;
+  for (ModelViewData& v : renderViews("mug", 12, p, config.enrolment, 1))
+    if (v.viewpoint.z() > 0.2f) views.push_back(std::move(v));
+  ASSERT_GE(views.size(), 3u);
+  for (ModelViewData& v : renderViews("hammer", 6, p, config.enrolment, 100)) views.push_back(std::move(v));
+  const auto library = ModelLibrary::build(std::move(views), p, 1);
+  const ObjectModel& mug = *library->findObject("mug");
+  ASSERT_FALSE(mug.index->sights.empty());
+
+  const Eigen::Isometry3f from_below = cameraAt(30.f, -60.f);
+  const Described below = describe(renderQuery("mug", from_below), p);
+  const pipeline::Verification v =
+      pipeline::verify(below.cluster, *below.scene_index, mug, from_below.inverse(), *below.depth, p.scoring, p.features.voxel_size);
+  EXPECT_LT(v.fitness, 0.9) << "the bottom should be missing from the model";
+  EXPECT_GT(v.evidence.seen_fitness, 0.95);
+  EXPECT_GT(v.evidence.seen_fitness, v.fitness + 0.05);
+
+  // Another object over the mug's pose: its points where the mug's views saw free space still count.
+  const Eigen::Isometry3f from_side = cameraAt(100.f, 40.f);
+  const Described hammer = describe(renderQuery("hammer", from_side), p);
+  const pipeline::Verification other =
+      pipeline::verify(hammer.cluster, *hammer.scene_index, mug, from_side.inverse(), *hammer.depth, p.scoring, p.features.voxel_size);
+  EXPECT_LT(other.evidence.seen_fitness, 0.7);
+  EXPECT_LT(other.evidence.seen_fitness, other.fitness + 0.1);
+
+  // Views without a viewpoint say nothing about what they saw: the seen fitness is the fitness.
+  std::vector<ModelViewData> blind = renderViews("mug", 4, p, config.enrolment, 1);
+  for (ModelViewData& v : blind) v.viewpoint = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+  const auto blind_library = ModelLibrary::build(std::move(blind), p, 1);
+  const ObjectModel& blind_mug = *blind_library->findObject("mug");
+  EXPECT_TRUE(blind_mug.index->sights.empty());
+  const pipeline::Verification b = pipeline::verify(below.cluster, *below.scene_index, blind_mug, from_below.inverse(),
+                                                    *below.depth, p.scoring, p.features.voxel_size);
+  EXPECT_DOUBLE_EQ(b.evidence.seen_fitness, b.fitness);
+}
+
 TEST(Registration, NearSymmetriesMapMuchOfTheModelOntoItself) {
   const Fixture& f = fixture();
   const RecognitionParams& p = f.config.recognition;

@@ -161,11 +161,29 @@ TEST(eval_cli, EveryRealBunnyScanIsRecognisedFromTheOtherScans) {
     const std::string name = fold.path().filename().string(), db = (tmp.path() / (name + ".db")).string();
     r = run(tmp.path(), OBJREC_ENROLL_EXE, "--db " + q(db) + " import --dataset " + q(fold.path().string()));
     ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
-    const fs::path outcomes = tmp.path() / (name + ".outcomes.csv");
+    const fs::path outcomes = tmp.path() / (name + ".outcomes.csv"), evidence = tmp.path() / (name + ".evidence.csv");
     r = eval(tmp.path(), "--db " + q(db) + " --dataset " + q(fold.path().string()) + " --predictions " +
                              q((tmp.path() / (name + ".csv")).string()) + " --report " +
-                             q((tmp.path() / (name + ".json")).string()) + " --outcomes " + q(outcomes.string()));
+                             q((tmp.path() / (name + ".json")).string()) + " --outcomes " + q(outcomes.string()) +
+                             " --evidence " + q(evidence.string()));
     ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
+    if (name == "bunny-chin") {
+      // The chin scan sees the underside, which every other scan had turned away from or hidden: the seed's
+      // fitness counts it against the bunny, the seen fitness leaves it out.
+      std::istringstream ev(readFile(evidence));
+      std::string header, row;
+      ASSERT_TRUE(std::getline(ev, header) && std::getline(ev, row));
+      const auto column = [&](const std::string& key) {
+        std::istringstream h(header), v(row);
+        std::string k, x;
+        while (std::getline(h, k, ',') && std::getline(v, x, ','))
+          if (k == key) return std::stod(x);
+        ADD_FAILURE() << "no column " << key;
+        return 0.0;
+      };
+      EXPECT_LT(column("fitness"), 0.85) << row;
+      EXPECT_GT(column("seen_fitness"), column("fitness") + 0.1) << row;
+    }
     std::istringstream rows(readFile(outcomes));
     std::string line;
     std::getline(rows, line);
