@@ -9,6 +9,8 @@ add_library(objrec_underwater
   src/mono_pose.cpp
   src/box_pose.cpp
   src/dataset.cpp
+  src/frame.cpp
+  src/image_eval.cpp
   src/underwater_config.cpp
   src/cylinder_fit.cpp
   src/cylinder_synth.cpp

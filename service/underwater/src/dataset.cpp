@@ -5,6 +5,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -41,6 +42,8 @@ std::vector<ImageFrame> readObjectsCsv(const fs::path& dir) {
   for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = int(i);
   for (const char* k : {"image", "instance", "x0", "y0", "x1", "y1"})
     if (!col.count(k)) throw Error(ErrorCode::InvalidInput, (dir / "objects.csv").string() + ": no '" + k + "' column");
+  bool has_cylinder = true;
+  for (const char* k : {"cpx", "cpy", "cpz", "cdx", "cdy", "cdz", "radius"}) has_cylinder = has_cylinder && col.count(k);
   std::vector<ImageFrame> frames;
   std::map<std::string, std::size_t> index;
   int row = 1;
@@ -76,6 +79,27 @@ std::vector<ImageFrame> readObjectsCsv(const fs::path& dir) {
     } catch (const std::exception&) {
       throw Error(ErrorCode::InvalidInput, "objects.csv row " + std::to_string(row) + ": the box is not four integers");
     }
+    auto& f = frames[index[id]];
+    f.cylinders.emplace_back();
+    if (has_cylinder) {
+      auto cell = [&](const char* k) { const std::size_t i = std::size_t(col[k]); return i < c.size() ? c[i] : std::string(); };
+      if (!cell("radius").empty()) {
+        try {
+          CylinderTruth t;
+          t.point = Eigen::Vector3d(std::stod(cell("cpx")), std::stod(cell("cpy")), std::stod(cell("cpz")));
+          t.direction = Eigen::Vector3d(std::stod(cell("cdx")), std::stod(cell("cdy")), std::stod(cell("cdz")));
+          t.radius = std::stod(cell("radius"));
+          if (col.count("length") && !cell("length").empty()) t.length = std::stod(cell("length"));
+          if (!(t.direction.norm() > 0) || !(t.radius > 0) || !t.point.allFinite())
+            throw Error(ErrorCode::InvalidInput, "a zero axis direction or a radius <= 0");
+          t.direction.normalize();
+          f.cylinders.back() = t;
+        } catch (const std::exception& e) {
+          throw Error(ErrorCode::InvalidInput, "objects.csv row " + std::to_string(row) + ": the cylinder columns are not a pose (" +
+                                                   e.what() + ")");
+        }
+      }
+    }
   }
   return frames;
 }
@@ -106,6 +130,7 @@ std::vector<ImageFrame> readSuim(const fs::path& dir) {
         f.targets.push_back(cv::Rect(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
                                      stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT)));
         f.instances.push_back("man-made");
+        f.cylinders.emplace_back();
       }
     frames.push_back(f);
   }
@@ -174,6 +199,7 @@ FrameScore scoreFrame(const std::vector<cv::Rect>& targets, const std::vector<Sc
     s.px_fn = cv::countNonZero(~det & target);
     s.px_fp = cv::countNonZero(det & background);
     s.px_other = cv::countNonZero(det & other);
+    s.px_tn = cv::countNonZero(~det & background);
   }
   return s;
 }
@@ -182,7 +208,7 @@ void ScoreSummary::add(const FrameScore& s) {
   ++frames;
   if (!s.negative) ++target_frames, iou_sum += s.best_iou, fp_on_targets += s.fp;
   tp += s.tp, fp += s.fp, fn += s.fn, tn += s.tn ? 1 : 0;
-  px_tp += s.px_tp, px_fp += s.px_fp, px_fn += s.px_fn, px_other += s.px_other;
+  px_tp += s.px_tp, px_fp += s.px_fp, px_fn += s.px_fn, px_other += s.px_other, px_tn += s.px_tn;
 }
 
 namespace {
@@ -198,5 +224,41 @@ double ScoreSummary::fTargetsOnly() const { return fOf(precisionTargetsOnly(), r
 double ScoreSummary::pixelPrecision() const { return ratio(double(px_tp), double(px_tp + px_fp)); }
 double ScoreSummary::pixelRecall() const { return ratio(double(px_tp), double(px_tp + px_fn)); }
 double ScoreSummary::meanIoU() const { return ratio(iou_sum, target_frames); }
+double ScoreSummary::accuracy() const { return ratio(tp + tn, tp + tn + fp + fn); }
+double ScoreSummary::fpRate() const { return ratio(fp, fp + tn); }
+
+double CylinderTruth::distance() const {
+  const Eigen::Vector3d d = direction.normalized();
+  return (point - point.dot(d) * d).norm();
+}
+
+std::optional<DatasetCamera> readDatasetCamera(const std::string& dir_name) {
+  const fs::path dir(dir_name);
+  fs::path file = dir / "camera.yaml";
+  bool stereo = false;
+  if (!fs::exists(file)) {
+    file = dir / "stereo.yaml";
+    stereo = true;
+    if (!fs::exists(file)) return std::nullopt;
+  }
+  DatasetCamera cam;
+  cam.path = file.string();
+  try {
+    YAML::Node root = YAML::LoadFile(cam.path);
+    YAML::Node n = stereo ? root["left"] : root;
+    if (!n || !n.IsMap()) throw Error(ErrorCode::InvalidInput, stereo ? "no 'left:' camera" : "not a camera_info mapping");
+    const YAML::Node data = n["camera_matrix"]["data"];
+    if (!data || !data.IsSequence() || data.size() != 9) throw Error(ErrorCode::InvalidInput, "camera_matrix.data is not 9 numbers");
+    for (int i = 0; i < 9; ++i) cam.K(i / 3, i % 3) = data[std::size_t(i)].as<double>();
+    cam.size = cv::Size(n["image_width"].as<int>(0), n["image_height"].as<int>(0));
+    if (cam.size.width <= 0 || cam.size.height <= 0) throw Error(ErrorCode::InvalidInput, "image_width / image_height missing or not positive");
+    if (!(cam.K(0, 0) > 0 && cam.K(1, 1) > 0) || !cam.K.allFinite()) throw Error(ErrorCode::InvalidInput, "camera_matrix has fx or fy <= 0");
+  } catch (const Error& e) {
+    throw Error(ErrorCode::InvalidInput, cam.path + ": " + e.what());
+  } catch (const std::exception& e) {
+    throw Error(ErrorCode::InvalidInput, cam.path + ": not a camera_info YAML (" + e.what() + ")");
+  }
+  return cam;
+}
 
 }  // namespace objrec::underwater

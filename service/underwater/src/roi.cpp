@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <numeric>
 
@@ -275,7 +276,11 @@ double peakRatio(const std::vector<double>& h) {
   return std::accumulate(h.begin(), h.end(), 0.0) / double(h.size()) / mx;
 }
 
-RoiShapeResult roiShape(const cv::Mat& bgr, const RoiShapeParams& p, const cv::Mat& exclusion) {
+namespace {
+
+// Steps 1-4 of ROI_shape: every candidate region, tested. `result.detections` gets the regions that passed
+// every test (before the overlap suppression and the selection rule), `result.rejected` the others.
+RoiShapeResult roiShapeCandidates(const cv::Mat& bgr, const RoiShapeParams& p, const cv::Mat& exclusion) {
   requireBgr(bgr, "roiShape");
   if (!exclusion.empty() && (exclusion.type() != CV_8UC1 || exclusion.size() != bgr.size()))
     throw Error(ErrorCode::InvalidInput, "roiShape: the exclusion mask must be 8-bit single-channel and " +
@@ -394,6 +399,13 @@ RoiShapeResult roiShape(const cv::Mat& bgr, const RoiShapeParams& p, const cv::M
     }
   }
 
+  result.detections = std::move(valid);
+  return result;
+}
+
+}  // namespace
+
+std::vector<Detection> selectRegions(std::vector<Detection> valid, const RoiShapeParams& p, std::vector<Detection>* rejected) {
   // 5. One region per object: the gradient cluster outlines the same object as a ring, so of two validated
   // regions whose boxes overlap by more than suppress_overlap only the larger stays.
   std::stable_sort(valid.begin(), valid.end(), [](const Detection& a, const Detection& b) { return a.area > b.area; });
@@ -406,7 +418,7 @@ RoiShapeResult roiShape(const cv::Mat& bgr, const RoiShapeParams& p, const cv::M
     if (dup) {
       d.valid = false;
       d.reason = "overlaps a larger region";
-      result.rejected.push_back(std::move(d));
+      if (rejected) rejected->push_back(std::move(d));
     } else {
       kept.push_back(std::move(d));
     }
@@ -414,14 +426,40 @@ RoiShapeResult roiShape(const cv::Mat& bgr, const RoiShapeParams& p, const cv::M
   valid = std::move(kept);
 
   // 6. Selection rule.
+  std::vector<Detection> out;
   if (p.select == Selection::All || valid.size() <= 1) {
-    result.detections = std::move(valid);
+    out = std::move(valid);
   } else {
     auto key = [&](const Detection& d) { return p.select == Selection::Largest ? d.area : d.score; };
     auto best = std::max_element(valid.begin(), valid.end(), [&](const Detection& a, const Detection& b) { return key(a) < key(b); });
-    result.detections.push_back(std::move(*best));
+    out.push_back(std::move(*best));
   }
+  return out;
+}
+
+RoiShapeResult roiShape(const cv::Mat& bgr, const RoiShapeParams& p, const cv::Mat& exclusion) {
+  RoiShapeResult result = roiShapeCandidates(bgr, p, exclusion);
+  result.detections = selectRegions(std::move(result.detections), p, &result.rejected);
   return result;
+}
+
+std::vector<std::vector<Detection>> roiShapeSweep(const cv::Mat& bgr, const RoiShapeParams& p, const std::vector<double>& sigma_th,
+                                                  const cv::Mat& exclusion) {
+  // The peak test is the only test that depends on sigma_th, and a region failing it is not tested further: with
+  // the test switched off every region that passes the others is kept once, with its peak ratio, and each
+  // threshold keeps those below it before the suppression and the selection, as roiShape would.
+  RoiShapeParams open = p;
+  open.sigma_th = std::numeric_limits<double>::infinity();
+  const RoiShapeResult all = roiShapeCandidates(bgr, open, exclusion);
+  std::vector<std::vector<Detection>> out;
+  out.reserve(sigma_th.size());
+  for (double s : sigma_th) {
+    std::vector<Detection> passed;
+    for (const auto& d : all.detections)
+      if (d.peak_ratio < s) passed.push_back(d);
+    out.push_back(selectRegions(std::move(passed), p));
+  }
+  return out;
 }
 
 }  // namespace objrec::underwater

@@ -23,6 +23,8 @@
 #include "objrec/model_db.hpp"
 #include "objrec/underwater/cylinder_fit.hpp"
 #include "objrec/underwater/dataset.hpp"
+#include "objrec/underwater/frame.hpp"
+#include "objrec/underwater/image_eval.hpp"
 #include "objrec/underwater/pcl_cylinder.hpp"
 #include "objrec/underwater/underwater.hpp"
 #include "objrec/underwater/underwater_config.hpp"
@@ -49,64 +51,8 @@ using Clock = std::chrono::steady_clock;
 
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-cv::Mat readImage(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw Error(ErrorCode::NotFound, "image '" + path + "' does not exist");
-  // libjpeg decodes a truncated JPEG with grey rows and only a warning: a JPEG must end with its EOI marker.
-  std::ifstream f(path, std::ios::binary);
-  std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  if (bytes.size() >= 2 && uchar(bytes[0]) == 0xFF && uchar(bytes[1]) == 0xD8) {
-    const std::size_t tail = bytes.find_last_not_of('\0');
-    if (tail == std::string::npos || tail < 1 || uchar(bytes[tail - 1]) != 0xFF || uchar(bytes[tail]) != 0xD9)
-      throw Error(ErrorCode::InvalidInput, "image '" + path + "' is a truncated JPEG (no end-of-image marker)");
-  }
-  cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
-  if (img.empty()) throw Error(ErrorCode::InvalidInput, "image '" + path + "' cannot be decoded (empty, truncated or not an image)");
-  return img;
-}
-
-// What one frame gives: detections (ROI_shape's, or one box per ROI component for area/colour) and their mask.
-struct FrameOutput {
-  std::vector<Detection> detections;
-  cv::Mat mask;  // union, input size
-  double ms_enhance = 0, ms_detect = 0;
-};
-
-// ROI_area / ROI_colour give a mask, not objects: each component above shape.min_area becomes a box.
-std::vector<Detection> componentsAsDetections(const cv::Mat& roi, double min_area) {
-  std::vector<Detection> out;
-  cv::Mat cc, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(roi, cc, stats, centroids, 8, CV_32S);
-  for (int i = 1; i < n; ++i) {
-    const int area = stats.at<int>(i, cv::CC_STAT_AREA);
-    if (area < min_area * double(roi.total())) continue;
-    Detection d;
-    d.mask = cc == i;
-    d.box = cv::Rect(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP), stats.at<int>(i, cv::CC_STAT_WIDTH),
-                     stats.at<int>(i, cv::CC_STAT_HEIGHT));
-    d.area = area;
-    d.score = 1.0;
-    d.valid = true;
-    out.push_back(std::move(d));
-  }
-  return out;
-}
-
 FrameOutput runFrame(const cv::Mat& image, const UnderwaterParams& p, const std::string& detector, const cv::Mat& exclusion) {
-  FrameOutput out;
-  auto t0 = Clock::now();
-  const cv::Mat enhanced = enhance(image, p.enhance);  // seed 3.1
-  out.ms_enhance = msSince(t0);
-  t0 = Clock::now();
-  if (detector == "shape") {
-    out.detections = roiShape(enhanced, p.shape, exclusion).detections;
-  } else {
-    const cv::Mat roi = detector == "area" ? roiArea(enhanced, p.area) : roiColour(enhanced, p.colour);
-    out.detections = componentsAsDetections(roi, p.shape.min_area);
-  }
-  out.ms_detect = msSince(t0);
-  out.mask = cv::Mat::zeros(image.size(), CV_8UC1);
-  for (const auto& d : out.detections) out.mask |= d.mask;
-  return out;
+  return detectFrame(image, p, parseDetector(detector), exclusion);
 }
 
 nlohmann::json boxJson(const cv::Rect& b) {
@@ -152,14 +98,7 @@ UnderwaterParams loadParams(const std::string& config, const std::vector<std::st
 }
 
 cv::Mat readExclusion(const std::string& path, cv::Size size) {
-  if (path.empty()) return cv::Mat();
-  if (!std::filesystem::exists(path)) throw Error(ErrorCode::NotFound, "exclusion mask '" + path + "' does not exist");
-  cv::Mat m = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (m.empty()) throw Error(ErrorCode::InvalidInput, "exclusion mask '" + path + "' cannot be decoded");
-  if (m.size() != size)
-    throw Error(ErrorCode::InvalidInput, "exclusion mask '" + path + "' is " + std::to_string(m.cols) + "x" + std::to_string(m.rows) +
-                                             ", the image " + std::to_string(size.width) + "x" + std::to_string(size.height));
-  return m > 127;
+  return path.empty() ? cv::Mat() : readMaskImage(path, size, "exclusion mask");
 }
 
 // The primitive `object` enrolled in `db`. NotFound for an unknown object, InvalidInput for a view-based one
@@ -325,14 +264,9 @@ int main(int argc, char** argv) {
       // Read the database before the image work: a wrong name fails at once.
       const std::optional<Primitive> primitive = object.empty() ? std::nullopt : std::optional(loadPrimitive(db_path, object));
       const bool box = primitive && primitive->shape == PrimitiveShape::Box;
-      const cv::Mat img = readImage(image);
+      const cv::Mat img = readColourImage(image);
       const cv::Mat excl = readExclusion(exclusion.empty() ? params.exclusion_mask : exclusion, img.size());
-      FrameOutput out;
-      try {
-        out = runFrame(img, params, detector, excl);
-      } catch (const cv::Exception& e) {
-        throw Error(ErrorCode::InvalidInput, std::string("OpenCV refused the input: ") + e.what());
-      }
+      const FrameOutput out = runFrame(img, params, detector, excl);
       if (!out_mask.empty() && !cv::imwrite(out_mask, out.mask)) throw Error(ErrorCode::Io, "cannot write '" + out_mask + "'");
       if (!overlay.empty()) {
         cv::Mat o = img.clone();
@@ -365,10 +299,8 @@ int main(int argc, char** argv) {
         dj["dominant_directions_deg"] = nlohmann::json::array();
         for (double a : d.dominant_directions) dj["dominant_directions_deg"].push_back(a * 180.0 / M_PI);
         if (!camera.empty() && box) {
-          const auto corners = boxSilhouetteCorners(d, img);
-          BoxPose pose;
-          if (corners) pose = monoBoxPose(*corners, K, primitive->sides);
-          else pose.reason = "the silhouette does not simplify to 4 or 6 corners";
+          std::optional<std::vector<cv::Point2d>> corners;
+          const BoxPose pose = boxPoseOf(d, img, K, primitive->sides, &corners);
           nlohmann::json bj = {{"valid", pose.valid},
                                {"reason", pose.reason},
                                {"sides_m", {primitive->sides.x(), primitive->sides.y(), primitive->sides.z()}}};
@@ -383,10 +315,7 @@ int main(int argc, char** argv) {
           }
           dj["box_pose"] = bj;  // "box" is the 2-D bounding box
         } else if (!camera.empty()) {
-          const auto lines = cylinderContourLines(d, img);
-          CylinderPose pose;
-          if (lines) pose = monoCylinderPose(lines->first, lines->second, K, cyl);
-          else pose.reason = "no two contour lines along the dominant direction";
+          const CylinderPose pose = cylinderPoseOf(d, img, K, cyl);
           nlohmann::json pj = {{"valid", pose.valid}, {"reason", pose.reason}, {"radius_m", cyl.radius}};
           if (pose.valid) {
             pj["distance_m"] = pose.distance;
@@ -541,42 +470,24 @@ int main(int argc, char** argv) {
       return 0;
     }
 
-    // eval
+    // eval: the library's scoring (image_eval.hpp), as objrec-eval --images runs it.
     const std::vector<ImageFrame> frames = readImageDataset(dataset);
-    std::ofstream csv;
-    if (!predictions.empty()) {
-      csv.open(predictions);
-      if (!csv) throw Error(ErrorCode::Io, "cannot write '" + predictions + "'");
-      csv << "image,instance,x0,y0,x1,y1,score\n";
-    }
-    ScoreSummary total;
-    std::map<std::string, ScoreSummary> groups;
+    ImageEvalOptions eo;
+    eo.detector = parseDetector(detector);
+    const ImageEvalResult er = evaluateImageDataset(frames, params, eo);
+    if (!predictions.empty()) writeImagePredictions(predictions, er);
+    const ScoreSummary& total = er.total;
+    const std::map<std::string, ScoreSummary>& groups = er.groups;
     std::vector<double> t_enh, t_det, t_all;
     nlohmann::json per_frame = nlohmann::json::array();
-    for (const auto& f : frames) {
-      const cv::Mat img = readImage(f.image_path);
-      const cv::Mat truth = loadTargetMask(f, img.size());
-      const cv::Mat excl = readExclusion(params.exclusion_mask, img.size());
-      const FrameOutput out = runFrame(img, params, detector, excl);
-      std::vector<ScoredBox> boxes;
-      for (const auto& d : out.detections) boxes.push_back({d.box, d.score});
-      const FrameScore s = scoreFrame(f.targets, boxes, truth, out.mask);
-      total.add(s);
-      groups[f.group].add(s);
-      t_enh.push_back(out.ms_enhance);
-      t_det.push_back(out.ms_detect);
-      t_all.push_back(out.ms_enhance + out.ms_detect);
-      if (csv.is_open()) {
-        if (out.detections.empty()) csv << f.id << ",none,,,,,\n";
-        for (std::size_t i = 0; i < out.detections.size(); ++i) {
-          const auto& b = out.detections[i].box;
-          csv << f.id << "," << i << "," << b.x << "," << b.y << "," << b.x + b.width - 1 << "," << b.y + b.height - 1 << ","
-              << out.detections[i].score << "\n";
-        }
-      }
-      per_frame.push_back({{"image", f.id}, {"targets", f.targets.size()}, {"detections", boxes.size()}, {"tp", s.tp}, {"fp", s.fp},
-                           {"fn", s.fn}, {"best_box_iou", s.best_iou}, {"ms", out.ms_enhance + out.ms_detect}});
-      spdlog::debug("{}: {} detection(s), TP {} FP {} FN {}, IoU {:.2f}", f.id, boxes.size(), s.tp, s.fp, s.fn, s.best_iou);
+    for (const auto& f : er.frames) {
+      const FrameScore& s = f.score;
+      t_enh.push_back(f.ms_enhance);
+      t_det.push_back(f.ms_detect);
+      t_all.push_back(f.ms_enhance + f.ms_detect);
+      per_frame.push_back({{"image", f.id}, {"targets", f.targets}, {"detections", f.detections.size()}, {"tp", s.tp}, {"fp", s.fp},
+                           {"fn", s.fn}, {"best_box_iou", s.best_iou}, {"ms", f.ms_enhance + f.ms_detect}});
+      spdlog::debug("{}: {} detection(s), TP {} FP {} FN {}, IoU {:.2f}", f.id, f.detections.size(), s.tp, s.fp, s.fn, s.best_iou);
     }
     if (per_group)
       for (const auto& [g, s] : groups) printSummary(g.empty() ? "(top)" : g, s);

@@ -3,12 +3,24 @@
 // 0/255 masks of robots and wrecks) when a folder has no objects.csv.
 #pragma once
 
+#include <Eigen/Core>
 #include <opencv2/core.hpp>
 
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace objrec::underwater {
+
+/// A cylinder's true pose from objects.csv's optional columns cpx,cpy,cpz,cdx,cdy,cdz,radius[,length].
+struct CylinderTruth {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();      ///< a point on the axis, camera frame [m]
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  ///< unit axis direction
+  double radius = 0;                                     ///< [m]
+  double length = 0;                                     ///< [m], 0 when not given
+  /// Eq. 5's distance: from the camera centre to the axis line [m].
+  double distance() const;
+};
 
 struct ImageFrame {
   std::string id;                       ///< the image path without extension, relative to the dataset folder
@@ -18,6 +30,7 @@ struct ImageFrame {
   bool suim = false;                    ///< masks are 0/255 SUIM masks rather than 0/128/255
   std::vector<cv::Rect> targets;        ///< target boxes (exclusive cv::Rect of the inclusive pixel box)
   std::vector<std::string> instances;   ///< class of each target ("pipe", "box", "man-made")
+  std::vector<std::optional<CylinderTruth>> cylinders;  ///< per target: its pose when objects.csv has the columns
 };
 
 /// The frames of a dataset folder: those objects.csv lists, or SUIM's images when there is no objects.csv
@@ -28,6 +41,16 @@ std::vector<ImageFrame> readImageDataset(const std::string& dir);
 /// The frame's ground-truth mask: 255 target, 128 another annotated object, 0 background (CV_8UC1), or an empty
 /// Mat when the frame has no mask file. Error(InvalidInput) when a mask's size differs from `size`.
 cv::Mat loadTargetMask(const ImageFrame& frame, cv::Size size);
+
+/// The dataset's camera: `camera.yaml` (a ROS camera_info YAML) or the `left:` camera of `stereo.yaml`.
+struct DatasetCamera {
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();  ///< camera_matrix [px]
+  cv::Size size;                                    ///< image_width x image_height
+  std::string path;
+};
+/// The camera of dataset folder `dir`, or nullopt when it has neither file. Error(InvalidInput) naming the file
+/// and the key for one without a usable camera_matrix or image size.
+std::optional<DatasetCamera> readDatasetCamera(const std::string& dir);
 
 /// One detection as the scorer sees it.
 struct ScoredBox {
@@ -43,6 +66,7 @@ struct FrameScore {
   bool tn = false;        ///< a negative frame with no detection
   double best_iou = 0;    ///< the best box IoU of any detection with any target
   long long px_tp = 0, px_fp = 0, px_fn = 0, px_other = 0;  ///< px_other: detected pixels on 128 (not counted in fp)
+  long long px_tn = 0;  ///< background (0) pixels left undetected
 };
 
 double boxIoU(const cv::Rect& a, const cv::Rect& b);
@@ -55,7 +79,7 @@ FrameScore scoreFrame(const std::vector<cv::Rect>& targets, const std::vector<Sc
 struct ScoreSummary {
   int frames = 0, target_frames = 0, tp = 0, fp = 0, fn = 0, tn = 0;
   int fp_on_targets = 0;  ///< false positives on frames that have a target
-  long long px_tp = 0, px_fp = 0, px_fn = 0, px_other = 0;
+  long long px_tp = 0, px_fp = 0, px_fn = 0, px_other = 0, px_tn = 0;
   double iou_sum = 0;     ///< sum of best_iou over target frames
   void add(const FrameScore& s);
   double precision() const;                ///< tp / (tp + fp), all frames
@@ -66,6 +90,8 @@ struct ScoreSummary {
   double pixelPrecision() const;
   double pixelRecall() const;
   double meanIoU() const;                  ///< over target frames
+  double accuracy() const;                 ///< (tp + tn) / (tp + tn + fp + fn): seed Table 2
+  double fpRate() const;                   ///< fp / (fp + tn): seed Table 2, the x of the ROC curve
 };
 
 }  // namespace objrec::underwater

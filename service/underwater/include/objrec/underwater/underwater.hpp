@@ -85,6 +85,13 @@ double peakRatio(const std::vector<double>& histogram);
 /// ROI_shape on an (enhanced) image. `exclusion` (optional, CV_8UC1 of the image's size, 255 = excluded) is the
 /// vehicle's own arm: regions mostly inside it are dropped.
 RoiShapeResult roiShape(const cv::Mat& bgr, const RoiShapeParams& p, const cv::Mat& exclusion = cv::Mat());
+/// ROI_shape's steps 5-6 on regions that passed every test: of two whose boxes overlap by more than
+/// suppress_overlap the smaller is dropped (into `rejected`, when given), then the selection rule.
+std::vector<Detection> selectRegions(std::vector<Detection> valid, const RoiShapeParams& p, std::vector<Detection>* rejected = nullptr);
+/// ROI_shape at every threshold of `sigma_th` (seed Figures 8-9) for the cost of one run: element i holds the
+/// detections roiShape would give with p.sigma_th = sigma_th[i].
+std::vector<std::vector<Detection>> roiShapeSweep(const cv::Mat& bgr, const RoiShapeParams& p, const std::vector<double>& sigma_th,
+                                                  const cv::Mat& exclusion = cv::Mat());
 
 // ---- Mono cylinder pose (seed eq. 4-5) --------------------------------------------------------------------
 
