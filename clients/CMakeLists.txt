@@ -20,6 +20,8 @@ target_link_libraries(objrec-enroll PRIVATE objrec_model_db objrec_cli_common nl
 # objrec-recognize: offline recognition of cloud files with the same library call the service makes.
 add_executable(objrec-recognize src/recognize_main.cpp)
 target_link_libraries(objrec-recognize PRIVATE objrec_model_db objrec_result_json objrec_cli_common spdlog::spdlog)
+# --image alone: the underwater 2-D detectors and mono primitive poses (issue 11).
+target_link_libraries(objrec-recognize PRIVATE objrec_underwater opencv_imgcodecs)
 
 # objrec_eval and objrec-eval (someone else's directory; present once it is committed).
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/eval/CMakeLists.txt)

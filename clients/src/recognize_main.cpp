@@ -6,6 +6,8 @@
 //                    [--csv OUT.csv] FILE...
 //   objrec-recognize --db models.db [options] --left L.png --right R.png --calib C.yaml|calib.txt [--right-calib C2]
 //   objrec-recognize --db models.db [options] --depth D.png --camera-info CI.yaml [--image I.png]
+//   objrec-recognize [--db models.db [--objects a,b]] --image IMG [--camera-info CI] [--detector shape|area|colour]
+//                    [--save-masks DIR] [--exclusion MASK] [--config FILE] [--set KEY=VALUE]...
 //   objrec-recognize [--config FILE] --print-config
 //
 // Image inputs (issue 4): a stereo pair with its calibration (camera_info YAML, left and right in one file or
@@ -23,6 +25,17 @@
 // The other files are still processed; the exit status is then the code of the first failed file's error.
 // Errors of the whole run (bad option, missing or corrupt database, unknown --objects name) stop before any
 // file, with their exit code (see --help).
+//
+// Underwater images (issue 11, seed 000): --image without --depth is one colour image for the 2-D detectors of
+// objrec_underwater (enhancement, then ROI_shape, ROI_area or ROI_colour), run in this process with the
+// `underwater:` section of --config (--set KEY=VALUE overrides one key, as objrec-underwater's). One JSON
+// document: the image's size, the detector, the stage times and per detection its inclusive box, score, peak
+// ratio, dominant directions and mask -- COCO run-length code ({"size": [h, w], "counts": [...]}, column-major,
+// starting with outside pixels), or with --save-masks DIR the path of DIR/<id>.mask<i>.png (255 inside), beside
+// DIR/<id>.overlay.png (masks tinted, contours, boxes, "#i score"). With --db and --camera-info, every primitive
+// of the database (or those --objects names) gets the mono pose of each detection: a cylinder's from its two
+// contour lines (eq. 4-5), a box's from its silhouette corners, with "valid" and the reason when not. The options
+// of clouds, pairs and depth images (--crop, --csv, --threshold, ...) and of DDS are refused in this mode.
 //
 // --csv writes objrec-eval's predictions format (clients/include/objrec/eval/report.hpp):
 //   id,object,tx,ty,tz,qx,qy,qz,qw,fitness,score,latency_ms -- one row per valid detection, else one `unknown`
@@ -53,9 +66,14 @@
 #include "objrec/result_json.hpp"
 #include "objrec/stereo/pipeline.hpp"
 #include "objrec/stereo/stereo_config.hpp"
+#include "objrec/underwater/frame.hpp"
+#include "objrec/underwater/underwater_config.hpp"
+
+#include <opencv2/imgcodecs.hpp>
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -93,7 +111,16 @@ struct Options {
   std::string interface;
   std::string security;  // DDS Security identity folder
   int timeout_ms = 5000;
+  // underwater images (--image without --depth)
+  std::string detector = "shape";
+  std::string save_masks;
+  std::string exclusion;
+  std::vector<std::string> sets;
+  std::vector<std::string> explicit_options;  // options given on the command line, for the 2-D mode's refusals
 };
+
+/// --image without --depth and without a stereo pair: one underwater colour image for the 2-D detectors.
+bool underwaterImage(const Options& o) { return !o.images.image.empty() && o.images.depth.empty() && !o.images.stereo(); }
 
 // ---- request options from the command line -----------------------------------------------------------------
 
@@ -129,6 +156,194 @@ objrec::RequestOptions requestOptions(const Options& o) {
 }
 
 // ---- image inputs ---------------------------------------------------------------------------------------------
+
+bool hasImages(const Options& o);
+
+// ---- underwater images: 2-D detections, masks, primitive poses ------------------------------------------------
+
+ojson poseJson(const Eigen::Isometry3d& T) {
+  const Eigen::Quaterniond q(T.linear());
+  const Eigen::Vector3d t = T.translation();
+  return ojson::array({t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()});
+}
+
+ojson vec3(const Eigen::Vector3d& v) { return ojson::array({v.x(), v.y(), v.z()}); }
+
+struct NamedPrimitive {
+  std::string name;
+  objrec::Primitive primitive;
+};
+
+/// The primitives of --db (those --objects names, else all); NotFound for an unknown --objects name,
+/// InvalidInput for a named object that is view-based.
+std::vector<NamedPrimitive> loadPrimitives(const Options& o) {
+  std::vector<NamedPrimitive> out;
+  if (o.db.empty()) return out;
+  std::error_code ec;
+  if (!fs::exists(o.db, ec)) throw Error(ErrorCode::NotFound, "model database " + o.db + " does not exist");
+  auto db = objrec::ModelDatabase::open(o.db, objrec::OpenMode::ReadOnly);
+  if (!o.objects.empty()) {
+    for (const auto& name : objrec::cli::splitList(o.objects)) {
+      const auto p = db.getPrimitive(name);  // NotFound names the known objects
+      if (!p)
+        throw Error(ErrorCode::InvalidInput, "--objects: '" + name + "' in " + o.db +
+                                                 " is view-based, not a primitive: a pose from one image needs a cylinder or a box "
+                                                 "(objrec-enroll add-primitive)");
+      out.push_back({name, *p});
+    }
+    return out;
+  }
+  for (const auto& info : db.listObjects())
+    if (info.primitive) out.push_back({info.name, *info.primitive});
+  return out;
+}
+
+/// The options that belong to clouds, pairs, depth images or DDS, refused with --image alone.
+void checkUnderwaterOptions(const Options& o) {
+  static const std::vector<std::pair<std::string, std::string>> refused = {
+      {"--crop", "a cloud's crop box"},           {"--world-transform", "a cloud's world frame"},
+      {"--threshold", "the cloud recogniser's"},  {"--remove-plane", "the cloud recogniser's"},
+      {"--threads", "the cloud recogniser's"},    {"--csv", "the cloud predictions' format (objrec-eval --images writes the 2-D one)"},
+      {"--stereo-config", "stereo pairs'"},       {"--calib", "stereo pairs'"},
+      {"--right-calib", "stereo pairs'"},         {"--domain", "DDS's: the 2-D mode runs in this process"},
+      {"--interface", "DDS's: the 2-D mode runs in this process"}, {"--security", "DDS's: the 2-D mode runs in this process"},
+      {"--timeout-ms", "DDS's: the 2-D mode runs in this process"}};
+  if (!o.files.empty()) throw Error(ErrorCode::InvalidInput, "give cloud files or --image, not both");
+  for (const auto& [name, why] : refused)
+    if (std::find(o.explicit_options.begin(), o.explicit_options.end(), name) != o.explicit_options.end())
+      throw Error(ErrorCode::InvalidInput, name + " does not apply to an underwater image (--image without --depth): it is " + why);
+  if (!o.objects.empty() && o.db.empty())
+    throw Error(ErrorCode::InvalidInput, "--objects with --image names primitives of a model database: give --db too");
+}
+
+int runUnderwaterImage(const Options& o) {
+  namespace uw = objrec::underwater;
+  checkUnderwaterOptions(o);
+  const uw::DetectorKind detector = uw::parseDetector(o.detector);
+  const uw::UnderwaterParams params = o.config.empty() ? uw::parseUnderwaterParams("", "command line", o.sets)
+                                                       : uw::loadUnderwaterParams(o.config, o.sets);
+  const std::vector<NamedPrimitive> primitives = loadPrimitives(o);  // a wrong name fails before the image work
+  const std::string id = fs::path(o.images.image).stem().string();
+  ojson doc;
+  doc["file"] = o.images.image;
+  doc["id"] = id;
+  doc["mode"] = "image";
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    const cv::Mat img = uw::readColourImage(o.images.image);
+    std::optional<objrec::stereo::CameraInfo> camera;
+    if (!o.images.camera_info.empty()) {
+      camera = objrec::stereo::loadCameraInfo(o.images.camera_info);
+      objrec::stereo::validateCameraInfo(*camera, o.images.camera_info);
+      if (camera->size() != img.size())
+        throw Error(ErrorCode::InvalidInput, "camera_info " + o.images.camera_info + " is for " + std::to_string(camera->width) + "x" +
+                                                 std::to_string(camera->height) + " images, " + o.images.image + " is " +
+                                                 std::to_string(img.cols) + "x" + std::to_string(img.rows));
+    }
+    const std::string excl_path = o.exclusion.empty() ? params.exclusion_mask : o.exclusion;
+    const cv::Mat excl = excl_path.empty() ? cv::Mat() : uw::readMaskImage(excl_path, img.size(), "exclusion mask");
+    const uw::FrameOutput out = uw::detectFrame(img, params, detector, excl);
+    const auto t1 = std::chrono::steady_clock::now();
+    Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
+    if (camera) {
+      const cv::Matx33d k = camera->Kmat();
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) K(r, c) = k(r, c);
+    }
+    if (!o.save_masks.empty()) {
+      std::error_code ec;
+      fs::create_directories(o.save_masks, ec);
+      if (!fs::is_directory(o.save_masks)) throw Error(ErrorCode::Io, "--save-masks: cannot create the folder '" + o.save_masks + "'");
+    }
+    doc["width"] = img.cols;
+    doc["height"] = img.rows;
+    doc["detector"] = uw::toString(detector);
+    if (camera) {
+      doc["camera"] = {{"camera_info", o.images.camera_info}, {"fx", K(0, 0)}, {"fy", K(1, 1)}, {"cx", K(0, 2)}, {"cy", K(1, 2)}};
+      if (!camera->undistorted()) doc["camera"]["note"] = "distortion not removed: the mono poses use K on the raw image";
+    }
+    if (primitives.empty() || !camera)
+      doc["poses_note"] = o.db.empty() ? "no --db: no primitive poses"
+                          : primitives.empty() ? "the model database holds no primitive (objrec-enroll add-primitive)"
+                                               : "no --camera-info: a pose from one image needs the camera matrix";
+    doc["detections"] = ojson::array();
+    for (std::size_t i = 0; i < out.detections.size(); ++i) {
+      const uw::Detection& d = out.detections[i];
+      ojson dj;
+      dj["index"] = i;
+      dj["box"] = {{"x0", d.box.x}, {"y0", d.box.y}, {"x1", d.box.x + d.box.width - 1}, {"y1", d.box.y + d.box.height - 1}};
+      dj["score"] = d.score;
+      dj["peak_ratio"] = d.peak_ratio;
+      dj["area_px"] = d.area;
+      dj["segments"] = d.segments.size();
+      dj["dominant_directions_deg"] = ojson::array();
+      for (double a : d.dominant_directions) dj["dominant_directions_deg"].push_back(a * 180.0 / M_PI);
+      if (!o.save_masks.empty()) {
+        const std::string path = (fs::path(o.save_masks) / (id + ".mask" + std::to_string(i) + ".png")).string();
+        if (!cv::imwrite(path, d.mask)) throw Error(ErrorCode::Io, "cannot write '" + path + "'");
+        dj["mask"] = {{"png", path}};
+      } else {
+        dj["mask"] = {{"rle", {{"size", {d.mask.rows, d.mask.cols}}, {"counts", uw::maskToRle(d.mask)}}}};
+      }
+      dj["poses"] = ojson::array();
+      if (camera)
+        for (const auto& np : primitives) {
+          ojson pj;
+          pj["object"] = np.name;
+          pj["shape"] = objrec::toString(np.primitive.shape);
+          if (np.primitive.shape == objrec::PrimitiveShape::Cylinder) {
+            uw::MonoCylinderParams cyl = params.cylinder;
+            cyl.radius = np.primitive.radius;
+            const uw::CylinderPose pose = uw::cylinderPoseOf(d, img, K, cyl);
+            pj["radius_m"] = cyl.radius;
+            pj["valid"] = pose.valid;
+            pj["reason"] = pose.reason;
+            if (pose.valid) {
+              pj["distance_m"] = pose.distance;
+              pj["axis_direction"] = vec3(pose.axis_direction);
+              pj["axis_point_m"] = vec3(pose.axis_point);
+              pj["T_camera_object"] = poseJson(pose.T_camera_object);
+            }
+          } else {
+            std::optional<std::vector<cv::Point2d>> corners;
+            const uw::BoxPose pose = uw::boxPoseOf(d, img, K, np.primitive.sides, &corners);
+            pj["sides_m"] = vec3(np.primitive.sides);
+            pj["valid"] = pose.valid;
+            pj["reason"] = pose.reason;
+            if (pose.valid || pose.rms_px > 0) {
+              pj["distance_m"] = pose.distance;
+              pj["rms_px"] = pose.rms_px;
+              pj["T_camera_object"] = poseJson(pose.T_camera_object);
+            }
+          }
+          dj["poses"].push_back(pj);
+        }
+      doc["detections"].push_back(dj);
+    }
+    if (!o.save_masks.empty()) {
+      const std::string path = (fs::path(o.save_masks) / (id + ".overlay.png")).string();
+      if (!cv::imwrite(path, uw::drawDetections(img, out.detections))) throw Error(ErrorCode::Io, "cannot write '" + path + "'");
+      doc["overlay"] = path;
+    }
+    const auto t2 = std::chrono::steady_clock::now();
+    doc["latency_ms"] = objrec::roundTo(std::chrono::duration<double, std::milli>(t2 - t0).count(), 2);
+    doc["times_ms"] = {{"enhance", objrec::roundTo(out.ms_enhance, 2)},
+                       {"detect", objrec::roundTo(out.ms_detect, 2)},
+                       {"poses_and_output", objrec::roundTo(std::chrono::duration<double, std::milli>(t2 - t1).count(), 2)}};
+  } catch (const Error& e) {
+    spdlog::error("{}: {}", o.images.image, e.what());
+    ojson err;
+    err["file"] = o.images.image;
+    err["id"] = id;
+    err["error"] = e.what();
+    err["code"] = objrec::exitCodeFor(e.code());
+    err["kind"] = objrec::toString(e.code());
+    std::cout << err.dump() << std::endl;
+    return objrec::exitCodeFor(e.code());
+  }
+  std::cout << doc.dump() << std::endl;
+  return 0;
+}
 
 bool hasImages(const Options& o) {
   const auto& f = o.images;
@@ -402,7 +617,14 @@ int main(int argc, char** argv) {
   app.add_option("--right-calib", o.images.right_calib, "stereo: the right camera's camera_info YAML");
   app.add_option("--depth", o.images.depth, "depth image: 16-bit in mm or float in m, instead of cloud files");
   app.add_option("--camera-info", o.images.camera_info, "depth image: its camera_info YAML");
-  app.add_option("--image", o.images.image, "depth image: registered intensity or colour image (for a marker world frame)");
+  app.add_option("--image", o.images.image,
+                 "depth image: registered intensity or colour image (for a marker world frame); without --depth: one "
+                 "underwater colour image for the 2-D detectors");
+  app.add_option("--detector", o.detector, "--image alone: shape (ROI_shape) | area (ROI_area) | colour (ROI_colour)")
+      ->check(CLI::IsMember({"shape", "area", "colour"}));
+  app.add_option("--save-masks", o.save_masks, "--image alone: write each mask and an overlay image into this folder (created)");
+  app.add_option("--exclusion", o.exclusion, "--image alone: mask image (255 = excluded, e.g. the vehicle's arm); default: underwater.exclusion_mask");
+  app.add_option("--set", o.sets, "--image alone: override one key of the `underwater:` section, KEY=VALUE (e.g. shape.clusters=4); repeatable");
   app.add_option("--stereo-config", o.stereo_config, "offline image inputs: YAML with a `stereo:` section (docs/stereo.md); default: --config's");
   app.add_option("--domain", o.domain, "without --db: DDS domain of the objrec-service to ask")->capture_default_str();
   app.add_option("--interface", o.interface, "without --db: network interface for DDS ('lo' = loopback only)");
@@ -412,6 +634,13 @@ int main(int argc, char** argv) {
 
   return objrec::cli::run(app, argc, argv, [&]() -> int {
     objrec::cli::setVerbose(o.verbose);
+    for (const CLI::Option* opt : app.get_options())
+      if (opt->count() > 0) o.explicit_options.push_back(opt->get_name());
+    const bool image_mode = underwaterImage(o) && !o.print_config;
+    if (!image_mode)
+      for (const char* name : {"--detector", "--save-masks", "--exclusion", "--set"})
+        if (app.get_option(name)->count() > 0)
+          throw Error(ErrorCode::InvalidInput, std::string(name) + " applies to an underwater image (--image without --depth) only");
     objrec::Config config = objrec::cli::loadConfigOrDefaults(o.config);
     if (o.threads) {
       if (*o.threads < 0) throw Error(ErrorCode::InvalidInput, "--threads must be >= 0 (0 = all cores)");
@@ -422,6 +651,7 @@ int main(int argc, char** argv) {
       std::cout << objrec::configToYaml(config, true) << objrec::stereo::stereoParamsToYaml(stereoParams(o), true);
       return 0;
     }
+    if (image_mode) return runUnderwaterImage(o);
     if (!o.config.empty()) stereoParams(o);  // a typo in the config's stereo section is an error on every run
     return o.db.empty() ? runService(o, config) : runOffline(o, config);
   });

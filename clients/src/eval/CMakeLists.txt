@@ -22,8 +22,10 @@ target_include_directories(objrec_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 # objrec-eval: the command-line tool (database -> library -> Recognizer -> runEvaluation). Needs the model
 # database and the tools' common code from clients/CMakeLists.txt.
 if(TARGET objrec_model_db AND TARGET objrec_cli_common)
-  add_executable(objrec-eval eval_main.cpp)
+  add_executable(objrec-eval eval_main.cpp eval_images.cpp)
   target_link_libraries(objrec-eval PRIVATE objrec_eval objrec_model_db objrec_cli_common spdlog::spdlog)
+  # --images: the underwater image datasets of issue 11, scored by objrec_underwater.
+  target_link_libraries(objrec-eval PRIVATE objrec_underwater)
 endif()
 
 # objrec-fit-acceptance: fits the acceptance model's coefficients to objrec-eval --evidence files.

@@ -5,7 +5,18 @@
 //   objrec-eval --db FILE --dataset DIR --predictions OUT.csv --report OUT.json [--outcomes OUT.csv]
 //               [--evidence OUT.csv] [--candidates OUT.csv] [--plots DIR] [--occlude LO:HI[,LO:HI...]] [--seed N] [--config FILE] [--threads N] [--compare-exhaustive]
 //               [--no-crop] [--remove-plane] [-v]
+//   objrec-eval --images DIR --predictions OUT.csv --report OUT.json [--plots DIR] [--detector shape|area|colour]
+//               [--sigma-sweep S1,S2,...|none] [--config FILE] [--set KEY=VALUE]...
 //   objrec-eval [--config FILE] --print-config
+//
+// --images (issue 11): an image dataset folder (docs/dataset-format.md, "Image datasets", or SUIM's layout)
+// through the underwater detectors with the `underwater:` section of --config (--set overrides one key), scored
+// by objrec_underwater's evaluateImageDataset, the scoring `objrec-underwater eval` prints. OUT.csv has the
+// columns image,instance,x0,y0,x1,y1,score (one `none` row with empty box columns for a frame without a
+// detection); OUT.json and stdout hold seed 000's Table 1 (pixels), Table 2 (objects, at the operating point, per
+// video and over the sigma_th sweep), Table 3 (mono distance, when objects.csv has the cylinder pose columns and
+// the folder a camera.yaml) and the latency percentiles per stage; DIR gets precision_recall_sigma.png and
+// roc_sigma.png (Figures 8-9). Definitions in eval_images.cpp and in the report.
 //
 // Outputs (formats in clients/include/objrec/eval/report.hpp):
 //   OUT.csv   id,object,tx,ty,tz,qx,qy,qz,qw,fitness,score,latency_ms -- one row per accepted detection, one
@@ -27,6 +38,7 @@
 // recognised" and is listed in the report's errors; the exit code stays 0. Errors of the whole run (bad option,
 // missing dataset file, database problem) stop it with their exit code (see --help).
 #include "cli_common.hpp"
+#include "eval_images.hpp"
 
 #include "objrec/config.hpp"
 #include "objrec/enrolment.hpp"
@@ -62,6 +74,7 @@ struct Options {
   bool remove_plane = false;
   bool verbose = false;
   bool print_config = false;
+  objrec::eval::ImageEvalCommand images;  // --images
 };
 
 std::string rate(const std::optional<double>& v) {
@@ -250,6 +263,14 @@ int main(int argc, char** argv) {
                "remove the dominant plane (a table) before clustering, on every query (for table-top scenes)");
   app.add_flag("-v,--verbose", o.verbose, "debug logging on stderr");
   app.add_flag("--print-config", o.print_config, "print the effective config, every key documented, and exit");
+  app.add_option("--images", o.images.images,
+                 "image dataset folder (docs/dataset-format.md, \"Image datasets\"): score the underwater 2-D detectors instead "
+                 "of a cloud dataset (no --db)");
+  app.add_option("--detector", o.images.detector, "--images: shape (ROI_shape) | area (ROI_area) | colour (ROI_colour)")
+      ->check(CLI::IsMember({"shape", "area", "colour"}));
+  app.add_option("--sigma-sweep", o.images.sigma_sweep,
+                 "--images: sigma_th values of the PR/ROC sweep, comma-separated, or none (default 0 to 1.01 in 16 steps)");
+  app.add_option("--set", o.images.sets, "--images: override one key of the `underwater:` section, KEY=VALUE; repeatable");
 
   return objrec::cli::run(app, argc, argv, [&]() -> int {
     objrec::cli::setVerbose(o.verbose);
@@ -263,6 +284,20 @@ int main(int argc, char** argv) {
       std::cout << objrec::configToYaml(config, true);
       return 0;
     }
+    if (!o.images.images.empty()) {
+      for (const char* name : {"--db", "--dataset", "--outcomes", "--evidence", "--candidates", "--occlude", "--seed", "--threads",
+                               "--compare-exhaustive", "--no-crop", "--remove-plane"})
+        if (app.get_option(name)->count() > 0)
+          throw Error(ErrorCode::InvalidInput, std::string(name) + " belongs to cloud datasets (--dataset), not to --images");
+      o.images.predictions = o.predictions;
+      o.images.report = o.report;
+      o.images.plots = o.plots;
+      o.images.config = o.config;
+      return objrec::eval::runImageEvaluation(o.images);
+    }
+    for (const char* name : {"--detector", "--sigma-sweep", "--set"})
+      if (app.get_option(name)->count() > 0)
+        throw Error(ErrorCode::InvalidInput, std::string(name) + " applies to image datasets (--images) only");
     return run(o, config);
   });
 }

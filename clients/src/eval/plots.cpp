@@ -280,6 +280,34 @@ void drawConfusion(const std::string& path, const LevelMetrics& level, std::opti
   save(path, img);
 }
 
+void drawSweep(const std::string& path, const std::string& title, const std::string& subtitle, const std::string& xlabel,
+               const std::string& ylabel, const std::vector<SweepCurve>& curves, const std::string& operating_label,
+               int legend_corner) {
+  Chart c = makeChart(title, subtitle, xlabel, ylabel);
+  std::vector<LegendEntry> entries;
+  bool any_operating = false;
+  for (std::size_t i = 0; i < curves.size(); ++i) {
+    const SweepCurve& k = curves[i];
+    const cv::Scalar color = kPalette[i % 10];
+    std::vector<cv::Point> pts;
+    for (const auto& [x, y] : k.points) pts.push_back(c.at(x, y));
+    if (pts.size() >= 2) cv::polylines(c.img, pts, false, color, 2, cv::LINE_AA);
+    for (std::size_t j = 0; j < pts.size(); ++j) {
+      cv::circle(c.img, pts[j], 3, color, cv::FILLED, cv::LINE_AA);
+      if (j < k.labels.size() && !k.labels[j].empty()) text(c.img, k.labels[j], pts[j].x + 6, pts[j].y - 8, 0.4, kAxis);
+    }
+    entries.push_back({k.name, color});
+  }
+  for (std::size_t i = 0; i < curves.size(); ++i)
+    if (curves[i].operating) {
+      operatingPoint(c, curves[i].operating->first, curves[i].operating->second, kPalette[i % 10]);
+      any_operating = true;
+    }
+  if (any_operating) entries.push_back({operating_label, cv::Scalar(160, 160, 160), true});
+  legend(c, entries, legend_corner);
+  save(path, c.img);
+}
+
 std::vector<std::string> writePlots(const std::string& dir, const EvaluationMetrics& metrics,
                                     std::optional<double> threshold) {
   namespace fs = std::filesystem;

@@ -19,3 +19,6 @@ underwater_add_test(underwater_cli_test SOURCES test_cli.cpp LIBS objrec_model_d
 add_dependencies(underwater_cli_test objrec-underwater)
 underwater_add_test(underwater_box_pose_test SOURCES test_box_pose.cpp)
 underwater_add_test(underwater_cylinder_fit_test SOURCES test_cylinder_fit.cpp LIBS objrec_underwater_pcl)
+# objrec-recognize --image and objrec-eval --images as processes (ctest -R 'ImageCli|ImageEval').
+underwater_add_test(underwater_image_cli_test SOURCES test_image_cli.cpp LIBS objrec_model_db nlohmann_json::nlohmann_json)
+add_dependencies(underwater_image_cli_test objrec-underwater objrec-recognize objrec-eval)

@@ -22,6 +22,22 @@ void drawPrecisionRecall(const std::string& path, const std::vector<const LevelM
 /// both axes, row totals on the right.
 void drawConfusion(const std::string& path, const LevelMetrics& level, std::optional<double> threshold);
 
+/// One curve of a sweep: its points (x, y in [0, 1]) in sweep order, each with an optional label (the swept
+/// value) written beside it, and the operating point marked when given.
+struct SweepCurve {
+  std::string name;
+  std::vector<std::pair<double, double>> points;
+  std::vector<std::string> labels;  ///< empty, or one per point ("" = none)
+  std::optional<std::pair<double, double>> operating;
+};
+
+/// A unit-square chart of sweep curves, drawn as the ROC and precision-recall charts are (same axes, grid,
+/// legend and operating-point marker); `legend_corner` 0 = bottom right, 1 = bottom left. Error(Io) when the
+/// file cannot be written.
+void drawSweep(const std::string& path, const std::string& title, const std::string& subtitle, const std::string& xlabel,
+               const std::string& ylabel, const std::vector<SweepCurve>& curves, const std::string& operating_label,
+               int legend_corner);
+
 /// Writes roc.png, precision_recall.png and confusion.png (level "none"), plus confusion_<level>.png for every
 /// other level, into `dir` (created when missing). Returns the paths written.
 std::vector<std::string> writePlots(const std::string& dir, const EvaluationMetrics& metrics,

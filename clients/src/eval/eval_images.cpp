@@ -1,0 +1,255 @@
+// objrec-eval --images (eval_images.hpp).
+//
+// Definitions (the report repeats them): Table 1 counts pixels of the union of a frame's detection masks against
+// its ground-truth mask (255 target, 0 background; 128 = another annotated object, counted apart and in neither
+// TP nor FP). Table 2 counts objects: a detection is a TP when its box has IoU >= 0.5 with a target's box (each
+// target matched once), else an FP; an unmatched target is an FN; a frame without target and without detection
+// is a TN. precision = TP / (TP + FP), recall = TP / (TP + FN), accuracy = (TP + TN) / (TP + TN + FP + FN),
+// FP rate = FP / (FP + TN), F = 2 P R / (P + R). The curves sweep ROI_shape's sigma_th (eq. 3) with every other
+// setting fixed. Table 3: for every target with a cylinder pose in objects.csv, the mono distance (eq. 5) from
+// the detection matched to it, against the distance from the camera centre to the true axis.
+#include "eval_images.hpp"
+
+#include "cli_common.hpp"
+
+#include "objrec/error.hpp"
+#include "objrec/eval/plots.hpp"
+#include "objrec/underwater/image_eval.hpp"
+#include "objrec/underwater/underwater_config.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+namespace objrec::eval {
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace uw = objrec::underwater;
+using ojson = nlohmann::ordered_json;
+
+const std::vector<double> kDefaultSweep = {0.0, 0.005, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.08, 0.1, 0.15, 0.2, 0.3, 0.5, 1.0, 1.01};
+
+double r4(double v) { return std::round(v * 1e4) / 1e4; }
+
+std::vector<double> parseSweep(const std::string& text) {
+  if (text.empty()) return kDefaultSweep;
+  if (text == "none") return {};
+  std::vector<double> out;
+  for (const auto& item : cli::splitList(text)) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != item.size() || !(v >= 0 && v <= 2))
+      throw Error(ErrorCode::InvalidInput, "--sigma-sweep: '" + item + "' is not a sigma_th in [0, 2]");
+    out.push_back(v);
+  }
+  if (out.empty()) throw Error(ErrorCode::InvalidInput, "--sigma-sweep '" + text + "' holds no value");
+  return out;
+}
+
+ojson table2Row(const uw::ScoreSummary& s, std::optional<double> sigma) {
+  ojson j;
+  j["frames"] = s.frames;
+  j["sigma_th"] = sigma ? ojson(*sigma) : ojson(nullptr);
+  j["tp"] = s.tp;
+  j["tn"] = s.tn;
+  j["fp"] = s.fp;
+  j["fn"] = s.fn;
+  j["precision"] = r4(s.precision());
+  j["recall"] = r4(s.recall());
+  j["accuracy"] = r4(s.accuracy());
+  j["fp_rate"] = r4(s.fpRate());
+  j["f"] = r4(s.f());
+  j["target_frames"] = s.target_frames;
+  j["mean_box_iou_target_frames"] = r4(s.meanIoU());
+  return j;
+}
+
+void printTable2Row(const std::string& name, const uw::ScoreSummary& s, std::optional<double> sigma) {
+  char sg[16] = "-";
+  if (sigma) std::snprintf(sg, sizeof sg, "%.3f", *sigma);
+  std::printf("%-14s %6d %8s %5d %5d %5d %5d %9.3f %7.3f %8.3f %8.3f %7.3f\n", name.c_str(), s.frames, sg, s.tp, s.tn, s.fp, s.fn,
+              s.precision(), s.recall(), s.accuracy(), s.fpRate(), s.f());
+}
+
+ojson latency(const std::vector<double>& v) {
+  return {{"mean", r4(uw::meanOf(v))},         {"p50", r4(uw::quantileOf(v, 0.5))}, {"p90", r4(uw::quantileOf(v, 0.9))},
+          {"p95", r4(uw::quantileOf(v, 0.95))}, {"max", r4(uw::quantileOf(v, 1.0))}};
+}
+
+}  // namespace
+
+int runImageEvaluation(const ImageEvalCommand& c) {
+  for (const auto& [value, name] : {std::pair{c.images, "--images"}, {c.predictions, "--predictions"}, {c.report, "--report"}})
+    if (value.empty()) throw Error(ErrorCode::InvalidInput, std::string(name) + " is required with --images (see --help)");
+  const uw::DetectorKind detector = uw::parseDetector(c.detector);
+  const std::vector<double> sweep = parseSweep(c.sigma_sweep);
+  if (detector != uw::DetectorKind::Shape && !c.sigma_sweep.empty() && c.sigma_sweep != "none")
+    throw Error(ErrorCode::InvalidInput, "--sigma-sweep sweeps ROI_shape's threshold: it needs --detector shape");
+  const uw::UnderwaterParams params =
+      c.config.empty() ? uw::parseUnderwaterParams("", "command line", c.sets) : uw::loadUnderwaterParams(c.config, c.sets);
+  const std::vector<uw::ImageFrame> frames = uw::readImageDataset(c.images);
+  bool cylinder_columns = false;
+  for (const auto& f : frames)
+    for (const auto& t : f.cylinders) cylinder_columns = cylinder_columns || t.has_value();
+  uw::ImageEvalOptions eo;
+  eo.detector = detector;
+  if (detector == uw::DetectorKind::Shape) eo.sigma_sweep = sweep;
+  const std::optional<uw::DatasetCamera> camera = uw::readDatasetCamera(c.images);
+  if (cylinder_columns) eo.camera = camera;
+  const uw::ImageEvalResult r = uw::evaluateImageDataset(frames, params, eo);
+  uw::writeImagePredictions(c.predictions, r);
+
+  const uw::ScoreSummary& s = r.total;
+  const std::optional<double> op_sigma =
+      detector == uw::DetectorKind::Shape ? std::optional<double>(params.shape.sigma_th) : std::nullopt;
+  ojson rep;
+  rep["kind"] = "images";
+  rep["dataset"] = c.images;
+  rep["detector"] = uw::toString(detector);
+  rep["config"] = c.config.empty() ? "defaults" : c.config;
+  rep["overrides"] = c.sets;
+  rep["underwater"] = uw::underwaterParamsToYaml(params, false);
+  rep["definitions"] = {
+      {"table1", "pixels of the union of a frame's detection masks against mask == 255 (target) and mask == 0 (background); "
+                 "mask == 128 (another annotated object) is pixel_other, in neither tp nor fp"},
+      {"table2", "objects: tp = a detection with box IoU >= 0.5 with a target (each target once), fp = any other detection, "
+                 "fn = an unmatched target, tn = a frame without target and without detection; accuracy = (tp+tn)/(tp+tn+fp+fn), "
+                 "fp_rate = fp/(fp+tn)"},
+      {"curves", "table2 at each sigma_th of the sweep (ROI_shape's eq. 3 threshold), every other setting fixed"},
+      {"table3", "per target with a cylinder pose in objects.csv: eq. 5's distance from the detection matched to it (radius from "
+                 "objects.csv) against the distance from the camera centre to the true axis"}};
+  rep["table1_pixels"] = {{"tp", s.px_tp},
+                          {"tn", s.px_tn},
+                          {"fp", s.px_fp},
+                          {"fn", s.px_fn},
+                          {"other", s.px_other},
+                          {"recall", r4(s.pixelRecall())},
+                          {"precision", r4(s.pixelPrecision())}};
+  rep["table2"]["operating_point"] = table2Row(s, op_sigma);
+  rep["table2"]["precision_target_frames_only"] = r4(s.precisionTargetsOnly());
+  rep["table2"]["f_target_frames_only"] = r4(s.fTargetsOnly());
+  rep["table2"]["sweep"] = ojson::array();
+  for (std::size_t i = 0; i < r.sigma.size(); ++i) rep["table2"]["sweep"].push_back(table2Row(r.sweep[i], r.sigma[i]));
+  for (const auto& [g, gs] : r.groups) rep["groups"][g.empty() ? "(top)" : g] = table2Row(gs, op_sigma);
+
+  std::printf("%s: %zu frames, detector %s%s\n", c.images.c_str(), r.frames.size(), uw::toString(detector),
+              op_sigma ? (", sigma_th " + std::to_string(*op_sigma).substr(0, 5)).c_str() : "");
+  std::printf("Table 1 (pixels of the ROI): TP %lld TN %lld FP %lld FN %lld (other objects %lld)  recall %.3f precision %.3f\n", s.px_tp,
+              s.px_tn, s.px_fp, s.px_fn, s.px_other, s.pixelRecall(), s.pixelPrecision());
+  std::printf("Table 2 (objects, box IoU >= 0.5)\n%-14s %6s %8s %5s %5s %5s %5s %9s %7s %8s %8s %7s\n", "", "frames", "sigma_th", "TP",
+              "TN", "FP", "FN", "precision", "recall", "accuracy", "FP rate", "F");
+  printTable2Row("operating", s, op_sigma);
+  for (const auto& [g, gs] : r.groups)
+    if (r.groups.size() > 1) printTable2Row("  " + (g.empty() ? std::string("(top)") : g), gs, op_sigma);
+  for (std::size_t i = 0; i < r.sigma.size(); ++i) printTable2Row(i == 0 ? "sweep" : "", r.sweep[i], r.sigma[i]);
+
+  // Table 3.
+  ojson t3;
+  if (!cylinder_columns) {
+    t3["available"] = false;
+    t3["reason"] = "objects.csv has no cylinder pose columns (cpx,cpy,cpz,cdx,cdy,cdz,radius)";
+  } else if (!camera) {
+    t3["available"] = false;
+    t3["reason"] = "the dataset has no camera.yaml (or stereo.yaml)";
+  } else {
+    std::vector<double> est, truth, err, abs_err, rel_err;
+    int detected = 0;
+    ojson per = ojson::array();
+    for (const auto& m : r.distances) {
+      detected += m.detected ? 1 : 0;
+      ojson pj = {{"image", m.image}, {"target", m.target}, {"true_distance_m", r4(m.true_distance)}, {"detected", m.detected},
+                  {"valid", m.valid}};
+      if (m.valid) {
+        est.push_back(m.distance);
+        truth.push_back(m.true_distance);
+        err.push_back(m.distance - m.true_distance);
+        abs_err.push_back(std::abs(m.distance - m.true_distance));
+        rel_err.push_back(std::abs(m.distance - m.true_distance) / m.true_distance);
+        pj["distance_m"] = r4(m.distance);
+      } else {
+        pj["reason"] = m.reason;
+      }
+      per.push_back(pj);
+    }
+    t3 = {{"available", true},
+          {"camera", camera->path},
+          {"targets", r.distances.size()},
+          {"detected", detected},
+          {"valid", est.size()},
+          {"distance_mean_m", r4(uw::meanOf(est))},
+          {"distance_std_m", r4(uw::stdOf(est))},
+          {"true_distance_mean_m", r4(uw::meanOf(truth))},
+          {"error_mean_m", r4(uw::meanOf(err))},
+          {"error_std_m", r4(uw::stdOf(err))},
+          {"abs_error_median_m", r4(uw::quantileOf(abs_err, 0.5))},
+          {"relative_error_median", r4(uw::quantileOf(rel_err, 0.5))},
+          {"targets_list", per}};
+    std::printf("Table 3 (mono distance, eq. 5): %zu cylinder targets, %d detected, %zu distances: mean %.3f m std %.3f m (true mean "
+                "%.3f m); error mean %.3f m std %.3f m, |error| median %.3f m (%.1f %% of the distance)\n",
+                r.distances.size(), detected, est.size(), uw::meanOf(est), uw::stdOf(est), uw::meanOf(truth), uw::meanOf(err),
+                uw::stdOf(err), uw::quantileOf(abs_err, 0.5), 100 * uw::quantileOf(rel_err, 0.5));
+  }
+  if (!t3["available"].get<bool>()) std::printf("Table 3 (mono distance): not available: %s\n", t3["reason"].get<std::string>().c_str());
+  rep["table3_mono_distance"] = t3;
+
+  std::vector<double> t_enh, t_det, t_all;
+  ojson per_frame = ojson::array();
+  for (const auto& f : r.frames) {
+    t_enh.push_back(f.ms_enhance);
+    t_det.push_back(f.ms_detect);
+    t_all.push_back(f.ms_enhance + f.ms_detect);
+    per_frame.push_back({{"image", f.id}, {"targets", f.targets}, {"detections", f.detections.size()}, {"tp", f.score.tp},
+                         {"fp", f.score.fp}, {"fn", f.score.fn}, {"tn", f.score.tn}, {"best_box_iou", r4(f.score.best_iou)},
+                         {"ms_enhance", r4(f.ms_enhance)}, {"ms_detect", r4(f.ms_detect)}});
+  }
+  rep["latency_ms"] = {{"enhance", latency(t_enh)}, {"detect", latency(t_det)}, {"total", latency(t_all)}};
+  std::printf("latency [ms] (one thread)  mean   p50   p90   p95   max\n");
+  for (const auto& [name, v] : {std::pair{"enhance", &t_enh}, {"detect", &t_det}, {"total", &t_all}})
+    std::printf("  %-22s %6.1f %5.1f %5.1f %5.1f %5.1f\n", name, uw::meanOf(*v), uw::quantileOf(*v, 0.5), uw::quantileOf(*v, 0.9),
+                uw::quantileOf(*v, 0.95), uw::quantileOf(*v, 1.0));
+
+  if (!c.plots.empty()) {
+    std::error_code ec;
+    fs::create_directories(c.plots, ec);
+    if (!fs::is_directory(c.plots, ec)) throw Error(ErrorCode::Io, "cannot create plot folder '" + c.plots + "'");
+    SweepCurve pr, roc;
+    pr.name = roc.name = std::string("ROI_") + uw::toString(detector) + " over sigma_th";
+    for (std::size_t i = 0; i < r.sigma.size(); ++i) {
+      char label[16];
+      std::snprintf(label, sizeof label, "%g", r.sigma[i]);
+      pr.points.push_back({r.sweep[i].recall(), r.sweep[i].precision()});
+      roc.points.push_back({r.sweep[i].fpRate(), r.sweep[i].recall()});
+      pr.labels.push_back(label);
+      roc.labels.push_back(label);
+    }
+    pr.operating = std::pair{s.recall(), s.precision()};
+    roc.operating = std::pair{s.fpRate(), s.recall()};
+    const std::string op = op_sigma ? "operating point (sigma_th " + std::to_string(*op_sigma).substr(0, 5) + ")" : "operating point";
+    const std::string pr_path = (fs::path(c.plots) / "precision_recall_sigma.png").string();
+    const std::string roc_path = (fs::path(c.plots) / "roc_sigma.png").string();
+    drawSweep(pr_path, "Precision-recall over sigma_th", "objects, box IoU >= 0.5; labels: sigma_th", "recall", "precision", {pr}, op, 1);
+    drawSweep(roc_path, "ROC over sigma_th", "TPR = recall, FPR = FP / (FP + TN); labels: sigma_th", "false positive rate",
+              "true positive rate (recall)", {roc}, op, 0);
+    rep["plots"] = {pr_path, roc_path};
+  }
+  rep["frames"] = per_frame;
+  std::ofstream o(c.report);
+  if (!o) throw Error(ErrorCode::Io, "cannot write '" + c.report + "'");
+  o << rep.dump(2) << "\n";
+  o.flush();
+  if (!o) throw Error(ErrorCode::Io, "writing '" + c.report + "' failed");
+  return 0;
+}
+
+}  // namespace objrec::eval
