@@ -230,8 +230,10 @@ int runImageEvaluation(const ImageEvalCommand& c) {
       std::snprintf(label, sizeof label, "%g", r.sigma[i]);
       pr.points.push_back({r.sweep[i].recall(), r.sweep[i].precision()});
       roc.points.push_back({r.sweep[i].fpRate(), r.sweep[i].recall()});
-      pr.labels.push_back(label);
-      roc.labels.push_back(label);
+      // A point where the previous one is gets no label of its own (the thresholds change nothing there).
+      const bool same_pr = i > 0 && pr.points[i] == pr.points[i - 1], same_roc = i > 0 && roc.points[i] == roc.points[i - 1];
+      pr.labels.push_back(same_pr ? "" : label);
+      roc.labels.push_back(same_roc ? "" : label);
     }
     pr.operating = std::pair{s.recall(), s.precision()};
     roc.operating = std::pair{s.fpRate(), s.recall()};
