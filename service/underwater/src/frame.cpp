@@ -78,6 +78,9 @@ std::vector<Detection> componentsAsDetections(const cv::Mat& roi, double min_are
 }
 
 FrameOutput detectFrame(const cv::Mat& image, const UnderwaterParams& p, DetectorKind detector, const cv::Mat& exclusion) {
+  if (image.cols < kMinImageSide || image.rows < kMinImageSide)
+    throw Error(ErrorCode::InvalidInput, "the image is " + sizeText(image.size()) + ": the detectors need at least " +
+                                             std::to_string(kMinImageSide) + "x" + std::to_string(kMinImageSide) + " pixels");
   FrameOutput out;
   try {
     auto t0 = Clock::now();

@@ -185,6 +185,7 @@ TEST(ImageCli, BadInputAndMismatchedOptionsAreRefusedByName) {
   const std::string good = (dir / "good.png").string();
   ASSERT_TRUE(cv::imwrite(good, cv::Mat(120, 160, CV_8UC3, cv::Scalar(120, 95, 35))));
   ASSERT_TRUE(cv::imwrite((dir / "small_mask.png").string(), cv::Mat::zeros(60, 80, CV_8UC1)));
+  ASSERT_TRUE(cv::imwrite((dir / "tiny.png").string(), cv::Mat(1, 1, CV_8UC3, cv::Scalar(1, 2, 3))));
   writeCameraInfo((dir / "other.yaml").string(), 640, 480, 800, 320, 240);
   std::ofstream((dir / "broken.yaml").string()) << "image_width: [\n";
   struct Case {
@@ -196,6 +197,8 @@ TEST(ImageCli, BadInputAndMismatchedOptionsAreRefusedByName) {
       {"--image " + (dir / "empty.jpg").string(), 2, "cannot be decoded"},
       {"--image " + (dir / "trunc.jpg").string(), 2, "truncated JPEG"},
       {"--image " + (dir / "missing.jpg").string(), 3, "does not exist"},
+      {"--image " + (dir / "tiny.png").string(), 2, "the image is 1x1: the detectors need at least 8x8 pixels"},
+      {"--image " + (dir / "tiny.png").string() + " --detector area", 2, "the image is 1x1"},
       {"--image " + good + " --camera-info " + (dir / "other.yaml").string(), 2, "is for 640x480 images, " + good + " is 160x120"},
       {"--image " + good + " --camera-info " + (dir / "broken.yaml").string(), 6, "broken.yaml"},
       {"--image " + good + " --exclusion " + (dir / "small_mask.png").string(), 2, "is 80x60, the image 160x120"},

@@ -45,8 +45,11 @@ struct FrameOutput {
 /// a detection (score 1, its own mask and box).
 std::vector<Detection> componentsAsDetections(const cv::Mat& roi, double min_area);
 
-/// enhance() then the detector, timed. `exclusion` (optional, 255 = excluded) goes to ROI_shape. An OpenCV
-/// refusal of the input becomes Error(InvalidInput).
+/// The smallest image side the detectors take [px].
+constexpr int kMinImageSide = 8;
+
+/// enhance() then the detector, timed. `exclusion` (optional, 255 = excluded) goes to ROI_shape. An image with a
+/// side under kMinImageSide, or an OpenCV refusal of the input, is Error(InvalidInput) naming it.
 FrameOutput detectFrame(const cv::Mat& image, const UnderwaterParams& p, DetectorKind detector, const cv::Mat& exclusion = cv::Mat());
 
 /// The mono pose (eq. 4-5) of a detection taken for a cylinder of `p.radius`, from its two contour lines in
