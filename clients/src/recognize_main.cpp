@@ -616,7 +616,8 @@ int main(int argc, char** argv) {
   app.add_option("--calib", o.images.calib, "stereo: camera_info YAML (both cameras, or the left with --right-calib) or Middlebury calib.txt");
   app.add_option("--right-calib", o.images.right_calib, "stereo: the right camera's camera_info YAML");
   app.add_option("--depth", o.images.depth, "depth image: 16-bit in mm or float in m, instead of cloud files");
-  app.add_option("--camera-info", o.images.camera_info, "depth image: its camera_info YAML");
+  app.add_option("--camera-info", o.images.camera_info,
+                 "depth image: its camera_info YAML; with --image alone: the camera of the mono primitive poses");
   app.add_option("--image", o.images.image,
                  "depth image: registered intensity or colour image (for a marker world frame); without --depth: one "
                  "underwater colour image for the 2-D detectors");
