@@ -6,6 +6,7 @@
 // on a small rendered folder.
 #include "cylinder_scene.hpp"
 #include "objrec/model_db.hpp"
+#include "objrec/underwater/dataset.hpp"
 #include "objrec/underwater/frame.hpp"
 
 #include <gtest/gtest.h>
@@ -412,4 +413,35 @@ TEST(ImageEval, BadOptionsAreRefusedByName) {
     EXPECT_NE((err + out).find(k.message), std::string::npos) << k.args << ": " << err << out;
   }
   fs::remove_all(dir);
+}
+
+// The sigma_th sweep behind the curves is exact: at every threshold it gives the detections (boxes, scores,
+// masks) that ROI_shape run with that threshold gives, on real TrashCan frames of every video.
+TEST(ImageEval, SweepGivesRoiShapesDetectionsAtEachThreshold) {
+  namespace uw = objrec::underwater;
+  if (!fs::exists(kData + "/trashcan")) GTEST_SKIP() << "no " << kData << "/trashcan";
+  const auto frames = uw::readImageDataset(kData + "/trashcan");
+  const uw::UnderwaterParams p;
+  const std::vector<double> sigmas = {0.01, 0.02, 0.03, 0.05, 0.2};
+  int compared = 0, detections = 0;
+  for (std::size_t i = 0; i < frames.size(); i += 7) {
+    const cv::Mat enhanced = uw::enhance(uw::readColourImage(frames[i].image_path), p.enhance);
+    const auto sweep = uw::roiShapeSweep(enhanced, p.shape, sigmas);
+    ASSERT_EQ(sweep.size(), sigmas.size());
+    for (std::size_t k = 0; k < sigmas.size(); ++k) {
+      uw::RoiShapeParams q = p.shape;
+      q.sigma_th = sigmas[k];
+      const auto direct = uw::roiShape(enhanced, q).detections;
+      ASSERT_EQ(sweep[k].size(), direct.size()) << frames[i].id << " sigma_th " << sigmas[k];
+      for (std::size_t d = 0; d < direct.size(); ++d) {
+        EXPECT_EQ(sweep[k][d].box, direct[d].box) << frames[i].id;
+        EXPECT_EQ(sweep[k][d].score, direct[d].score) << frames[i].id;
+        EXPECT_EQ(cv::countNonZero(sweep[k][d].mask != direct[d].mask), 0) << frames[i].id;
+        ++detections;
+      }
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 14 * 5);
+  EXPECT_GT(detections, 10);  // the comparison is not of empty lists only
 }
