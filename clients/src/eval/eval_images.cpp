@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 
 namespace objrec::eval {
 
@@ -80,6 +81,36 @@ void printTable2Row(const std::string& name, const uw::ScoreSummary& s, std::opt
   if (sigma) std::snprintf(sg, sizeof sg, "%.3f", *sigma);
   std::printf("%-14s %6d %8s %5d %5d %5d %5d %9.3f %7.3f %8.3f %8.3f %7.3f\n", name.c_str(), s.frames, sg, s.tp, s.tn, s.fp, s.fn,
               s.precision(), s.recall(), s.accuracy(), s.fpRate(), s.f());
+}
+
+struct DistanceStats {
+  std::vector<double> est, truth, err, abs_err, rel_err;
+  int detected = 0;
+  ojson json;
+};
+
+DistanceStats distanceStats(const std::vector<const uw::MonoDistance*>& list) {
+  DistanceStats s;
+  for (const auto* m : list) {
+    s.detected += m->detected ? 1 : 0;
+    if (!m->valid) continue;
+    s.est.push_back(m->distance);
+    s.truth.push_back(m->true_distance);
+    s.err.push_back(m->distance - m->true_distance);
+    s.abs_err.push_back(std::abs(m->distance - m->true_distance));
+    s.rel_err.push_back(std::abs(m->distance - m->true_distance) / m->true_distance);
+  }
+  s.json = {{"targets", list.size()},
+            {"detected", s.detected},
+            {"valid", s.est.size()},
+            {"distance_mean_m", r4(uw::meanOf(s.est))},
+            {"distance_std_m", r4(uw::stdOf(s.est))},
+            {"true_distance_mean_m", r4(uw::meanOf(s.truth))},
+            {"error_mean_m", r4(uw::meanOf(s.err))},
+            {"error_std_m", r4(uw::stdOf(s.err))},
+            {"abs_error_median_m", r4(uw::quantileOf(s.abs_err, 0.5))},
+            {"relative_error_median", r4(uw::quantileOf(s.rel_err, 0.5))}};
+  return s;
 }
 
 ojson latency(const std::vector<double>& v) {
@@ -163,38 +194,28 @@ int runImageEvaluation(const ImageEvalCommand& c) {
     t3["available"] = false;
     t3["reason"] = "the dataset has no camera.yaml (or stereo.yaml)";
   } else {
-    std::vector<double> est, truth, err, abs_err, rel_err;
-    int detected = 0;
     ojson per = ojson::array();
+    std::map<std::string, std::vector<const uw::MonoDistance*>> by_group;
+    std::vector<const uw::MonoDistance*> all;
     for (const auto& m : r.distances) {
-      detected += m.detected ? 1 : 0;
+      all.push_back(&m);
+      const auto slash = m.image.find('/');
+      by_group[slash == std::string::npos ? std::string("(top)") : m.image.substr(0, slash)].push_back(&m);
       ojson pj = {{"image", m.image}, {"target", m.target}, {"true_distance_m", r4(m.true_distance)}, {"detected", m.detected},
                   {"valid", m.valid}};
-      if (m.valid) {
-        est.push_back(m.distance);
-        truth.push_back(m.true_distance);
-        err.push_back(m.distance - m.true_distance);
-        abs_err.push_back(std::abs(m.distance - m.true_distance));
-        rel_err.push_back(std::abs(m.distance - m.true_distance) / m.true_distance);
-        pj["distance_m"] = r4(m.distance);
-      } else {
-        pj["reason"] = m.reason;
-      }
+      if (m.valid) pj["distance_m"] = r4(m.distance);
+      else pj["reason"] = m.reason;
       per.push_back(pj);
     }
-    t3 = {{"available", true},
-          {"camera", camera->path},
-          {"targets", r.distances.size()},
-          {"detected", detected},
-          {"valid", est.size()},
-          {"distance_mean_m", r4(uw::meanOf(est))},
-          {"distance_std_m", r4(uw::stdOf(est))},
-          {"true_distance_mean_m", r4(uw::meanOf(truth))},
-          {"error_mean_m", r4(uw::meanOf(err))},
-          {"error_std_m", r4(uw::stdOf(err))},
-          {"abs_error_median_m", r4(uw::quantileOf(abs_err, 0.5))},
-          {"relative_error_median", r4(uw::quantileOf(rel_err, 0.5))},
-          {"targets_list", per}};
+    const DistanceStats st = distanceStats(all);
+    t3 = st.json;
+    t3["available"] = true;
+    t3["camera"] = camera->path;
+    if (by_group.size() > 1)
+      for (const auto& [g, list] : by_group) t3["groups"][g] = distanceStats(list).json;  // the seed's Table 3 is per sequence
+    t3["targets_list"] = per;
+    const int detected = st.detected;
+    const std::vector<double>&est = st.est, &truth = st.truth, &err = st.err, &abs_err = st.abs_err, &rel_err = st.rel_err;
     std::printf("Table 3 (mono distance, eq. 5): %zu cylinder targets, %d detected, %zu distances: mean %.3f m std %.3f m (true mean "
                 "%.3f m); error mean %.3f m std %.3f m, |error| median %.3f m (%.1f %% of the distance)\n",
                 r.distances.size(), detected, est.size(), uw::meanOf(est), uw::stdOf(est), uw::meanOf(truth), uw::meanOf(err),

@@ -339,7 +339,8 @@ TEST(ImageEval, Table3GivesTheMonoDistanceOfRenderedPipes) {
   for (std::size_t i = 0; i < distances.size(); ++i) {
     const Cylinder c = makeCylinder(distances[i], 320 + 10 * double(i), 240, 0.2 + 0.2 * double(i));
     cv::Mat truth;
-    const std::string id = "pipe" + std::to_string(i);
+    const std::string id = i == 2 ? "far/pipe2" : "pipe" + std::to_string(i);  // a second sequence (folder)
+    fs::create_directories(dir / "far");
     ASSERT_TRUE(cv::imwrite((dir / (id + ".png")).string(), render(c, &truth)));
     ASSERT_TRUE(cv::imwrite((dir / (id + ".mask.png")).string(), truth));
     const cv::Rect b = cv::boundingRect(truth);
@@ -374,6 +375,11 @@ TEST(ImageEval, Table3GivesTheMonoDistanceOfRenderedPipes) {
     }
   }
   EXPECT_NEAR(t3["distance_mean_m"].get<double>(), sum / 3, 1e-3);
+  // Per sequence, as the seed's Table 3: the top level (pipe0, pipe1) and far/ (pipe2 at 2 m).
+  ASSERT_EQ(t3["groups"].size(), 2u) << t3.dump();
+  EXPECT_EQ(t3["groups"]["far"]["valid"], 1);
+  EXPECT_NEAR(t3["groups"]["far"]["distance_mean_m"].get<double>(), 2.0, 0.02);
+  EXPECT_EQ(t3["groups"]["(top)"]["targets"], 2);
   EXPECT_EQ(r["table2"]["operating_point"]["tp"], 3);
   EXPECT_EQ(r["table2"]["operating_point"]["tn"], 1);
   EXPECT_NE(out.find("Table 3"), std::string::npos) << out;
