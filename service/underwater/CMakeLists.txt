@@ -33,3 +33,5 @@ target_link_libraries(objrec-underwater PRIVATE objrec_underwater objrec_cli_com
 target_link_libraries(objrec-underwater PRIVATE objrec_model_db)
 # fit-cylinder / bench-cylinder: PCL's cylinder segmentation as the reference.
 target_link_libraries(objrec-underwater PRIVATE objrec_underwater_pcl)
+# bench-generated: the stereo matcher of service/stereo on generated pairs.
+target_link_libraries(objrec-underwater PRIVATE objrec_stereo)

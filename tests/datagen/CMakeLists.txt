@@ -11,9 +11,12 @@ add_library(objrec_datagen
   src/pcd_writer.cpp
   src/dataset.cpp
   src/presets.cpp
+  src/underwater.cpp
 )
 target_include_directories(objrec_datagen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(objrec_datagen PUBLIC objrec_core Eigen3::Eigen PRIVATE TBB::tbb nlohmann_json::nlohmann_json)
+# The underwater image sets (underwater.hpp) are written as PNG with OpenCV; no OpenCV type in the headers.
+target_link_libraries(objrec_datagen PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
 
 add_executable(objrec-datagen tools/objrec_datagen_main.cpp)
 target_link_libraries(objrec-datagen PRIVATE objrec_datagen CLI11::CLI11)

@@ -76,6 +76,43 @@ std::vector<ImageFrame> readObjectsCsv(const fs::path& dir) {
     } catch (const std::exception&) {
       throw Error(ErrorCode::InvalidInput, "objects.csv row " + std::to_string(row) + ": the box is not four integers");
     }
+    // The optional true cylinder: all of cpx..cdz and radius filled, or the target has none.
+    std::optional<CylinderTruth> cyl;
+    const char* keys[] = {"cpx", "cpy", "cpz", "cdx", "cdy", "cdz", "radius"};
+    double v[7];
+    int filled = 0;
+    for (int k = 0; k < 7; ++k) {
+      const auto it = col.find(keys[k]);
+      if (it == col.end() || std::size_t(it->second) >= c.size() || c[std::size_t(it->second)].empty()) continue;
+      try {
+        v[k] = std::stod(c[std::size_t(it->second)]);
+      } catch (const std::exception&) {
+        throw Error(ErrorCode::InvalidInput, "objects.csv row " + std::to_string(row) + ": '" + keys[k] + "' is not a number");
+      }
+      ++filled;
+    }
+    if (filled == 7) {
+      CylinderTruth t;
+      t.point = Eigen::Vector3d(v[0], v[1], v[2]);
+      t.direction = Eigen::Vector3d(v[3], v[4], v[5]);
+      t.radius = v[6];
+      if (!(t.direction.norm() > 1e-9) || !(t.radius > 0))
+        throw Error(ErrorCode::InvalidInput, "objects.csv row " + std::to_string(row) + ": the cylinder needs a non-zero axis and a positive radius");
+      t.direction.normalize();
+      const auto lc = col.find("length");
+      if (lc != col.end() && std::size_t(lc->second) < c.size() && !c[std::size_t(lc->second)].empty()) {
+        try {
+          t.length = std::stod(c[std::size_t(lc->second)]);
+        } catch (const std::exception&) {
+          throw Error(ErrorCode::InvalidInput, "objects.csv row " + std::to_string(row) + ": 'length' is not a number");
+        }
+      }
+      cyl = t;
+    } else if (filled > 0) {
+      throw Error(ErrorCode::InvalidInput, "objects.csv row " + std::to_string(row) +
+                                               ": a cylinder needs all of cpx,cpy,cpz,cdx,cdy,cdz,radius (" + std::to_string(filled) + " of 7 given)");
+    }
+    frames[index[id]].cylinders.push_back(cyl);
   }
   return frames;
 }

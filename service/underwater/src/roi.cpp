@@ -424,4 +424,27 @@ RoiShapeResult roiShape(const cv::Mat& bgr, const RoiShapeParams& p, const cv::M
   return result;
 }
 
+Detection regionFromMask(const cv::Mat& mask, const RoiShapeParams& p) {
+  if (mask.empty() || mask.type() != CV_8UC1) throw Error(ErrorCode::InvalidInput, "regionFromMask: the mask must be a non-empty 8-bit single-channel image");
+  Detection d;
+  d.mask = mask != 0;
+  d.area = cv::countNonZero(d.mask);
+  if (d.area == 0) {
+    d.reason = "empty mask";
+    return d;
+  }
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(d.mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  d.contour = *std::max_element(contours.begin(), contours.end(), [](const auto& a, const auto& b) { return a.size() < b.size(); });
+  const double scale = p.working_width > 0 && mask.cols > p.working_width ? double(mask.cols) / p.working_width : 1.0;
+  d.segments = contourSegments(d.contour, p.segment_tolerance * scale, mask.size(), int(std::lround(p.border_margin * scale)));
+  d.histogram = angularHistogram(d.segments, p.histogram_bins);
+  d.peak_ratio = peakRatio(d.histogram);
+  d.score = 1.0 - d.peak_ratio;
+  d.dominant_directions = dominantDirections(d.segments, d.histogram);
+  d.box = cv::boundingRect(d.mask);
+  d.valid = true;
+  return d;
+}
+
 }  // namespace objrec::underwater

@@ -9,6 +9,7 @@
 //   objrec-underwater fit-cylinder --cloud F.pcd [--method ransac|pso|de|pcl|all] [--radius R | --db DB --object NAME]
 //                                  [--mask M.png] [--max-z Z] [--remove-plane] [--json] [--config F] [--set KEY=VALUE]...
 //   objrec-underwater bench-cylinder [--clouds N] [--first-seed S] [--points P] [--method ...] [--known-radius] [--json]
+//   objrec-underwater bench-generated --dataset DIR [--dataset DIR2 ...] [--matcher bm|sgbm|accurate] [--json]
 //   objrec-underwater print-config [--config F] [--set KEY=VALUE]...
 //
 // --config: a YAML file with an `underwater:` section (config/objrec.yaml); --set overrides one key of the
@@ -26,6 +27,8 @@
 #include "objrec/underwater/pcl_cylinder.hpp"
 #include "objrec/underwater/underwater.hpp"
 #include "objrec/underwater/underwater_config.hpp"
+#include "objrec/stereo/camera_info.hpp"
+#include "objrec/stereo/stereo.hpp"
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -304,6 +307,17 @@ int main(int argc, char** argv) {
   bc->add_option("--method", method, "ransac | pso | de | pcl | all")->check(CLI::IsMember({"ransac", "pso", "de", "pcl", "all"}));
   bc->add_flag("--known-radius", known_radius, "give every fit the true radius (an enrolled primitive's)");
   bc->add_flag("--json", json, "print the figures as JSON");
+  CLI::App* bg = app.add_subcommand("bench-generated",
+                                     "per generated set (objrec-datagen --preset underwater): detection F, mono distance and stereo "
+                                     "cylinder errors against the true pose");
+  common(bg);
+  std::vector<std::string> bench_sets;
+  std::string stereo_matcher = "sgbm";
+  bg->add_option("--dataset", bench_sets, "a generated set (objects.csv with cylinder columns, camera.yaml, stereo.yaml); repeatable")
+      ->required();
+  bg->add_option("--matcher", stereo_matcher, "the stereo matcher of service/stereo: bm | sgbm | accurate (default sgbm)")
+      ->check(CLI::IsMember({"bm", "sgbm", "accurate"}));
+  bg->add_flag("--json", json, "print the figures as JSON");
   CLI::App* pc = app.add_subcommand("print-config", "print the underwater section (with --config and --set applied)");
   common(pc);
   app.footer(cli::exitCodeHelp());
@@ -538,6 +552,119 @@ int main(int argc, char** argv) {
                       median(a.share), median(a.ms), percentile(a.ms, 0.9), a.valid, clouds);
       }
       if (json) std::cout << j.dump(2) << "\n";
+      return 0;
+    }
+
+    if (bg->parsed()) {
+      nlohmann::json all = nlohmann::json::array();
+      if (!json)
+        std::printf("set              frames  P     R     F     | pipes  mono det: ok  dist err %% med/p90 | mono true contour: ok  err %% med/p90 | "
+                    "stereo (%s, true mask): ok  radius err mm med/p90  axis err deg med/p90 | stereo (detection mask): ok radius mm axis deg\n",
+                    stereo_matcher.c_str());
+      for (const auto& set : bench_sets) {
+        const std::vector<ImageFrame> frames = readImageDataset(set);
+        const std::filesystem::path dir(set);
+        const stereo::CameraInfo info = stereo::loadCameraInfo((dir / "camera.yaml").string());
+        Eigen::Matrix3d K;
+        K << info.K[0], info.K[1], info.K[2], info.K[3], info.K[4], info.K[5], info.K[6], info.K[7], info.K[8];
+        const bool has_stereo = std::filesystem::exists(dir / "stereo.yaml");
+        std::optional<stereo::Rectifier> rect;
+        std::optional<stereo::DisparityMatcher> matcher;
+        stereo::ReprojectParams reproject;
+        reproject.colour = false;
+        if (has_stereo) {
+          rect.emplace(stereo::loadStereoCalibration((dir / "stereo.yaml").string()));
+          stereo::MatcherParams mp;
+          mp.algorithm = stereo_matcher == "bm" ? stereo::MatcherKind::BlockMatching
+                         : stereo_matcher == "sgbm" ? stereo::MatcherKind::SemiGlobal
+                                                    : stereo::MatcherKind::Accurate;
+          mp.disparity_range = 192;  // 0.5 m and farther for f 800 px, baseline 0.12 m
+          matcher.emplace(mp, stereo::PostFilterParams{});
+        }
+        ScoreSummary total;
+        std::vector<double> mono_det, mono_true, st_r, st_a, sd_r, sd_a;
+        int pipes = 0;
+        for (const auto& f : frames) {
+          const cv::Mat img = readImage(f.image_path);
+          const cv::Mat truth = loadTargetMask(f, img.size());
+          const FrameOutput out = runFrame(img, params, "shape", cv::Mat());
+          std::vector<ScoredBox> boxes;
+          for (const auto& d : out.detections) boxes.push_back({d.box, d.score});
+          total.add(scoreFrame(f.targets, boxes, truth, out.mask));
+          for (std::size_t t = 0; t < f.targets.size() && t < f.cylinders.size(); ++t) {
+            if (!f.cylinders[t]) continue;
+            ++pipes;
+            const CylinderTruth& ct = *f.cylinders[t];
+            const Eigen::Vector3d nearest = ct.point - ct.direction * ct.point.dot(ct.direction);
+            const double d_true = nearest.norm();
+            MonoCylinderParams cyl = params.cylinder;
+            cyl.radius = ct.radius;
+            auto mono = [&](const Detection& d) -> std::optional<double> {
+              const auto lines = cylinderContourLines(d, img);
+              if (!lines) return std::nullopt;
+              const CylinderPose pose = monoCylinderPose(lines->first, lines->second, K, cyl);
+              if (!pose.valid) return std::nullopt;
+              return 100.0 * std::abs(pose.distance - d_true) / d_true;
+            };
+            const Detection* match = nullptr;
+            double best = 0.5;
+            for (const auto& d : out.detections)
+              if (boxIoU(d.box, f.targets[t]) >= best) best = boxIoU(d.box, f.targets[t]), match = &d;
+            if (match)
+              if (const auto e = mono(*match)) mono_det.push_back(*e);
+            const cv::Mat target = truth == 255;
+            if (const auto e = mono(regionFromMask(target, params.shape))) mono_true.push_back(*e);
+            if (!has_stereo || f.image_path.empty()) continue;
+            const std::string right_path = f.image_path.substr(0, f.image_path.rfind('.')) + ".right.png";
+            if (!std::filesystem::exists(right_path)) continue;
+            const cv::Mat right = readImage(right_path);
+            cv::Rect roi = f.targets[t];
+            if (match) roi |= match->box;
+            roi = cv::Rect(roi.x - 8, roi.y - 8, roi.width + 16, roi.height + 16) & cv::Rect(0, 0, img.cols, img.rows);
+            const stereo::Disparity disp = matcher->compute(img, right, roi);
+            const PointCloud cloud = stereo::disparityToCloud(disp.value, rect->Q(), cv::Mat(), reproject);
+            Cylinder truth_cyl;
+            truth_cyl.point = ct.point;
+            truth_cyl.direction = ct.direction;
+            truth_cyl.radius = ct.radius;
+            // The masked cloud (the mask eroded by 2 px: matching windows straddle its edge) -> RANSAC fit.
+            auto fitIn = [&](const cv::Mat& m, std::vector<double>& r_err, std::vector<double>& a_err) {
+              cv::Mat er;
+              cv::erode(m, er, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5)));
+              Cloud3f pts;
+              for (int v = 0; v < er.rows; ++v)
+                for (int u = 0; u < er.cols; ++u)
+                  if (er.at<uchar>(v, u) && cloud.points[std::size_t(v) * cloud.width + std::size_t(u)].allFinite())
+                    pts.push_back(cloud.points[std::size_t(v) * cloud.width + std::size_t(u)]);
+              if (pts.size() < std::size_t(params.cylinder_fit.common.min_points)) return;
+              const CylinderFit fit = fitCylinder(pts, {}, CylinderMethod::Ransac, params.cylinder_fit);
+              if (!fit.valid) return;
+              r_err.push_back(std::abs(fit.cylinder.radius - ct.radius) * 1e3);
+              a_err.push_back(axisAngle(fit.cylinder.direction, ct.direction) * 180 / M_PI);
+            };
+            fitIn(target, st_r, st_a);
+            if (match) fitIn(match->mask & target, sd_r, sd_a);
+            spdlog::debug("{}: d_true {:.3f} m", f.id, d_true);
+          }
+        }
+        const std::string name = dir.filename().empty() ? dir.parent_path().filename().string() : dir.filename().string();
+        nlohmann::json j = {{"dataset", set},
+                            {"detection", summaryJson(total)},
+                            {"pipes", pipes},
+                            {"mono_detected", {{"ok", mono_det.size()}, {"distance_error_pct_median", median(mono_det)}, {"p90", percentile(mono_det, 0.9)}}},
+                            {"mono_true_contour", {{"ok", mono_true.size()}, {"distance_error_pct_median", median(mono_true)}, {"p90", percentile(mono_true, 0.9)}}},
+                            {"stereo_true_mask", {{"matcher", stereo_matcher}, {"ok", st_r.size()}, {"radius_error_mm_median", median(st_r)},
+                                                  {"radius_error_mm_p90", percentile(st_r, 0.9)}, {"axis_error_deg_median", median(st_a)},
+                                                  {"axis_error_deg_p90", percentile(st_a, 0.9)}}},
+                            {"stereo_detection_mask", {{"ok", sd_r.size()}, {"radius_error_mm_median", median(sd_r)}, {"axis_error_deg_median", median(sd_a)}}}};
+        all.push_back(j);
+        if (!json)
+          std::printf("%-16s %4d  %.2f  %.2f  %.2f  | %4d   %3zu  %6.2f / %-6.2f | %3zu  %6.2f / %-6.2f | %3zu  %6.2f / %-6.2f  %6.2f / %-6.2f | %3zu %6.2f %6.2f\n",
+                      name.c_str(), total.frames, total.precision(), total.recall(), total.f(), pipes, mono_det.size(), median(mono_det),
+                      percentile(mono_det, 0.9), mono_true.size(), median(mono_true), percentile(mono_true, 0.9), st_r.size(), median(st_r),
+                      percentile(st_r, 0.9), median(st_a), percentile(st_a, 0.9), sd_r.size(), median(sd_r), median(sd_a));
+      }
+      if (json) std::cout << all.dump(2) << "\n";
       return 0;
     }
 

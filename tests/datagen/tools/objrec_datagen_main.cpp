@@ -3,6 +3,7 @@
 #include "objrec/datagen/dataset.hpp"
 #include "objrec/datagen/presets.hpp"
 #include "objrec/datagen/shapes.hpp"
+#include "objrec/datagen/underwater.hpp"
 #include "objrec/error.hpp"
 
 #include <CLI/CLI.hpp>
@@ -51,7 +52,8 @@ void listShapes() {
   for (const auto& n : dg::noiseLevelNames()) std::printf(" %s", n.c_str());
   std::printf("\npresets:");
   for (const auto& n : dg::presetNames()) std::printf(" %s", n.c_str());
-  std::printf("\nreal meshes: any NAME.off / NAME.stl in --meshes DIR (see tests/datagen/fetch-meshes.sh)\n");
+  std::printf("\nunderwater image sets: --preset underwater [--turbidity clear|1|2|3[,...]]\n");
+  std::printf("real meshes: any NAME.off / NAME.stl in --meshes DIR (see tests/datagen/fetch-meshes.sh)\n");
 }
 
 }  // namespace
@@ -65,9 +67,13 @@ int main(int argc, char** argv) {
   std::optional<int> views, frames, queries, scenes, min_points;
   std::optional<std::uint64_t> seed;
   std::optional<float> unknown_fraction, voxel, variation, query_roll, query_offset, view_jitter, scene_visible, scene_gap;
-  bool list = false, force = false, quiet = false;
+  bool list = false, force = false, quiet = false, mono = false;
+  // --preset underwater: image sets (docs/dataset-format.md, "Image datasets").
+  std::string turbidity = "clear", distance, radius_range, length_range, box_sides, elevation;
+  std::optional<int> images;
+  std::optional<float> negatives, boxes;
   app.add_option("--out", out, "output dataset folder (created; must be empty unless --force)");
-  app.add_option("--preset", preset, "demo | test-small | benchmark | benchmark-1000 | scenes | near-confusers | wide (default demo)");
+  app.add_option("--preset", preset, "demo | test-small | benchmark | benchmark-1000 | scenes | near-confusers | wide | underwater (default demo)");
   app.add_option("--objects", objects, "enrolled objects, comma-separated: catalogue shapes or mesh names in --meshes");
   app.add_option("--unknown", unknown, "objects that are not enrolled (queries labelled 'unknown'); 'none' for none");
   app.add_option("--views", views, "model views per enrolled object");
@@ -100,6 +106,16 @@ int main(int argc, char** argv) {
                                                 "e.g. outlier_fraction=0.01")->delimiter(',');
   app.add_option("--min-points", min_points, "re-draw an isolated query's pose when it has fewer points");
   app.add_option("--camera", camera, "W,H,FX,FY,CX,CY pinhole camera (default 640,480,525,525,319.5,239.5)");
+  app.add_option("--turbidity", turbidity, "underwater: clear|1|2|3 (turbid1..3), or a list: one sub-folder OUT/LEVEL per level");
+  app.add_option("--images", images, "underwater: frames per level (default 100)");
+  app.add_option("--negatives", negatives, "underwater: share of frames without a target, 0..1 (default 0.15)");
+  app.add_option("--boxes", boxes, "underwater: share of frames whose target is a box, 0..1 (default 0.25; the rest are pipes)");
+  app.add_option("--distance", distance, "underwater: MIN,MAX camera to target distance [m] (default 1,2)");
+  app.add_option("--elevation", elevation, "underwater: MIN,MAX viewing angle above the seabed [deg] (default 35,75)");
+  app.add_option("--radius", radius_range, "underwater: MIN,MAX pipe radius [m] (default 0.04,0.06)");
+  app.add_option("--length", length_range, "underwater: MIN,MAX pipe length [m] (default 1,3)");
+  app.add_option("--box-sides", box_sides, "underwater: MIN,MAX box side [m] (default 0.15,0.35)");
+  app.add_flag("--mono", mono, "underwater: left images only (no .right.png, no stereo.yaml)");
   app.add_flag("--force", force, "replace the dataset in a non-empty --out folder");
   app.add_flag("--quiet", quiet, "no progress output");
   app.add_flag("--list-shapes", list, "list catalogue shapes, noise levels and presets, then exit");
@@ -117,6 +133,45 @@ int main(int argc, char** argv) {
   }
   try {
     if (out.empty()) throw Error(ErrorCode::InvalidInput, "--out DIR is required");
+    if (preset == "underwater") {
+      dg::UnderwaterSpec u;
+      u.camera.fx = u.camera.fy = 800.f;
+      if (images) u.images = *images;
+      if (negatives) u.negative_fraction = *negatives;
+      if (boxes) u.box_fraction = *boxes;
+      if (seed) u.seed = *seed;
+      u.stereo = !mono;
+      auto range = [&](const std::string& opt, const std::string& text, float& lo, float& hi) {
+        if (text.empty()) return;
+        const auto v = parseNumbers(opt, text, 2);
+        lo = v[0], hi = v[1];
+      };
+      range("--distance", distance, u.distance_min_m, u.distance_max_m);
+      range("--elevation", elevation, u.elevation_min_deg, u.elevation_max_deg);
+      range("--radius", radius_range, u.radius_min_m, u.radius_max_m);
+      range("--length", length_range, u.length_min_m, u.length_max_m);
+      range("--box-sides", box_sides, u.box_side_min_m, u.box_side_max_m);
+      if (!camera.empty()) {
+        const auto v = parseNumbers("--camera", camera, 6);
+        u.camera.width = static_cast<int>(v[0]), u.camera.height = static_cast<int>(v[1]);
+        u.camera.fx = v[2], u.camera.fy = v[3], u.camera.cx = v[4], u.camera.cy = v[5];
+      }
+      const std::vector<std::string> levels = splitList(turbidity);
+      if (levels.empty()) throw Error(ErrorCode::InvalidInput, "--turbidity needs a level (clear, 1, 2, 3)");
+      for (const auto& l : levels) {
+        u.water = l;
+        dg::validateUnderwaterSpec(u);  // every level before writing anything
+      }
+      for (const auto& l : levels) {
+        u.water = l;
+        const std::string dir = levels.size() == 1 ? out : out + "/" + dg::waterLevel(l).name;
+        const dg::UnderwaterSummary s = dg::generateUnderwaterDataset(u, dir, force);
+        if (!quiet)
+          std::fprintf(stderr, "wrote %zu frames (%zu pipes, %zu boxes, %zu negatives), water %s, to %s in %.1f s\n", s.frames,
+                       s.pipes, s.boxes, s.negatives, dg::waterLevel(l).name.c_str(), dir.c_str(), s.seconds);
+      }
+      return 0;
+    }
     dg::DatasetSpec spec = dg::presetSpec(preset, meshes);
     if (!objects.empty()) spec.objects = splitList(objects);
     if (!unknown.empty()) spec.unknown = unknown == "none" ? std::vector<std::string>{} : splitList(unknown);

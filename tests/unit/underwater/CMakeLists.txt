@@ -19,3 +19,5 @@ underwater_add_test(underwater_cli_test SOURCES test_cli.cpp LIBS objrec_model_d
 add_dependencies(underwater_cli_test objrec-underwater)
 underwater_add_test(underwater_box_pose_test SOURCES test_box_pose.cpp)
 underwater_add_test(underwater_cylinder_fit_test SOURCES test_cylinder_fit.cpp LIBS objrec_underwater_pcl)
+# Generated underwater image sets (tests/datagen's underwater.hpp) against the true poses they were drawn from.
+underwater_add_test(underwater_generated_test SOURCES test_generated.cpp LIBS objrec_datagen)

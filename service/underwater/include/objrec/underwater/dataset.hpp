@@ -3,12 +3,22 @@
 // 0/255 masks of robots and wrecks) when a folder has no objects.csv.
 #pragma once
 
+#include <Eigen/Core>
 #include <opencv2/core.hpp>
 
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace objrec::underwater {
+
+/// A target's true cylinder (objects.csv's optional columns cpx,cpy,cpz,cdx,cdy,cdz,radius[,length]).
+struct CylinderTruth {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();       ///< [m] on the axis, camera frame
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  ///< unit
+  double radius = 0;                                     ///< [m]
+  double length = 0;                                     ///< [m], 0 when not given
+};
 
 struct ImageFrame {
   std::string id;                       ///< the image path without extension, relative to the dataset folder
@@ -18,6 +28,7 @@ struct ImageFrame {
   bool suim = false;                    ///< masks are 0/255 SUIM masks rather than 0/128/255
   std::vector<cv::Rect> targets;        ///< target boxes (exclusive cv::Rect of the inclusive pixel box)
   std::vector<std::string> instances;   ///< class of each target ("pipe", "box", "man-made")
+  std::vector<std::optional<CylinderTruth>> cylinders;  ///< per target: its true cylinder when objects.csv has one (empty for SUIM)
 };
 
 /// The frames of a dataset folder: those objects.csv lists, or SUIM's images when there is no objects.csv

@@ -86,6 +86,13 @@ double peakRatio(const std::vector<double>& histogram);
 /// vehicle's own arm: regions mostly inside it are dropped.
 RoiShapeResult roiShape(const cv::Mat& bgr, const RoiShapeParams& p, const cv::Mat& exclusion = cv::Mat());
 
+/// The Detection of a given region (`mask`: CV_8UC1, nonzero = inside; e.g. a ground-truth mask), described as
+/// roiShape describes its regions, at full size: the largest outer contour, its straight segments (tolerance
+/// p.segment_tolerance scaled from the working width to the mask's), the eq. 1-3 histogram and peak ratio, the
+/// dominant directions, box and area. No test is applied (valid = true when there is a contour). Lets the mono
+/// pose be measured from a region the detector did not have to find. Error(InvalidInput) for another mask type.
+Detection regionFromMask(const cv::Mat& mask, const RoiShapeParams& p);
+
 // ---- Mono cylinder pose (seed eq. 4-5) --------------------------------------------------------------------
 
 /// An image line a x + b y + c = 0 in pixels (homogeneous, any scale).
