@@ -317,6 +317,8 @@ int main(int argc, char** argv) {
       ->required();
   bg->add_option("--matcher", stereo_matcher, "the stereo matcher of service/stereo: bm | sgbm | accurate (default sgbm)")
       ->check(CLI::IsMember({"bm", "sgbm", "accurate"}));
+  int stereo_window = 0;
+  bg->add_option("--window", stereo_window, "bm / sgbm matching window [px], odd (default: the stereo section's, 15)")->check(CLI::Range(1, 255));
   bg->add_flag("--json", json, "print the figures as JSON");
   CLI::App* pc = app.add_subcommand("print-config", "print the underwater section (with --config and --set applied)");
   common(pc);
@@ -579,10 +581,11 @@ int main(int argc, char** argv) {
                          : stereo_matcher == "sgbm" ? stereo::MatcherKind::SemiGlobal
                                                     : stereo::MatcherKind::Accurate;
           mp.disparity_range = 192;  // 0.5 m and farther for f 800 px, baseline 0.12 m
+          if (stereo_window > 0) mp.correlation_window_size = stereo_window;
           matcher.emplace(mp, stereo::PostFilterParams{});
         }
         ScoreSummary total;
-        std::vector<double> mono_det, mono_true, st_r, st_a, sd_r, sd_a;
+        std::vector<double> mono_det, mono_true, st_r, st_a, sd_r, sd_a, cloud_mm, disparity_err;
         int pipes = 0;
         for (const auto& f : frames) {
           const cv::Mat img = readImage(f.image_path);
@@ -622,6 +625,19 @@ int main(int argc, char** argv) {
             if (match) roi |= match->box;
             roi = cv::Rect(roi.x - 8, roi.y - 8, roi.width + 16, roi.height + 16) & cv::Rect(0, 0, img.cols, img.rows);
             const stereo::Disparity disp = matcher->compute(img, right, roi);
+            // With the generator's true depth (--depth): the matcher's disparity error on the target.
+            const std::string depth_path = f.image_path.substr(0, f.image_path.rfind('.')) + ".depth.tiff";
+            if (std::filesystem::exists(depth_path)) {
+              const cv::Mat z = cv::imread(depth_path, cv::IMREAD_UNCHANGED);
+              const double fb = rect->Q()(2, 3) / rect->Q()(3, 2);  // f b
+              std::vector<double> err;
+              if (z.type() == CV_32FC1 && z.size() == img.size())
+                for (int v = 0; v < z.rows; ++v)
+                  for (int u = 0; u < z.cols; ++u)
+                    if (truth.at<uchar>(v, u) == 255 && z.at<float>(v, u) > 0 && std::isfinite(disp.value(v, u)))
+                      err.push_back(disp.value(v, u) - fb / z.at<float>(v, u));
+              if (!err.empty()) disparity_err.push_back(median(err));
+            }
             const PointCloud cloud = stereo::disparityToCloud(disp.value, rect->Q(), cv::Mat(), reproject);
             Cylinder truth_cyl;
             truth_cyl.point = ct.point;
@@ -637,7 +653,24 @@ int main(int argc, char** argv) {
                   if (er.at<uchar>(v, u) && cloud.points[std::size_t(v) * cloud.width + std::size_t(u)].allFinite())
                     pts.push_back(cloud.points[std::size_t(v) * cloud.width + std::size_t(u)]);
               if (pts.size() < std::size_t(params.cylinder_fit.common.min_points)) return;
-              const CylinderFit fit = fitCylinder(pts, {}, CylinderMethod::Ransac, params.cylinder_fit);
+              std::vector<double> res;
+              std::vector<double> signed_mm;
+              for (const auto& q : pts) {
+                res.push_back(euclideanDistance(truth_cyl, q.cast<double>()) * 1e3);
+                const Eigen::Vector3d rel = q.cast<double>() - ct.point;
+                signed_mm.push_back(((rel - ct.direction * rel.dot(ct.direction)).norm() - ct.radius) * 1e3);
+              }
+              spdlog::debug("{}: signed distance to the true surface median {:.1f} mm", f.id, median(signed_mm));
+              spdlog::debug("{}: {} masked stereo points, |d_E| to the true cylinder median {:.1f} mm, p90 {:.1f} mm", f.id, pts.size(),
+                            median(res), percentile(res, 0.9));
+              if (&r_err == &st_r) cloud_mm.push_back(median(res));
+              CylinderFit fit;
+              try {
+                fit = fitCylinder(pts, {}, CylinderMethod::Ransac, params.cylinder_fit);
+              } catch (const Error& e) {  // too few points with a normal: this pipe's fit failed
+                spdlog::debug("{}: no fit: {}", f.id, e.what());
+                return;
+              }
               if (!fit.valid) return;
               r_err.push_back(std::abs(fit.cylinder.radius - ct.radius) * 1e3);
               a_err.push_back(axisAngle(fit.cylinder.direction, ct.direction) * 180 / M_PI);
@@ -663,6 +696,11 @@ int main(int argc, char** argv) {
                       name.c_str(), total.frames, total.precision(), total.recall(), total.f(), pipes, mono_det.size(), median(mono_det),
                       percentile(mono_det, 0.9), mono_true.size(), median(mono_true), percentile(mono_true, 0.9), st_r.size(), median(st_r),
                       percentile(st_r, 0.9), median(st_a), percentile(st_a, 0.9), sd_r.size(), median(sd_r), median(sd_a));
+        if (!disparity_err.empty() && !json)
+          std::printf("%-16s disparity error on the targets (true depth given): median of the per-pipe medians %+.3f px, "
+                      "p10 %+.3f, p90 %+.3f\n", "", median(disparity_err), percentile(disparity_err, 0.1), percentile(disparity_err, 0.9));
+        if (!cloud_mm.empty() && !json)
+          std::printf("%-16s masked stereo points to the true surface: median of the per-pipe median |d_E| %.1f mm\n", "", median(cloud_mm));
       }
       if (json) std::cout << all.dump(2) << "\n";
       return 0;

@@ -86,18 +86,20 @@ Eigen::Vector3f albedo(const Item& it, const Eigen::Vector3f& p) {
       const float grain = fbm(q / 0.03f, it.texture, 3);
       const float patches = fbm(q / 0.8f, it.texture + 17, 3);
       const float ripple = 0.5f + 0.5f * std::sin((p.x() * 0.8f + p.y() * 0.6f) * 2 * kPi / 0.09f + 6.f * fbm(q / 0.3f, it.texture + 5, 2));
-      Eigen::Vector3f c = it.colour * (0.62f + 0.3f * grain + 0.12f * ripple);
+      const float fine = valueNoise(q / 0.004f, it.texture + 41);  // sand grains, a few pixels at 1-2 m
+      Eigen::Vector3f c = it.colour * (0.52f + 0.3f * grain + 0.12f * ripple + 0.2f * fine);
       c = c.cwiseProduct(Eigen::Vector3f(1.f, 1.f, 1.f) * (1.f - 0.35f * std::max(0.f, patches - 0.45f) / 0.55f) +
                          Eigen::Vector3f(-0.08f, 0.02f, -0.04f) * std::max(0.f, patches - 0.5f));
       if (valueNoise(q / 0.008f, it.texture + 31) > 0.88f) c = Eigen::Vector3f(0.22f, 0.21f, 0.19f) * (0.7f + 0.6f * grain);
       return c;
     }
     case Material::Pipe: {
-      const float n = fbm(p / 0.05f, it.texture, 3);
+      // Paint wear at the centimetre scale and fine pitting / growth at a few millimetres (matchable texture).
+      const float n = 0.6f * fbm(p / 0.05f, it.texture, 3) + 0.4f * fbm(p / 0.005f, it.texture + 3, 2);
       const float fouling = std::max(0.f, fbm(p / 0.25f, it.texture + 9, 2) - 0.62f) * 2.2f;  // brown-green growth
-      return it.colour * (0.85f + 0.2f * n) * (1 - fouling) + Eigen::Vector3f(0.25f, 0.27f, 0.15f) * fouling;
+      return it.colour * (0.78f + 0.35f * n) * (1 - fouling) + Eigen::Vector3f(0.25f, 0.27f, 0.15f) * fouling;
     }
-    case Material::Box: return it.colour * (0.85f + 0.2f * fbm(p / 0.04f, it.texture, 3));
+    case Material::Box: return it.colour * (0.8f + 0.15f * fbm(p / 0.04f, it.texture, 3) + 0.15f * valueNoise(p / 0.005f, it.texture + 3));
     case Material::Stone:
     case Material::Debris: return it.colour * (0.6f + 0.6f * fbm(p / 0.02f, it.texture, 3));
   }
@@ -558,6 +560,12 @@ UnderwaterSummary generateUnderwaterDataset(const UnderwaterSpec& spec, const st
     std::snprintf(id, sizeof id, "f%04zu", f);
     writePng(out / (std::string(id) + ".png"), toSensor(lin_left, gain, noise_rng));
     writePng(out / (std::string(id) + ".mask.png"), mask);
+    if (spec.depth) {
+      cv::Mat1f z(spec.camera.height, spec.camera.width, 0.f);
+      for (std::size_t i = 0; i < left.size(); ++i)
+        if (left.hit(i)) z(int(i / std::size_t(spec.camera.width)), int(i % std::size_t(spec.camera.width))) = left.depth[i];
+      writePng(out / (std::string(id) + ".depth.tiff"), z);
+    }
     if (spec.stereo) {
       // Right camera at +baseline along the left camera's x, the same orientation (a rectified pair).
       Eigen::Isometry3f T_right_left = Eigen::Isometry3f::Identity();

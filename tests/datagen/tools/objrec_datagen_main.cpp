@@ -115,6 +115,8 @@ int main(int argc, char** argv) {
   app.add_option("--radius", radius_range, "underwater: MIN,MAX pipe radius [m] (default 0.04,0.06)");
   app.add_option("--length", length_range, "underwater: MIN,MAX pipe length [m] (default 1,3)");
   app.add_option("--box-sides", box_sides, "underwater: MIN,MAX box side [m] (default 0.15,0.35)");
+  bool depth = false;
+  app.add_flag("--depth", depth, "underwater: also write <frame>.depth.tiff, the left camera's true z [m] (float32)");
   app.add_flag("--mono", mono, "underwater: left images only (no .right.png, no stereo.yaml)");
   app.add_flag("--force", force, "replace the dataset in a non-empty --out folder");
   app.add_flag("--quiet", quiet, "no progress output");
@@ -141,6 +143,7 @@ int main(int argc, char** argv) {
       if (boxes) u.box_fraction = *boxes;
       if (seed) u.seed = *seed;
       u.stereo = !mono;
+      u.depth = depth;
       auto range = [&](const std::string& opt, const std::string& text, float& lo, float& hi) {
         if (text.empty()) return;
         const auto v = parseNumbers(opt, text, 2);

@@ -51,6 +51,7 @@ struct UnderwaterSpec {
   CameraIntrinsics camera{640, 480, 800.f, 800.f, 319.5f, 239.5f, 0.05f};  ///< left camera (the right one is the same)
   float baseline_m = 0.12f;           ///< [m] > 0: right camera at +x of the left one, rectified pair
   bool stereo = true;                 ///< also write <frame>.right.png and stereo.yaml
+  bool depth = false;                 ///< also write <frame>.depth.tiff: the left camera's true z [m], float32, 0 = nothing
   float distance_min_m = 1.0f, distance_max_m = 2.0f;  ///< camera centre to the target's middle [m]
   float elevation_min_deg = 35.f, elevation_max_deg = 75.f;  ///< viewing angle above the seabed [deg]
   float radius_min_m = 0.04f, radius_max_m = 0.06f;    ///< pipe radius [m] (the seed's pipes: 45-50 mm)
