@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <sys/wait.h>
 
 namespace objrec::datagen {
@@ -73,6 +74,36 @@ TEST(datagenCli, GeneratesTestSmallAndOptionsOverrideThePreset) {
   const CliRun again = runCli("--preset test-small --out " + dir.str() + "/ds");
   EXPECT_EQ(again.code, 2) << "a non-empty folder needs --force";
   EXPECT_EQ(runCli("--preset test-small --out " + dir.str() + "/ds --force --quiet").code, 0);
+}
+
+TEST(datagenCli, UnderwaterPresetWritesOneImageSetPerLevelAndRefusesBadOptions) {
+  test::TempDir dir("cli-underwater");
+  const CliRun r = runCli("--preset underwater --turbidity clear,3 --images 2 --negatives 0 --seed 4 --mono --out " + dir.str() + "/uw");
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* level : {"clear", "turbid3"}) {
+    const auto base = dir.path() / "uw" / level;
+    EXPECT_TRUE(std::filesystem::exists(base / "f0001.png")) << level;
+    EXPECT_TRUE(std::filesystem::exists(base / "f0001.mask.png")) << level;
+    EXPECT_FALSE(std::filesystem::exists(base / "f0001.right.png")) << "--mono writes no right image";
+    EXPECT_TRUE(std::filesystem::exists(base / "camera.yaml")) << level;
+    const auto rows = test::readCsv(base / "objects.csv");
+    ASSERT_EQ(rows.size(), 3u) << level;
+    EXPECT_EQ(rows[0][13], "radius");
+    for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_NE(rows[i][1], "none") << "--negatives 0";
+  }
+  struct Case {
+    std::string args, message;
+  };
+  for (const Case& c : std::vector<Case>{{"--turbidity murky", "murky"},
+                                         {"--images 0", "images"},
+                                         {"--distance 2,1", "distance"},
+                                         {"--negatives 0.9 --boxes 0.5", "box_fraction"}}) {
+    SCOPED_TRACE(c.args);
+    const CliRun bad = runCli("--preset underwater " + c.args + " --out " + dir.str() + "/bad");
+    EXPECT_EQ(bad.code, 2) << bad.output;
+    EXPECT_NE(bad.output.find(c.message), std::string::npos) << bad.output;
+    EXPECT_FALSE(std::filesystem::exists(dir.path() / "bad" / "objects.csv"));
+  }
 }
 
 }  // namespace
