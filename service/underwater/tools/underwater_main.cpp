@@ -585,7 +585,7 @@ int main(int argc, char** argv) {
           matcher.emplace(mp, stereo::PostFilterParams{});
         }
         ScoreSummary total;
-        std::vector<double> mono_det, mono_true, st_r, st_a, sd_r, sd_a, cloud_mm, disparity_err;
+        std::vector<double> mono_det, mono_true, st_r, st_a, sd_r, sd_a, cloud_mm, disparity_err, disparity_err_inner, disparity_err_bg;
         int pipes = 0;
         for (const auto& f : frames) {
           const cv::Mat img = readImage(f.image_path);
@@ -630,13 +630,22 @@ int main(int argc, char** argv) {
             if (std::filesystem::exists(depth_path)) {
               const cv::Mat z = cv::imread(depth_path, cv::IMREAD_UNCHANGED);
               const double fb = rect->Q()(2, 3) / rect->Q()(3, 2);  // f b
-              std::vector<double> err;
+              // On the target, on the target 6 px inside its edge, and on the background of the matched ROI.
+              cv::Mat inner;
+              cv::erode(truth == 255, inner, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(13, 13)));
+              std::vector<double> err, err_inner, err_bg;
               if (z.type() == CV_32FC1 && z.size() == img.size())
-                for (int v = 0; v < z.rows; ++v)
-                  for (int u = 0; u < z.cols; ++u)
-                    if (truth.at<uchar>(v, u) == 255 && z.at<float>(v, u) > 0 && std::isfinite(disp.value(v, u)))
-                      err.push_back(disp.value(v, u) - fb / z.at<float>(v, u));
+                for (int v = roi.y; v < roi.y + roi.height; ++v)
+                  for (int u = roi.x; u < roi.x + roi.width; ++u) {
+                    if (!(z.at<float>(v, u) > 0) || !std::isfinite(disp.value(v, u))) continue;
+                    const double e = disp.value(v, u) - fb / z.at<float>(v, u);
+                    if (truth.at<uchar>(v, u) == 255) err.push_back(e);
+                    if (inner.at<uchar>(v, u)) err_inner.push_back(e);
+                    if (truth.at<uchar>(v, u) == 0) err_bg.push_back(e);
+                  }
               if (!err.empty()) disparity_err.push_back(median(err));
+              if (!err_inner.empty()) disparity_err_inner.push_back(median(err_inner));
+              if (!err_bg.empty()) disparity_err_bg.push_back(median(err_bg));
             }
             const PointCloud cloud = stereo::disparityToCloud(disp.value, rect->Q(), cv::Mat(), reproject);
             Cylinder truth_cyl;
@@ -698,7 +707,9 @@ int main(int argc, char** argv) {
                       percentile(st_r, 0.9), median(st_a), percentile(st_a, 0.9), sd_r.size(), median(sd_r), median(sd_a));
         if (!disparity_err.empty() && !json)
           std::printf("%-16s disparity error on the targets (true depth given): median of the per-pipe medians %+.3f px, "
-                      "p10 %+.3f, p90 %+.3f\n", "", median(disparity_err), percentile(disparity_err, 0.1), percentile(disparity_err, 0.9));
+                      "p10 %+.3f, p90 %+.3f; 6 px inside the edge %+.3f; background of the ROI %+.3f\n",
+                      "", median(disparity_err), percentile(disparity_err, 0.1), percentile(disparity_err, 0.9),
+                      median(disparity_err_inner), median(disparity_err_bg));
         if (!cloud_mm.empty() && !json)
           std::printf("%-16s masked stereo points to the true surface: median of the per-pipe median |d_E| %.1f mm\n", "", median(cloud_mm));
       }
