@@ -95,7 +95,7 @@ Eigen::Vector3f albedo(const Item& it, const Eigen::Vector3f& p) {
     }
     case Material::Pipe: {
       // Paint wear at the centimetre scale and fine pitting / growth at a few millimetres (matchable texture).
-      const float n = 0.6f * fbm(p / 0.05f, it.texture, 3) + 0.4f * fbm(p / 0.005f, it.texture + 3, 2);
+      const float n = 0.6f * fbm(p / 0.05f, it.texture, 3) + 0.4f * valueNoise(p / 0.006f, it.texture + 3);
       const float fouling = std::max(0.f, fbm(p / 0.25f, it.texture + 9, 2) - 0.62f) * 2.2f;  // brown-green growth
       return it.colour * (0.78f + 0.35f * n) * (1 - fouling) + Eigen::Vector3f(0.25f, 0.27f, 0.15f) * fouling;
     }
