@@ -22,3 +22,5 @@ underwater_add_test(underwater_cylinder_fit_test SOURCES test_cylinder_fit.cpp L
 # objrec-recognize --image and objrec-eval --images as processes (ctest -R 'ImageCli|ImageEval').
 underwater_add_test(underwater_image_cli_test SOURCES test_image_cli.cpp LIBS objrec_model_db nlohmann_json::nlohmann_json)
 add_dependencies(underwater_image_cli_test objrec-underwater objrec-recognize objrec-eval)
+# Generated underwater image sets (tests/datagen's underwater.hpp) against the true poses they were drawn from.
+underwater_add_test(underwater_generated_test SOURCES test_generated.cpp LIBS objrec_datagen)
