@@ -10,8 +10,6 @@ add_library(objrec_underwater
   src/box_pose.cpp
   src/dataset.cpp
   src/underwater_config.cpp
-  src/cylinder_fit.cpp
-  src/cylinder_synth.cpp
 )
 target_include_directories(objrec_underwater PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(objrec_underwater

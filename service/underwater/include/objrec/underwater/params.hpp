@@ -6,6 +6,8 @@
 // rejections); README "Underwater" gives the --set list that restores the seed's detector, and both figures.
 #pragma once
 
+#include "objrec/cylinder_fit.hpp"  // CylinderFitConfig (the stereo cylinder fits live in objrec_core)
+
 #include <string>
 
 namespace objrec::underwater {
@@ -105,64 +107,6 @@ struct RoiShapeParams {
 struct MonoCylinderParams {
   double radius = 0.05;          ///< [m] the cylinder's radius (seed: 45-50 mm pipes), > 0
   double min_angle_deg = 0.05;   ///< [deg] two tangent planes closer than this give no distance (parallel lines)
-};
-
-/// Seed 3.4: what the three cylinder fits share. The distance of a point p_i with normal n_i to a cylinder is eq. 8,
-/// d = w d_E + (1 - w) d_N, with d_E the Euclidean distance to the surface [m] (eq. 6) and d_N the angle [rad]
-/// between n_i and the radial direction of p_i (eq. 7); a point is an inlier when d < threshold. Every method
-/// scores a candidate by the truncated sum of eq. 8 (MSAC: sum min(d_i, threshold), the seed's inlier count
-/// with a slope inside the band) and is followed by a least-squares refinement of d_E on the inliers.
-/// PCL's SACMODEL_CYLINDER uses the same sum with normal_distance_weight = 1 - w.
-struct CylinderFitParams {
-  double weight = 0.9;            ///< w of eq. 8, 0..1 (1 = Euclidean only: no normals needed; 0.9 = PCL tutorial's 0.1 normal weight)
-  double threshold = 0.01;        ///< d_thr in eq. 8's units (w m + (1 - w) rad), > 0
-  double normal_radius = 0.015;   ///< [m] PCA normals over this neighbourhood when the caller gives none
-  double radius_min = 0.01;       ///< [m] smallest radius searched
-  double radius_max = 0.2;        ///< [m] largest radius searched
-  double radius_tolerance = 0.005;  ///< [m] with a known radius: the search window R +- this, and the check of the result
-  int score_points = 2000;        ///< candidates are scored on this many points drawn once (seeded); 0 = all
-  int min_points = 20;            ///< fewer finite points than this: Error(InvalidInput)
-  int refine_rounds = 2;          ///< least-squares rounds, each on the inliers of the previous one; 0 = no refinement
-  int refine_iterations = 10;     ///< Levenberg-Marquardt iterations per round, 1..1000
-  int seed = 1;                   ///< random seed: the same cloud and seed give the same fit
-  /// PSO and DE start from cylinders of random oriented point pairs (RANSAC's construction) instead of uniform
-  /// draws in the search box: uniform starts found the pipe in few generated clouds at the default budget (README).
-  bool sample_init = true;
-};
-
-/// Seed 3.4 RANSAC: two oriented points give a cylinder (axis along n_1 x n_2, through the meeting point of the
-/// normal lines projected on the plane normal to it), the best-scoring one is kept.
-struct CylinderRansacParams {
-  int max_iterations = 1000;      ///< hypotheses at most, 1..1e6
-  int min_iterations = 50;        ///< hypotheses at least (noisy normals make many all-inlier samples poor), 1..1e6
-  double confidence = 0.999;      ///< stop once an all-inlier sample has been drawn with this probability, 0..1
-};
-
-/// Seed 3.4 particle swarm optimisation over (axis point, axis polar angle, azimuth, radius), inside the cloud's
-/// box grown by radius_max; the budget is particles x iterations evaluations of the score.
-struct CylinderPsoParams {
-  int particles = 20;             ///< swarm size, 2..10000 (20 x 50: 1,020 evaluations, as DE's default)
-  int iterations = 50;            ///< swarm updates, 1..100000
-  double inertia = 0.7298;        ///< velocity kept per update (Clerc's constriction), 0..2
-  double cognitive = 1.49618;     ///< pull towards a particle's own best, 0..5
-  double social = 1.49618;        ///< pull towards the swarm's best, 0..5
-};
-
-/// Seed 3.4 differential evolution (DE/rand/1/bin) over the same parameters and box as the swarm; the budget is
-/// population x generations evaluations of the score.
-struct CylinderDeParams {
-  int population = 20;            ///< members, 4..10000 (20 x 50: 1,020 evaluations, as PSO's default)
-  int generations = 50;           ///< generations, 1..100000
-  double differential = 0.6;      ///< F, the scale of the difference vector, 0..2
-  double crossover = 0.9;         ///< CR, the share of coordinates taken from the mutant, 0..1
-};
-
-/// The stereo cylinder fits (seed 3.4), in the config file under `underwater.cylinder_fit`.
-struct CylinderFitConfig {
-  CylinderFitParams common;
-  CylinderRansacParams ransac;
-  CylinderPsoParams pso;
-  CylinderDeParams de;
 };
 
 /// The whole `underwater:` section.

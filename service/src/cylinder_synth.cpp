@@ -1,11 +1,11 @@
 // Generated stereo clouds of a pipe with known truth (makeSyntheticCylinder), for the cylinder-fit bench and tests.
-#include "objrec/underwater/cylinder_fit.hpp"
+#include "objrec/cylinder_fit.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <random>
 
-namespace objrec::underwater {
+namespace objrec {
 
 namespace {
 
@@ -73,4 +73,4 @@ SyntheticCylinderCloud makeSyntheticCylinder(const SyntheticCylinderParams& p, u
   return out;
 }
 
-}  // namespace objrec::underwater
+}  // namespace objrec

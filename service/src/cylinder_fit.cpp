@@ -1,6 +1,6 @@
 // Seed 000 section 3.4: cylinder fits to a stereo cloud by RANSAC, PSO and DE with the distance of eq. 6-8, each
 // refined by least squares on its inliers.
-#include "objrec/underwater/cylinder_fit.hpp"
+#include "objrec/cylinder_fit.hpp"
 
 #include "objrec/error.hpp"
 #include "objrec/features.hpp"
@@ -15,7 +15,7 @@
 #include <numeric>
 #include <random>
 
-namespace objrec::underwater {
+namespace objrec {
 
 const char* toString(CylinderMethod m) {
   switch (m) {
@@ -569,4 +569,4 @@ CylinderFit fitCylinder(const Cloud3f& points, const Cloud3f& normals, CylinderM
   return fit;
 }
 
-}  // namespace objrec::underwater
+}  // namespace objrec
