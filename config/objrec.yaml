@@ -160,6 +160,34 @@ recognition:
     min_explained_share: 0.8
     # recognise a rejected cluster again with the rejected clusters its best pose explains; kept when accepted
     join_fragments: true
+  # Enrolled cylinders (objrec-enroll add-primitive) tested against every cluster by seed 000's RANSAC fit; nothing runs when none is enrolled.
+  primitives:
+    # test clusters against the enrolled primitives
+    enabled: true
+    # a fitted radius within this of an enrolled cylinder's matches it (the fit searches only there) [m] (range 0.0001 .. 0.1)
+    radius_tolerance: 0.004
+    # the visible segment may exceed an enrolled cylinder's length by this [m] (range 0 .. 10)
+    length_tolerance: 0.02
+    # a cluster point this close to the fitted surface is on it (raised to scoring.noise_inlier_factor sigmas of the depth noise, up to scoring.max_inlier_distance) [m] (range 0.0005 .. 0.2)
+    inlier_distance: 0.005
+    # accepted only with this share of the cluster on the fitted surface (range 0 .. 1)
+    min_fitness: 0.78
+    # accepted only with this decision score, fitness^(1-w) * coverage^w (w = scoring.coverage_weight) (range 0 .. 1)
+    accept_threshold: 0.8
+    # a primitive replaces the view-based pipeline's accepted answer only with a fitness higher by this (range 0 .. 1)
+    view_margin: 0.1
+    # smaller clusters are not fitted (range 20 .. 1e+07)
+    min_points: 60
+    # RANSAC hypotheses at most (seed 000 3.4) (range 1 .. 1000000)
+    fit_iterations: 500
+    # eq. 8 inlier threshold of the fit (w m + (1 - w) rad) (range 1e-05 .. 10)
+    fit_threshold: 0.01
+    # w of eq. 8 (1 = Euclidean only) (range 0 .. 1)
+    fit_weight: 0.9
+    # cluster points scoring each hypothesis; 0 = all (range 0 .. 1e+07)
+    fit_score_points: 1000
+    # random seed of the fit (each cluster and primitive gets its own stream) (range 0 .. 1e+09)
+    seed: 1
   # Fitness (paper 003 eq. 1), coverage, and the decision.
   scoring:
     # delta_th of eq. 1 [m] (range 0.0005 .. 0.2)

@@ -13,6 +13,9 @@ add_library(objrec_core
   src/registration.cpp
   src/verification.cpp
   src/acceptance.cpp
+  src/cylinder_fit.cpp    # seed 000 3.4: the stereo cylinder fits (Eigen only), shared with objrec_underwater
+  src/cylinder_synth.cpp
+  src/primitives.cpp      # enrolled primitives tested against each cluster (issue 11 section 2)
   src/recognizer.cpp
   src/stages/describe.cpp
   src/stages/shortlist.cpp

@@ -276,7 +276,8 @@ int runOffline(const Options& o, const objrec::Config& config) {
   spdlog::debug("loaded {} objects, {} views (catalogue version {}) in {:.0f} ms", library->objects().size(),
                 library->views().size(), library->catalogueVersion(),
                 std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_load).count());
-  if (library->views().empty()) spdlog::warn("model database {} holds no views: every cluster will be unknown", o.db);
+  if (library->views().empty() && library->primitives().empty())
+    spdlog::warn("model database {} holds no views and no primitives: every cluster will be unknown", o.db);
   if (library->missingDescriptors() > 0)
     spdlog::warn("{} view(s) lack descriptors for the configured FPFH radii and were described at load; run "
                  "`objrec-enroll --db {} reindex` to store them",

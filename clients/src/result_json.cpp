@@ -50,6 +50,19 @@ ojson evidence(const Evidence& e) {
   return j;
 }
 
+// A primitive's measures, null for a view-based answer.
+ojson primitive(const PrimitiveMeasure& m) {
+  if (m.shape.empty()) return nullptr;
+  ojson j;
+  j["shape"] = m.shape;
+  j["radius"] = num(m.radius, kMetreDecimals);
+  j["enrolled_radius"] = num(m.enrolled_radius, kMetreDecimals);
+  j["visible_length"] = num(m.visible_length, kMetreDecimals);
+  j["fit_inlier_share"] = num(m.fit_inlier_share, kScoreDecimals);
+  j["fit_ms"] = num(m.fit_ms, kTimeDecimals);
+  return j;
+}
+
 ojson candidate(const CandidateScore& c) {
   ojson j;
   j["object"] = c.object;
@@ -62,6 +75,7 @@ ojson candidate(const CandidateScore& c) {
   j["identity_score"] = num(c.identity_score, kScoreDecimals);
   j["evidence"] = evidence(c.evidence);
   j["pose"] = pose(c.T_sensor_object);
+  j["primitive"] = primitive(c.primitive);
   return j;
 }
 
@@ -82,6 +96,7 @@ ojson toJson(const StageTimings& t) {
   j["ransac_ms"] = num(t.ransac_ms, kTimeDecimals);
   j["icp_ms"] = num(t.icp_ms, kTimeDecimals);
   j["verify_ms"] = num(t.verify_ms, kTimeDecimals);
+  j["primitives_ms"] = num(t.primitives_ms, kTimeDecimals);
   j["total_ms"] = num(t.total_ms, kTimeDecimals);
   return j;
 }
@@ -116,6 +131,7 @@ ojson toJson(const ClusterResult& c) {
   }
   j["shortlist_size"] = c.shortlist_size;
   j["shortlist_objects"] = c.shortlist_objects;
+  j["primitive"] = primitive(c.primitive);
   j["timings"] = toJson(c.timings);
   ojson candidates = ojson::array();
   for (const auto& cand : c.candidates) candidates.push_back(candidate(cand));

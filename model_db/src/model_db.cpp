@@ -413,23 +413,6 @@ struct ModelDatabase::Impl {
 
 // ---- primitives --------------------------------------------------------------------------------------------
 
-const char* toString(PrimitiveShape shape) { return shape == PrimitiveShape::Box ? "box" : "cylinder"; }
-
-Primitive Primitive::cylinder(double radius, double length) {
-  Primitive p;
-  p.shape = PrimitiveShape::Cylinder;
-  p.radius = radius;
-  p.length = length;
-  return p;
-}
-
-Primitive Primitive::box(double a, double b, double c) {
-  Primitive p;
-  p.shape = PrimitiveShape::Box;
-  p.sides = Eigen::Vector3d(a, b, c);
-  return p;
-}
-
 std::string describe(const Primitive& p) {
   if (p.shape == PrimitiveShape::Box)
     return "box, sides " + decimal(p.sides.x()) + " x " + decimal(p.sides.y()) + " x " + decimal(p.sides.z()) + " m";
@@ -723,10 +706,19 @@ ModelViewData ModelDatabase::getView(std::int64_t view_id) {
   return impl_->loadView(view_id);
 }
 
-std::vector<ModelViewData> ModelDatabase::loadAllViews(std::uint64_t* catalogue_version) {
+std::vector<ModelViewData> ModelDatabase::loadAllViews(std::uint64_t* catalogue_version,
+                                                     std::vector<NamedPrimitive>* primitives) {
   auto& db = impl_->db;
   Transaction tx(db, Transaction::Kind::Read);  // one snapshot for the version, the views and the descriptors
   if (catalogue_version) *catalogue_version = schema::catalogueVersion(db);
+  if (primitives) {
+    primitives->clear();
+    if (impl_->hasPrimitives()) {
+      auto q = db.use("SELECT o.name, " OBJREC_PRIMITIVE_COLUMNS
+                      " FROM objects o JOIN primitives p ON p.object_id = o.id ORDER BY o.name");
+      while (q.step()) primitives->push_back({q.text(0), decodePrimitive(q, 1)});
+    }
+  }
   std::vector<ModelViewData> views;
   std::unordered_map<std::int64_t, std::size_t> index;
   {
@@ -814,11 +806,12 @@ std::vector<std::string> ModelDatabase::integrityCheck() {
 std::shared_ptr<const ModelLibrary> loadModelLibrary(const std::string& path, const RecognitionParams& params) {
   std::uint64_t version = 0;
   std::vector<ModelViewData> views;
+  std::vector<NamedPrimitive> primitives;
   {
     ModelDatabase db = ModelDatabase::open(path, OpenMode::ReadOnly);
-    views = db.loadAllViews(&version);
+    views = db.loadAllViews(&version, &primitives);
   }
-  return ModelLibrary::build(std::move(views), params, version);
+  return ModelLibrary::build(std::move(views), params, version, nullptr, std::move(primitives));
 }
 
 }  // namespace objrec

@@ -137,6 +137,28 @@ void visitConfig(Config& c, V& v) {
           "recognise a rejected cluster again with the rejected clusters its best pose explains; kept when accepted");
   v.end();
 
+  v.begin("primitives", "Enrolled cylinders (objrec-enroll add-primitive) tested against every cluster by seed 000's RANSAC fit; nothing runs when none is enrolled.");
+  auto& pr = r.primitives;
+  v.field("enabled", pr.enabled, "", {}, "test clusters against the enrolled primitives");
+  v.field("radius_tolerance", pr.radius_tolerance, "m", Range{0.0001, 0.1},
+          "a fitted radius within this of an enrolled cylinder's matches it (the fit searches only there)");
+  v.field("length_tolerance", pr.length_tolerance, "m", Range{0, 10},
+          "the visible segment may exceed an enrolled cylinder's length by this");
+  v.field("inlier_distance", pr.inlier_distance, "m", Range{0.0005, 0.2},
+          "a cluster point this close to the fitted surface is on it (raised to scoring.noise_inlier_factor sigmas of the depth noise, up to scoring.max_inlier_distance)");
+  v.field("min_fitness", pr.min_fitness, "", Range{0, 1}, "accepted only with this share of the cluster on the fitted surface");
+  v.field("accept_threshold", pr.accept_threshold, "", Range{0, 1},
+          "accepted only with this decision score, fitness^(1-w) * coverage^w (w = scoring.coverage_weight)");
+  v.field("view_margin", pr.view_margin, "", Range{0, 1},
+          "a primitive replaces the view-based pipeline's accepted answer only with a fitness higher by this");
+  v.field("min_points", pr.min_points, "", Range{20, 1e7}, "smaller clusters are not fitted");
+  v.field("fit_iterations", pr.fit_iterations, "", Range{1, 1e6}, "RANSAC hypotheses at most (seed 000 3.4)");
+  v.field("fit_threshold", pr.fit_threshold, "", Range{1e-5, 10}, "eq. 8 inlier threshold of the fit (w m + (1 - w) rad)");
+  v.field("fit_weight", pr.fit_weight, "", Range{0, 1}, "w of eq. 8 (1 = Euclidean only)");
+  v.field("fit_score_points", pr.fit_score_points, "", Range{0, 1e7}, "cluster points scoring each hypothesis; 0 = all");
+  v.field("seed", pr.seed, "", Range{0, 1e9}, "random seed of the fit (each cluster and primitive gets its own stream)");
+  v.end();
+
   v.begin("scoring", "Fitness (paper 003 eq. 1), coverage, and the decision.");
   auto& sc = r.scoring;
   v.field("inlier_distance", sc.inlier_distance, "m", Range{0.0005, 0.2}, "delta_th of eq. 1");

@@ -107,7 +107,8 @@ std::vector<double> symmetryInputs(const RecognitionParams& r) {
 std::shared_ptr<const ModelLibrary> ModelLibrary::build(std::vector<ModelViewData> views,
                                                         const RecognitionParams& recognition,
                                                         std::uint64_t catalogue_version,
-                                                        const std::shared_ptr<const ModelLibrary>& previous) {
+                                                        const std::shared_ptr<const ModelLibrary>& previous,
+                                                        std::vector<NamedPrimitive> primitives) {
   const FeatureParams& params = recognition.features;
   const float proximity = recognition.ransac.inlier_distance;
   std::shared_ptr<ModelLibrary> lib(new ModelLibrary());
@@ -189,7 +190,26 @@ std::shared_ptr<const ModelLibrary> ModelLibrary::build(std::vector<ModelViewDat
   vote_search.checks = shortlist.vote_checks;
   global->keypoints = std::make_unique<FeatureIndex>(std::move(keypoint_rows), kFpfhSize, vote_search);
   lib->global_index_ = std::move(global);
+
+  std::sort(primitives.begin(), primitives.end(),
+            [](const NamedPrimitive& a, const NamedPrimitive& b) { return a.object < b.object; });
+  for (const NamedPrimitive& p : primitives) {
+    const Primitive& s = p.primitive;
+    const bool sizes_ok = s.shape == PrimitiveShape::Cylinder ? s.radius > 0 && s.length >= 0
+                                                              : (s.sides.array() > 0).all();
+    if (!sizes_ok || !s.sides.allFinite() || !std::isfinite(s.radius) || !std::isfinite(s.length))
+      throw Error(ErrorCode::Database, "primitive '" + p.object + "' has a size that is not > 0");
+    if (lib->object_by_name_.count(p.object))
+      throw Error(ErrorCode::Database, "primitive '" + p.object + "' is also an object with views");
+  }
+  lib->primitives_ = std::move(primitives);
   return lib;
+}
+
+const NamedPrimitive* ModelLibrary::findPrimitive(const std::string& name) const {
+  for (const NamedPrimitive& p : primitives_)
+    if (p.object == name) return &p;
+  return nullptr;
 }
 
 const ObjectModel* ModelLibrary::findObject(const std::string& name) const {

@@ -6,6 +6,7 @@
 #include "model_index.hpp"
 #include "objrec/error.hpp"
 #include "pipeline.hpp"
+#include "primitives.hpp"
 #include "stages/stages.hpp"
 
 #include <algorithm>
@@ -31,24 +32,49 @@ struct ClusterOutcome {
   std::size_t cluster_index = 0;    ///< seeds its random streams
 };
 
-// Section IV for one cluster: the stages of stages/stages.hpp, in order, until one ends the cluster.
+// What one request matches a cluster against: the views' objects (unless the request named only primitives) and
+// the enrolled primitives it allows.
+struct Targets {
+  bool views = true;                              ///< run the view pipeline (the library has views the request allows)
+  std::vector<const ObjectModel*> objects;        ///< objects the request allows (empty: all)
+  std::vector<const NamedPrimitive*> primitives;  ///< primitives to test (empty: none)
+};
+
+// Section IV for one cluster: the stages of stages/stages.hpp, in order, until one ends the cluster; then the
+// enrolled primitives, which compete with the view-based answer (primitives.hpp).
 ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::size_t cluster_index, const pipeline::Scene& scene,
                                 const PointIndex& scene_index, const ModelLibrary& library,
-                                const RecognitionParams& params, const std::vector<const ObjectModel*>& allowed,
+                                const RecognitionParams& params, const Targets& targets,
                                 const pipeline::Deadline& deadline) {
-  pipeline::ClusterJob job(points, cluster_index, scene, scene_index, library, params, allowed, deadline);
   ClusterOutcome outcome;
-  if (pipeline::describe(job) && pipeline::shortlist(job)) {
-    pipeline::align(job);
-    if (pipeline::selectPoses(job)) {
-      pipeline::refine(job);
-      pipeline::resolveAmbiguity(job);
-      pipeline::decide(job);
-      outcome.object = job.hypotheses.front().object;
-      outcome.T_object_work = job.hypotheses.front().alignment.T_object_work;
+  if (targets.views) {
+    pipeline::ClusterJob job(points, cluster_index, scene, scene_index, library, params, targets.objects, deadline);
+    if (pipeline::describe(job) && pipeline::shortlist(job)) {
+      pipeline::align(job);
+      if (pipeline::selectPoses(job)) {
+        pipeline::refine(job);
+        pipeline::resolveAmbiguity(job);
+        pipeline::decide(job);
+        outcome.object = job.hypotheses.front().object;
+        outcome.T_object_work = job.hypotheses.front().alignment.T_object_work;
+      }
     }
+    outcome.result = std::move(job.result);
+  } else {
+    Points3f work;
+    for (std::uint32_t i : points) work.push_back(scene.points[i]);
+    outcome.result.cluster_size = points.size();
+    outcome.result.cluster_centroid = scene.T_sensor_work * centroid(work);
+    transformInPlace(work, scene.T_sensor_work);
+    outcome.result.cluster_box = bounds(work);
+    outcome.result.reason = library.views().empty() ? "the model database holds no views" : "the request allows no view-based object";
   }
-  outcome.result = std::move(job.result);
+  if (!targets.primitives.empty()) {
+    pipeline::checkDeadline(deadline, "primitives");
+    if (auto answer = pipeline::matchPrimitives(points, cluster_index, scene, scene_index, targets.primitives, params,
+                                                outcome.result.timings))
+      if (pipeline::competeWithViews(outcome.result, std::move(*answer), params.primitives)) outcome.object = nullptr;
+  }
   outcome.points = points;
   outcome.cluster_index = cluster_index;
   return outcome;
@@ -128,7 +154,7 @@ void groupExplainedClusters(std::vector<ClusterOutcome>& outcomes, const std::ve
   std::vector<char> absorbed(outcomes.size(), 0);
   for (std::size_t i : order) {
     ClusterOutcome& host = outcomes[i];
-    if (absorbed[i] || !host.result.valid) continue;
+    if (absorbed[i] || !host.result.valid || !host.object) continue;  // a primitive's answer absorbs nothing
     for (std::size_t j = 0; j < outcomes.size(); ++j) {
       if (j == i || absorbed[j]) continue;
       if (explainedShare(clusters[j], *host.object, host.T_object_work, distance) < min_share) continue;
@@ -180,16 +206,24 @@ RecognitionOutput Recognizer::recognize(const PointCloud& cloud, const RequestOp
   }
   if (options.accept_threshold) params.scoring.accept_threshold = *options.accept_threshold;
   if (options.remove_plane) params.preprocess.remove_plane = *options.remove_plane;
-  std::vector<const ObjectModel*> allowed;
+  Targets targets;
   for (const std::string& name : options.candidate_objects) {
-    const ObjectModel* o = library->findObject(name);
-    if (!o) {
+    if (const ObjectModel* o = library->findObject(name)) {
+      targets.objects.push_back(o);
+    } else if (const NamedPrimitive* p = library->findPrimitive(name)) {
+      targets.primitives.push_back(p);
+    } else {
       std::string known;
       for (const auto& obj : library->objects()) known += (known.empty() ? "" : ", ") + obj->name;
+      for (const auto& prim : library->primitives()) known += (known.empty() ? "" : ", ") + prim.object;
       throw Error(ErrorCode::NotFound, "unknown object '" + name + "'; enrolled objects: " + (known.empty() ? "(none)" : known));
     }
-    allowed.push_back(o);
   }
+  // No candidate list: every object and primitive. A list naming only primitives: no view pipeline.
+  targets.views = !library->views().empty() && (options.candidate_objects.empty() || !targets.objects.empty());
+  if (options.candidate_objects.empty())
+    for (const NamedPrimitive& p : library->primitives()) targets.primitives.push_back(&p);
+  if (!params.primitives.enabled) targets.primitives.clear();
 
   RecognitionOutput out;
   out.catalogue_version = library->catalogueVersion();
@@ -219,20 +253,11 @@ RecognitionOutput Recognizer::recognize(const PointCloud& cloud, const RequestOp
   // whose parts fell into separate clusters is credited with them.
   const PointIndex scene_index(scene.points);
   std::vector<ClusterOutcome> outcomes;
-  for (std::size_t c = 0; c < clusters.size(); ++c) {
-    if (library->views().empty()) {
-      ClusterOutcome o;
-      o.result.cluster_size = clusters[c].size();
-      o.result.cluster_centroid = scene.T_sensor_work * centroid(cluster_points[c]);
-      o.result.reason = "the model database holds no views";
-      outcomes.push_back(std::move(o));
-      continue;
-    }
-    outcomes.push_back(recognizeCluster(clusters[c], c, scene, scene_index, *library, params, allowed, options.deadline));
-  }
-  if (params.grouping.join_fragments && clusters.size() > 1 && !library->views().empty()) {
+  for (std::size_t c = 0; c < clusters.size(); ++c)
+    outcomes.push_back(recognizeCluster(clusters[c], c, scene, scene_index, *library, params, targets, options.deadline));
+  if (params.grouping.join_fragments && clusters.size() > 1 && targets.views) {
     const auto recognize = [&](const pipeline::ClusterIndices& points, std::size_t index) {
-      return recognizeCluster(points, index, scene, scene_index, *library, params, allowed, options.deadline);
+      return recognizeCluster(points, index, scene, scene_index, *library, params, targets, options.deadline);
     };
     joinFragments(outcomes, cluster_points, recognize, params.scoring.inlier_distance,
                   params.grouping.min_explained_share, out.merged_clusters);

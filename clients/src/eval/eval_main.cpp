@@ -132,7 +132,8 @@ int run(const Options& o, const objrec::Config& config) {
   spdlog::info("model database {}: {} objects, {} views (catalogue version {}), loaded in {:.1f} s", o.db,
                library->objects().size(), library->views().size(), version,
                std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count());
-  if (library->views().empty()) spdlog::warn("the model database holds no views: every query will be unknown");
+  if (library->views().empty() && library->primitives().empty())
+    spdlog::warn("the model database holds no views and no primitives: every query will be unknown");
   for (const auto& name : dataset.objectNames())
     if (!library->findObject(name))
       spdlog::warn("object '{}' of the dataset is not enrolled in {}: its queries cannot be recognised", name, o.db);

@@ -30,6 +30,7 @@
 
 #include "objrec/error.hpp"
 #include "objrec/model.hpp"
+#include "objrec/primitive.hpp"
 
 #include <chrono>
 #include <cstdint>
@@ -51,26 +52,8 @@ enum class IfViewExists {
   Replace,  ///< delete the old view (and its descriptors) and store the new one, in the same transaction
 };
 
-/// The shapes a parametric primitive can have (issue 11 section 2).
-enum class PrimitiveShape {
-  Cylinder,  ///< radius, optional length; object z along the axis
-  Box,       ///< three sides
-};
-/// "cylinder" or "box": the text stored in the file and printed by the tools.
-const char* toString(PrimitiveShape shape);
-
-/// An object known by its shape and size rather than by views: a pipe of known radius, a box of known sides.
-/// It has no views, so the cloud recogniser does not match it; the underwater mono pose (objrec-underwater
-/// detect --db --object) takes its size from here.
-struct Primitive {
-  PrimitiveShape shape = PrimitiveShape::Cylinder;
-  double radius = 0;  ///< [m] cylinder: > 0
-  double length = 0;  ///< [m] cylinder: > 0, or 0 when not given
-  Eigen::Vector3d sides = Eigen::Vector3d::Zero();  ///< [m] box: the three sides (object x, y, z), each > 0
-
-  static Primitive cylinder(double radius, double length = 0);
-  static Primitive box(double a, double b, double c);
-};
+// PrimitiveShape, Primitive and toString(PrimitiveShape) are in objrec/primitive.hpp (objrec_core: the recogniser
+// matches clusters against them).
 /// "cylinder, radius 0.05 m, length 1.2 m" / "cylinder, radius 0.05 m, length not given" /
 /// "box, sides 0.4 x 0.3 x 0.2 m" (shortest round-trip decimals).
 std::string describe(const Primitive& primitive);
@@ -201,8 +184,10 @@ class ModelDatabase {
   /// Every view of every object (primitives have none), ordered by (object name, view name) byte-wise (the order of std::string's
   /// operator<), read from one consistent snapshot. When `catalogue_version` is given it receives the version
   /// of that same snapshot, so a caller that builds a library from the result labels it correctly even if a
-  /// writer commits meanwhile. Database if a stored blob has the wrong size (the message names the view).
-  std::vector<ModelViewData> loadAllViews(std::uint64_t* catalogue_version = nullptr);
+  /// writer commits meanwhile. When `primitives` is given it receives every primitive of that same snapshot, by
+  /// object name (none from a schema-2 file). Database if a stored blob has the wrong size (the message names the view).
+  std::vector<ModelViewData> loadAllViews(std::uint64_t* catalogue_version = nullptr,
+                                          std::vector<NamedPrimitive>* primitives = nullptr);
 
   /// Checks the file: SQLite's `PRAGMA integrity_check` and `foreign_key_check`, that every stored blob has
   /// the size its counts say, and that every primitive has a valid shape and no views. Returns the problems found, empty when the database is sound. Reads every page:
@@ -216,7 +201,7 @@ class ModelDatabase {
 };
 
 /// The recogniser's catalogue from a database file, as the tools load it: open read-only, loadAllViews (one
-/// snapshot, labelled with its version), ModelLibrary::build. Throws as open() and loadAllViews() do.
+/// snapshot, labelled with its version, with the primitives), ModelLibrary::build. Throws as open() and loadAllViews() do.
 std::shared_ptr<const ModelLibrary> loadModelLibrary(const std::string& path, const RecognitionParams& params);
 
 }  // namespace objrec

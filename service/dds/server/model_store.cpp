@@ -35,9 +35,10 @@ std::shared_ptr<const ModelLibrary> ModelStore::library() const {
 void ModelStore::rebuild() {
   const auto t0 = std::chrono::steady_clock::now();
   std::uint64_t version = 0;
-  std::vector<ModelViewData> views = ro_.loadAllViews(&version);  // one consistent snapshot, labelled
+  std::vector<NamedPrimitive> primitives;
+  std::vector<ModelViewData> views = ro_.loadAllViews(&version, &primitives);  // one consistent snapshot, labelled
   const std::size_t n_views = views.size();
-  auto next = ModelLibrary::build(std::move(views), config_.recognition, version, library());
+  auto next = ModelLibrary::build(std::move(views), config_.recognition, version, library(), std::move(primitives));
   if (next->missingDescriptors() > 0)
     spdlog::warn("event=missing_descriptors views={} db={}: described at load; run `objrec-enroll --db {} reindex`",
                  next->missingDescriptors(), path_, path_);

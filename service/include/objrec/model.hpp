@@ -6,6 +6,7 @@
 
 #include "objrec/cloud.hpp"
 #include "objrec/params.hpp"
+#include "objrec/primitive.hpp"
 
 #include <cstdint>
 #include <map>
@@ -86,14 +87,21 @@ class ModelLibrary {
   /// Builds a library from stored views. Views whose descriptors are missing for a configured radius get them
   /// computed here (and `missingDescriptors()` says how many, so the caller can warn or re-index).
   /// Reuses the objects of `previous` whose views are unchanged, so a live enrolment rebuilds only what changed.
+  /// `primitives` are the enrolled parametric primitives (objects without views), matched to clusters by a fit
+  /// (PrimitiveParams). Error(Database) for a primitive whose name is also a view-based object's, or whose sizes
+  /// are not > 0.
   static std::shared_ptr<const ModelLibrary> build(std::vector<ModelViewData> views, const RecognitionParams& params,
                                                    std::uint64_t catalogue_version,
-                                                   const std::shared_ptr<const ModelLibrary>& previous = nullptr);
+                                                   const std::shared_ptr<const ModelLibrary>& previous = nullptr,
+                                                   std::vector<NamedPrimitive> primitives = {});
 
   const std::vector<std::shared_ptr<const ObjectModel>>& objects() const { return objects_; }
   /// All views of all objects, in a fixed order (object name, then view name).
   const std::vector<std::shared_ptr<const ModelView>>& views() const { return views_; }
   const ObjectModel* findObject(const std::string& name) const;
+  /// The enrolled primitives, by object name.
+  const std::vector<NamedPrimitive>& primitives() const { return primitives_; }
+  const NamedPrimitive* findPrimitive(const std::string& name) const;
   std::uint64_t catalogueVersion() const { return catalogue_version_; }
   std::size_t missingDescriptors() const { return missing_descriptors_; }
   const FeatureParams& featureParams() const { return params_; }
@@ -107,6 +115,7 @@ class ModelLibrary {
   ModelLibrary() = default;
   std::vector<std::shared_ptr<const ObjectModel>> objects_;
   std::vector<std::shared_ptr<const ModelView>> views_;
+  std::vector<NamedPrimitive> primitives_;
   std::map<std::string, std::size_t> object_by_name_;
   std::shared_ptr<const GlobalIndex> global_index_;
   std::uint64_t catalogue_version_ = 0;

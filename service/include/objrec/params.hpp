@@ -229,6 +229,37 @@ struct GroupingParams {
   bool join_fragments = true;
 };
 
+/// Enrolled parametric primitives (issue 11 section 2; objects without views, objrec/primitive.hpp). Each cluster is
+/// tested against every enrolled cylinder by seed 000's RANSAC cylinder fit (eq. 6-8 with the scene's normals, the
+/// search narrowed to the enrolled radius +- radius_tolerance, then least squares) and the fit is verified like a
+/// view's pose: fitness (share of cluster points on the fitted surface), coverage and evidence (the visible half of
+/// the fitted cylinder over the visible segment, explained / occluded / contradicted / unobserved), decision score
+/// fitness^(1-w) x coverage^w (w = scoring.coverage_weight). With no primitive enrolled nothing of this runs.
+/// Boxes are stored but not matched yet.
+struct PrimitiveParams {
+  bool enabled = true;               ///< test clusters against the enrolled primitives
+  float radius_tolerance = 0.004f;   ///< [m] a fitted radius within this of an enrolled cylinder's matches it, (0, 0.1]
+  float length_tolerance = 0.02f;    ///< [m] the visible segment may exceed an enrolled length by this, >= 0
+  /// [m] a cluster point within this of the fitted surface is on it (fitness, coverage); raised to
+  /// scoring.noise_inlier_factor sigmas of the measured depth noise, up to scoring.max_inlier_distance.
+  float inlier_distance = 0.005f;
+  /// Accepted only with at least this share of the cluster on the surface, 0..1, and a decision score of at least
+  /// accept_threshold. Both chosen on rendered objects (objrec-bench-primitives scan, README "Primitives"): the
+  /// non-cylinders reached fitness 0.77 (a drill) and score 0.84, the cylinders' clusters fitness 0.80 (a can with
+  /// its lid in view) and score 0.86.
+  float min_fitness = 0.78f;
+  float accept_threshold = 0.8f;
+  /// A primitive replaces the view-based pipeline's accepted answer only when its fitness is higher by this: a
+  /// view model holds the object's detail (a mug's handle), a primitive only its main shape, which look-alikes share.
+  float view_margin = 0.1f;
+  int min_points = 60;               ///< smaller clusters are not fitted
+  int fit_iterations = 500;          ///< RANSAC hypotheses at most (seed 000 3.4), 1..1e6
+  float fit_threshold = 0.01f;       ///< eq. 8 inlier threshold (w m + (1 - w) rad), > 0
+  float fit_weight = 0.9f;           ///< w of eq. 8, 0..1
+  int fit_score_points = 1000;       ///< cluster points scoring each hypothesis; 0 = all
+  int seed = 1;                      ///< random seed of the fit (each cluster and primitive gets its own stream)
+};
+
 /// The whole recognition pipeline.
 struct RecognitionParams {
   PreprocessParams preprocess;
@@ -238,6 +269,7 @@ struct RecognitionParams {
   IcpParams icp;
   AlternativeParams alternatives;
   GroupingParams grouping;
+  PrimitiveParams primitives;
   ScoringParams scoring;
   AcceptanceParams acceptance;
   InputLimits input;

@@ -23,6 +23,7 @@ struct StageTimings {
   double ransac_ms = 0;      ///< correspondences and RANSAC over all candidate views and radii
   double icp_ms = 0;         ///< ICP refinement of the best hypotheses
   double verify_ms = 0;      ///< fitness and coverage of the refined hypotheses
+  double primitives_ms = 0;  ///< fits and verification of the enrolled primitives (0 when none is enrolled)
   double total_ms = 0;
 
   /// Adds every stage's time of `other` (total_ms too).
@@ -33,11 +34,14 @@ struct StageTimings {
     ransac_ms += other.ransac_ms;
     icp_ms += other.icp_ms;
     verify_ms += other.verify_ms;
+    primitives_ms += other.primitives_ms;
     total_ms += other.total_ms;
     return *this;
   }
   /// The sum of the stages' times.
-  double stagesMs() const { return preprocess_ms + features_ms + shortlist_ms + ransac_ms + icp_ms + verify_ms; }
+  double stagesMs() const {
+    return preprocess_ms + features_ms + shortlist_ms + ransac_ms + icp_ms + verify_ms + primitives_ms;
+  }
 };
 
 /// What the sensor saw of an aligned model, the evidence for and against it (the hypothesis verification of Papazov
@@ -61,6 +65,16 @@ struct Evidence {
   double acceptance = 0;         ///< calibrated probability that this is the right object (AcceptanceParams)
 };
 
+/// What was measured of a cluster matched to an enrolled primitive (PrimitiveParams).
+struct PrimitiveMeasure {
+  std::string shape;          ///< "cylinder" ("" when the answer is not a primitive)
+  double radius = 0;          ///< [m] fitted radius
+  double enrolled_radius = 0; ///< [m] the enrolled cylinder's
+  double visible_length = 0;  ///< [m] the cluster's extent along the axis (the visible segment)
+  double fit_inlier_share = 0;  ///< share of the cluster within eq. 8's threshold after the fit
+  double fit_ms = 0;          ///< [ms] the fit alone
+};
+
 /// One scored hypothesis, kept for diagnostics and for ROC analysis.
 struct CandidateScore {
   std::string object;
@@ -73,6 +87,7 @@ struct CandidateScore {
   double identity_score = 0;  ///< what chooses between objects (ScoringParams::unobserved_weight)
   Evidence evidence;
   Eigen::Isometry3d T_sensor_object = Eigen::Isometry3d::Identity();
+  PrimitiveMeasure primitive;  ///< set (shape not empty) when the candidate is an enrolled primitive
 };
 
 /// The answer for one object cluster.
@@ -100,6 +115,10 @@ struct ClusterResult {
   std::vector<std::string> shortlist_objects;  ///< their objects, sorted (to measure the shortlist's recall)
   StageTimings timings;
   std::vector<CandidateScore> candidates;  ///< refined hypotheses, best first
+  /// Set (shape not empty) when `best_candidate` is an enrolled primitive: then view_id is 0, view_name and radius
+  /// are empty, and T_sensor_object has z along the fitted axis, its origin on the axis in the middle of the
+  /// visible segment, x from the sensor towards the axis (a cylinder's turn about z and its flip are not observable).
+  PrimitiveMeasure primitive;
 };
 
 /// The answer for one input cloud.

@@ -20,3 +20,6 @@ target_include_directories(core_registration_test PRIVATE ${CORE_INTERNAL})
 
 objrec_add_test(core_recognizer_test SOURCES test_recognizer.cpp LIBS objrec_core objrec_datagen)
 objrec_add_test(core_real_data_test SOURCES test_real_data.cpp LIBS objrec_core)
+# Enrolled primitives recognised in clouds (issue 11 section 2): real PCL stereo mug, rendered cans and pipes.
+objrec_add_test(core_primitive_test SOURCES test_primitives.cpp LIBS objrec_core objrec_datagen objrec_model_db)
+target_include_directories(core_primitive_test PRIVATE ${CORE_INTERNAL})
