@@ -2,12 +2,19 @@
 // primitives and without them (the same views), and every cloud is recognised by both in turn, `--repeat` times,
 // one thread, so that both see the same machine load. Prints per cloud the median request time of each, their
 // difference, the median primitives_ms (0 without primitives: that path does not run), and the answers.
+//
+// `--scan` prints what the acceptance thresholds were chosen on (training figures): rendered objects (stereo noise,
+// 0.8 m, 6 views) against cylinders of 30 / 33 / 41 / 50 mm, and 20 generated stereo pipes against their own radius;
+// per shape the highest (non-cylinders) or lowest (cylinders) fitness and score among the fits whose radius matched.
 #include "objrec/cloud_io.hpp"
+#include "objrec/cylinder_fit.hpp"
 #include "objrec/config.hpp"
 #include "objrec/model_db.hpp"
 #include "objrec/recognizer.hpp"
 
 #include <CLI/CLI.hpp>
+
+#include "synthetic.hpp"  // tests/unit/core: rendered objects as the core tests render them
 
 #include <algorithm>
 #include <cstdio>
@@ -31,6 +38,67 @@ std::string answers(const RecognitionOutput& out) {
   return s.empty() ? "unknown" : s;
 }
 
+// Fitness and score of the fits of `out` whose radius matched: the extreme of each (max or min), or none.
+struct Extreme {
+  double fitness = -1, score = -1;
+  int matched = 0, fits = 0;
+  void add(const RecognitionOutput& out, double tolerance, bool keep_max) {
+    for (const auto& c : out.clusters) {
+      const CandidateScore* k = nullptr;
+      for (const auto& cand : c.candidates)
+        if (!cand.primitive.shape.empty()) k = &cand;
+      if (!k) continue;
+      ++fits;
+      if (std::abs(k->primitive.radius - k->primitive.enrolled_radius) > tolerance) continue;
+      ++matched;
+      const bool first = fitness < 0;
+      fitness = first ? k->fitness : keep_max ? std::max(fitness, k->fitness) : std::min(fitness, k->fitness);
+      score = first ? k->score : keep_max ? std::max(score, k->score) : std::min(score, k->score);
+    }
+  }
+};
+
+int scan() {
+  Config c;
+  c.recognition.threads = 1;
+  c.recognition.primitives.accept_threshold = 0;  // measure, do not decide
+  c.recognition.primitives.min_fitness = 0;
+  const double tol = c.recognition.primitives.radius_tolerance;
+  auto library = [&](double r) {
+    return ModelLibrary::build({}, c.recognition, 1, nullptr, {{"p", Primitive::cylinder(r)}});
+  };
+  std::printf("rendered objects (stereo noise, 0.8 m, azimuth 20/100/200, elevation 15/45) against cylinders of 30, 33, 41, 50 mm\n");
+  std::printf("%-18s %-12s %8s %8s %10s\n", "shape", "kind", "fitness", "score", "matched");
+  const std::vector<std::string> cylinders{"can", "mug", "bottle", "cup"};
+  for (const std::string shape : {"cereal_box", "book", "cube", "tea_box", "drill", "hammer", "spray_bottle", "ball",
+                                  "bowl", "detergent_bottle", "l_bracket", "can", "mug", "bottle", "cup"}) {
+    const bool is_cylinder = std::find(cylinders.begin(), cylinders.end(), shape) != cylinders.end();
+    Extreme e;
+    for (double r : {0.03, 0.033, 0.041, 0.05}) {
+      const Recognizer rec(c.recognition, library(r));
+      for (float az : {20.f, 100.f, 200.f})
+        for (float el : {15.f, 45.f})
+          e.add(rec.recognize(testing::renderQuery(shape, testing::cameraAt(az, el, 0.8f), "stereo", 3)), tol, !is_cylinder);
+    }
+    std::printf("%-18s %-12s %8.3f %8.3f %5d / %d\n", shape.c_str(), is_cylinder ? "cylinder min" : "other max",
+                e.fitness, e.score, e.matched, e.fits);
+  }
+  SyntheticCylinderParams sp;
+  sp.outlier_share = 0;
+  Extreme pipes;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    const SyntheticCylinderCloud pipe = makeSyntheticCylinder(sp, seed);
+    PointCloud scene;
+    scene.points = pipe.points;
+    scene.width = std::uint32_t(scene.points.size());
+    const Recognizer rec(c.recognition, library(pipe.truth.radius));
+    pipes.add(rec.recognize(scene), tol, false);
+  }
+  std::printf("%-18s %-12s %8.3f %8.3f %5d / %d\n", "pipes 1-20", "cylinder min", pipes.fitness, pipes.score,
+              pipes.matched, pipes.fits);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -38,13 +106,17 @@ int main(int argc, char** argv) {
   std::string db, config_path, crop;
   std::vector<std::string> clouds;
   int repeat = 15;
-  app.add_option("--db", db, "model database with primitives (and views)")->required();
+  bool do_scan = false;
+  app.add_flag("--scan", do_scan, "print the fitness and score of rendered objects against cylinders (training set of the thresholds)");
+  app.add_option("--db", db, "model database with primitives (and views)");
   app.add_option("--config", config_path, "config file (default: built-in defaults)");
   app.add_option("--crop", crop, "crop box x0,y0,z0,x1,y1,z1 [m]");
   app.add_option("--repeat", repeat, "runs per cloud and library")->check(CLI::Range(1, 1000));
-  app.add_option("clouds", clouds, "PCD or PLY files")->required();
+  app.add_option("clouds", clouds, "PCD or PLY files");
   CLI11_PARSE(app, argc, argv);
   try {
+    if (do_scan) return scan();
+    if (db.empty() || clouds.empty()) throw Error(ErrorCode::InvalidInput, "--db and at least one cloud are needed (or --scan)");
     Config config = config_path.empty() ? Config{} : loadConfig(config_path);
     config.recognition.threads = 1;
     RequestOptions options;
