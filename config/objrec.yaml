@@ -178,6 +178,8 @@ recognition:
     view_margin: 0.1
     # smaller clusters are not fitted (range 20 .. 1e+07)
     min_points: 60
+    # a cluster wider (middle principal extent) than this many radii + 2 cm is not fitted to that cylinder; 0 = fit every cluster (range 0 .. 1000)
+    max_width_radii: 3
     # RANSAC hypotheses at most (seed 000 3.4) (range 1 .. 1000000)
     fit_iterations: 500
     # eq. 8 inlier threshold of the fit (w m + (1 - w) rad) (range 1e-05 .. 10)

@@ -152,6 +152,8 @@ void visitConfig(Config& c, V& v) {
   v.field("view_margin", pr.view_margin, "", Range{0, 1},
           "a primitive replaces the view-based pipeline's accepted answer only with a fitness higher by this");
   v.field("min_points", pr.min_points, "", Range{20, 1e7}, "smaller clusters are not fitted");
+  v.field("max_width_radii", pr.max_width_radii, "", Range{0, 1000},
+          "a cluster wider (middle principal extent) than this many radii + 2 cm is not fitted to that cylinder; 0 = fit every cluster");
   v.field("fit_iterations", pr.fit_iterations, "", Range{1, 1e6}, "RANSAC hypotheses at most (seed 000 3.4)");
   v.field("fit_threshold", pr.fit_threshold, "", Range{1e-5, 10}, "eq. 8 inlier threshold of the fit (w m + (1 - w) rad)");
   v.field("fit_weight", pr.fit_weight, "", Range{0, 1}, "w of eq. 8 (1 = Euclidean only)");

@@ -6,6 +6,7 @@
 
 #include "objrec/cylinder_fit.hpp"
 #include "objrec/error.hpp"
+#include "objrec/features.hpp"
 #include "objrec/search.hpp"
 #include "stages/stages.hpp"
 
@@ -236,9 +237,12 @@ std::optional<PrimitiveAnswer> matchPrimitives(const ClusterIndices& indices, st
   where.sensor_origin = scene.T_sensor_work.inverse().translation();
   const DepthBuffer depth = sceneDepthFor(scene, where, sc, params.features.voxel_size);
 
+  // How wide the cluster is: a cylinder's cluster is two radii across (PrimitiveParams::max_width_radii).
+  const float width = principalExtents(points, params.shortlist.extent_trim)[1];
   std::vector<PrimitiveAnswer> answers;
   for (const NamedPrimitive* p : primitives) {
     if (p->primitive.shape != PrimitiveShape::Cylinder) continue;  // boxes: not matched yet
+    if (pp.max_width_radii > 0 && width > pp.max_width_radii * p->primitive.radius + 0.02) continue;
     if (auto a = matchCylinder(*p, points, normals, cluster_index, scene, scene_index, depth, where.sensor_origin, inlier, params))
       answers.push_back(std::move(*a));
   }

@@ -253,6 +253,10 @@ struct PrimitiveParams {
   /// view model holds the object's detail (a mug's handle), a primitive only its main shape, which look-alikes share.
   float view_margin = 0.1f;
   int min_points = 60;               ///< smaller clusters are not fitted
+  /// A cluster wider than this many radii + 2 cm (its middle principal extent) is not fitted to that cylinder: a
+  /// cylinder's cluster is 2 radii across, plus a handle and noise. 0 = fit every cluster. It saves the fit on
+  /// boxes, tables and scenes' large clusters; it changes no answer on the rendered objects (README).
+  float max_width_radii = 3.f;
   int fit_iterations = 500;          ///< RANSAC hypotheses at most (seed 000 3.4), 1..1e6
   float fit_threshold = 0.01f;       ///< eq. 8 inlier threshold (w m + (1 - w) rad), > 0
   float fit_weight = 0.9f;           ///< w of eq. 8, 0..1

@@ -5,7 +5,8 @@
 //
 // `--scan` prints what the acceptance thresholds were chosen on (training figures): rendered objects (stereo noise,
 // 0.8 m, 6 views) against cylinders of 30 / 33 / 41 / 50 mm, and 20 generated stereo pipes against their own radius;
-// per shape the highest (non-cylinders) or lowest (cylinders) fitness and score among the fits whose radius matched.
+// per shape the highest (non-cylinders) or lowest (cylinders) fitness and score among the fits whose radius matched,
+// and how many of the fits matched (clusters too wide for a cylinder are not fitted: max_width_radii).
 #include "objrec/cloud_io.hpp"
 #include "objrec/cylinder_fit.hpp"
 #include "objrec/config.hpp"
@@ -80,8 +81,12 @@ int scan() {
         for (float el : {15.f, 45.f})
           e.add(rec.recognize(testing::renderQuery(shape, testing::cameraAt(az, el, 0.8f), "stereo", 3)), tol, !is_cylinder);
     }
-    std::printf("%-18s %-12s %8.3f %8.3f %5d / %d\n", shape.c_str(), is_cylinder ? "cylinder min" : "other max",
-                e.fitness, e.score, e.matched, e.fits);
+    if (e.matched == 0)
+      std::printf("%-18s %-12s %8s %8s %5d / %d\n", shape.c_str(), is_cylinder ? "cylinder min" : "other max", "-", "-",
+                  e.matched, e.fits);
+    else
+      std::printf("%-18s %-12s %8.3f %8.3f %5d / %d\n", shape.c_str(), is_cylinder ? "cylinder min" : "other max",
+                  e.fitness, e.score, e.matched, e.fits);
   }
   SyntheticCylinderParams sp;
   sp.outlier_share = 0;
