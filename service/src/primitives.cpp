@@ -122,6 +122,7 @@ std::optional<PrimitiveAnswer> matchCylinder(const NamedPrimitive& enrolled, con
   fc.common.seed = int(mix(std::uint64_t(pp.seed) * 1000003u + cluster_index) & 0x7fffffff);
   fc.ransac.max_iterations = pp.fit_iterations;
   fc.ransac.min_iterations = std::min(50, pp.fit_iterations);
+  validateCylinderFitConfig(fc);  // within recognition.primitives' ranges it always passes; never hidden below
   CylinderFit fit;
   try {
     fit = fitCylinder(points, normals, CylinderMethod::Ransac, fc, r0);
