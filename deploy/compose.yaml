@@ -21,10 +21,13 @@ services:
       OBJREC_WORKERS: "1"
     volumes:
       - ./cyclonedds-peers.xml:/etc/objrec/cyclonedds-peers.xml:ro
-    command: >
-      bash -c 'cp /demo/models.db /tmp/models.db &&
-               exec /src/objrec/build/service/dds/objrec-service --db /tmp/models.db --domain 0
-                 --workers "$$OBJREC_WORKERS" --service-id "$$(hostname)_$$(od -An -N4 -tx4 /dev/urandom | tr -d " ")"'
+    # one line for bash: a folded YAML block would keep the more-indented lines' breaks
+    command:
+      - bash
+      - -c
+      - >-
+        cp /demo/models.db /tmp/models.db && exec /src/objrec/build/service/dds/objrec-service --db /tmp/models.db
+        --domain 0 --workers "$$OBJREC_WORKERS" --service-id "$$(hostname)_$$(od -An -N4 -tx4 /dev/urandom | tr -d ' ')"
     stop_signal: SIGTERM
     stop_grace_period: 30s
     restart: on-failure
