@@ -13,6 +13,7 @@ PACKAGES=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   valgrind                        # the XCDR2 regression test runs objrec-service under memcheck
+  iproute2                        # the fleet test across network namespaces (ip netns, veth)
   libembree-dev
 )
 # `setup.sh --fuzz` also installs what scripts/fuzz.sh needs (clang with libFuzzer and the sanitizer runtimes);
