@@ -265,6 +265,7 @@ void checkPlyHeader(const std::string& path, const InputLimits& limits) {
   long long vertices = -1;
   bool in_vertex = false, in_element = false, ended = false;
   std::size_t vertex_bytes = 0, vertex_props = 0, header_bytes = line.size() + 1;
+  std::vector<std::pair<std::string, std::string>> vertex_properties;  // (type, name), in order
   const auto scalar = [](const std::string& t) -> std::size_t {
     if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
     if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
@@ -319,6 +320,7 @@ void checkPlyHeader(const std::string& path, const InputLimits& limits) {
         if (in_vertex) {
           vertex_bytes += scalar(words[0]);
           ++vertex_props;
+          vertex_properties.emplace_back(words[0], words[1]);
         }
       }
     } else if (key == "end_header") {
@@ -329,6 +331,25 @@ void checkPlyHeader(const std::string& path, const InputLimits& limits) {
     }
   }
   if (!ended) throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' has no end_header");
+  // PCL packs red, green and blue into one field when it reads blue, at the offset it noted at red: a blue without
+  // the red before it wrote out of range and tripped an assertion in PCL (found by fuzzing). So colours come as
+  // a whole: red, green, blue (or diffuse_red, diffuse_green, diffuse_blue), in that order, each uchar.
+  for (std::size_t i = 0; i < vertex_properties.size(); ++i) {
+    const std::string& name = vertex_properties[i].second;
+    const bool diffuse = name.rfind("diffuse_", 0) == 0;
+    const std::string colour = diffuse ? name.substr(8) : name;
+    if (colour != "red" && colour != "green" && colour != "blue") continue;
+    const std::string prefix = diffuse ? "diffuse_" : "";
+    bool whole = colour == "red" && i + 2 < vertex_properties.size();
+    for (std::size_t k = 0; whole && k < 3; ++k) {
+      const auto& [type, n] = vertex_properties[i + k];
+      whole = n == prefix + (k == 0 ? "red" : k == 1 ? "green" : "blue") && (type == "uchar" || type == "uint8");
+    }
+    if (!whole)
+      throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "': vertex colours must be the uchar properties " + prefix + "red, " +
+                                               prefix + "green, " + prefix + "blue, in that order (property '" + name.substr(0, 30) + "')");
+    i += 2;
+  }
   if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
     throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "': unknown format '" + format + "'");
   if (vertices < 0) throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' has no vertex element");
