@@ -161,7 +161,8 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
   // Eq. 1: share of cluster points with a model point within delta_th.
   double sum_d2 = 0, sum_plane2 = 0;
   int on_surface = 0, never_seen = 0;
-  const float hidden_by = std::max(2.f * voxel_size, 2.f * delta);
+  // How far behind a surface a point counts as hidden by it: for the views' sights here and the sensor's below.
+  const float tolerance = std::max(2.f * voxel_size, 2.f * delta);
   // Consecutive cluster points lie close together: each search starts from the model point the last one found.
   std::uint32_t hint = std::uint32_t(-1);
   for (std::size_t k = 0; k < cluster.cloud.size(); ++k) {
@@ -173,7 +174,7 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
     if (near && d2 <= delta2) {
       ++v.inliers;
       sum_d2 += d2;
-    } else if (!seenByAView(object, x, R_object_work * cluster.cloud.normals[k], params.seen_facing_cos, hidden_by)) {
+    } else if (!seenByAView(object, x, R_object_work * cluster.cloud.normals[k], params.seen_facing_cos, tolerance)) {
       ++never_seen;
     }
     if (!near || d2 > lateral * lateral) continue;
@@ -194,7 +195,6 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
   // The other direction: model points facing the sensor, not hidden by the model itself nor by the scene.
   const Eigen::Isometry3f T_work_object = T_object_work.inverse();
   const Eigen::Matrix3f R = T_work_object.linear();
-  const float tolerance = std::max(2.f * voxel_size, 2.f * delta);
   const float e_tolerance = std::max(2.f * voxel_size, 2.f * on_plane);
   const float e_near = std::hypot(0.75f * voxel_size, on_plane);
   // Facing points with their cells and ranges, located once for the model's z-buffer and the lookups below
