@@ -216,6 +216,10 @@ recognition:
     silhouette_cos: 0.5
     # a model view could have seen a cluster point's surface only if it faced that view's sensor at least this much (|cos| to its ray); for the seen fitness (range 0 .. 1)
     seen_facing_cos: 0.5
+    # a cluster point explains the model's surface only if its normal and the model's agree this much (cos)... (range -1 .. 1)
+    normal_agreement_cos: 0.5
+    # ...up to sign (true: a thin wall's far side, within the inlier distance, explains it too)
+    normal_agreement_unsigned: true
   # The acceptance model (decide_by: calibrated): P(right object) = 1 / (1 + exp(-(bias + sum w_k x_k))) over the winning pose's evidence; refit with objrec-fit-acceptance.
   acceptance:
     # intercept (range -1000 .. 1000)

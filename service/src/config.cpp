@@ -183,6 +183,10 @@ void visitConfig(Config& c, V& v) {
           "unobserved model surface next to cluster surface facing the sensor less than this (|cos| to its ray) is beyond the silhouette, else beyond a cut");
   v.field("seen_facing_cos", sc.seen_facing_cos, "", Range{0, 1},
           "a model view could have seen a cluster point's surface only if it faced that view's sensor at least this much (|cos| to its ray); for the seen fitness");
+  v.field("normal_agreement_cos", sc.normal_agreement_cos, "", Range{-1, 1},
+          "a cluster point explains the model's surface only if its normal and the model's agree this much (cos)...");
+  v.field("normal_agreement_unsigned", sc.normal_agreement_unsigned, "", {},
+          "...up to sign (true: a thin wall's far side, within the inlier distance, explains it too)");
   v.end();
 
   v.begin("acceptance",

@@ -180,7 +180,8 @@ Verification verify(const ClusterFeatures& cluster, const PointIndex& scene_inde
     if (!near || d2 > lateral * lateral) continue;
     const Eigen::Vector3f& nm = object.fused.normals[m];
     const float off = std::abs(nm.dot(x - object.fused.points[m]));
-    if (off <= on_plane && nm.dot(R_object_work * cluster.cloud.normals[k]) > 0.5f) {
+    const float agreement = nm.dot(R_object_work * cluster.cloud.normals[k]);
+    if (off <= on_plane && (params.normal_agreement_unsigned ? std::abs(agreement) : agreement) > params.normal_agreement_cos) {
       ++on_surface;
       sum_plane2 += double(off) * off;
     }

@@ -201,6 +201,13 @@ struct ScoringParams {
   /// sensor at least this much (|cos| to its ray): a sensor samples grazing surface too sparsely to say it is
   /// absent (Evidence::seen_fitness). 0.5 as silhouette_cos: where a sensor stops seeing a surface.
   float seen_facing_cos = 0.5f;
+  /// A cluster point explains the model's surface (Evidence::cluster_explained) only if its normal and the
+  /// nearest model point's agree at least this much (cos of the angle), as well as lying on its tangent plane.
+  float normal_agreement_cos = 0.5f;
+  /// ...up to sign: the two sides of a wall thinner than the normal radius (a spanner, a blade, a cup's rim) lie
+  /// within the inlier distance of each other, so the nearest model point is as often on the far side, whose
+  /// normal points away. With the sign, real meshes' thin parts left 3-8 % of a right object's points unexplained.
+  bool normal_agreement_unsigned = true;
 };
 
 /// The acceptance model (objrec/acceptance.hpp): P(right object) = sigma(bias + weights . features), features in

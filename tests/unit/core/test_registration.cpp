@@ -275,6 +275,37 @@ TEST(Registration, SeenFitnessLeavesOutSurfaceNoModelViewCouldHaveSeen) {
   EXPECT_DOUBLE_EQ(b.evidence.seen_fitness, b.fitness);
 }
 
+TEST(Registration, AThinWallsFarSideExplainsItsPointsToo) {
+  // A spanner 6 mm thick and a cup's wall, enrolled from all round: a wall's two faces lie within the inlier
+  // distance of each other, so a face's cluster point often finds its nearest model point on the far face, whose
+  // normal points the other way. At the true pose those points are on the model all the same.
+  Config config;
+  RecognitionParams p = config.recognition;
+  const auto explained = [&](const char* shape, const ObjectModel& model, const Eigen::Isometry3f& T_camera_object,
+                             bool unsigned_normals) {
+    p.scoring.normal_agreement_unsigned = unsigned_normals;
+    const Described d = describe(renderQuery(shape, T_camera_object), p);
+    return pipeline::verify(d.cluster, *d.scene_index, model, T_camera_object.inverse(), *d.depth, p.scoring,
+                            p.features.voxel_size)
+        .evidence.cluster_explained;
+  };
+  std::vector<ModelViewData> views = renderViews("wrench", 12, p, config.enrolment, 1);
+  for (ModelViewData& v : renderViews("cup", 12, p, config.enrolment, 100)) views.push_back(std::move(v));
+  const auto library = ModelLibrary::build(std::move(views), p, 1);
+  const ObjectModel& wrench = *library->findObject("wrench");
+  const ObjectModel& cup = *library->findObject("cup");
+  const Eigen::Isometry3f wrench_from_below = cameraAt(200.f, -40.f), cup_from_above = cameraAt(300.f, 70.f);
+  const double wrench_own_side = explained("wrench", wrench, wrench_from_below, false);
+  const double wrench_both = explained("wrench", wrench, wrench_from_below, true);
+  EXPECT_GT(wrench_both, wrench_own_side + 0.1);
+  const double cup_own_side = explained("cup", cup, cup_from_above, false);
+  const double cup_both = explained("cup", cup, cup_from_above, true);
+  EXPECT_GT(cup_both, cup_own_side + 0.1);
+  // Either side still has to be there: the cup's points over the spanner's pose are not explained.
+  const double other = explained("cup", wrench, cup_from_above, true);
+  EXPECT_LT(other, 0.3);
+}
+
 TEST(Registration, NearSymmetriesMapMuchOfTheModelOntoItself) {
   const Fixture& f = fixture();
   const RecognitionParams& p = f.config.recognition;
