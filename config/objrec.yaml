@@ -604,6 +604,8 @@ underwater:
       crossover: 0.9
   # optional mask image (255 = the vehicle's own arm) ROI_shape ignores; empty = none
   exclusion_mask: ""
+  # objrec-service: STEREO requests also get their left image's 2-D detections (objrec/image_result/<client>); costs enhancement + ROI_shape per request
+  stereo_left_detections: false
 # DDS settings of every objrec program (objrec_dds).
 dds:
   # DDS Security identity folder made by scripts/make-security.sh (DIR/service, DIR/recognizer, DIR/enroller); relative to this file's folder; "" = off

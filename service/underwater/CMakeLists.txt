@@ -10,6 +10,7 @@ add_library(objrec_underwater
   src/box_pose.cpp
   src/dataset.cpp
   src/frame.cpp
+  src/image_recognition.cpp
   src/image_eval.cpp
   src/underwater_config.cpp
 )

@@ -118,6 +118,10 @@ struct UnderwaterParams {
   MonoCylinderParams cylinder;
   CylinderFitConfig cylinder_fit;
   std::string exclusion_mask;  ///< optional mask image (255 = the vehicle's own arm) excluded from ROI_shape
+  /// objrec-service: STEREO requests also get the 2-D detections of their raw left image (on the client's
+  /// objrec/image_result/<client_id>, for clients that read it). Off by default: it adds enhancement + ROI_shape
+  /// to every stereo request (README "Underwater images", the figures).
+  bool stereo_left_detections = false;
 };
 
 const char* toString(ColourMethod m);

@@ -123,6 +123,8 @@ void visitUnderwaterParams(UnderwaterParams& p, V& v) {
   v.end();
   v.end();
   v.text("exclusion_mask", p.exclusion_mask, "optional mask image (255 = the vehicle's own arm) ROI_shape ignores; empty = none");
+  v.field("stereo_left_detections", p.stereo_left_detections, "", Range{0, 1},
+          "objrec-service: STEREO requests also get their left image's 2-D detections (objrec/image_result/<client>); costs enhancement + ROI_shape per request");
 }
 
 /// Parses a YAML text holding the section's keys under a top-level `underwater:` key (a whole objrec config
