@@ -21,7 +21,7 @@ endif()
 # objrec_dds_images: sensor_msgs Image / CameraInfo <-> objrec_stereo, for stereo and depth requests. Apart from
 # objrec_dds so that the cloud path needs no OpenCV.
 add_library(objrec_dds_images STATIC src/image_convert.cpp)
-target_link_libraries(objrec_dds_images PUBLIC objrec_dds objrec_stereo)
+target_link_libraries(objrec_dds_images PUBLIC objrec_dds objrec_stereo objrec_underwater)
 
 # objrec-service: the recognition service (the one DDS adapter of the recogniser).
 # objrec_service_input: how the service decodes what arrives (image requests -> cloud, enrolment requests ->

@@ -6,6 +6,11 @@
 #include "objrec/dds/convert.hpp"
 #include "objrec/stereo/camera_info.hpp"
 #include "objrec/stereo/image.hpp"
+#include "objrec/underwater/image_recognition.hpp"
+
+#include <Eigen/Core>
+
+#include <string>
 
 namespace objrec::dds {
 
@@ -22,5 +27,28 @@ stereo::CameraInfo fromWire(const CameraInfoMsg& msg);
 void fillImage(ImageMsg& out, const stereo::Image& image, const HeaderMsg& header, Arena& arena);
 /// Fills `out` from `info` (D into `arena`; header.frame_id as given).
 void fillCameraInfo(CameraInfoMsg& out, const stereo::CameraInfo& info, const HeaderMsg& header, Arena& arena);
+
+// ---- one colour image: IMAGE requests, the left image of STEREO requests, ROS 2 /objrec/image ------------------
+
+/// An 8-bit BGR copy of a received image (mono8, mono16, rgb8, bgr8, rgba8, bgra8). Error(InvalidInput) naming
+/// `what` for an empty, truncated (data shorter than height x step) or unknown-encoding image.
+cv::Mat colourImageOf(const ImageMsg& msg, const std::string& what);
+/// The camera matrix [px] of a received camera_info for an image of `image_size`: validated as the stereo code does
+/// (naming the field), Error(InvalidInput) "camera_info WHAT is for WxH images, IMAGE_WHAT is wxh" for another size.
+Eigen::Matrix3d cameraMatrixOf(const CameraInfoMsg& msg, cv::Size image_size, const std::string& what,
+                               const std::string& image_what);
+
+/// The detections, poses and times of `r` into `out`; ids, header, kind, status, message, catalogue version,
+/// queue and service times are the caller's.
+void fillImageResult(ImageResultMsg& out, const underwater::ImageRecognition& r, Arena& arena);
+/// What a result carries. Error(InvalidInput) for an unknown detector or shape name.
+underwater::ImageRecognition fromWire(const ImageResultMsg& msg);
+
+/// vision_msgs/Detection2DArray for ROS 2: `header` copied into the array and every detection; per detection one
+/// hypothesis, class_id = the first primitive whose mono pose is valid (its pose = T_camera_object) or "unknown"
+/// (identity pose), score = the detection's; bbox centre = the inclusive box's centre in pixel-centre coordinates
+/// ((x0 + x1) / 2, (y0 + y1) / 2), size = x1 - x0 + 1 by y1 - y0 + 1 [px], theta 0; id = the detection's index.
+/// An empty array when `r` is null (an image the service could not use).
+void fillDetections2D(Detection2DArrayMsg& out, const HeaderMsg& header, const underwater::ImageRecognition* r, Arena& arena);
 
 }  // namespace objrec::dds

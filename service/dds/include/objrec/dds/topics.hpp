@@ -17,6 +17,8 @@ namespace objrec::dds::topics {
 
 inline const std::string kRequest = "objrec/request";
 inline const std::string kResultPrefix = "objrec/result/";
+/// IMAGE requests' answers (ImageResult_), and the left image's 2-D detections of STEREO requests.
+inline const std::string kImageResultPrefix = "objrec/image_result/";
 inline const std::string kEnrolmentRequest = "objrec/enrolment/request";
 inline const std::string kEnrolmentReplyPrefix = "objrec/enrolment/reply/";
 inline const std::string kCatalogue = "objrec/catalogue";
@@ -33,8 +35,14 @@ inline const std::string kRosRightInfo = "rt/objrec/right/camera_info";
 inline const std::string kRosDepthImage = "rt/objrec/depth/image";            ///< 16UC1 (mm) or 32FC1 (m)
 inline const std::string kRosDepthInfo = "rt/objrec/depth/camera_info";
 inline const std::string kRosDepthIntensity = "rt/objrec/depth/intensity";    ///< optional, registered to the depth
+/// ROS 2 /objrec/image + /objrec/camera_info (optional: without a matched camera_info publisher an image is taken
+/// alone) -> /objrec/detections_2d (vision_msgs Detection2DArray): the underwater 2-D detectors.
+inline const std::string kRosImage = "rt/objrec/image";
+inline const std::string kRosCameraInfo = "rt/objrec/camera_info";
+inline const std::string kRosDetections2d = "rt/objrec/detections_2d";
 
 inline std::string resultTopic(const std::string& client_id) { return kResultPrefix + client_id; }
+inline std::string imageResultTopic(const std::string& client_id) { return kImageResultPrefix + client_id; }
 inline std::string enrolmentReplyTopic(const std::string& client_id) { return kEnrolmentReplyPrefix + client_id; }
 
 /// A client id usable in a topic name: 1..64 characters of [A-Za-z0-9_] (Cyclone refuses "-" in topic names).

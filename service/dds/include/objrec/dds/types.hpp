@@ -21,6 +21,8 @@ using PointFieldMsg = sensor_msgs_msg_dds__PointField_;
 using Detection3DArrayMsg = vision_msgs_msg_dds__Detection3DArray_;
 using Detection3DMsg = vision_msgs_msg_dds__Detection3D_;
 using HypothesisWithPoseMsg = vision_msgs_msg_dds__ObjectHypothesisWithPose_;
+using Detection2DArrayMsg = vision_msgs_msg_dds__Detection2DArray_;
+using Detection2DMsg = vision_msgs_msg_dds__Detection2D_;
 using HeaderMsg = std_msgs_msg_dds__Header_;
 using PoseMsg = geometry_msgs_msg_dds__Pose_;
 using PointMsg = geometry_msgs_msg_dds__Point_;
@@ -38,9 +40,14 @@ using EnrolmentReplyMsg = objrec_msg_dds__EnrolmentReply_;
 using CatalogueMsg = objrec_msg_dds__Catalogue_;
 using CatalogueViewMsg = objrec_msg_dds__CatalogueView_;
 using ServiceStatusMsg = objrec_msg_dds__ServiceStatus_;
+using ImageResultMsg = objrec_msg_dds__ImageResult_;
+using ImageDetectionMsg = objrec_msg_dds__ImageDetection_;
+using MonoPoseMsg = objrec_msg_dds__MonoPose_;
 
 OBJREC_DDS_TYPE_SUPPORT(sensor_msgs_msg_dds__PointCloud2_)
 OBJREC_DDS_TYPE_SUPPORT(vision_msgs_msg_dds__Detection3DArray_)
+OBJREC_DDS_TYPE_SUPPORT(vision_msgs_msg_dds__Detection2DArray_)
+OBJREC_DDS_TYPE_SUPPORT(objrec_msg_dds__ImageResult_)
 OBJREC_DDS_TYPE_SUPPORT(objrec_msg_dds__RecognitionRequest_)
 OBJREC_DDS_TYPE_SUPPORT(objrec_msg_dds__RecognitionResult_)
 OBJREC_DDS_TYPE_SUPPORT(objrec_msg_dds__EnrolmentRequest_)
