@@ -16,6 +16,7 @@
 #include "objrec/dds/dds_config.hpp"
 #include "objrec/error.hpp"
 #include "objrec/stereo/stereo_config.hpp"
+#include "objrec/underwater/underwater_config.hpp"
 
 #include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -140,6 +141,8 @@ int main(int argc, char** argv) {
     o.fleet = objrec::dds::chooseFleetParams(config_path);
     if (!o.dds.security_folder.empty()) spdlog::info("event=security folder={}", o.dds.security_folder);
     // The stereo settings: --stereo-config's `stereo:` section, else --config's (one file can hold everything).
+    // The underwater images' settings: --config's `underwater:` section (the defaults without one).
+    if (!config_path.empty()) o.underwater = objrec::underwater::loadUnderwaterParams(config_path);
     if (!stereo_config_path.empty()) o.stereo = objrec::stereo::loadStereoParams(stereo_config_path);
     else if (!config_path.empty()) o.stereo = objrec::stereo::loadStereoParams(config_path);
     objrec::service::Server server(std::move(o));

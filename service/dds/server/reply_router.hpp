@@ -40,6 +40,18 @@ class ReplyWriters {
     return true;
   }
 
+  /// True when `client_id`'s writer exists and a reader of its topic is matched (the client listens). Creates nothing.
+  bool listening(const std::string& client_id) const {
+    std::shared_ptr<Entry> e;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto it = clients_.find(client_id);
+      if (it == clients_.end()) return false;
+      e = it->second;
+    }
+    return e->writer.matched().current > 0;
+  }
+
   /// Deletes the writers that had no matched reader for at least `idle`.
   void sweep(std::chrono::seconds idle) {
     std::lock_guard<std::mutex> lock(mutex_);

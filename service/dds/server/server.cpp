@@ -19,11 +19,13 @@
 #include "objrec/dds/types.hpp"
 #include "objrec/error.hpp"
 #include "objrec/recognizer.hpp"
+#include "objrec/underwater/image_recognition.hpp"
 
 #include <spdlog/spdlog.h>
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <map>
@@ -63,22 +65,28 @@ constexpr std::size_t kHeldRosJobs = 10;
 enum Tag : dds_attach_t { kStopTag = 1, kRequestTag, kEnrolmentTag, kRosTag, kSubscriptionTag, kRosImageTag, kStatusTag };
 
 // The ROS 2 image topics, in the order of RosImageSet's slots.
-enum ImageSlot { kLeftImage, kRightImage, kDepthImage, kIntensityImage, kImageSlots };
-enum InfoSlot { kLeftInfo, kRightInfo, kDepthInfo, kInfoSlots };
+enum ImageSlot { kLeftImage, kRightImage, kDepthImage, kIntensityImage, kMonoImage, kImageSlots };
+enum InfoSlot { kLeftInfo, kRightInfo, kDepthInfo, kMonoInfo, kInfoSlots };
 const std::string* const kImageTopics[kImageSlots] = {&dds::topics::kRosLeftImage, &dds::topics::kRosRightImage,
-                                                      &dds::topics::kRosDepthImage, &dds::topics::kRosDepthIntensity};
+                                                      &dds::topics::kRosDepthImage, &dds::topics::kRosDepthIntensity,
+                                                      &dds::topics::kRosImage};
 const std::string* const kInfoTopics[kInfoSlots] = {&dds::topics::kRosLeftInfo, &dds::topics::kRosRightInfo,
-                                                    &dds::topics::kRosDepthInfo};
+                                                    &dds::topics::kRosDepthInfo, &dds::topics::kRosCameraInfo};
 
-/// The messages of one stamp from the ROS 2 image topics: a stereo set (left, right and their camera_infos) or
-/// a depth set (depth, its camera_info and, while an intensity publisher is matched, the intensity image).
+/// The messages of one stamp from the ROS 2 image topics: a stereo set (left, right and their camera_infos), a
+/// depth set (depth, its camera_info and, while an intensity publisher is matched, the intensity image) or a mono
+/// set (/objrec/image and, while a camera_info publisher is matched, its camera_info: the 2-D detectors).
 struct RosImageSet {
   bool stereo = true;
+  bool mono = false;             // /objrec/image (stereo is false then)
   bool needs_intensity = false;  // depth: decided when the set completes
+  bool needs_info = false;       // mono: decided when the set completes
   std::optional<dds::Sample<dds::ImageMsg>> images[kImageSlots];
   std::optional<dds::Sample<dds::CameraInfoMsg>> infos[kInfoSlots];
 
+  const char* kind() const { return mono ? "image" : stereo ? "stereo" : "depth"; }
   bool complete() const {
+    if (mono) return images[kMonoImage] && (!needs_info || infos[kMonoInfo]);
     if (stereo) return images[kLeftImage] && images[kRightImage] && infos[kLeftInfo] && infos[kRightInfo];
     return images[kDepthImage] && infos[kDepthInfo] && (!needs_intensity || images[kIntensityImage]);
   }
@@ -87,7 +95,10 @@ struct RosImageSet {
     auto add = [&](bool have, const std::string& topic) {
       if (!have) m += (m.empty() ? "" : ",") + topic;
     };
-    if (stereo) {
+    if (mono) {
+      add(bool(images[kMonoImage]), dds::topics::kRosImage);
+      if (needs_info) add(bool(infos[kMonoInfo]), dds::topics::kRosCameraInfo);
+    } else if (stereo) {
       add(bool(images[kLeftImage]), dds::topics::kRosLeftImage);
       add(bool(infos[kLeftInfo]), dds::topics::kRosLeftInfo);
       add(bool(images[kRightImage]), dds::topics::kRosRightImage);
@@ -100,10 +111,13 @@ struct RosImageSet {
     return m;
   }
   /// A depth set pushed out without its intensity image (a driver that advertises intensity but does not send
-  /// it): recognised from the depth image alone rather than dropped.
-  bool usableWithoutIntensity() const { return !stereo && images[kDepthImage] && infos[kDepthInfo]; }
-  /// The header of the output: the left or the depth image's.
-  const dds::HeaderMsg& header() const { return (*images[stereo ? kLeftImage : kDepthImage])->header; }
+  /// it): recognised from the depth image alone rather than dropped; likewise an image without its camera_info.
+  bool usableWithoutIntensity() const {
+    if (mono) return bool(images[kMonoImage]);
+    return !stereo && images[kDepthImage] && infos[kDepthInfo];
+  }
+  /// The header of the output: the left, the depth or the mono image's.
+  const dds::HeaderMsg& header() const { return (*images[mono ? kMonoImage : stereo ? kLeftImage : kDepthImage])->header; }
 };
 
 /// A recognition to run: a request from objrec's topic, a cloud from the ROS 2 points topic, or a complete set
@@ -170,6 +184,7 @@ struct Server::Impl {
   dds::Topic<dds::CatalogueMsg> catalogue_topic;
   dds::Topic<dds::PointCloud2Msg> ros_points_topic;
   dds::Topic<dds::Detection3DArrayMsg> ros_detections_topic;
+  dds::Topic<dds::Detection2DArrayMsg> ros_detections_2d_topic;
   dds::Topic<dds::ImageMsg> ros_image_topics[kImageSlots];
   dds::Topic<dds::CameraInfoMsg> ros_info_topics[kInfoSlots];
   dds::Reader<dds::EnrolmentRequestMsg> enrolment_reader;
@@ -180,7 +195,9 @@ struct Server::Impl {
   dds::Writer<dds::CatalogueMsg> catalogue_writer;
   Membership membership;  // objrec/status: this instance's announcement, the others' (membership.hpp)
   dds::Writer<dds::Detection3DArrayMsg> ros_writer;
+  dds::Writer<dds::Detection2DArrayMsg> ros_writer_2d;
   ReplyWriters<dds::RecognitionResultMsg> results;
+  ReplyWriters<dds::ImageResultMsg> image_results;  // IMAGE requests; STEREO requests' 2-D detections
   ReplyWriters<dds::EnrolmentReplyMsg> enrolment_replies;
   std::mutex stop_mutex;  // guards stop_condition between requestStop() and its deletion at shutdown
   dds::GuardCondition stop_condition;
@@ -198,6 +215,7 @@ struct Server::Impl {
   // The ROS 2 image sets waiting for their last message (dispatcher thread only).
   ExactTimeSync<RosImageSet> stereo_sync{options.ros_pending_sets, [this](const Stamp& t, const RosImageSet& s) { onDrop(t, s); }};
   ExactTimeSync<RosImageSet> depth_sync{options.ros_pending_sets, [this](const Stamp& t, const RosImageSet& s) { onDrop(t, s); }};
+  ExactTimeSync<RosImageSet> mono_sync{options.ros_pending_sets, [this](const Stamp& t, const RosImageSet& s) { onDrop(t, s); }};
   // ROS 2 clouds and image sets that came during fleet.join_wait_ms: recognised once it ends if no other instance
   // showed up (a lone instance answers its first messages late rather than not at all), dropped otherwise.
   std::vector<Job> held_ros;
@@ -207,8 +225,9 @@ struct Server::Impl {
       ros_image_sets{0}, ros_image_sets_dropped{0};
   std::atomic<std::uint32_t> in_flight{0};
   LatencyStats latency;
-  // How long recent recognitions took once started, per input kind (POINT_CLOUD, STEREO, DEPTH): admission.
-  LatencyStats work_ms[3] = {LatencyStats(std::max<std::size_t>(1, options.admission_window)),
+  // How long recent recognitions took once started, per input kind (POINT_CLOUD, STEREO, DEPTH, IMAGE): admission.
+  LatencyStats work_ms[4] = {LatencyStats(std::max<std::size_t>(1, options.admission_window)),
+                             LatencyStats(std::max<std::size_t>(1, options.admission_window)),
                              LatencyStats(std::max<std::size_t>(1, options.admission_window)),
                              LatencyStats(std::max<std::size_t>(1, options.admission_window))};
 
@@ -218,6 +237,7 @@ struct Server::Impl {
         store(options.db_path, options.config, options.create_db),
         image_input(options.stereo, worldCropBox(options.config)),
         results(participant, dds::topics::kResultPrefix, options.max_clients),
+        image_results(participant, dds::topics::kImageResultPrefix, options.max_clients),
         enrolment_replies(participant, dds::topics::kEnrolmentReplyPrefix, options.max_clients),
         jobs(options.queue_capacity) {}
 
@@ -239,7 +259,7 @@ struct Server::Impl {
   void onDrop(const Stamp& t, const RosImageSet& s) {
     ++ros_image_sets_dropped;
     spdlog::warn("event=ros_images_dropped kind={} stamp={}.{:09d} missing={}: incomplete set, newer sets arrived",
-                 s.stereo ? "stereo" : "depth", t.sec, t.nanosec, s.missing());
+                 s.kind(), t.sec, t.nanosec, s.missing());
   }
   void onSubscriptions();
   void publishStatus();
@@ -252,6 +272,16 @@ struct Server::Impl {
   void reply(const dds::RecognitionRequestMsg& req, WireStatus status, const std::string& message,
              const RecognitionOutput* output, Clock::time_point received, double queue_ms);
   void publishDetections(const dds::HeaderMsg& header, const RecognitionOutput* output);
+  // 2-D detections in one colour image (IMAGE requests, STEREO requests' left image, the ROS 2 image topic)
+  underwater::ImageRecognition recognizeImage(const dds::ImageMsg& image, const dds::CameraInfoMsg* info,
+                                              const std::vector<std::string>& candidates, std::string& poses_note) const;
+  void processImageRequest(const dds::RecognitionRequestMsg& req, Clock::time_point received);
+  void stereoDetections2d(const dds::RecognitionRequestMsg& req, Clock::time_point received, double queue_ms);
+  void imageReply(const dds::RecognitionRequestMsg& req, std::uint8_t kind, WireStatus status, const std::string& message,
+                  const underwater::ImageRecognition* output, const std::string& poses_note, Clock::time_point received,
+                  double queue_ms, bool count = true);
+  void processRosMono(const RosImageSet& set);
+  void publishDetections2d(const dds::HeaderMsg& header, const underwater::ImageRecognition* output);
   // enrolment
   void enrolmentLoop();
   void processEnrolment(const dds::EnrolmentRequestMsg& req, Clock::time_point received);
@@ -312,9 +342,11 @@ void Server::Impl::start() {
   if (options.ros) {
     ros_points_topic = dds::Topic<dds::PointCloud2Msg>(participant, dds::topics::kRosPoints, xcdr1);
     ros_detections_topic = dds::Topic<dds::Detection3DArrayMsg>(participant, dds::topics::kRosDetections);
+    ros_detections_2d_topic = dds::Topic<dds::Detection2DArrayMsg>(participant, dds::topics::kRosDetections2d);
     dds::Qos q;
     dds::topics::rosDefaultQos(q);
     ros_writer = dds::Writer<dds::Detection3DArrayMsg>(participant, ros_detections_topic, q);
+    ros_writer_2d = dds::Writer<dds::Detection2DArrayMsg>(participant, ros_detections_2d_topic, q);
     // rmw_cyclonedds writes XCDR1: the readers say so, and match no writer that announces XCDR2.
     dds::Qos rq;
     dds::topics::rosDefaultQos(rq);
@@ -374,7 +406,8 @@ void Server::Impl::start() {
                options.service_id, dds::fleet::instancePartition(options.service_id), options.dds.domain_id, options.db_path, store.library()->catalogueVersion(),
                store.library()->objects().size(), options.workers, options.queue_capacity, params.threads,
                options.ros ? "rt/objrec/points,rt/objrec/{left,right}/{image_raw,camera_info},"
-                             "rt/objrec/depth/{image,camera_info,intensity}->rt/objrec/detections"
+                             "rt/objrec/depth/{image,camera_info,intensity}->rt/objrec/detections;"
+                             "rt/objrec/{image,camera_info}->rt/objrec/detections_2d"
                            : "off");
 }
 
@@ -389,6 +422,7 @@ void Server::Impl::run() {
     if (now >= next_status) {
       publishStatus();
       results.sweep(options.client_idle);
+      image_results.sweep(options.client_idle);
       enrolment_replies.sweep(options.client_idle);
       // At least every fleet.heartbeat_ms: the others take a silent instance's paths over after takeover_ms.
       next_status = now + std::min(options.status_period, std::chrono::milliseconds(std::max(1, options.fleet.heartbeat_ms)));
@@ -440,7 +474,9 @@ void Server::Impl::onRequests() {
     spdlog::debug("event=request request_id={} client_id={} width={} height={} bytes={} deadline_ms={}",
                   dds::str(req.request_id), dds::str(req.client_id), req.cloud.width, req.cloud.height,
                   req.cloud.data._length, req.options.deadline_ms);
-    results.ensure(dds::str(req.client_id));  // so the reply writer exists before the worker needs it
+    // So that the reply writer exists before the worker needs it.
+    if (req.input_kind == objrec_msg_dds__InputKind_Constants_IMAGE) image_results.ensure(dds::str(req.client_id));
+    else results.ensure(dds::str(req.client_id));
     if (!jobs.tryPush(job)) {
       const auto& r = **job.request;
       reply(r, WireStatus::Overloaded,
@@ -478,43 +514,53 @@ void Server::Impl::onRosClouds() {
 void Server::Impl::onRosImages() {
   auto stampOf = [](const dds::HeaderMsg& h) { return Stamp{h.stamp.sec, h.stamp.nanosec}; };
   const bool intensity_matched = ros_image_readers[kIntensityImage].matched().current > 0;
+  const bool mono_info_matched = ros_info_readers[kMonoInfo].matched().current > 0;
   auto complete = [&](RosImageSet& s) {
-    if (!s.stereo) s.needs_intensity = intensity_matched;
+    if (s.mono) s.needs_info = mono_info_matched;
+    else if (!s.stereo) s.needs_intensity = intensity_matched;
     return s.complete();
   };
   auto usable = [](const RosImageSet& s) { return s.usableWithoutIntensity(); };
   for (int i = 0; i < kImageSlots; ++i) {
-    const bool stereo = i == kLeftImage || i == kRightImage;
+    const bool stereo = i == kLeftImage || i == kRightImage, mono = i == kMonoImage;
+    auto& sync = mono ? mono_sync : stereo ? stereo_sync : depth_sync;
     for (;;) {
       dds::Sample<dds::ImageMsg> m;
       if (!ros_image_readers[i].takeValid(m)) break;
       const Stamp t = stampOf(m->header);
       auto fill = [&](RosImageSet& s) {
         s.stereo = stereo;
+        s.mono = mono;
         s.images[i] = std::move(m);  // a repeated stamp replaces the earlier message
       };
-      for (RosImageSet& set : (stereo ? stereo_sync : depth_sync).add(t, fill, complete, usable))
+      for (RosImageSet& set : sync.add(t, fill, complete, usable))
         queueRosImages(std::move(set));
     }
   }
   for (int i = 0; i < kInfoSlots; ++i) {
-    const bool stereo = i != kDepthInfo;
+    const bool mono = i == kMonoInfo, stereo = i == kLeftInfo || i == kRightInfo;
+    auto& sync = mono ? mono_sync : stereo ? stereo_sync : depth_sync;
     for (;;) {
       dds::Sample<dds::CameraInfoMsg> m;
       if (!ros_info_readers[i].takeValid(m)) break;
       const Stamp t = stampOf(m->header);
       auto fill = [&](RosImageSet& s) {
         s.stereo = stereo;
+        s.mono = mono;
         s.infos[i] = std::move(m);
       };
-      for (RosImageSet& set : (stereo ? stereo_sync : depth_sync).add(t, fill, complete, usable))
+      for (RosImageSet& set : sync.add(t, fill, complete, usable))
         queueRosImages(std::move(set));
     }
   }
 }
 
 void Server::Impl::queueRosImages(RosImageSet set) {
-  if (!set.complete()) {
+  if (!set.complete() && set.mono) {
+    const auto& h = set.header();
+    spdlog::warn("event=ros_image_without_camera_info stamp={}.{:09d}: its {} never came, detecting without poses",
+                 h.stamp.sec, h.stamp.nanosec, dds::topics::kRosCameraInfo);
+  } else if (!set.complete()) {
     const auto& h = set.header();
     spdlog::warn("event=ros_depth_without_intensity stamp={}.{:09d}: its {} image never came, recognising the depth "
                  "image alone", h.stamp.sec, h.stamp.nanosec, dds::topics::kRosDepthIntensity);
@@ -554,10 +600,11 @@ void Server::Impl::releaseHeldRos(Clock::time_point now) {
 void Server::Impl::queueRosJob(Job job) {
   if (jobs.tryPush(job)) return;
   const dds::HeaderMsg& h = job.ros_cloud ? (*job.ros_cloud)->header : job.ros_images->header();
-  const char* kind = job.ros_cloud ? "cloud" : job.ros_images->stereo ? "stereo" : "depth";
+  const char* kind = job.ros_cloud ? "cloud" : job.ros_images->kind();
   spdlog::warn("event=ros_overloaded kind={} frame_id={} stamp={}.{:09d}: queue full, answering with no detections", kind,
                dds::str(h.frame_id), h.stamp.sec, h.stamp.nanosec);
-  publishDetections(h, nullptr);
+  if (job.ros_images && job.ros_images->mono) publishDetections2d(h, nullptr);
+  else publishDetections(h, nullptr);
 }
 
 void Server::Impl::onSubscriptions() {
@@ -573,6 +620,8 @@ void Server::Impl::onSubscriptions() {
       const auto* ep = static_cast<const dds_builtintopic_endpoint_t*>(buf[i]);
       const std::string topic = dds::str(ep->topic_name);
       if (topic.rfind(dds::topics::kResultPrefix, 0) == 0) results.ensure(topic.substr(dds::topics::kResultPrefix.size()));
+      else if (topic.rfind(dds::topics::kImageResultPrefix, 0) == 0)
+        image_results.ensure(topic.substr(dds::topics::kImageResultPrefix.size()));
       else if (topic.rfind(dds::topics::kEnrolmentReplyPrefix, 0) == 0)
         enrolment_replies.ensure(topic.substr(dds::topics::kEnrolmentReplyPrefix.size()));
     }
@@ -624,6 +673,7 @@ void Server::Impl::process(Job& job) {
   try {
     if (job.request) processRequest(**job.request, job.received);
     else if (job.ros_cloud) processRosCloud(**job.ros_cloud);
+    else if (job.ros_images && job.ros_images->mono) processRosMono(*job.ros_images);
     else if (job.ros_images) processRosImages(*job.ros_images);
   } catch (const std::exception& e) {
     // Only a failed reply write gets here (processRequest answers every error itself): log it and go on.
@@ -632,6 +682,7 @@ void Server::Impl::process(Job& job) {
 }
 
 void Server::Impl::processRequest(const dds::RecognitionRequestMsg& req, Clock::time_point received) {
+  if (req.input_kind == objrec_msg_dds__InputKind_Constants_IMAGE) return processImageRequest(req, received);
   const auto started_at = Clock::now();
   const double queue_ms = msBetween(received, started_at);
   WireStatus status = WireStatus::InternalError;
@@ -646,7 +697,7 @@ void Server::Impl::processRequest(const dds::RecognitionRequestMsg& req, Clock::
     // ... nor, while others wait, one with less time left than a recognition takes (ServerOptions::
     // admission_window): its worker goes to a request that can still be answered in time. The 90th percentile,
     // not the median: a request started with the median left aborts half-way about as often as it finishes.
-    LatencyStats* kind_ms = req.input_kind < 3 ? &work_ms[req.input_kind] : nullptr;
+    LatencyStats* kind_ms = req.input_kind < 4 ? &work_ms[req.input_kind] : nullptr;
     if (options.deadline && kind_ms && this->options.admission_window > 0 && jobs.size() > 0 && kind_ms->size() >= 4) {
       const double typical = kind_ms->quantile(0.9), left = msBetween(started_at, *options.deadline);
       if (left < typical)
@@ -686,11 +737,19 @@ void Server::Impl::processRequest(const dds::RecognitionRequestMsg& req, Clock::
     message = std::string("unexpected error: ") + e.what();
     output.reset();
   }
+  // With underwater.stereo_left_detections, the left image's 2-D detections go first, to a client that listens
+  // for them (objrec::Client does; clients from before IMAGE requests do not, and cost nothing).
+  if (req.input_kind == objrec_msg_dds__InputKind_Constants_STEREO && output && this->options.underwater.stereo_left_detections &&
+      image_results.listening(dds::str(req.client_id)))
+    stereoDetections2d(req, received, queue_ms);
   reply(req, status, message, output ? &*output : nullptr, received, queue_ms);
 }
 
 void Server::Impl::reply(const dds::RecognitionRequestMsg& req, WireStatus status, const std::string& message,
                          const RecognitionOutput* output, Clock::time_point received, double queue_ms) {
+  // An IMAGE request is answered on the client's image result topic, with every status (OVERLOADED, shutdown...).
+  if (req.input_kind == objrec_msg_dds__InputKind_Constants_IMAGE)
+    return imageReply(req, req.input_kind, status, message, nullptr, "", received, queue_ms);
   dds::Arena arena;
   dds::RecognitionResultMsg r{};
   r.request_id = arena.str(dds::str(req.request_id));
@@ -783,6 +842,189 @@ void Server::Impl::processRosImages(const RosImageSet& set) {
     output.reset();
   }
   publishDetections(header, output ? &*output : nullptr);
+}
+
+// ---- 2-D detections in one colour image -------------------------------------------------------------------
+
+underwater::ImageRecognition Server::Impl::recognizeImage(const dds::ImageMsg& image, const dds::CameraInfoMsg* info,
+                                                          const std::vector<std::string>& candidates,
+                                                          std::string& poses_note) const {
+  // 1. The image, and the camera matrix of its camera_info (same size), both checked.
+  const cv::Mat bgr = dds::colourImageOf(image, "image");
+  std::optional<Eigen::Matrix3d> K;
+  if (info) K = dds::cameraMatrixOf(*info, bgr.size(), "camera_infos[0]", "images[0]");
+  // 2. The primitives to pose: the library's, or those the request names (each must be a primitive).
+  const auto library = store.library();
+  std::vector<NamedPrimitive> primitives;
+  if (candidates.empty()) {
+    primitives = library->primitives();
+  } else {
+    for (const auto& name : candidates) {
+      auto it = std::find_if(library->primitives().begin(), library->primitives().end(),
+                             [&](const NamedPrimitive& p) { return p.object == name; });
+      if (it != library->primitives().end()) primitives.push_back(*it);
+      else if (library->findObject(name))
+        throw Error(ErrorCode::InvalidInput, "candidate_objects: '" + name +
+                                                 "' is view-based, not a primitive: a pose from one image needs a cylinder or a box");
+      else throw Error(ErrorCode::NotFound, "candidate_objects: unknown object '" + name + "'");
+    }
+  }
+  poses_note = !K ? "no camera_info: a pose from one image needs the camera matrix"
+               : primitives.empty() ? "the service's model database holds no primitive (objrec-enroll add-primitive)"
+                                    : "";
+  // 3. Enhancement + ROI_shape, the mono poses (objrec_underwater, the library call objrec-recognize --image makes).
+  const std::string& excl_path = options.underwater.exclusion_mask;
+  const cv::Mat excl = excl_path.empty() ? cv::Mat() : underwater::readMaskImage(excl_path, bgr.size(), "exclusion mask");
+  return underwater::recognizeImage(bgr, options.underwater, underwater::DetectorKind::Shape, excl, primitives, K);
+}
+
+void Server::Impl::processImageRequest(const dds::RecognitionRequestMsg& req, Clock::time_point received) {
+  const auto started_at = Clock::now();
+  const double queue_ms = msBetween(received, started_at);
+  WireStatus status = WireStatus::InternalError;
+  std::string message, poses_note;
+  std::optional<underwater::ImageRecognition> output;
+  LatencyStats& kind_ms = work_ms[objrec_msg_dds__InputKind_Constants_IMAGE];
+  try {
+    const RequestOptions options = dds::fromWire(req.options, received);
+    if (options.deadline && started_at >= *options.deadline)
+      throw Error(ErrorCode::Timeout, "deadline of " + std::to_string(req.options.deadline_ms) +
+                                          " ms passed before a worker was free (queued " + std::to_string(int(queue_ms)) + " ms)");
+    if (options.deadline && this->options.admission_window > 0 && jobs.size() > 0 && kind_ms.size() >= 4) {
+      const double typical = kind_ms.quantile(0.9), left = msBetween(started_at, *options.deadline);
+      if (left < typical)
+        throw Error(ErrorCode::Timeout, "deadline of " + std::to_string(req.options.deadline_ms) + " ms: " +
+                                            std::to_string(int(left)) + " ms left, less than recent image requests take (p90 " +
+                                            std::to_string(int(typical)) + " ms) while others wait; not started");
+    }
+    if (req.images._length != 1)
+      throw Error(ErrorCode::InvalidInput, "an IMAGE request needs images = [colour image], got " +
+                                               std::to_string(req.images._length) + " images");
+    if (req.camera_infos._length > 1)
+      throw Error(ErrorCode::InvalidInput, "an IMAGE request takes camera_infos = [] or [its camera], got " +
+                                               std::to_string(req.camera_infos._length));
+    output = recognizeImage(req.images._buffer[0], req.camera_infos._length ? &req.camera_infos._buffer[0] : nullptr,
+                            options.candidate_objects, poses_note);
+    if (options.deadline && Clock::now() > *options.deadline)
+      throw Error(ErrorCode::Timeout, "the detections were ready " +
+                                          std::to_string(int(msBetween(*options.deadline, Clock::now()))) +
+                                          " ms after the deadline of " + std::to_string(req.options.deadline_ms) + " ms");
+    status = output->detections.empty() ? WireStatus::NoMatch : WireStatus::Ok;
+    kind_ms.add(msBetween(started_at, Clock::now()));
+  } catch (const Error& e) {
+    status = dds::recognitionStatusFor(e.code());
+    message = e.what();
+    output.reset();
+  } catch (const std::bad_alloc&) {
+    status = WireStatus::InternalError;
+    message = "out of memory while processing the request";
+    output.reset();
+  } catch (const std::exception& e) {
+    status = WireStatus::InternalError;
+    message = std::string("unexpected error: ") + e.what();
+    output.reset();
+  }
+  imageReply(req, req.input_kind, status, message, output ? &*output : nullptr, poses_note, received, queue_ms);
+}
+
+void Server::Impl::stereoDetections2d(const dds::RecognitionRequestMsg& req, Clock::time_point received, double queue_ms) {
+  // The raw left image as sent, its camera_info for the poses; a failure here is reported on the image topic
+  // only (the recognition result stands).
+  WireStatus status = WireStatus::InternalError;
+  std::string message, poses_note;
+  std::optional<underwater::ImageRecognition> output;
+  try {
+    const RequestOptions options = dds::fromWire(req.options, received);
+    if (req.images._length < 1 || req.camera_infos._length < 1)
+      throw Error(ErrorCode::InvalidInput, "a STEREO request needs images = [left, right] and camera_infos = [left, right]");
+    // Only the primitives among the candidates are posed (the others are view-based objects of the 3-D search).
+    std::vector<std::string> candidates;
+    const auto library = store.library();
+    for (const auto& name : options.candidate_objects)
+      for (const auto& p : library->primitives())
+        if (p.object == name) candidates.push_back(name);
+    const bool none = !options.candidate_objects.empty() && candidates.empty();
+    output = recognizeImage(req.images._buffer[0], none ? nullptr : &req.camera_infos._buffer[0], candidates, poses_note);
+    if (none) poses_note = "no primitive among the request's candidate objects";
+    status = output->detections.empty() ? WireStatus::NoMatch : WireStatus::Ok;
+  } catch (const Error& e) {
+    status = dds::recognitionStatusFor(e.code());
+    message = e.what();
+    output.reset();
+  } catch (const std::exception& e) {
+    status = WireStatus::InternalError;
+    message = std::string("unexpected error: ") + e.what();
+    output.reset();
+  }
+  imageReply(req, req.input_kind, status, message, output ? &*output : nullptr, poses_note, received, queue_ms, false);
+}
+
+void Server::Impl::imageReply(const dds::RecognitionRequestMsg& req, std::uint8_t kind, WireStatus status,
+                              const std::string& message, const underwater::ImageRecognition* output,
+                              const std::string& poses_note, Clock::time_point received, double queue_ms, bool count) {
+  dds::Arena arena;
+  dds::ImageResultMsg r{};
+  r.request_id = arena.str(dds::str(req.request_id));
+  r.client_id = arena.str(dds::str(req.client_id));
+  r.header = dds::copyHeader(req.header, arena);
+  r.input_kind = kind;
+  r.status = std::uint8_t(status);
+  r.message = arena.str(message);
+  r.catalogue_version = store.library()->catalogueVersion();
+  r.detector = arena.str(underwater::toString(underwater::DetectorKind::Shape));
+  if (output) dds::fillImageResult(r, *output, arena);
+  r.poses_note = arena.str(poses_note);
+  r.queue_ms = queue_ms;
+  r.service_ms = msBetween(received, Clock::now());
+
+  const std::string client = dds::str(req.client_id);
+  const bool sent = image_results.send(client, r);
+  const bool ok = status == WireStatus::Ok || status == WireStatus::NoMatch;
+  if (count) {
+    (ok && sent ? served : failed)++;
+    if (status == WireStatus::Overloaded) ++overloaded;
+    if (status == WireStatus::DeadlineExceeded) ++deadline_exceeded;
+    if (status == WireStatus::InvalidInput) ++invalid_input;
+    if (ok) latency.add(r.service_ms);
+  }
+  if (!sent)
+    spdlog::error("event=unanswerable request_id={} client_id='{}' status={}: no image result topic for this client id",
+                  dds::str(req.request_id), client, dds::toString(status));
+  else if (ok)
+    spdlog::info("event=image_reply request_id={} client_id={} kind={} status={} detections={} queue_ms={:.1f} "
+                 "service_ms={:.1f}",
+                 dds::str(req.request_id), client, kind == objrec_msg_dds__InputKind_Constants_IMAGE ? "image" : "stereo_left",
+                 dds::toString(status), output ? output->detections.size() : 0, queue_ms, r.service_ms);
+  else
+    spdlog::warn("event=image_reply request_id={} client_id={} status={} message=\"{}\" queue_ms={:.1f} service_ms={:.1f}",
+                 dds::str(req.request_id), client, dds::toString(status), message, queue_ms, r.service_ms);
+}
+
+void Server::Impl::processRosMono(const RosImageSet& set) {
+  ++ros_image_sets;
+  const dds::HeaderMsg& header = set.header();
+  std::optional<underwater::ImageRecognition> output;
+  try {
+    std::string note;
+    const dds::CameraInfoMsg* info = set.infos[kMonoInfo] ? &**set.infos[kMonoInfo] : nullptr;
+    output = recognizeImage(**set.images[kMonoImage], info, {}, note);
+    spdlog::info("event=ros_detections_2d frame_id={} stamp={}.{:09d} detections={} ms={:.1f}", dds::str(header.frame_id),
+                 header.stamp.sec, header.stamp.nanosec, output->detections.size(),
+                 output->ms_enhance + output->ms_detect + output->ms_poses);
+  } catch (const std::exception& e) {
+    // An unusable image or camera_info gets an empty Detection2DArray; the service goes on.
+    spdlog::warn("event=ros_bad_image frame_id={} stamp={}.{:09d} message=\"{}\"", dds::str(header.frame_id),
+                 header.stamp.sec, header.stamp.nanosec, e.what());
+    output.reset();
+  }
+  publishDetections2d(header, output ? &*output : nullptr);
+}
+
+void Server::Impl::publishDetections2d(const dds::HeaderMsg& header, const underwater::ImageRecognition* output) {
+  dds::Arena arena;
+  dds::Detection2DArrayMsg d{};
+  dds::fillDetections2D(d, header, output, arena);
+  ros_writer_2d.write(d);
 }
 
 void Server::Impl::publishDetections(const dds::HeaderMsg& header, const RecognitionOutput* output) {
@@ -935,7 +1177,8 @@ void Server::Impl::shutdown() {
     for (auto& job : jobs.drain()) {
       if (job.request) reply(**job.request, WireStatus::Overloaded, bye, nullptr, job.received, 0.0);
       if (job.ros_cloud) publishDetections((*job.ros_cloud)->header, nullptr);
-      if (job.ros_images) publishDetections(job.ros_images->header(), nullptr);
+      if (job.ros_images && job.ros_images->mono) publishDetections2d(job.ros_images->header(), nullptr);
+      else if (job.ros_images) publishDetections(job.ros_images->header(), nullptr);
     }
     held_ros.clear();  // never queued: this instance had not started to serve the ROS 2 topics
     for (auto& job : enrolment_jobs.drain()) enrolmentReply(*job.request, WireStatus::Overloaded, bye, nullptr, job.received);
@@ -958,8 +1201,10 @@ void Server::Impl::shutdown() {
     publishStatus();
     // 4. Replies are only delivered once acknowledged; deleting the writers earlier could lose them.
     results.waitForAcks(std::chrono::milliseconds(2000));
+    image_results.waitForAcks(std::chrono::milliseconds(1000));
     enrolment_replies.waitForAcks(std::chrono::milliseconds(1000));
     if (ros_writer) ros_writer.waitForAcks(std::chrono::milliseconds(500));
+    if (ros_writer_2d) ros_writer_2d.waitForAcks(std::chrono::milliseconds(500));
   } catch (const std::exception& e) {
     spdlog::error("event=shutdown_error what=\"{}\"", e.what());
   }
@@ -978,8 +1223,10 @@ void Server::Impl::shutdown() {
   for (auto& c : ros_image_conditions) c = dds::ReadCondition();
   subscription_condition = dds::ReadCondition();
   results.clear();
+  image_results.clear();
   enrolment_replies.clear();
   ros_writer = {};
+  ros_writer_2d = {};
   membership.close();
   catalogue_writer = {};
   subscription_reader.reset();
@@ -988,6 +1235,7 @@ void Server::Impl::shutdown() {
   for (auto& r : ros_info_readers) r = {};
   enrolment_reader = {};
   ros_detections_topic = {};
+  ros_detections_2d_topic = {};
   ros_points_topic = {};
   for (auto& t : ros_image_topics) t = {};
   for (auto& t : ros_info_topics) t = {};

@@ -11,7 +11,13 @@
 //   in   rt/objrec/depth/{image,camera_info,intensity}      sensor_msgs Image / CameraInfo: a depth set per stamp
 //                                       (the ROS 2 topics: read by every instance, recognised only by the one that
 //                                       serves the unaddressed request path, membership.hpp)
+//   in   rt/objrec/{image,camera_info}  sensor_msgs Image (+ CameraInfo of the same stamp while one is published):
+//                                       the underwater 2-D detectors (ROI_shape), mono poses of enrolled primitives
 //   out  rt/objrec/detections           vision_msgs Detection3DArray (ROS 2 /objrec/detections), one per cloud or set
+//   out  rt/objrec/detections_2d        vision_msgs Detection2DArray (ROS 2 /objrec/detections_2d), one per image
+//   out  objrec/image_result/<client_id>  ImageResult_: IMAGE requests' answers (every status), and the raw left
+//                                       image's 2-D detections of STEREO requests to a client that reads this topic
+//                                       (written before the request's RecognitionResult_)
 //   out  objrec/catalogue               Catalogue_ per object (TRANSIENT_LOCAL)
 //   out  objrec/status                  ServiceStatus_ every status_period and at least every fleet.heartbeat_ms
 //                                       (TRANSIENT_LOCAL, depth 1); the other instances' statuses are read too
@@ -32,6 +38,7 @@
 #include "objrec/dds/settings.hpp"
 #include "objrec/params.hpp"
 #include "objrec/stereo/params.hpp"
+#include "objrec/underwater/params.hpp"
 
 #include <chrono>
 #include <cstddef>
@@ -45,6 +52,7 @@ struct ServerOptions {
   bool create_db = false;          ///< create an empty database when the file does not exist
   Config config;                   ///< recognition and enrolment parameters (config.hpp)
   stereo::StereoParams stereo;     ///< STEREO / DEPTH requests and the ROS 2 image topics (stereo_config.hpp)
+  underwater::UnderwaterParams underwater;  ///< IMAGE requests, STEREO requests' left image, /objrec/image (the config's underwater:)
   dds::DdsSettings dds;            ///< domain, network interface, Cyclone buffers
   int workers = 0;                 ///< recognition threads; 0 = one per hardware thread
   std::size_t queue_capacity = 16; ///< requests waiting for a worker, at most
