@@ -90,6 +90,7 @@ EOF
   # which is what a multi-megabyte sample can afford.
   topic_rule "objrec/request" SIGN ENCRYPT
   topic_rule "objrec/result/*" SIGN ENCRYPT
+  topic_rule "objrec/image_result/*" SIGN ENCRYPT
   # The ROS 2 topics (rt/objrec/...) and anything else.
   topic_rule "*" SIGN ENCRYPT
   cat <<EOF
@@ -145,9 +146,9 @@ EOF
 
 ROS_TOPICS="rt/objrec/*"
 make_identity service "objrec/* $ROS_TOPICS" "objrec/* $ROS_TOPICS"
-make_identity recognizer "objrec/request $ROS_TOPICS" "objrec/result/* objrec/catalogue objrec/status $ROS_TOPICS"
+make_identity recognizer "objrec/request $ROS_TOPICS" "objrec/result/* objrec/image_result/* objrec/catalogue objrec/status $ROS_TOPICS"
 make_identity enroller "objrec/request objrec/enrolment/request $ROS_TOPICS" \
-  "objrec/result/* objrec/enrolment/reply/* objrec/catalogue objrec/status $ROS_TOPICS"
+  "objrec/result/* objrec/image_result/* objrec/enrolment/reply/* objrec/catalogue objrec/status $ROS_TOPICS"
 chmod 755 "$DIR"
 
 echo "make-security.sh: $DIR/{service,recognizer,enroller} (CAs in $DIR/ca: keep permissions_ca.key offline)"

@@ -4,7 +4,7 @@
 # header has no DDS types.
 add_library(objrec_client STATIC src/client.cpp)
 target_include_directories(objrec_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(objrec_client PUBLIC objrec_core objrec_stereo PRIVATE objrec_dds objrec_dds_images spdlog::spdlog Threads::Threads)
+target_link_libraries(objrec_client PUBLIC objrec_core objrec_stereo objrec_underwater PRIVATE objrec_dds objrec_dds_images spdlog::spdlog Threads::Threads)
 # ServiceStatusInfo is objrec_dds's plain ServiceStatus (service_status.hpp, no DDS types): its headers only.
 target_include_directories(objrec_client PUBLIC $<TARGET_PROPERTY:objrec_dds,INTERFACE_INCLUDE_DIRECTORIES>)
 

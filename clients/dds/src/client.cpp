@@ -81,7 +81,7 @@ std::string generatedClientId() {
 }
 
 // Waitset tags.
-enum Tag : dds_attach_t { kWake = 1, kResults, kEnrolmentReplies, kMatched, kStatuses };
+enum Tag : dds_attach_t { kWake = 1, kResults, kEnrolmentReplies, kMatched, kStatuses, kImageResults };
 
 namespace fleet = dds::fleet;
 
@@ -137,6 +137,8 @@ struct Client::Impl {
   dds::Topic<dds::EnrolmentRequestMsg> enrolment_topic;
   dds::Topic<dds::EnrolmentReplyMsg> enrolment_reply_topic;
   dds::Reader<dds::RecognitionResultMsg> result_reader;
+  dds::Topic<dds::ImageResultMsg> image_result_topic;
+  dds::Reader<dds::ImageResultMsg> image_result_reader;  // IMAGE requests; STEREO requests' 2-D detections
   dds::Reader<dds::EnrolmentReplyMsg> enrolment_reply_reader;
   dds::Writer<dds::RecognitionRequestMsg> request_writer;
   dds::Writer<dds::EnrolmentRequestMsg> enrolment_writer;
@@ -150,7 +152,7 @@ struct Client::Impl {
   dds::Topic<dds::ServiceStatusMsg> member_topic;
   dds::Reader<dds::ServiceStatusMsg> member_reader;
   dds::GuardCondition wake;
-  dds::ReadCondition result_condition, enrolment_condition, member_condition;
+  dds::ReadCondition result_condition, enrolment_condition, member_condition, image_result_condition;
   dds::WaitSet waitset;
   std::thread thread;  // receives replies, tracks matching, expires timeouts
 
@@ -168,6 +170,8 @@ struct Client::Impl {
   };
   struct Pending {
     std::function<void(RecognitionReply)> done;
+    bool image = false;                   // an IMAGE request: answered on the image result topic
+    std::shared_ptr<ImageReply> image_reply;  // what came on the image result topic (IMAGE, or STEREO's 2-D part)
     Clock::time_point sent, expires;
     std::shared_ptr<Outgoing> out;
     std::string target;            // service id it was last sent to; "" = the unaddressed path
@@ -183,7 +187,8 @@ struct Client::Impl {
   };
   std::mutex mutex;
   std::condition_variable matched_cv;
-  std::uint32_t request_matched = 0, result_matched = 0, enrolment_matched = 0, enrolment_reply_matched = 0;
+  std::uint32_t request_matched = 0, result_matched = 0, enrolment_matched = 0, enrolment_reply_matched = 0,
+                image_result_matched = 0;
   std::map<std::string, Pending> pending;
   std::map<std::string, PendingEnrolment> pending_enrolments;
   fleet::MemberTable members;                               // the instances' last statuses
@@ -191,7 +196,7 @@ struct Client::Impl {
   bool refused_partitions = false;                          // client thread: security allows no instance partition
   bool stopping = false;
   std::atomic<std::uint64_t> counter{0};
-  std::string recognition_refused, enrolment_refused;  // why DDS Security refused that side ("" = allowed)
+  std::string recognition_refused, enrolment_refused, image_refused;  // why DDS Security refused that side ("" = allowed)
 
   explicit Impl(ClientOptions o) : options(std::move(o)) {
     client_id = options.client_id.empty() ? generatedClientId() : options.client_id;
@@ -229,6 +234,17 @@ struct Client::Impl {
         member_reader = dds::Reader<dds::ServiceStatusMsg>(participant, member_topic, mq);
       }
     });
+    // The image results apart: an identity folder made before IMAGE requests may not read them, and still
+    // recognises clouds, pairs and depth images.
+    if (recognition_refused.empty())
+      side(image_refused, [&] {
+        image_result_topic = dds::Topic<dds::ImageResultMsg>(participant, dds::topics::imageResultTopic(client_id));
+        dds::Qos rq;
+        dds::topics::replyReaderQos(rq);
+        image_result_reader = dds::Reader<dds::ImageResultMsg>(participant, image_result_topic, rq);
+      });
+    else
+      image_refused = recognition_refused;
     side(enrolment_refused, [&] {
       enrolment_topic = dds::Topic<dds::EnrolmentRequestMsg>(participant, dds::topics::kEnrolmentRequest);
       enrolment_reply_topic = dds::Topic<dds::EnrolmentReplyMsg>(participant, dds::topics::enrolmentReplyTopic(client_id));
@@ -249,6 +265,12 @@ struct Client::Impl {
       result_reader.entity().setStatusMask(DDS_SUBSCRIPTION_MATCHED_STATUS);
       waitset.attach(request_writer.get(), kMatched, request_topic.name());
       waitset.attach(result_reader.get(), kMatched, result_topic.name());
+      if (image_result_reader) {
+        image_result_condition = dds::ReadCondition(image_result_reader.get(), image_result_topic.name());
+        waitset.attach(image_result_condition.get(), kImageResults, image_result_topic.name());
+        image_result_reader.entity().setStatusMask(DDS_SUBSCRIPTION_MATCHED_STATUS);
+        waitset.attach(image_result_reader.get(), kMatched, image_result_topic.name());
+      }
       if (member_reader) {
         member_condition = dds::ReadCondition(member_reader.get(), dds::topics::kStatus);
         waitset.attach(member_condition.get(), kStatuses, dds::topics::kStatus);
@@ -301,12 +323,15 @@ struct Client::Impl {
   }
   // Called with `mutex` held.
   bool servicePresent() const { return result_matched > 0 && (request_matched > 0 || !readyMembers().empty()); }
+  // Called with `mutex` held: the service also answers IMAGE requests (its image result writer is matched).
+  bool imageServicePresent() const { return servicePresent() && image_result_matched > 0; }
   bool enrolmentPresent() const { return enrolment_matched > 0 && enrolment_reply_matched > 0; }
 
   void updateMatched() {
     // dds_get_*_matched_status also resets the status' trigger.
     const auto rq = request_writer ? request_writer.matched().current : 0;
     const auto rs = result_reader ? result_reader.matched().current : 0;
+    const auto is = image_result_reader ? image_result_reader.matched().current : 0;
     const auto eq = enrolment_writer ? enrolment_writer.matched().current : 0;
     const auto es = enrolment_reply_reader ? enrolment_reply_reader.matched().current : 0;
     std::vector<std::pair<std::function<void(RecognitionReply)>, RecognitionReply>> lost;
@@ -319,6 +344,7 @@ struct Client::Impl {
       const bool was = result_matched > 0, was_enrolment = enrolment_reply_matched > 0;
       request_matched = rq;
       result_matched = rs;
+      image_result_matched = is;
       enrolment_matched = eq;
       enrolment_reply_matched = es;
       if (was && result_matched == 0) {
@@ -385,6 +411,7 @@ struct Client::Impl {
         for (dds_attach_t tag : waitset.wait(std::max(wait, milliseconds(0)))) {
           if (tag == kWake) wake.take();
           else if (tag == kResults) takeResults();
+          else if (tag == kImageResults) takeImageResults();
           else if (tag == kEnrolmentReplies) takeEnrolmentReplies();
           else if (tag == kStatuses) takeStatuses();
           else if (tag == kMatched) {
@@ -407,7 +434,52 @@ struct Client::Impl {
     }
   }
 
+  /// IMAGE requests complete here; a STEREO request's 2-D part waits in its Pending for the result.
+  void takeImageResults() {
+    dds::Sample<dds::ImageResultMsg> s;
+    while (image_result_reader.takeValid(s)) {
+      const std::string id = dds::str(s->request_id);
+      auto reply = std::make_shared<ImageReply>();
+      reply->request_id = id;
+      reply->status = fromWire(s->status);
+      reply->message = dds::str(s->message);
+      reply->poses_note = dds::str(s->poses_note);
+      reply->catalogue_version = s->catalogue_version;
+      reply->service_ms = s->service_ms;
+      reply->queue_ms = s->queue_ms;
+      if (reply->ok()) {
+        try {
+          reply->output = dds::fromWire(*s);
+        } catch (const Error& e) {
+          reply->status = ReplyStatus::InternalError;
+          reply->message = std::string("objrec::Client: unreadable image result: ") + e.what();
+        }
+      }
+      std::function<void(RecognitionReply)> done;
+      RecognitionReply r;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        auto it = pending.find(id);
+        if (it == pending.end()) continue;  // a reply we gave up on, or history from before a restart
+        reply->round_trip_ms = msSince(it->second.sent);
+        it->second.image_reply = reply;
+        if (!it->second.image) continue;    // STEREO: completed by its result
+        done = std::move(it->second.done);
+        r.round_trip_ms = reply->round_trip_ms;
+        pending.erase(it);
+      }
+      r.request_id = id;
+      r.status = reply->status;
+      r.message = reply->message;
+      r.service_ms = reply->service_ms;
+      r.queue_ms = reply->queue_ms;
+      r.left_detections_2d = std::move(*reply);
+      done(std::move(r));
+    }
+  }
+
   void takeResults() {
+    if (image_result_reader) takeImageResults();  // a STEREO request's 2-D part, written before its result
     dds::Sample<dds::RecognitionResultMsg> s;
     while (result_reader.takeValid(s)) {
       const std::string id = dds::str(s->request_id);
@@ -419,6 +491,7 @@ struct Client::Impl {
         if (it == pending.end()) continue;  // a reply we gave up on, or history from before a restart
         done = std::move(it->second.done);
         r.round_trip_ms = msSince(it->second.sent);
+        if (it->second.image_reply) r.left_detections_2d = std::move(*it->second.image_reply);
         pending.erase(it);
       }
       r.request_id = id;
@@ -651,7 +724,8 @@ struct Client::Impl {
   /// Sends one request whose input `fill` writes into the message (before anything is sent: if it throws, the
   /// request was not sent and `done` not called).
   void sendRequest(const std::string& frame_id, const std::function<void(dds::RecognitionRequestMsg&, dds::Arena&)>& fill,
-                   const RequestOptions& options_in, milliseconds timeout, std::function<void(RecognitionReply)> done) {
+                   const RequestOptions& options_in, milliseconds timeout, std::function<void(RecognitionReply)> done,
+                   bool image = false) {
     const auto t0 = Clock::now();
     const auto end = t0 + timeout;
     RecognitionReply fail;
@@ -662,8 +736,14 @@ struct Client::Impl {
       done(std::move(fail));
       return;
     }
+    if (image && !image_refused.empty()) {
+      fail.status = ReplyStatus::NotPermitted;
+      fail.message = image_refused;
+      done(std::move(fail));
+      return;
+    }
     const milliseconds discovery = std::min(options.discovery_timeout, timeout);
-    if (!waitFor([&] { return servicePresent(); }, discovery)) {
+    if (!waitFor([&] { return image ? imageServicePresent() : servicePresent(); }, discovery)) {
       fail.status = ReplyStatus::NoService;
       fail.message = noServiceMessage(discovery);
       done(std::move(fail));
@@ -698,6 +778,7 @@ struct Client::Impl {
       std::lock_guard<std::mutex> lock(mutex);
       Pending p;
       p.done = std::move(done);
+      p.image = image;
       p.sent = Clock::now();
       p.expires = std::max(end, p.sent) + kReplyGrace;
       // The least loaded instance that can be addressed; none (a service that predates addressing): the
@@ -979,6 +1060,48 @@ RecognitionReply Client::recognizeDepth(const stereo::Image& depth, const stereo
     return unsent(e);
   }
   return future.get();
+}
+
+ImageReply Client::recognizeImage(const stereo::Image& image, const std::optional<stereo::CameraInfo>& camera,
+                                  const RequestOptions& options, milliseconds timeout) {
+  auto promise = std::make_shared<std::promise<RecognitionReply>>();
+  auto future = promise->get_future();
+  const std::string frame_id = camera ? camera->frame_id : std::string();
+  try {
+    impl_->sendRequest(
+        frame_id,
+        [&](dds::RecognitionRequestMsg& msg, dds::Arena& arena) {
+          msg.input_kind = objrec_msg_dds__InputKind_Constants_IMAGE;
+          auto* images = arena.array<dds::ImageMsg>(1);
+          dds::fillImage(images[0], image, msg.header, arena);
+          dds::setSequence(msg.images, images, 1);
+          if (camera) {
+            auto* infos = arena.array<dds::CameraInfoMsg>(1);
+            dds::fillCameraInfo(infos[0], *camera, msg.header, arena);
+            dds::setSequence(msg.camera_infos, infos, 1);
+          }
+        },
+        options, timeout, [promise](RecognitionReply r) { promise->set_value(std::move(r)); }, true);
+  } catch (const std::exception& e) {
+    const RecognitionReply u = unsent(e);
+    ImageReply r;
+    r.status = u.status;
+    r.message = u.message;
+    return r;
+  }
+  RecognitionReply r = future.get();
+  // The image part when it came; otherwise (no service, timeout, a service that answered on the result topic)
+  // the call's status and message.
+  ImageReply out = r.left_detections_2d ? std::move(*r.left_detections_2d) : ImageReply{};
+  if (!r.left_detections_2d) {
+    out.status = r.status;
+    out.message = r.message;
+    out.service_ms = r.service_ms;
+    out.queue_ms = r.queue_ms;
+  }
+  out.request_id = r.request_id;
+  out.round_trip_ms = r.round_trip_ms;
+  return out;
 }
 
 EnrolmentReply Client::addView(const std::string& object, const std::string& view, const std::vector<PointCloud>& frames,

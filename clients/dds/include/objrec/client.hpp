@@ -57,6 +57,7 @@
 #include "objrec/result.hpp"
 #include "objrec/stereo/camera_info.hpp"
 #include "objrec/stereo/image.hpp"
+#include "objrec/underwater/image_recognition.hpp"
 
 #include <Eigen/Geometry>
 
@@ -127,6 +128,20 @@ struct ClientOptions {
   FleetClientOptions fleet;  ///< several instances on the domain
 };
 
+/// The answer to an IMAGE request (recognizeImage), or the left image's 2-D detections of a STEREO one.
+struct ImageReply {
+  ReplyStatus status = ReplyStatus::InternalError;  ///< Ok: some detection; NoMatch: none; InvalidInput, Timeout, ...
+  std::string message;                   ///< "" when ok; otherwise what went wrong
+  underwater::ImageRecognition output;   ///< detections, masks (run-length), mono poses, stage times (Ok, NoMatch)
+  std::string poses_note;                ///< why there are no poses ("" when there are)
+  std::uint64_t catalogue_version = 0;   ///< the catalogue whose primitives were posed
+  std::string request_id;
+  double round_trip_ms = 0;              ///< measured by the client: send to reply
+  double service_ms = 0;                 ///< measured by the service: receipt to reply
+  double queue_ms = 0;                   ///< of which the request waited for a worker
+  bool ok() const { return status == ReplyStatus::Ok || status == ReplyStatus::NoMatch; }
+};
+
 struct RecognitionReply {
   ReplyStatus status = ReplyStatus::InternalError;
   std::string message;        ///< "" when ok; otherwise what went wrong
@@ -135,6 +150,9 @@ struct RecognitionReply {
   double round_trip_ms = 0;   ///< measured by the client: send to reply
   double service_ms = 0;      ///< measured by the service: receipt to reply
   double queue_ms = 0;        ///< of which the request waited for a worker
+  /// recognizeStereo: the raw left image's 2-D detections (the service's underwater detector), when they came
+  /// (the service writes them before the result; a service from before IMAGE requests sends none).
+  std::optional<ImageReply> left_detections_2d;
   bool ok() const { return status == ReplyStatus::Ok || status == ReplyStatus::NoMatch; }
 };
 
@@ -234,6 +252,17 @@ class Client {
   RecognitionReply recognizeDepth(const stereo::Image& depth, const stereo::CameraInfo& info, const stereo::Image& image = {},
                                   const RequestOptions& options = {},
                                   std::chrono::milliseconds timeout = std::chrono::milliseconds(5000));
+
+  // ---- one underwater colour image (input_kind IMAGE) ------------------------------------------------------
+  /// The 2-D detections in one colour image (mono8, mono16, rgb8, bgr8, rgba8, bgra8), by the service's
+  /// underwater detector (enhancement + ROI_shape with its config's `underwater:` section): boxes, scores, masks as
+  /// run-length code and, with `camera` (same size as the image), the mono pose of each detection for each
+  /// primitive of the service's database (or of options.candidate_objects, which must be primitives). Same
+  /// discovery, deadline, timeout and ServiceLost behaviour as recognize(); INVALID_INPUT names an empty,
+  /// truncated or wrong-size image or a camera_info that does not match. Blocks up to about `timeout`.
+  ImageReply recognizeImage(const stereo::Image& image, const std::optional<stereo::CameraInfo>& camera = std::nullopt,
+                            const RequestOptions& options = {},
+                            std::chrono::milliseconds timeout = std::chrono::milliseconds(5000));
 
   // ---- live enrolment ------------------------------------------------------------------------------------
   EnrolmentReply addView(const std::string& object, const std::string& view, const std::vector<PointCloud>& frames,
