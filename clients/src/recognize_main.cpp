@@ -8,6 +8,8 @@
 //   objrec-recognize --db models.db [options] --depth D.png --camera-info CI.yaml [--image I.png]
 //   objrec-recognize [--db models.db [--objects a,b]] --image IMG [--camera-info CI] [--detector shape|area|colour]
 //                    [--save-masks DIR] [--exclusion MASK] [--config FILE] [--set KEY=VALUE]...
+//   objrec-recognize --image IMG --service [--camera-info CI] [--objects a,b] [--save-masks DIR] [--domain N]
+//                    [--interface lo] [--timeout-ms T]
 //   objrec-recognize [--config FILE] --print-config
 //
 // Image inputs (issue 4): a stereo pair with its calibration (camera_info YAML, left and right in one file or
@@ -36,6 +38,11 @@
 // of the database (or those --objects names) gets the mono pose of each detection: a cylinder's from its two
 // contour lines (eq. 4-5), a box's from its silhouette corners, with "valid" and the reason when not. The options
 // of clouds, pairs and depth images (--crop, --csv, --threshold, ...) and of DDS are refused in this mode.
+// With --service the image goes to a running objrec-service as an IMAGE request (objrec::Client::recognizeImage),
+// which detects with its own `underwater:` settings (ROI_shape) and poses the primitives of its own database (or
+// of --objects): the same document, plus "status", "round_trip_ms", "service_ms" and "queue_ms"; --detector,
+// --set, --exclusion and --db are refused then. An error answer (INVALID_INPUT, TIMEOUT, ...) is an error
+// document with "status" and the exit code of that status (2 invalid input, 7 no service or timeout).
 //
 // --csv writes objrec-eval's predictions format (clients/include/objrec/eval/report.hpp):
 //   id,object,tx,ty,tz,qx,qy,qz,qw,fitness,score,latency_ms -- one row per valid detection, else one `unknown`
@@ -67,6 +74,7 @@
 #include "objrec/stereo/pipeline.hpp"
 #include "objrec/stereo/stereo_config.hpp"
 #include "objrec/underwater/frame.hpp"
+#include "objrec/underwater/image_recognition.hpp"
 #include "objrec/underwater/underwater_config.hpp"
 
 #include <opencv2/imgcodecs.hpp>
@@ -80,6 +88,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -111,6 +120,7 @@ struct Options {
   std::string interface;
   std::string security;  // DDS Security identity folder
   int timeout_ms = 5000;
+  bool service = false;  // --image: ask a running objrec-service (an IMAGE request) instead of detecting here
   // underwater images (--image without --depth)
   std::string detector = "shape";
   std::string save_masks;
@@ -198,143 +208,210 @@ std::vector<NamedPrimitive> loadPrimitives(const Options& o) {
   return out;
 }
 
-/// The options that belong to clouds, pairs, depth images or DDS, refused with --image alone.
+/// The options that belong to clouds, pairs, depth images or DDS, refused with --image alone; with --service
+/// the DDS options are taken, and those of the local detector refused (the service uses its own settings).
 void checkUnderwaterOptions(const Options& o) {
   static const std::vector<std::pair<std::string, std::string>> refused = {
       {"--crop", "a cloud's crop box"},           {"--world-transform", "a cloud's world frame"},
       {"--threshold", "the cloud recogniser's"},  {"--remove-plane", "the cloud recogniser's"},
       {"--threads", "the cloud recogniser's"},    {"--csv", "the cloud predictions' format (objrec-eval --images writes the 2-D one)"},
       {"--stereo-config", "stereo pairs'"},       {"--calib", "stereo pairs'"},
-      {"--right-calib", "stereo pairs'"},         {"--domain", "DDS's: the 2-D mode runs in this process"},
-      {"--interface", "DDS's: the 2-D mode runs in this process"}, {"--security", "DDS's: the 2-D mode runs in this process"},
-      {"--timeout-ms", "DDS's: the 2-D mode runs in this process"}};
+      {"--right-calib", "stereo pairs'"}};
+  static const std::vector<std::string> dds_options = {"--domain", "--interface", "--security", "--timeout-ms"};
+  static const std::vector<std::string> local_options = {"--detector", "--set", "--exclusion", "--db"};
+  auto given = [&](const std::string& name) {
+    return std::find(o.explicit_options.begin(), o.explicit_options.end(), name) != o.explicit_options.end();
+  };
   if (!o.files.empty()) throw Error(ErrorCode::InvalidInput, "give cloud files or --image, not both");
   for (const auto& [name, why] : refused)
-    if (std::find(o.explicit_options.begin(), o.explicit_options.end(), name) != o.explicit_options.end())
+    if (given(name))
       throw Error(ErrorCode::InvalidInput, name + " does not apply to an underwater image (--image without --depth): it is " + why);
-  if (!o.objects.empty() && o.db.empty())
-    throw Error(ErrorCode::InvalidInput, "--objects with --image names primitives of a model database: give --db too");
+  if (o.service) {
+    for (const auto& name : local_options)
+      if (given(name))
+        throw Error(ErrorCode::InvalidInput, name + " does not apply with --service: the service detects with its own "
+                                                    "`underwater:` settings and poses the primitives of its own database");
+  } else {
+    for (const auto& name : dds_options)
+      if (given(name))
+        throw Error(ErrorCode::InvalidInput, name + " does not apply to an underwater image in this process: it is DDS's "
+                                                    "(add --service to ask a running objrec-service)");
+    if (!o.objects.empty() && o.db.empty())
+      throw Error(ErrorCode::InvalidInput, "--objects with --image names primitives of a model database: give --db too");
+  }
+}
+
+/// A client of the objrec-service that --service asks, once it is found (Error(Timeout) naming the domain if not).
+std::unique_ptr<objrec::Client> connectService(const Options& o) {
+  objrec::ClientOptions copts;
+  copts.domain = o.domain;
+  copts.network_interface = o.interface;
+  copts.security_folder = objrec::dds::chooseSecurityFolder(o.security, o.config);
+  copts.fleet = objrec::fleetOptionsFromConfig(o.config);
+  const std::chrono::milliseconds timeout(o.timeout_ms);
+  copts.discovery_timeout = timeout;
+  auto client = std::make_unique<objrec::Client>(copts);
+  if (!client->waitForService(timeout))
+    throw Error(ErrorCode::Timeout, "no objrec-service found on domain " + std::to_string(o.domain) + " within " +
+                                        std::to_string(o.timeout_ms) + " ms" +
+                                        (o.interface.empty() ? "" : " (interface " + o.interface + ")") +
+                                        "; start one with `objrec-service --db FILE --domain " + std::to_string(o.domain) +
+                                        "`, or drop --service to detect in this process");
+  return client;
+}
+
+/// The answer of one image over DDS: an IMAGE request (objrec::Client::recognizeImage).
+objrec::ImageReply askService(const Options& o, objrec::Client& client, const cv::Mat& img,
+                              const std::optional<objrec::stereo::CameraInfo>& camera) {
+  objrec::RequestOptions request;
+  if (!o.objects.empty()) request.candidate_objects = objrec::cli::splitList(o.objects);
+  objrec::stereo::Image image;
+  image.mat = img;
+  image.encoding = objrec::stereo::Encoding::Bgr8;
+  return client.recognizeImage(image, camera, request, std::chrono::milliseconds(o.timeout_ms));
 }
 
 int runUnderwaterImage(const Options& o) {
   namespace uw = objrec::underwater;
   checkUnderwaterOptions(o);
+  if (o.service && o.timeout_ms < 1) throw Error(ErrorCode::InvalidInput, "--timeout-ms must be >= 1");
   const uw::DetectorKind detector = uw::parseDetector(o.detector);
-  const uw::UnderwaterParams params = o.config.empty() ? uw::parseUnderwaterParams("", "command line", o.sets)
-                                                       : uw::loadUnderwaterParams(o.config, o.sets);
+  const uw::UnderwaterParams params = o.service || o.config.empty() ? uw::parseUnderwaterParams("", "command line", o.sets)
+                                                                    : uw::loadUnderwaterParams(o.config, o.sets);
   const std::vector<NamedPrimitive> primitives = loadPrimitives(o);  // a wrong name fails before the image work
   const std::string id = fs::path(o.images.image).stem().string();
   ojson doc;
   doc["file"] = o.images.image;
   doc["id"] = id;
   doc["mode"] = "image";
+  std::string status;  // over DDS: the service's status
   try {
+    // Over DDS the service is found first: the latency below is one request's, not discovery's.
+    std::unique_ptr<objrec::Client> client = o.service ? connectService(o) : nullptr;
     const auto t0 = std::chrono::steady_clock::now();
     const cv::Mat img = uw::readColourImage(o.images.image);
     std::optional<objrec::stereo::CameraInfo> camera;
     if (!o.images.camera_info.empty()) {
       camera = objrec::stereo::loadCameraInfo(o.images.camera_info);
       objrec::stereo::validateCameraInfo(*camera, o.images.camera_info);
-      if (camera->size() != img.size())
-        throw Error(ErrorCode::InvalidInput, "camera_info " + o.images.camera_info + " is for " + std::to_string(camera->width) + "x" +
-                                                 std::to_string(camera->height) + " images, " + o.images.image + " is " +
-                                                 std::to_string(img.cols) + "x" + std::to_string(img.rows));
+      uw::checkCameraSize(int(camera->width), int(camera->height), img.size(), o.images.camera_info, o.images.image);
     }
-    const std::string excl_path = o.exclusion.empty() ? params.exclusion_mask : o.exclusion;
-    const cv::Mat excl = excl_path.empty() ? cv::Mat() : uw::readMaskImage(excl_path, img.size(), "exclusion mask");
-    const uw::FrameOutput out = uw::detectFrame(img, params, detector, excl);
-    const auto t1 = std::chrono::steady_clock::now();
     Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
     if (camera) {
       const cv::Matx33d k = camera->Kmat();
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) K(r, c) = k(r, c);
     }
+    // The detections, masks and poses: in this process, or from the service (the same library call there).
+    uw::ImageRecognition r;
+    std::string poses_note;
+    std::vector<uw::Detection> overlay;
+    std::optional<objrec::ImageReply> reply;
+    if (o.service) {
+      reply = askService(o, *client, img, camera);
+      status = objrec::toString(reply->status);
+      if (!reply->ok()) throw Error(objrec::errorCodeOf(reply->status), status + ": " + reply->message);
+      r = std::move(reply->output);
+      poses_note = reply->poses_note;
+      if (!o.save_masks.empty()) overlay = uw::toDetections(r);
+    } else {
+      const std::string excl_path = o.exclusion.empty() ? params.exclusion_mask : o.exclusion;
+      const cv::Mat excl = excl_path.empty() ? cv::Mat() : uw::readMaskImage(excl_path, img.size(), "exclusion mask");
+      std::vector<objrec::NamedPrimitive> named;
+      for (const auto& np : primitives) named.push_back({np.name, np.primitive});
+      uw::FrameOutput frame;
+      r = uw::recognizeImage(img, params, detector, excl, named, camera ? std::optional<Eigen::Matrix3d>(K) : std::nullopt, &frame);
+      overlay = std::move(frame.detections);
+      if (primitives.empty() || !camera)
+        poses_note = o.db.empty() ? "no --db: no primitive poses"
+                     : primitives.empty() ? "the model database holds no primitive (objrec-enroll add-primitive)"
+                                          : "no --camera-info: a pose from one image needs the camera matrix";
+    }
+    const auto t1 = std::chrono::steady_clock::now();
     if (!o.save_masks.empty()) {
       std::error_code ec;
       fs::create_directories(o.save_masks, ec);
       if (!fs::is_directory(o.save_masks)) throw Error(ErrorCode::Io, "--save-masks: cannot create the folder '" + o.save_masks + "'");
     }
-    doc["width"] = img.cols;
-    doc["height"] = img.rows;
-    doc["detector"] = uw::toString(detector);
+    doc["width"] = r.width;
+    doc["height"] = r.height;
+    doc["detector"] = uw::toString(r.detector);
     if (camera) {
       doc["camera"] = {{"camera_info", o.images.camera_info}, {"fx", K(0, 0)}, {"fy", K(1, 1)}, {"cx", K(0, 2)}, {"cy", K(1, 2)}};
       if (!camera->undistorted()) doc["camera"]["note"] = "distortion not removed: the mono poses use K on the raw image";
     }
-    if (primitives.empty() || !camera)
-      doc["poses_note"] = o.db.empty() ? "no --db: no primitive poses"
-                          : primitives.empty() ? "the model database holds no primitive (objrec-enroll add-primitive)"
-                                               : "no --camera-info: a pose from one image needs the camera matrix";
+    if (!poses_note.empty()) doc["poses_note"] = poses_note;
     doc["detections"] = ojson::array();
-    for (std::size_t i = 0; i < out.detections.size(); ++i) {
-      const uw::Detection& d = out.detections[i];
+    for (std::size_t i = 0; i < r.detections.size(); ++i) {
+      const uw::ImageDetection& d = r.detections[i];
       ojson dj;
       dj["index"] = i;
       dj["box"] = {{"x0", d.box.x}, {"y0", d.box.y}, {"x1", d.box.x + d.box.width - 1}, {"y1", d.box.y + d.box.height - 1}};
       dj["score"] = d.score;
       dj["peak_ratio"] = d.peak_ratio;
-      dj["area_px"] = d.area;
-      dj["segments"] = d.segments.size();
-      dj["dominant_directions_deg"] = ojson::array();
-      for (double a : d.dominant_directions) dj["dominant_directions_deg"].push_back(a * 180.0 / M_PI);
+      dj["area_px"] = d.area_px;
+      dj["segments"] = d.segments;
+      dj["dominant_directions_deg"] = d.dominant_directions_deg;
       if (!o.save_masks.empty()) {
         const std::string path = (fs::path(o.save_masks) / (id + ".mask" + std::to_string(i) + ".png")).string();
-        if (!cv::imwrite(path, d.mask)) throw Error(ErrorCode::Io, "cannot write '" + path + "'");
+        if (!cv::imwrite(path, uw::rleToMask(d.mask_rle, cv::Size(r.width, r.height))))
+          throw Error(ErrorCode::Io, "cannot write '" + path + "'");
         dj["mask"] = {{"png", path}};
       } else {
-        dj["mask"] = {{"rle", {{"size", {d.mask.rows, d.mask.cols}}, {"counts", uw::maskToRle(d.mask)}}}};
+        dj["mask"] = {{"rle", {{"size", {r.height, r.width}}, {"counts", d.mask_rle}}}};
       }
       dj["poses"] = ojson::array();
-      if (camera)
-        for (const auto& np : primitives) {
-          ojson pj;
-          pj["object"] = np.name;
-          pj["shape"] = objrec::toString(np.primitive.shape);
-          if (np.primitive.shape == objrec::PrimitiveShape::Cylinder) {
-            uw::MonoCylinderParams cyl = params.cylinder;
-            cyl.radius = np.primitive.radius;
-            const uw::CylinderPose pose = uw::cylinderPoseOf(d, img, K, cyl);
-            pj["radius_m"] = cyl.radius;
-            pj["valid"] = pose.valid;
-            pj["reason"] = pose.reason;
-            if (pose.valid) {
-              pj["distance_m"] = pose.distance;
-              pj["axis_direction"] = vec3(pose.axis_direction);
-              pj["axis_point_m"] = vec3(pose.axis_point);
-              pj["T_camera_object"] = poseJson(pose.T_camera_object);
-            }
-          } else {
-            std::optional<std::vector<cv::Point2d>> corners;
-            const uw::BoxPose pose = uw::boxPoseOf(d, img, K, np.primitive.sides, &corners);
-            pj["sides_m"] = vec3(np.primitive.sides);
-            pj["valid"] = pose.valid;
-            pj["reason"] = pose.reason;
-            if (pose.valid || pose.rms_px > 0) {
-              pj["distance_m"] = pose.distance;
-              pj["rms_px"] = pose.rms_px;
-              pj["T_camera_object"] = poseJson(pose.T_camera_object);
-            }
+      for (const uw::MonoPose& p : d.poses) {
+        ojson pj;
+        pj["object"] = p.object;
+        pj["shape"] = objrec::toString(p.shape);
+        if (p.shape == objrec::PrimitiveShape::Cylinder) {
+          pj["radius_m"] = p.radius_m;
+          pj["valid"] = p.valid;
+          pj["reason"] = p.reason;
+          if (p.has_pose) {
+            pj["distance_m"] = p.distance_m;
+            pj["axis_direction"] = vec3(p.axis_direction);
+            pj["axis_point_m"] = vec3(p.axis_point_m);
+            pj["T_camera_object"] = poseJson(p.T_camera_object);
           }
-          dj["poses"].push_back(pj);
+        } else {
+          pj["sides_m"] = vec3(p.sides_m);
+          pj["valid"] = p.valid;
+          pj["reason"] = p.reason;
+          if (p.has_pose) {
+            pj["distance_m"] = p.distance_m;
+            pj["rms_px"] = p.rms_px;
+            pj["T_camera_object"] = poseJson(p.T_camera_object);
+          }
         }
+        dj["poses"].push_back(pj);
+      }
       doc["detections"].push_back(dj);
     }
     if (!o.save_masks.empty()) {
       const std::string path = (fs::path(o.save_masks) / (id + ".overlay.png")).string();
-      if (!cv::imwrite(path, uw::drawDetections(img, out.detections))) throw Error(ErrorCode::Io, "cannot write '" + path + "'");
+      if (!cv::imwrite(path, uw::drawDetections(img, overlay))) throw Error(ErrorCode::Io, "cannot write '" + path + "'");
       doc["overlay"] = path;
     }
     const auto t2 = std::chrono::steady_clock::now();
+    // Latency: from reading the image to the document, in this process or over DDS alike.
     doc["latency_ms"] = objrec::roundTo(std::chrono::duration<double, std::milli>(t2 - t0).count(), 2);
-    doc["times_ms"] = {{"enhance", objrec::roundTo(out.ms_enhance, 2)},
-                       {"detect", objrec::roundTo(out.ms_detect, 2)},
-                       {"poses_and_output", objrec::roundTo(std::chrono::duration<double, std::milli>(t2 - t1).count(), 2)}};
+    doc["times_ms"] = {{"enhance", objrec::roundTo(r.ms_enhance, 2)},
+                       {"detect", objrec::roundTo(r.ms_detect, 2)},
+                       {"poses_and_output", objrec::roundTo(r.ms_poses + std::chrono::duration<double, std::milli>(t2 - t1).count(), 2)}};
+    if (reply) {
+      doc["status"] = status;
+      doc["round_trip_ms"] = objrec::roundTo(reply->round_trip_ms, 2);
+      doc["service_ms"] = objrec::roundTo(reply->service_ms, 2);
+      doc["queue_ms"] = objrec::roundTo(reply->queue_ms, 2);
+    }
   } catch (const Error& e) {
     spdlog::error("{}: {}", o.images.image, e.what());
     ojson err;
     err["file"] = o.images.image;
     err["id"] = id;
+    if (!status.empty()) err["status"] = status;
     err["error"] = e.what();
     err["code"] = objrec::exitCodeFor(e.code());
     err["kind"] = objrec::toString(e.code());
@@ -627,6 +704,8 @@ int main(int argc, char** argv) {
   app.add_option("--save-masks", o.save_masks, "--image alone: write each mask and an overlay image into this folder (created)");
   app.add_option("--exclusion", o.exclusion, "--image alone: mask image (255 = excluded, e.g. the vehicle's arm); default: underwater.exclusion_mask");
   app.add_option("--set", o.sets, "--image alone: override one key of the `underwater:` section, KEY=VALUE (e.g. shape.clusters=4); repeatable");
+  app.add_flag("--service", o.service, "--image alone: ask a running objrec-service (an IMAGE request over DDS; "
+               "--domain, --interface, --timeout-ms, --security apply) instead of detecting in this process");
   app.add_option("--stereo-config", o.stereo_config, "offline image inputs: YAML with a `stereo:` section (docs/stereo.md); default: --config's");
   app.add_option("--domain", o.domain, "without --db: DDS domain of the objrec-service to ask")->capture_default_str();
   app.add_option("--interface", o.interface, "without --db: network interface for DDS ('lo' = loopback only)");
@@ -640,7 +719,7 @@ int main(int argc, char** argv) {
       if (opt->count() > 0) o.explicit_options.push_back(opt->get_name());
     const bool image_mode = underwaterImage(o) && !o.print_config;
     if (!image_mode)
-      for (const char* name : {"--detector", "--save-masks", "--exclusion", "--set"})
+      for (const char* name : {"--detector", "--save-masks", "--exclusion", "--set", "--service"})
         if (app.get_option(name)->count() > 0)
           throw Error(ErrorCode::InvalidInput, std::string(name) + " applies to an underwater image (--image without --depth) only");
     objrec::Config config = objrec::cli::loadConfigOrDefaults(o.config);
