@@ -2,7 +2,7 @@
 # a private domain (each executable its own base id, see support/service_fixture.hpp) with a real SQLite
 # database enrolled from a generated dataset, and talks to it with the real objrec::Client (or, for the ROS 2
 # path, with nothing but the ROS 2 wire types and the Cyclone C API).
-#   ctest --test-dir build -R '^(Recognition|BadInput|Load|LiveEnrolment|Ros2Wire|Ros2Images|Lifecycle|DdsCli|SampleLimits|DdsSecurity|DatabaseFaults|ClientFaults|FleetRules|Fleet)' --output-on-failure
+#   ctest --test-dir build -R '^(UnderwaterImages|Recognition|BadInput|Load|LiveEnrolment|Ros2Wire|Ros2Images|Lifecycle|DdsCli|SampleLimits|DdsSecurity|DatabaseFaults|ClientFaults|FleetRules|Fleet)' --output-on-failure
 set(OBJREC_IT_LIBS objrec_client objrec_dds objrec_model_db objrec_datagen)
 
 function(objrec_integration_test name)
@@ -44,6 +44,10 @@ if(TARGET objrec_stereo_testing)
   objrec_integration_test(integration_ros2_images_test ros2_images_test.cpp)
   target_link_libraries(integration_ros2_images_test PRIVATE objrec_stereo_testing)
 endif()
+# Underwater images over DDS and ROS 2 (issue 11 section 3): IMAGE requests, objrec-recognize --image --service,
+# /objrec/image -> /objrec/detections_2d, on a real TrashCan frame.
+objrec_integration_test(integration_underwater_image_test underwater_image_test.cpp)
+target_link_libraries(integration_underwater_image_test PRIVATE objrec_dds_images objrec_underwater nlohmann_json::nlohmann_json opencv_imgcodecs)
 # Faults (issue 12 section 3): the service killed during live enrolment, a full and a locked database (the test
 # holds the lock through the SQLite C API); clients that die, a service restarted under clients, a slow reader,
 # SIGTERM under load.
