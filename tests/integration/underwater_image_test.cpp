@@ -7,7 +7,8 @@
 //    problem, and the next good request is answered;
 //  - a ROS 2 node publishing sensor_msgs Image + CameraInfo on /objrec/image, /objrec/camera_info gets a
 //    vision_msgs Detection2DArray on /objrec/detections_2d with its header, class_id, score and boxes;
-//  - a STEREO request from a client that listens gets the left image's 2-D detections with its result.
+//  - with underwater.stereo_left_detections, a STEREO request gets its left image's 2-D detections with its result
+//    (and none without).
 #include "support/ros2_detections.hpp"
 #include "support/service_fixture.hpp"
 
@@ -108,9 +109,15 @@ class UnderwaterImages : public ::testing::Test {
     writeCameraInfo(camera_yaml, image.cols, image.rows, 400.0);
     camera = stereo::loadCameraInfo(camera_yaml);
     camera.frame_id = "rov_camera";
+    startService({});
+  }
+  void startService(std::vector<std::string> extra) {
+    client.reset();
+    if (service) EXPECT_EQ(service->stop(), 0) << service->log();
     ServiceOptions o;
     o.db = dir / "models.db";
     o.domain = domain;
+    o.extra = std::move(extra);
     o.log = dir / "service.log";
     service = std::make_unique<ServiceProcess>(o);
     client = std::make_unique<Client>(clientOptions(domain));
@@ -265,6 +272,31 @@ TEST_F(UnderwaterImages, BadImagesAreInvalidInputAndTheServiceGoesOn) {
   const ImageReply g = client->recognizeImage(bgr(image), camera, {}, 20s);
   ASSERT_EQ(g.status, ReplyStatus::Ok) << g.message;
   expectSame(g.output, offline());
+}
+
+TEST_F(UnderwaterImages, StereoRequestsGetTheLeftImagesDetectionsWhenConfigured) {
+  // A rectified pair: the frame, and the frame shifted by 16 px (a plane 2.5 m away at f = 400 px, B = 0.1 m).
+  cv::Mat right(image.size(), image.type(), cv::Scalar::all(0));
+  image(cv::Rect(16, 0, image.cols - 16, image.rows)).copyTo(right(cv::Rect(0, 0, image.cols - 16, image.rows)));
+  stereo::CameraInfo left_info = camera, right_info = camera;
+  left_info.frame_id = "left";
+  right_info.frame_id = "right";
+  right_info.P[3] = -400.0 * 0.1;
+  // Off by default: the result has no 2-D part.
+  RecognitionReply off = client->recognizeStereo(bgr(image), bgr(right), left_info, right_info, {}, 30s);
+  ASSERT_TRUE(off.ok()) << toString(off.status) << ": " << off.message << "\n" << service->log();
+  EXPECT_FALSE(off.left_detections_2d.has_value());
+  // On: the raw left image's detections and poses, as offline, with the result.
+  const std::string cfg = dir / "stereo_left.yaml";
+  std::ofstream(cfg) << "underwater:\n  stereo_left_detections: true\n";
+  startService({"--config", cfg});
+  RecognitionReply on = client->recognizeStereo(bgr(image), bgr(right), left_info, right_info, {}, 30s);
+  ASSERT_TRUE(on.ok()) << toString(on.status) << ": " << on.message << "\n" << service->log();
+  ASSERT_TRUE(on.left_detections_2d.has_value()) << service->log();
+  EXPECT_EQ(on.left_detections_2d->status, ReplyStatus::Ok) << on.left_detections_2d->message;
+  expectSame(on.left_detections_2d->output, offline());
+  // The old clients' path is untouched: the same pair as before, the same clusters.
+  EXPECT_EQ(on.output.clusters.size(), off.output.clusters.size());
 }
 
 /// A ROS 2 camera node: /objrec/image and /objrec/camera_info writers, a /objrec/detections_2d reader.
