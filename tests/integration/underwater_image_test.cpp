@@ -393,6 +393,7 @@ TEST_F(UnderwaterImages, Ros2ImageTopicGivesADetection2DArrayWithTheHeader) {
   EXPECT_EQ(offsetof(vision_msgs_msg_dds__BoundingBox2D_, center.theta), 2 * sizeof(double));
   EXPECT_EQ(offsetof(vision_msgs_msg_dds__BoundingBox2D_, size_y), 4 * sizeof(double));
 
+  client.reset();  // the ROS 2 node creates the domain with its own configuration, as a ROS 2 process would
   RosImageNode node(domain);
   ASSERT_TRUE(node.waitForService(20s)) << service->log();
   const underwater::ImageRecognition expected = offline();

@@ -89,7 +89,7 @@ Eigen::Matrix3d cameraMatrixOf(const CameraInfoMsg& msg, cv::Size image_size, co
 namespace {
 
 geometry_msgs_msg_dds__Vector3_ vec3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-Eigen::Vector3d vec3(const geometry_msgs_msg_dds__Vector3_& v) { return {v.x, v.y, v.z}; }
+Eigen::Vector3d vec3(const geometry_msgs_msg_dds__Vector3_& v) { return Eigen::Vector3d(v.x, v.y, v.z); }
 
 PrimitiveShape shapeOf(const std::string& name) {
   if (name == "cylinder") return PrimitiveShape::Cylinder;
