@@ -357,7 +357,7 @@ class RosImageNode : public Ros2Participant {
             const auto& d = m->detections._buffer[i];
             Box b;
             if (d.results._length > 0) {
-              b.class_id = d.results._buffer[0].hypothesis.class_id;
+              b.class_id = d.results._buffer[0].hypothesis.class_id ? d.results._buffer[0].hypothesis.class_id : "";
               b.score = d.results._buffer[0].hypothesis.score;
             }
             b.id = d.id ? d.id : "";
