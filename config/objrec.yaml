@@ -624,3 +624,5 @@ dds:
     resend_after_ms: 0
     # client: instances one request is sent to at most (range 1 .. 100)
     max_attempts: 3
+    # service: the part K/N of a database split by objrec-enroll split that this instance serves (--shard); "" = the whole database
+    shard: ""

@@ -32,6 +32,8 @@ void visitDdsFileSettings(DdsFileSettings& s, V& v) {
   v.field("resend_after_ms", f.resend_after_ms, "ms", Range{0, 3600000},
           "client: a request unanswered this long is sent to another instance as well (same id, first answer wins); 0 = only when its instance is gone");
   v.field("max_attempts", f.max_attempts, "", Range{1, 100}, "client: instances one request is sent to at most");
+  v.text("shard", f.shard,
+         "service: the part K/N of a database split by objrec-enroll split that this instance serves (--shard); \"\" = the whole database");
   v.end();
   v.end();
 }

@@ -1,18 +1,48 @@
 #include "objrec/dds/fleet.hpp"
 
+#include "objrec/error.hpp"
+
 #include <algorithm>
+#include <cstdlib>
 #include <limits>
 
 namespace objrec::dds::fleet {
 
-std::string instancePartition(const std::string& service_id) {
-  std::string out = "objrec.instance.";
+namespace {
+std::string partitionSafe(const std::string& service_id) {
+  std::string out;
   for (char c : service_id) {
     const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '.' ||
                     c == ':' || c == '-';
     out += ok ? c : '_';
   }
   return out;
+}
+}  // namespace
+
+std::string instancePartition(const std::string& service_id) { return "objrec.instance." + partitionSafe(service_id); }
+
+std::string Shard::str() const { return sharded() ? std::to_string(index) + "/" + std::to_string(count) : ""; }
+
+Shard parseShard(const std::string& text) {
+  if (text.empty()) return {};
+  const auto bad = [&] {
+    return Error(ErrorCode::InvalidInput, "shard '" + text + "' must be K/N with 1 <= K <= N <= 4096 (e.g. 2/4), or empty for the whole database");
+  };
+  const std::size_t slash = text.find('/');
+  if (slash == std::string::npos || slash == 0 || slash + 1 >= text.size()) throw bad();
+  const std::string k = text.substr(0, slash), n = text.substr(slash + 1);
+  for (const std::string* part : {&k, &n})
+    if (part->size() > 4 || part->find_first_not_of("0123456789") != std::string::npos) throw bad();
+  Shard s;
+  s.index = std::uint32_t(std::strtoul(k.c_str(), nullptr, 10));
+  s.count = std::uint32_t(std::strtoul(n.c_str(), nullptr, 10));
+  if (s.index < 1 || s.count < 1 || s.index > s.count || s.count > 4096) throw bad();
+  return s;
+}
+
+std::string shardPartition(const Shard& shard, const std::string& service_id) {
+  return "objrec.shard." + std::to_string(shard.index) + ".of." + std::to_string(shard.count) + "." + partitionSafe(service_id);
 }
 
 Member memberOf(const ServiceStatus& s, std::int64_t status_writer, Clock::time_point seen) {

@@ -33,6 +33,7 @@ void catalogueQos(Qos& q) {
   q.reliable().transientLocal().keepLast(1).autodispose(false).resourceLimits(kMaxCatalogueObjects, kMaxCatalogueObjects, 1);
 }
 void statusQos(Qos& q) { q.reliable().transientLocal().keepLast(1).resourceLimits(1, 1, 1); }  // keyless
+void memberQos(Qos& q) { q.reliable().transientLocal().keepLast(1).resourceLimits(1024, 1024, 1); }
 // The ROS 2 types are keyless: one instance, ten samples.
 void rosDefaultQos(Qos& q) { q.reliable().volatileDurability().keepLast(10).resourceLimits(10, 1, 10); }
 

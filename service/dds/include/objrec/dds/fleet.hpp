@@ -53,7 +53,28 @@ struct FleetParams {
   int resend_after_ms = 0;
   /// Client: instances a request is sent to at most (the first included).
   int max_attempts = 3;
+  /// Service: the part of a split database this instance serves, "K/N" (1 <= K <= N; `objrec-enroll split` makes
+  /// the N files), or "" = the whole database. A sharded instance reads requests in shardPartition() only and never
+  /// serves the unaddressed path or the ROS 2 topics (their senders expect a whole answer).
+  std::string shard;
 };
+
+/// A shard of a database split into `count` parts by object: `index` in 1..count; count 0 = the whole database.
+struct Shard {
+  std::uint32_t index = 0, count = 0;
+  bool sharded() const { return count > 0; }
+  /// "K/N", or "" for the whole database.
+  std::string str() const;
+  bool operator==(const Shard& o) const { return index == o.index && count == o.count; }
+  bool operator<(const Shard& o) const { return count != o.count ? count < o.count : index < o.index; }
+};
+/// Parses "K/N" (1 <= K <= N <= 4096) or ""; throws objrec::Error (InvalidInput) naming the text otherwise.
+Shard parseShard(const std::string& text);
+
+/// The partition a sharded instance reads objrec/request in: "objrec.shard.K.of.N." + the id (sanitised as in
+/// instancePartition). Distinct from instancePartition, so that a client that does not know the shard yet (or
+/// predates shards) never addresses it a request for the whole database.
+std::string shardPartition(const Shard& shard, const std::string& service_id);
 
 /// The DDS partition instance `service_id` reads requests in: "objrec.instance." + the id, with any character
 /// outside [A-Za-z0-9_.:-] replaced by '_' (a '*' or '?' would be a partition wildcard).
@@ -64,7 +85,7 @@ struct Member {
   std::string service_id;
   std::uint32_t workers = 0, queue_capacity = 0, queue_depth = 0, in_flight = 0;
   std::uint64_t catalogue_version = 0;
-  std::string shard;              ///< always "" for now: one shard (ServiceStatus_ has no field for it yet)
+  std::string shard;              ///< "K/N" from its objrec/member sample; "" = the whole database (or not heard yet)
   std::int64_t status_writer = 0; ///< instance handle of its status writer (to drop it when the writer goes)
   Clock::time_point seen{};       ///< when its last status arrived (the receiver's clock)
   double uptime_s = 0;            ///< its uptime when it sent that status (its own clock, from its start)

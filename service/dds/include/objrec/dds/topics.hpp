@@ -21,6 +21,8 @@ inline const std::string kEnrolmentRequest = "objrec/enrolment/request";
 inline const std::string kEnrolmentReplyPrefix = "objrec/enrolment/reply/";
 inline const std::string kCatalogue = "objrec/catalogue";
 inline const std::string kStatus = "objrec/status";
+/// ServiceMember_: each instance's shard (keyed by service id).
+inline const std::string kMember = "objrec/member";
 /// ROS 2 topics /objrec/points and /objrec/detections (ROS prefixes topic names with "rt/" on the wire).
 inline const std::string kRosPoints = "rt/objrec/points";
 inline const std::string kRosDetections = "rt/objrec/detections";
@@ -64,6 +66,8 @@ void replyReaderQos(Qos& q);
 void catalogueQos(Qos& q);
 /// Status: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1: a late joiner receives the latest status.
 void statusQos(Qos& q);
+/// Member: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1 per service id, disposed when the instance stops.
+void memberQos(Qos& q);
 /// ROS 2 default topic QoS: RELIABLE, VOLATILE, KEEP_LAST 10.
 void rosDefaultQos(Qos& q);
 

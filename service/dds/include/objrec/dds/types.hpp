@@ -38,6 +38,7 @@ using EnrolmentReplyMsg = objrec_msg_dds__EnrolmentReply_;
 using CatalogueMsg = objrec_msg_dds__Catalogue_;
 using CatalogueViewMsg = objrec_msg_dds__CatalogueView_;
 using ServiceStatusMsg = objrec_msg_dds__ServiceStatus_;
+using ServiceMemberMsg = objrec_msg_dds__ServiceMember_;
 
 OBJREC_DDS_TYPE_SUPPORT(sensor_msgs_msg_dds__PointCloud2_)
 OBJREC_DDS_TYPE_SUPPORT(vision_msgs_msg_dds__Detection3DArray_)
@@ -47,6 +48,7 @@ OBJREC_DDS_TYPE_SUPPORT(objrec_msg_dds__EnrolmentRequest_)
 OBJREC_DDS_TYPE_SUPPORT(objrec_msg_dds__EnrolmentReply_)
 OBJREC_DDS_TYPE_SUPPORT(objrec_msg_dds__Catalogue_)
 OBJREC_DDS_TYPE_SUPPORT(objrec_msg_dds__ServiceStatus_)
+OBJREC_DDS_TYPE_SUPPORT(objrec_msg_dds__ServiceMember_)
 
 /// Wire status codes (Status_Constants in objrec_msgs.idl).
 enum class WireStatus : std::uint8_t {
