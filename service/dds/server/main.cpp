@@ -110,6 +110,10 @@ int main(int argc, char** argv) {
                  "DDS Security identity folder (scripts/make-security.sh DIR: DIR/service); default: the config "
                  "file's dds.security, else none");
   app.add_option("--service-id", o.service_id, "name in the status topic (default host:pid)");
+  std::string shard;
+  app.add_option("--shard", shard,
+                 "serve part K/N of a database split by `objrec-enroll split` (--db is that part's file); default: the "
+                 "config file's dds.fleet.shard, else the whole database");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
   app.footer("Exit codes: 0 clean shutdown, 2 bad option, 3 database not found, 4 database error, 5 DDS error, "
              "6 config error, 70 internal error.");
@@ -138,6 +142,8 @@ int main(int argc, char** argv) {
     objrec::validateConfig(o.config);
     o.dds.security_folder = objrec::dds::chooseSecurityFolder(security, config_path);
     o.fleet = objrec::dds::chooseFleetParams(config_path);
+    if (!shard.empty()) o.fleet.shard = shard;
+    objrec::dds::fleet::parseShard(o.fleet.shard);  // a bad K/N is an error before anything starts
     if (!o.dds.security_folder.empty()) spdlog::info("event=security folder={}", o.dds.security_folder);
     // The stereo settings: --stereo-config's `stereo:` section, else --config's (one file can hold everything).
     if (!stereo_config_path.empty()) o.stereo = objrec::stereo::loadStereoParams(stereo_config_path);

@@ -12,7 +12,7 @@ namespace fleet = dds::fleet;
 
 Membership::Membership(const dds::Participant& participant, std::string service_id, fleet::FleetParams params,
                        Clock::time_point started)
-    : id_(std::move(service_id)), params_(params), started_(started) {
+    : id_(std::move(service_id)), params_(params), started_(started), shard_(fleet::parseShard(params.shard)) {
   topic_ = dds::Topic<dds::ServiceStatusMsg>(participant, dds::topics::kStatus, dds::TopicEncoding::Xcdr1Only);
   dds::Qos q;
   dds::topics::statusQos(q);
@@ -22,6 +22,24 @@ Membership::Membership(const dds::Participant& participant, std::string service_
   dds::Qos rq;
   rq.reliable().transientLocal().keepLast(16).resourceLimits(16, 1, 16).xcdr1Only();
   reader_ = dds::Reader<dds::ServiceStatusMsg>(participant, topic_, rq);
+  member_topic_ = dds::Topic<dds::ServiceMemberMsg>(participant, dds::topics::kMember);
+  dds::Qos mq;
+  dds::topics::memberQos(mq);
+  member_writer_ = dds::Writer<dds::ServiceMemberMsg>(participant, member_topic_, mq);
+  member_reader_ = dds::Reader<dds::ServiceMemberMsg>(participant, member_topic_, mq);
+}
+
+std::string Membership::requestPartition() const {
+  return shard_.sharded() ? fleet::shardPartition(shard_, id_) : fleet::instancePartition(id_);
+}
+
+void Membership::announce(dds::Arena& arena) const {
+  dds::ServiceMemberMsg m{};
+  m.service_id = arena.str(id_);
+  m.shard_index = shard_.index;
+  m.shard_count = shard_.count;
+  m.request_partition = arena.str(requestPartition());
+  member_writer_.write(m);
 }
 
 void Membership::publish(dds::ServiceStatusMsg& s, dds::Arena& arena) const {
@@ -41,6 +59,14 @@ void Membership::poll(Clock::time_point now) {
     fleet::Member m = fleet::memberOf(dds::statusFromWire(*s), std::int64_t(info.publication_handle), now);
     if (!table_.has(m.service_id)) spdlog::info("event=member_joined service_id={}", m.service_id);
     table_.update(std::move(m));
+  }
+  {
+    dds::Sample<dds::ServiceMemberMsg> m;
+    while (member_reader_.takeValid(m)) {
+      const std::string id = dds::str(m->service_id);
+      if (m->shard_count > 0 && sharded_.insert(id).second)
+        spdlog::info("event=member_shard service_id={} shard={}/{}", id, m->shard_index, m->shard_count);
+    }
   }
   // A writer that left (clean exit) unmatches at once; a killed one only when its lease expires: the timeout.
   dds_instance_handle_t handles[64];
@@ -74,10 +100,11 @@ void Membership::poll(Clock::time_point now) {
 }
 
 bool Membership::servesDefaultPath(Clock::time_point now) const {
-  if (joining(now)) return false;
+  if (joining(now) || shard_.sharded()) return false;
   std::vector<std::string> ids = {id_};
   for (const auto& m : table_.live())
-    if (m.service_id != id_ && heardRecently(m, now) && !stillJoining(m, now)) ids.push_back(m.service_id);
+    if (m.service_id != id_ && heardRecently(m, now) && !stillJoining(m, now) && !sharded_.count(m.service_id))
+      ids.push_back(m.service_id);
   return fleet::defaultPathHolder(ids) == id_;
 }
 
@@ -88,6 +115,9 @@ bool Membership::alone(Clock::time_point now) const {
 }
 
 void Membership::close() {
+  member_reader_ = {};
+  member_writer_ = {};  // disposes this instance's objrec/member sample
+  member_topic_ = {};
   reader_ = {};
   writer_ = {};
   topic_ = {};

@@ -3,6 +3,10 @@
 // the unaddressed request path and the ROS 2 topics (objrec/dds/fleet.hpp: the live instance with the smallest
 // service id, live = heard within fleet.takeover_ms).
 //
+// A sharded instance (fleet.shard "K/N") announces its shard and request partition on objrec/member, and never
+// serves the unaddressed path or the ROS 2 topics: their senders expect an answer from the whole database. The
+// others leave the sharded members out when they choose who serves those paths.
+//
 // Dispatcher thread only.
 #pragma once
 
@@ -28,6 +32,12 @@ class Membership {
   /// tell from it when this instance's join wait ends.
   Membership(const dds::Participant& participant, std::string service_id, dds::fleet::FleetParams params,
              Clock::time_point started);
+
+  /// The shard this instance serves (fleet.shard, parsed), and the partition its request reader is in.
+  const dds::fleet::Shard& shard() const { return shard_; }
+  std::string requestPartition() const;
+  /// Publishes this instance's objrec/member sample (its shard and request partition).
+  void announce(dds::Arena& arena) const;
 
   /// Publishes `status` with this instance's id and the current time filled in.
   void publish(dds::ServiceStatusMsg& status, dds::Arena& arena) const;
@@ -59,6 +69,11 @@ class Membership {
   dds::Writer<dds::ServiceStatusMsg> writer_;
   dds::Reader<dds::ServiceStatusMsg> reader_;
   dds::fleet::MemberTable table_;
+  dds::fleet::Shard shard_;
+  dds::Topic<dds::ServiceMemberMsg> member_topic_;
+  dds::Writer<dds::ServiceMemberMsg> member_writer_;
+  dds::Reader<dds::ServiceMemberMsg> member_reader_;
+  std::set<std::string> sharded_;  // ids of the instances whose objrec/member sample names a shard
   /// Heard within fleet.takeover_ms: the member still holds its share of the paths.
   bool heardRecently(const dds::fleet::Member& m, Clock::time_point now) const {
     return now - m.seen <= std::chrono::milliseconds(params_.takeover_ms);

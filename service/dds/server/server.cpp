@@ -303,6 +303,10 @@ void Server::Impl::start() {
     catalogue_writer = dds::Writer<dds::CatalogueMsg>(participant, catalogue_topic, q);
   }
   membership = Membership(participant, options.service_id, options.fleet, started);
+  {
+    dds::Arena arena;
+    membership.announce(arena);  // objrec/member: the shard this instance serves, and its request partition
+  }
   publishCatalogue();
   {
     dds::Qos q;
@@ -346,7 +350,7 @@ void Server::Impl::start() {
   waitset.attach(stop_condition.get(), kStopTag, "stop guard condition");
   // The request readers: this instance's partition now, the unaddressed path once fleet.join_wait_ms showed
   // that no instance with a smaller id is live (run() applies the role).
-  intake = RequestIntake(participant, request_topic, dds::fleet::instancePartition(options.service_id),
+  intake = RequestIntake(participant, request_topic, membership.requestPartition(),
                          std::size_t(std::max(1, options.fleet.dedup_window)), waitset, kRequestTag);
   status_condition = dds::ReadCondition(membership.statusReader(), dds::topics::kStatus);
   waitset.attach(status_condition.get(), kStatusTag, dds::topics::kStatus);
@@ -369,9 +373,10 @@ void Server::Impl::start() {
   for (int i = 0; i < options.workers; ++i) workers.emplace_back([this] { workerLoop(); });
   enrolment_thread = std::thread([this] { enrolmentLoop(); });
 
-  spdlog::info("event=ready service_id={} partition={} domain={} db={} catalogue_version={} objects={} workers={} queue={} "
+  spdlog::info("event=ready service_id={} shard={} partition={} domain={} db={} catalogue_version={} objects={} workers={} queue={} "
                "threads_per_request={} ros={}",
-               options.service_id, dds::fleet::instancePartition(options.service_id), options.dds.domain_id, options.db_path, store.library()->catalogueVersion(),
+               options.service_id, membership.shard().sharded() ? membership.shard().str() : "whole",
+               membership.requestPartition(), options.dds.domain_id, options.db_path, store.library()->catalogueVersion(),
                store.library()->objects().size(), options.workers, options.queue_capacity, params.threads,
                options.ros ? "rt/objrec/points,rt/objrec/{left,right}/{image_raw,camera_info},"
                              "rt/objrec/depth/{image,camera_info,intensity}->rt/objrec/detections"
@@ -824,6 +829,12 @@ void Server::Impl::processEnrolment(const dds::EnrolmentRequestMsg& req, Clock::
                dds::str(req.request_id), dds::str(req.client_id), opName(req.operation), dds::str(req.object),
                dds::str(req.view), req.frames._length, dds::str(req.dataset_dir));
   try {
+    if (!options.fleet.shard.empty())
+      // Every shard's instances read the enrolment topic: a change applied here would be applied by each shard.
+      throw Error(ErrorCode::InvalidInput,
+                  "this instance serves shard " + options.fleet.shard + " of a split database, which takes no live "
+                  "enrolment (every shard would apply it); enrol into the shard file that holds the object with "
+                  "objrec-enroll --db FILE (the service reloads the file when it changes)");
     const EnrolmentChange c = toEnrolmentChange(req, params.input);
     outcome = store.apply(c);
     // The new library serves every recognition that starts from now on -- before the reply goes out.
