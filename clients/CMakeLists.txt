@@ -15,7 +15,7 @@ target_link_libraries(objrec_cli_common PUBLIC objrec_core CLI11::CLI11 PRIVATE 
 
 # objrec-enroll: the model database's operator tool (add, import, list, show, remove, export, reindex, check).
 add_executable(objrec-enroll src/enroll_main.cpp)
-target_link_libraries(objrec-enroll PRIVATE objrec_model_db objrec_cli_common nlohmann_json::nlohmann_json spdlog::spdlog)
+target_link_libraries(objrec-enroll PRIVATE objrec_model_db objrec_cli_common nlohmann_json::nlohmann_json spdlog::spdlog SQLite::SQLite3)
 
 # objrec-recognize: offline recognition of cloud files with the same library call the service makes.
 add_executable(objrec-recognize src/recognize_main.cpp)

@@ -33,15 +33,18 @@
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <sqlite3.h>
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -425,6 +428,100 @@ int cmdRemove(const GlobalOptions& g, const NameArgs& n) {
   return 0;
 }
 
+// ---- split: a database in shards by object (issue 15 section 3) ---------------------------------------------
+
+struct SplitOptions {
+  int shards = 2;
+  std::string out;  ///< folder for shard-K-of-N.db
+};
+
+// SQLite's own copy of a database (consistent with its WAL, whatever another connection does meanwhile).
+void sqliteExec(const std::string& db_path, const std::string& sql, int flags) {
+  sqlite3* db = nullptr;
+  int rc = sqlite3_open_v2(db_path.c_str(), &db, flags, nullptr);
+  char* err = nullptr;
+  if (rc == SQLITE_OK) rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err);
+  const std::string what = err ? err : (db ? sqlite3_errmsg(db) : "cannot open");
+  sqlite3_free(err);
+  sqlite3_close(db);
+  if (rc != SQLITE_OK) throw Error(ErrorCode::Database, db_path + ": " + what + " (" + sql.substr(0, 40) + ")");
+}
+
+std::string sqlQuoted(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+// Objects to shards: most views first (then by name), each to the shard with the fewest views so far (then the
+// fewest objects, then the lowest K). Deterministic: the same database gives the same split.
+std::vector<std::vector<objrec::ObjectInfo>> assignShards(std::vector<objrec::ObjectInfo> objects, int n) {
+  std::sort(objects.begin(), objects.end(), [](const objrec::ObjectInfo& a, const objrec::ObjectInfo& b) {
+    return a.view_count != b.view_count ? a.view_count > b.view_count : a.name < b.name;
+  });
+  std::vector<std::vector<objrec::ObjectInfo>> shards(std::size_t(n));
+  std::vector<std::size_t> views(std::size_t(n), 0);
+  for (auto& o : objects) {
+    std::size_t k = 0;
+    for (std::size_t i = 1; i < shards.size(); ++i)
+      if (views[i] < views[k] || (views[i] == views[k] && shards[i].size() < shards[k].size())) k = i;
+    views[k] += o.view_count;
+    shards[k].push_back(std::move(o));
+  }
+  return shards;
+}
+
+int cmdSplit(const GlobalOptions& g, const SplitOptions& o) {
+  if (o.shards < 1 || o.shards > 4096) throw Error(ErrorCode::InvalidInput, "--shards must be 1..4096, not " + std::to_string(o.shards));
+  if (o.out.empty()) throw Error(ErrorCode::InvalidInput, "split needs --out DIR (the folder for the shard files)");
+  std::vector<objrec::ObjectInfo> objects;
+  {
+    auto db = openDatabase(g, "split", objrec::OpenMode::ReadOnly, false);
+    objects = db.listObjects();
+  }
+  if (objects.size() < std::size_t(o.shards))
+    throw Error(ErrorCode::InvalidInput, std::to_string(o.shards) + " shards need at least as many objects; " + g.db + " holds " +
+                                             std::to_string(objects.size()));
+  const auto shards = assignShards(objects, o.shards);
+  std::error_code ec;
+  fs::create_directories(o.out, ec);
+  if (ec) throw Error(ErrorCode::Io, "cannot create " + o.out + ": " + ec.message());
+  std::vector<std::string> files;
+  for (int k = 1; k <= o.shards; ++k) {
+    const std::string file = (fs::path(o.out) / ("shard-" + std::to_string(k) + "-of-" + std::to_string(o.shards) + ".db")).string();
+    if (fs::exists(file, ec)) throw Error(ErrorCode::InvalidInput, file + " exists; remove it or give another --out");
+    files.push_back(file);
+  }
+  ojson report = ojson::array();
+  for (std::size_t k = 0; k < shards.size(); ++k) {
+    // A copy of the whole file, then the other shards' objects removed: the views keep their ids, points and
+    // stored descriptors, so each shard recognises its objects exactly as the whole database does.
+    sqliteExec(g.db, "VACUUM INTO " + sqlQuoted(files[k]), SQLITE_OPEN_READONLY);
+    std::set<std::string> keep;
+    std::size_t views = 0;
+    for (const auto& obj : shards[k]) {
+      keep.insert(obj.name);
+      views += obj.view_count;
+    }
+    {
+      auto db = objrec::ModelDatabase::open(files[k], objrec::OpenMode::ReadWrite, false);
+      for (const auto& obj : objects)
+        if (!keep.count(obj.name)) db.removeObject(obj.name);
+    }
+    sqliteExec(files[k], "VACUUM", SQLITE_OPEN_READWRITE);
+    const std::string shard = std::to_string(k + 1) + "/" + std::to_string(o.shards);
+    ojson names = ojson::array();
+    for (const auto& n : keep) names.push_back(n);
+    report.push_back({{"shard", shard}, {"file", files[k]}, {"objects", keep.size()}, {"views", views}, {"object_names", names}});
+    if (!g.json)
+      std::printf("shard %-7s %4zu object(s) %6zu view(s)  %s\n", shard.c_str(), keep.size(), views, files[k].c_str());
+  }
+  if (g.json) std::cout << report.dump() << "\n";
+  else
+    std::printf("serve each with objrec-service --db FILE --shard K/%d (one or more instances per shard)\n", o.shards);
+  return 0;
+}
+
 int cmdAddPrimitive(const GlobalOptions& g, const PrimitiveOptions& o) {
   objrec::Primitive p;
   if (!o.cylinder.empty()) {
@@ -737,6 +834,11 @@ int main(int argc, char** argv) {
   cyl_opt->excludes(box_opt);
   prim_cmd->add_flag("--replace", prim.replace, "replace the shape of an existing primitive of that name");
 
+  SplitOptions split;
+  auto* split_cmd = app.add_subcommand("split", "split the database into shards by object, balanced by views (objrec-service --shard K/N)");
+  split_cmd->add_option("--shards", split.shards, "number of shards N")->required();
+  split_cmd->add_option("--out", split.out, "folder for the files shard-K-of-N.db (created; existing files are not overwritten)")->required();
+
   auto* check_cmd = app.add_subcommand("check", "check the file's integrity and the descriptors against the config");
   auto* print_cmd = app.add_subcommand("print-config", "print the effective config, every key documented");
 
@@ -748,7 +850,7 @@ int main(int argc, char** argv) {
     if (short_import) {
       if (short_dataset.empty())
         throw Error(ErrorCode::InvalidInput, "a command is needed (add, import, list, show, remove, export, reindex, "
-                                             "check, add-primitive, print-config), or --dataset DIR to import a "
+                                             "check, split, add-primitive, print-config), or --dataset DIR to import a "
                                              "dataset folder");
       imp.dataset = short_dataset;
     } else if (!short_dataset.empty()) {
@@ -771,7 +873,7 @@ int main(int argc, char** argv) {
       if (*prim_cmd)
         throw Error(ErrorCode::InvalidInput, "add-primitive works on a database file only (--db FILE); a service on "
                                              "that file publishes the primitive when it next polls the file");
-      throw Error(ErrorCode::InvalidInput, "export, reindex and check work on a database file only (--db FILE)");
+      throw Error(ErrorCode::InvalidInput, "export, reindex, check and split work on a database file only (--db FILE)");
     }
     if (*add_cmd) return cmdAdd(g, config, add);
     if (*import_cmd || short_import) return cmdImport(g, config, imp);
@@ -781,6 +883,7 @@ int main(int argc, char** argv) {
     if (*export_cmd) return cmdExport(g, config, ex);
     if (*reindex_cmd) return cmdReindex(g, config, reindex_jobs);
     if (*check_cmd) return cmdCheck(g, config);
+    if (*split_cmd) return cmdSplit(g, split);
     if (*prim_cmd) return cmdAddPrimitive(g, prim);
     throw Error(ErrorCode::Internal, "no command handled");
   });
