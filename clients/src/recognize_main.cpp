@@ -550,6 +550,8 @@ int runService(const Options& o, const objrec::Config& config) {
   copts.network_interface = o.interface;
   copts.security_folder = objrec::dds::chooseSecurityFolder(o.security, o.config);
   copts.fleet = objrec::fleetOptionsFromConfig(o.config);
+  copts.shard_merge.scoring = config.recognition.scoring;  // a sharded database's answers are merged with these
+  copts.shard_merge.acceptance = config.recognition.acceptance;
   copts.discovery_timeout = timeout;
   objrec::Client client(copts);
   if (!client.waitForService(timeout))

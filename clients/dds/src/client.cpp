@@ -23,6 +23,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <set>
 #include <thread>
@@ -81,7 +82,7 @@ std::string generatedClientId() {
 }
 
 // Waitset tags.
-enum Tag : dds_attach_t { kWake = 1, kResults, kEnrolmentReplies, kMatched, kStatuses };
+enum Tag : dds_attach_t { kWake = 1, kResults, kEnrolmentReplies, kMatched, kStatuses, kMembers };
 
 namespace fleet = dds::fleet;
 
@@ -102,6 +103,7 @@ const char* toString(ReplyStatus s) {
     case ReplyStatus::Timeout: return "TIMEOUT";
     case ReplyStatus::ServiceLost: return "SERVICE_LOST";
     case ReplyStatus::NotPermitted: return "NOT_PERMITTED";
+    case ReplyStatus::Partial: return "PARTIAL";
   }
   return "UNKNOWN";
 }
@@ -118,7 +120,8 @@ ErrorCode errorCodeOf(ReplyStatus s) {
     case ReplyStatus::DeadlineExceeded:
     case ReplyStatus::NoService:
     case ReplyStatus::Timeout:
-    case ReplyStatus::ServiceLost: return ErrorCode::Timeout;
+    case ReplyStatus::ServiceLost:
+    case ReplyStatus::Partial: return ErrorCode::Timeout;
     case ReplyStatus::InternalError: return ErrorCode::Internal;
     case ReplyStatus::NotPermitted: return ErrorCode::Config;  // the identity folder given is the wrong one
   }
@@ -149,8 +152,11 @@ struct Client::Impl {
   // partition, so that a request's bytes reach only the instance chosen for it.
   dds::Topic<dds::ServiceStatusMsg> member_topic;
   dds::Reader<dds::ServiceStatusMsg> member_reader;
+  // Each instance's shard (objrec/member, keyed by service id).
+  dds::Topic<dds::ServiceMemberMsg> shard_topic;
+  dds::Reader<dds::ServiceMemberMsg> shard_reader;
   dds::GuardCondition wake;
-  dds::ReadCondition result_condition, enrolment_condition, member_condition;
+  dds::ReadCondition result_condition, enrolment_condition, member_condition, shard_condition;
   dds::WaitSet waitset;
   std::thread thread;  // receives replies, tracks matching, expires timeouts
 
@@ -163,7 +169,8 @@ struct Client::Impl {
   };
   /// One instance this client addresses.
   struct Target {
-    dds::Entity publisher;  // in fleet::instancePartition(id)
+    std::string shard;      // what it serves ("" = the whole database): its partition follows
+    dds::Entity publisher;  // in fleet::instancePartition(id), or fleet::shardPartition(shard, id)
     dds::Writer<dds::RecognitionRequestMsg> writer;
   };
   struct Pending {
@@ -176,6 +183,7 @@ struct Client::Impl {
     std::set<std::string> tried;   // service ids it was sent to
     int attempts = 1;
     Clock::time_point resend_at = Clock::time_point::max();
+    std::string shard;             // a sharded database: the shard this part of a request goes to ("" = whole)
   };
   struct PendingEnrolment {
     std::promise<EnrolmentReply> promise;
@@ -187,7 +195,10 @@ struct Client::Impl {
   std::map<std::string, Pending> pending;
   std::map<std::string, PendingEnrolment> pending_enrolments;
   fleet::MemberTable members;                               // the instances' last statuses
+  std::map<std::string, std::string> shard_of;              // service id -> "K/N" from objrec/member
   std::map<std::string, std::shared_ptr<Target>> targets;   // by service id; created on the client thread
+  std::map<std::string, std::string> part_targets;          // a shard's part of a request -> the instance it went to
+  std::set<std::string> shards_seen;                        // shards that had an addressable instance at a request
   bool refused_partitions = false;                          // client thread: security allows no instance partition
   bool stopping = false;
   std::atomic<std::uint64_t> counter{0};
@@ -227,6 +238,10 @@ struct Client::Impl {
         dds::Qos mq;
         mq.reliable().transientLocal().keepLast(16).resourceLimits(16, 1, 16);
         member_reader = dds::Reader<dds::ServiceStatusMsg>(participant, member_topic, mq);
+        shard_topic = dds::Topic<dds::ServiceMemberMsg>(participant, dds::topics::kMember);
+        dds::Qos sq;
+        dds::topics::memberQos(sq);
+        shard_reader = dds::Reader<dds::ServiceMemberMsg>(participant, shard_topic, sq);
       }
     });
     side(enrolment_refused, [&] {
@@ -252,6 +267,8 @@ struct Client::Impl {
       if (member_reader) {
         member_condition = dds::ReadCondition(member_reader.get(), dds::topics::kStatus);
         waitset.attach(member_condition.get(), kStatuses, dds::topics::kStatus);
+        shard_condition = dds::ReadCondition(shard_reader.get(), dds::topics::kMember);
+        waitset.attach(shard_condition.get(), kMembers, dds::topics::kMember);
       }
     }
     if (enrolment_refused.empty()) {
@@ -286,10 +303,41 @@ struct Client::Impl {
     auto it = targets.find(id);
     return it != targets.end() && it->second->writer.matched().current > 0 && members.has(id);
   }
-  std::vector<fleet::Member> readyMembers() const {
+  std::string shardOf(const std::string& id) const {
+    auto it = shard_of.find(id);
+    return it == shard_of.end() ? std::string() : it->second;
+  }
+  /// The addressable members (of `shard` only, unless `any_shard`), each with the shard it announced.
+  std::vector<fleet::Member> readyMembers(const std::string& shard = "", bool any_shard = true) const {
     std::vector<fleet::Member> out;
-    for (const auto& m : members.live())
-      if (targetReady(m.service_id)) out.push_back(m);
+    for (auto m : members.live()) {
+      if (!targetReady(m.service_id)) continue;
+      m.shard = targets.at(m.service_id)->shard;
+      if (any_shard || m.shard == shard) out.push_back(std::move(m));
+    }
+    return out;
+  }
+  /// Called with `mutex` held. The shards a request must go to: none (empty) when an instance serves the whole
+  /// database or none announced a shard; else "1/N" .. "N/N" for the N most instances announce (ties: the smaller).
+  std::vector<std::string> shardsToAsk() const {
+    std::map<std::uint32_t, int> counts;
+    for (const auto& m : readyMembers()) {
+      if (m.shard.empty()) return {};
+      counts[fleet::parseShard(m.shard).count]++;
+    }
+    if (counts.empty()) return {};
+    const auto n = std::max_element(counts.begin(), counts.end(), [](const auto& a, const auto& b) { return a.second < b.second; })->first;
+    std::vector<std::string> out;
+    for (std::uint32_t k = 1; k <= n; ++k) out.push_back(fleet::Shard{k, n}.str());
+    return out;
+  }
+  /// Called with `mutex` held: the shards of `shards` with no addressable instance.
+  std::vector<std::string> shardsWithoutInstance(const std::vector<std::string>& shards) const {
+    std::set<std::string> have;
+    for (const auto& m : readyMembers()) have.insert(m.shard);
+    std::vector<std::string> out;
+    for (const auto& k : shards)
+      if (!have.count(k)) out.push_back(k);
     return out;
   }
   // Called with `mutex` held. The instance that serves objrec/request without a partition, by the fleet's rule
@@ -387,6 +435,7 @@ struct Client::Impl {
           else if (tag == kResults) takeResults();
           else if (tag == kEnrolmentReplies) takeEnrolmentReplies();
           else if (tag == kStatuses) takeStatuses();
+          else if (tag == kMembers) takeShards();
           else if (tag == kMatched) {
             // Replies that arrived before the service went away are delivered, not failed as lost (from the
             // sides this identity has: see `side` in the constructor).
@@ -483,27 +532,74 @@ struct Client::Impl {
       members.update(std::move(m));
     }
     for (const auto& id : fresh) {
-      if (refused_partitions) break;
-      auto t = std::make_shared<Target>();
-      try {
-        t->publisher = dds::makePublisher(participant, fleet::instancePartition(id));
-        dds::Qos wq;
-        dds::topics::requestWriterQos(wq);
-        t->writer = dds::Writer<dds::RecognitionRequestMsg>(t->publisher.get(), request_topic, wq);
-      } catch (const dds::DdsError& e) {
-        if (e.retcode() != DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) throw;
-        // Permissions made before the fleet: the unaddressed path only, as before.
-        spdlog::warn("objrec::Client {}: the DDS Security permissions do not allow partition {}; sending unaddressed",
-                     client_id, fleet::instancePartition(id));
-        refused_partitions = true;
-        break;
+      std::string shard;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        shard = shardOf(id);
       }
-      t->writer.entity().setStatusMask(DDS_PUBLICATION_MATCHED_STATUS);
-      waitset.attach(t->writer.get(), kMatched, request_topic.name() + " of " + id);
-      std::lock_guard<std::mutex> lock(mutex);
-      targets[id] = std::move(t);
+      if (!makeTarget(id, shard)) break;
     }
     if (!fresh.empty()) matched_cv.notify_all();
+  }
+
+  /// Creates the request writer of instance `id` in the partition it reads (its shard's, when it serves one).
+  /// False when DDS Security refuses the partition (then the unaddressed path only, as before the fleet).
+  bool makeTarget(const std::string& id, const std::string& shard) {
+    if (refused_partitions) return false;
+    const std::string partition = shard.empty() ? fleet::instancePartition(id) : fleet::shardPartition(fleet::parseShard(shard), id);
+    auto t = std::make_shared<Target>();
+    t->shard = shard;
+    try {
+      t->publisher = dds::makePublisher(participant, partition);
+      dds::Qos wq;
+      dds::topics::requestWriterQos(wq);
+      t->writer = dds::Writer<dds::RecognitionRequestMsg>(t->publisher.get(), request_topic, wq);
+    } catch (const dds::DdsError& e) {
+      if (e.retcode() != DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) throw;
+      // Permissions made before the fleet: the unaddressed path only, as before.
+      spdlog::warn("objrec::Client {}: the DDS Security permissions do not allow partition {}; sending unaddressed",
+                   client_id, partition);
+      refused_partitions = true;
+      return false;
+    }
+    t->writer.entity().setStatusMask(DDS_PUBLICATION_MATCHED_STATUS);
+    waitset.attach(t->writer.get(), kMatched, request_topic.name() + " of " + id);
+    std::shared_ptr<Target> old;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      auto& slot = targets[id];
+      old = std::move(slot);
+      slot = std::move(t);
+    }
+    if (old) waitset.detach(old->writer.get(), request_topic.name());
+    return true;
+  }
+
+  /// The instances' shards (objrec/member): an instance whose shard is now known gets its request writer in that
+  /// shard's partition (a writer made from its status alone, in the whole-database partition, never matches it).
+  void takeShards() {
+    dds::Sample<dds::ServiceMemberMsg> s;
+    std::vector<std::pair<std::string, std::string>> changed;
+    while (shard_reader.takeValid(s)) {
+      const std::string id = dds::str(s->service_id);
+      std::string shard;
+      try {
+        if (s->shard_count > 0) {
+          shard = fleet::Shard{s->shard_index, s->shard_count}.str();
+          fleet::parseShard(shard);  // an index outside 1..count is refused
+        }
+      } catch (const Error& e) {
+        spdlog::warn("objrec::Client {}: instance {} announces a bad shard: {}", client_id, id, e.what());
+        continue;
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      if (shardOf(id) == shard && shard_of.count(id)) continue;
+      shard_of[id] = shard;
+      auto it = targets.find(id);
+      if (it != targets.end() && it->second->shard != shard) changed.emplace_back(id, shard);
+    }
+    for (const auto& [id, shard] : changed) makeTarget(id, shard);
+    if (!changed.empty()) matched_cv.notify_all();
   }
 
   /// Forgets the instances whose status writer left or that fell silent, with their request writers.
@@ -541,10 +637,11 @@ struct Client::Impl {
   void resend() {
     const auto now = Clock::now();
     std::vector<std::pair<std::shared_ptr<Outgoing>, std::shared_ptr<Target>>> sends;
+    std::vector<std::pair<std::function<void(RecognitionReply)>, RecognitionReply>> gone_parts;
+    std::vector<std::string> gone_ids;
     {
       std::lock_guard<std::mutex> lock(mutex);
       if (pending.empty()) return;
-      const std::vector<fleet::Member> ready = readyMembers();
       std::map<std::string, int> outstanding;
       for (const auto& [id, p] : pending) ++outstanding[p.target];
       for (auto& [id, p] : pending) {
@@ -552,9 +649,22 @@ struct Client::Impl {
         const bool lost = p.target.empty() ? p.holder_lost : !targets.count(p.target);
         const bool slow = now >= p.resend_at;
         if (!(lost || slow) || !p.out || p.attempts >= options.fleet.max_attempts) continue;
+        // A shard's part goes to another instance of that shard only.
+        const std::vector<fleet::Member> ready = readyMembers(p.shard, false);
         std::optional<std::string> next = fleet::pickMember(ready, outstanding, p.tried, client_id);
         // An instance lost with the request: one that had it before is better than none (it de-duplicates).
         if (!next && lost) next = fleet::pickMember(ready, outstanding, {}, client_id);
+        if (!next && lost && !p.shard.empty()) {
+          // No instance of that shard is left: the part is missing now rather than at the timeout.
+          RecognitionReply r;
+          r.status = ReplyStatus::ServiceLost;
+          r.request_id = id;
+          r.round_trip_ms = msSince(p.sent);
+          r.message = "shard " + p.shard + ": its instance " + p.target + " is gone and no other instance serves it";
+          gone_parts.emplace_back(std::move(p.done), std::move(r));
+          gone_ids.push_back(id);
+          continue;
+        }
         if (!next) continue;
         spdlog::info("objrec::Client {}: request {} to {} ({} {})", client_id, id, *next,
                      lost ? "instance lost:" : "no answer from", p.target.empty() ? "the unaddressed path" : p.target);
@@ -562,11 +672,14 @@ struct Client::Impl {
         ++outstanding[*next];
         p.target = *next;
         p.tried.insert(*next);
+        if (!p.shard.empty()) part_targets[id] = *next;
         ++p.attempts;
         p.resend_at = options.fleet.resend_after.count() > 0 ? now + options.fleet.resend_after : Clock::time_point::max();
         sends.emplace_back(p.out, targets[*next]);
       }
+      for (const auto& id : gone_ids) pending.erase(id);
     }
+    for (auto& [done, r] : gone_parts) done(std::move(r));
     for (auto& [out, target] : sends) {
       try {
         writeRequest(*out, target->writer);
@@ -683,6 +796,136 @@ struct Client::Impl {
     }
     deadline_ms = std::max<std::int64_t>(1, std::min<std::int64_t>(deadline_ms, std::numeric_limits<std::uint32_t>::max()));
 
+    std::vector<std::string> shards;
+    if (member_reader) {
+      std::lock_guard<std::mutex> lock(mutex);
+      shards = shardsToAsk();
+    }
+    if (!shards.empty()) {
+      // Every shard's instance, as far as the discovery timeout allows, unless that shard had one before and lost
+      // it (then the part is missing at once); a shard still without one is missing.
+      const auto left = std::chrono::duration_cast<milliseconds>(t0 + discovery - Clock::now());
+      waitFor(
+          [&] {
+            for (const auto& k : shardsWithoutInstance(shards))
+              if (!shards_seen.count(k)) return false;
+            return true;
+          },
+          std::max(left, milliseconds(0)));
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        for (const auto& m : readyMembers()) shards_seen.insert(m.shard);
+      }
+      sendSharded(fail.request_id, shards, frame_id, fill, options_in, std::uint32_t(deadline_ms), end, std::move(done));
+      return;
+    }
+    dispatch(fail.request_id, "", frame_id, fill, options_in, std::uint32_t(deadline_ms), end, std::move(done));
+  }
+
+  /// The parts of one request to a sharded database, and what came back of each.
+  struct Gather {
+    std::mutex mutex;
+    std::function<void(RecognitionReply)> done;
+    std::string request_id, frame_id;
+    std::optional<float> accept_threshold;
+    Clock::time_point sent;
+    std::vector<std::string> shards;                 // "1/N" .. "N/N"
+    std::map<std::string, RecognitionReply> parts;   // by shard
+  };
+
+  /// Sends one part of the request per shard (ids <request_id>_s<K>) and hands `done` one merged answer once
+  /// every part is answered, failed or timed out.
+  void sendSharded(const std::string& request_id, const std::vector<std::string>& shards, const std::string& frame_id,
+                   const std::function<void(dds::RecognitionRequestMsg&, dds::Arena&)>& fill, const RequestOptions& options_in,
+                   std::uint32_t deadline_ms, Clock::time_point end, std::function<void(RecognitionReply)> done) {
+    auto g = std::make_shared<Gather>();
+    g->done = std::move(done);
+    g->request_id = request_id;
+    g->frame_id = frame_id;
+    g->accept_threshold = options_in.accept_threshold;
+    g->sent = Clock::now();
+    g->shards = shards;
+    const ShardMergeParams merge = options.shard_merge;
+    for (const std::string& shard : shards) {
+      const std::string part_id = request_id + "_s" + std::to_string(fleet::parseShard(shard).index);
+      dispatch(part_id, shard, frame_id, fill, options_in, deadline_ms, end, [this, g, shard, merge](RecognitionReply r) {
+        std::unique_lock<std::mutex> lock(g->mutex);
+        g->parts[shard] = std::move(r);
+        if (g->parts.size() < g->shards.size()) return;
+        lock.unlock();
+        finishSharded(*g, merge);
+      });
+    }
+  }
+
+  /// The merged answer of a sharded request (every part has come back).
+  void finishSharded(Gather& g, const ShardMergeParams& merge) {
+    RecognitionReply r;
+    r.request_id = g.request_id;
+    r.round_trip_ms = msSince(g.sent);
+    r.output.frame_id = g.frame_id;
+    std::vector<ShardOutput> answered;
+    const RecognitionReply* first_failure = nullptr;
+    std::string missing;
+    for (const std::string& shard : g.shards) {
+      RecognitionReply& part = g.parts.at(shard);
+      ShardReply info;
+      info.shard = shard;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        info.service_id = part_targets.count(part.request_id) ? part_targets[part.request_id] : "";
+        part_targets.erase(part.request_id);
+      }
+      info.status = part.status;
+      info.message = part.message;
+      info.round_trip_ms = part.round_trip_ms;
+      info.service_ms = part.service_ms;
+      info.queue_ms = part.queue_ms;
+      info.catalogue_version = part.output.catalogue_version;
+      r.service_ms = std::max(r.service_ms, part.service_ms);
+      r.queue_ms = std::max(r.queue_ms, part.queue_ms);
+      r.shards.push_back(info);
+      if (part.ok()) {
+        answered.push_back({shard, std::move(part.output)});
+      } else {
+        if (!first_failure) first_failure = &part;
+        r.missing_shards.push_back(shard);
+        missing += (missing.empty() ? "" : "; ") + std::string("shard ") + shard +
+                   (info.service_id.empty() ? "" : " (" + info.service_id + ")") + ": " + toString(part.status) +
+                   (part.message.empty() ? "" : ": " + part.message);
+      }
+    }
+    try {
+      if (!answered.empty()) r.output = mergeShardOutputs(std::move(answered), merge, g.accept_threshold);
+      r.output.frame_id = g.frame_id;
+    } catch (const std::exception& e) {
+      r.status = ReplyStatus::InternalError;
+      r.message = std::string("merging the shards' answers failed: ") + e.what();
+      g.done(std::move(r));
+      return;
+    }
+    if (r.missing_shards.empty()) {
+      const bool any = std::any_of(r.output.clusters.begin(), r.output.clusters.end(), [](const ClusterResult& c) { return c.valid; });
+      r.status = any ? ReplyStatus::Ok : ReplyStatus::NoMatch;
+    } else if (r.missing_shards.size() == g.shards.size() &&
+               std::all_of(g.shards.begin(), g.shards.end(), [&](const std::string& k) { return g.parts.at(k).status == first_failure->status; })) {
+      // Every shard said the same (INVALID_INPUT for a bad cloud, OVERLOADED, ...): that is the answer.
+      r.status = first_failure->status;
+      r.message = first_failure->message;
+    } else {
+      r.status = ReplyStatus::Partial;
+      r.message = std::to_string(r.missing_shards.size()) + " of " + std::to_string(g.shards.size()) +
+                  " shards missing, the answer covers the others only: " + missing;
+    }
+    g.done(std::move(r));
+  }
+
+  /// Sends one request (or one shard's part of it: `shard` non-empty) to the least loaded instance that serves it.
+  void dispatch(const std::string& request_id, const std::string& shard, const std::string& frame_id,
+                const std::function<void(dds::RecognitionRequestMsg&, dds::Arena&)>& fill, const RequestOptions& options_in,
+                std::uint32_t deadline_ms, Clock::time_point end, std::function<void(RecognitionReply)> done) {
+    RecognitionReply fail;
+    fail.request_id = request_id;
     auto out = std::make_shared<Outgoing>();
     dds::Arena& arena = out->arena;
     dds::RecognitionRequestMsg& msg = out->msg;
@@ -690,32 +933,46 @@ struct Client::Impl {
     msg.client_id = arena.str(client_id);
     msg.header = dds::makeHeader(frame_id, arena);
     fill(msg, arena);
-    dds::fillOptions(msg.options, options_in, std::uint32_t(deadline_ms), arena);
+    dds::fillOptions(msg.options, options_in, deadline_ms, arena);
     out->wire_end = Clock::now() + milliseconds(deadline_ms);
     if (member_reader) ownBuffers(msg, arena);  // a resend may come after the caller's buffers are gone
     std::shared_ptr<Target> target;
+    bool no_instance = false;  // a shard's part with no live instance of that shard
     {
       std::lock_guard<std::mutex> lock(mutex);
       Pending p;
-      p.done = std::move(done);
       p.sent = Clock::now();
       p.expires = std::max(end, p.sent) + kReplyGrace;
       // The least loaded instance that can be addressed; none (a service that predates addressing): the
       // unaddressed path, as before.
-      const std::vector<fleet::Member> ready = readyMembers();
+      const std::vector<fleet::Member> ready = readyMembers(shard, false);
       std::map<std::string, int> outstanding;
       for (const auto& [id, q] : pending) ++outstanding[q.target];
+      p.shard = shard;
       if (auto id = fleet::pickMember(ready, outstanding, {}, client_id)) {
         target = targets[*id];
         p.target = *id;
         p.tried.insert(*id);
+        if (!shard.empty()) part_targets[request_id] = *id;
         if (options.fleet.resend_after.count() > 0) p.resend_at = Clock::now() + options.fleet.resend_after;
+      } else if (!shard.empty()) {
+        // No live instance serves this shard: the part is missing, the others still go out.
+        fail.status = ReplyStatus::NoService;
+        fail.message = "no live instance serves shard " + shard;
+        no_instance = true;
       } else {
         p.holder = unaddressedHolder();
       }
       // Kept for a resend (its buffers are owned when the client follows the fleet), addressed or not.
       if (member_reader) p.out = out;
-      pending[fail.request_id] = std::move(p);
+      if (!no_instance) {
+        p.done = std::move(done);
+        pending[fail.request_id] = std::move(p);
+      }
+    }
+    if (no_instance) {
+      done(std::move(fail));
+      return;
     }
     try {
       writeRequest(*out, target ? target->writer : request_writer);
@@ -855,7 +1112,8 @@ std::vector<InstanceInfo> Client::instances() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   std::vector<InstanceInfo> out;
   for (const auto& m : impl_->members.live())
-    out.push_back({m.service_id, m.workers, m.queue_depth, m.in_flight, m.catalogue_version, impl_->targetReady(m.service_id)});
+    out.push_back({m.service_id, m.workers, m.queue_depth, m.in_flight, m.catalogue_version, impl_->targetReady(m.service_id),
+                   impl_->shardOf(m.service_id)});
   return out;
 }
 

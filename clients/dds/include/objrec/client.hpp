@@ -45,6 +45,11 @@
 //    status writer leaves, or it is silent for fleet.member_timeout) or does not answer within
 //    fleet.resend_after, the request is sent, with the same id, to another one. Instances answer a request id
 //    they have seen once; the client hands the caller the first answer only.
+//  - Shards (objrec-enroll split, objrec-service --shard K/N): when no live instance serves the whole database and
+//    the live ones announce shards (objrec/member), a request goes to one instance of every shard (the least
+//    loaded of that shard, with the same resend per shard), and the answers are merged into the one the whole
+//    database gives (objrec/shard_merge.hpp). An answer that misses a shard within the timeout is not Ok: its
+//    status is Partial, `missing_shards` names the shards, `output` holds what the others answered.
 //  - Enrolment calls (addView, removeView, removeObject, importDataset) are applied by the service one at a
 //    time, atomically; a recognition sent after the reply sees the change.
 #pragma once
@@ -55,6 +60,7 @@
 #include "objrec/error.hpp"
 #include "objrec/recognizer.hpp"
 #include "objrec/result.hpp"
+#include "objrec/shard_merge.hpp"
 #include "objrec/stereo/camera_info.hpp"
 #include "objrec/stereo/image.hpp"
 
@@ -86,6 +92,7 @@ enum class ReplyStatus {
   Timeout,           ///< client: no reply arrived in time
   ServiceLost,       ///< client: the service went away while the request was in flight
   NotPermitted,      ///< client: this DDS Security identity may not do that (a recognizer enrolling)
+  Partial,           ///< client: a sharded database and some shard did not answer; `missing_shards` names them
 };
 const char* toString(ReplyStatus status);
 
@@ -113,6 +120,7 @@ struct InstanceInfo {
   std::uint32_t workers = 0, queue_depth = 0, in_flight = 0;
   std::uint64_t catalogue_version = 0;
   bool addressable = false;  ///< its partition's request reader is matched: requests can be sent to it alone
+  std::string shard;         ///< "K/N" it announced on objrec/member; "" = the whole database
 };
 
 struct ClientOptions {
@@ -125,6 +133,19 @@ struct ClientOptions {
   /// with a recognizer's) answer NotPermitted.
   std::string security_folder;
   FleetClientOptions fleet;  ///< several instances on the domain
+  /// Sharded databases: what the merged answer's decision is computed with. Give the config's recognition.scoring
+  /// and recognition.acceptance (the services' own), as objrec-recognize does with --config.
+  ShardMergeParams shard_merge;
+};
+
+/// One shard's part of an answer (RecognitionReply::shards).
+struct ShardReply {
+  std::string shard;       ///< "K/N"
+  std::string service_id;  ///< the instance that answered it last ("" when none was live)
+  ReplyStatus status = ReplyStatus::InternalError;
+  std::string message;
+  double round_trip_ms = 0, service_ms = 0, queue_ms = 0;
+  std::uint64_t catalogue_version = 0;
 };
 
 struct RecognitionReply {
@@ -135,6 +156,10 @@ struct RecognitionReply {
   double round_trip_ms = 0;   ///< measured by the client: send to reply
   double service_ms = 0;      ///< measured by the service: receipt to reply
   double queue_ms = 0;        ///< of which the request waited for a worker
+  /// A sharded database: every shard's part (by K), and the shards that did not answer OK / NO_MATCH in time.
+  /// service_ms and queue_ms are then the slowest shard's.
+  std::vector<ShardReply> shards;
+  std::vector<std::string> missing_shards;
   bool ok() const { return status == ReplyStatus::Ok || status == ReplyStatus::NoMatch; }
 };
 
