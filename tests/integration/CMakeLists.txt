@@ -2,7 +2,7 @@
 # a private domain (each executable its own base id, see support/service_fixture.hpp) with a real SQLite
 # database enrolled from a generated dataset, and talks to it with the real objrec::Client (or, for the ROS 2
 # path, with nothing but the ROS 2 wire types and the Cyclone C API).
-#   ctest --test-dir build -R '^(Recognition|BadInput|Load|LiveEnrolment|Ros2Wire|Ros2Images|Lifecycle|DdsCli|SampleLimits|DdsSecurity|DatabaseFaults|ClientFaults|FleetRules|Fleet)' --output-on-failure
+#   ctest --test-dir build -R '^(Recognition|BadInput|Load|LiveEnrolment|Ros2Wire|Ros2Images|Lifecycle|DdsCli|SampleLimits|DdsSecurity|DatabaseFaults|ClientFaults|FleetRules|Fleet|ShardRules|Shards)' --output-on-failure
 set(OBJREC_IT_LIBS objrec_client objrec_dds objrec_model_db objrec_datagen)
 
 function(objrec_integration_test name)
@@ -52,6 +52,9 @@ target_link_libraries(integration_faults_db_test PRIVATE SQLite::SQLite3)
 objrec_integration_test(integration_faults_clients_test faults_clients_test.cpp)
 # Several instances on one domain (issue 15 section 1): each request answered once, also across a kill -9.
 objrec_integration_test(integration_fleet_test fleet_test.cpp)
+# A database in shards (issue 15 section 3): objrec-enroll split, one instance per shard, answers merged by the client.
+objrec_integration_test(integration_shards_test shards_test.cpp)
+target_link_libraries(integration_shards_test PRIVATE nlohmann_json::nlohmann_json)
 # Two hosts (issue 15 section 4): network namespaces joined by a veth pair, unicast peers (docs/deployment.md),
 # a link cut mid-run. Needs root (ip netns), as CI and the development machines have.
 add_test(NAME Fleet.AcrossNamespacesALinkCutMidRunFailsOverToTheOtherHost
