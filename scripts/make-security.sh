@@ -86,6 +86,7 @@ EOF
   topic_rule "objrec/enrolment/*" ENCRYPT ENCRYPT
   topic_rule "objrec/catalogue" ENCRYPT ENCRYPT
   topic_rule "objrec/status" ENCRYPT ENCRYPT
+  topic_rule "objrec/member" ENCRYPT ENCRYPT
   # Requests and results: the payload (cloud, poses) encrypted once per sample, the submessages only signed,
   # which is what a multi-megabyte sample can afford.
   topic_rule "objrec/request" SIGN ENCRYPT
@@ -103,10 +104,11 @@ sign "$CA/governance.xml" "$CA/governance.p7s"
 
 # ---- identities ---------------------------------------------------------------------------------------------
 topics_xml() { for t in "$@"; do printf '<topic>%s</topic>' "$t"; done; }
-# Partitions: the default one (every topic but the addressed requests) and objrec.instance.<service_id>, where
-# several instances read their own requests (README "Several instances"). Without the element only the default
-# partition is allowed, and an instance could not create its request reader.
-PARTITIONS_XML='<partitions><partition></partition><partition>objrec.instance.*</partition></partitions>'
+# Partitions: the default one (every topic but the addressed requests), objrec.instance.<service_id>, where
+# several instances read their own requests, and objrec.shard.K.of.N.<service_id>, where the instances of a shard
+# do (README "Several instances"). Without the element only the default partition is allowed, and an instance
+# could not create its request reader.
+PARTITIONS_XML='<partitions><partition></partition><partition>objrec.instance.*</partition><partition>objrec.shard.*</partition></partitions>'
 
 make_identity() {  # name "publish topics" "subscribe topics"
   local name=$1 pub=$2 sub=$3 out="$DIR/$1"
@@ -145,9 +147,9 @@ EOF
 
 ROS_TOPICS="rt/objrec/*"
 make_identity service "objrec/* $ROS_TOPICS" "objrec/* $ROS_TOPICS"
-make_identity recognizer "objrec/request $ROS_TOPICS" "objrec/result/* objrec/catalogue objrec/status $ROS_TOPICS"
+make_identity recognizer "objrec/request $ROS_TOPICS" "objrec/result/* objrec/catalogue objrec/status objrec/member $ROS_TOPICS"
 make_identity enroller "objrec/request objrec/enrolment/request $ROS_TOPICS" \
-  "objrec/result/* objrec/enrolment/reply/* objrec/catalogue objrec/status $ROS_TOPICS"
+  "objrec/result/* objrec/enrolment/reply/* objrec/catalogue objrec/status objrec/member $ROS_TOPICS"
 chmod 755 "$DIR"
 
 echo "make-security.sh: $DIR/{service,recognizer,enroller} (CAs in $DIR/ca: keep permissions_ca.key offline)"

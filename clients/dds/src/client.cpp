@@ -238,10 +238,18 @@ struct Client::Impl {
         dds::Qos mq;
         mq.reliable().transientLocal().keepLast(16).resourceLimits(16, 1, 16);
         member_reader = dds::Reader<dds::ServiceStatusMsg>(participant, member_topic, mq);
-        shard_topic = dds::Topic<dds::ServiceMemberMsg>(participant, dds::topics::kMember);
-        dds::Qos sq;
-        dds::topics::memberQos(sq);
-        shard_reader = dds::Reader<dds::ServiceMemberMsg>(participant, shard_topic, sq);
+        try {
+          shard_topic = dds::Topic<dds::ServiceMemberMsg>(participant, dds::topics::kMember);
+          dds::Qos sq;
+          dds::topics::memberQos(sq);
+          shard_reader = dds::Reader<dds::ServiceMemberMsg>(participant, shard_topic, sq);
+        } catch (const dds::DdsError& e) {
+          if (e.retcode() != DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) throw;
+          // Permissions made before the shards: every instance is taken for a whole-database one.
+          spdlog::warn("objrec::Client {}: the DDS Security permissions do not allow reading {}; shards are not seen",
+                       client_id, dds::topics::kMember);
+          shard_topic = {};
+        }
       }
     });
     side(enrolment_refused, [&] {
@@ -267,8 +275,10 @@ struct Client::Impl {
       if (member_reader) {
         member_condition = dds::ReadCondition(member_reader.get(), dds::topics::kStatus);
         waitset.attach(member_condition.get(), kStatuses, dds::topics::kStatus);
-        shard_condition = dds::ReadCondition(shard_reader.get(), dds::topics::kMember);
-        waitset.attach(shard_condition.get(), kMembers, dds::topics::kMember);
+        if (shard_reader) {
+          shard_condition = dds::ReadCondition(shard_reader.get(), dds::topics::kMember);
+          waitset.attach(shard_condition.get(), kMembers, dds::topics::kMember);
+        }
       }
     }
     if (enrolment_refused.empty()) {
