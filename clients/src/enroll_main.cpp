@@ -459,8 +459,8 @@ std::vector<std::vector<objrec::ObjectInfo>> assignShards(std::vector<objrec::Ob
   std::sort(objects.begin(), objects.end(), [](const objrec::ObjectInfo& a, const objrec::ObjectInfo& b) {
     return a.view_count != b.view_count ? a.view_count > b.view_count : a.name < b.name;
   });
-  std::vector<std::vector<objrec::ObjectInfo>> shards(std::size_t(n));
-  std::vector<std::size_t> views(std::size_t(n), 0);
+  std::vector<std::vector<objrec::ObjectInfo>> shards(static_cast<std::size_t>(n));
+  std::vector<std::size_t> views(static_cast<std::size_t>(n), 0);
   for (auto& o : objects) {
     std::size_t k = 0;
     for (std::size_t i = 1; i < shards.size(); ++i)

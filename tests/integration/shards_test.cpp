@@ -22,7 +22,7 @@
 namespace objrec::itest {
 namespace {
 
-constexpr int kDomainBase = 228;  // 228..232: above every other executable's base
+constexpr int kDomainBase = 228;  // 228..232: above every other executable's base (5 domains for the 8 tests)
 const Watchdog watchdog(std::chrono::seconds(600));
 
 using Clock = std::chrono::steady_clock;
@@ -155,7 +155,7 @@ class Shards : public ::testing::Test {
   void SetUp() override {
     // Five objects, so that two and three shards each hold more than one object somewhere.
     dataset = makeDatabase(smallSpec({"cereal_box", "mug", "hammer", "bottle", "drill"}, 10), tmp);
-    domain = testDomain(kDomainBase);
+    domain = kDomainBase + testIndex() % 5;  // the 5 Shards tests follow the 3 ShardRules ones: 228..232, distinct
     for (const Query& query : readQueries(dataset)) queries.push_back(query);
     std::ofstream(tmp / "fleet.yaml") << "dds:\n  fleet:\n    member_timeout_ms: 2000\n";
   }
