@@ -98,6 +98,7 @@ int main(int argc, char** argv) {
     if (!mkdtemp(tmpl)) return 1;
     work = tmpl;
   }
+  fs::create_directories(work);
   std::vector<std::string> files;
   for (const auto& e : fs::directory_iterator(fs::path(queries_dir) / "queries"))
     if (e.path().extension() == ".pcd" || e.path().extension() == ".ply") files.push_back(e.path().string());
