@@ -77,6 +77,7 @@ bool differs(const objrec::ClusterResult& a, const objrec::ClusterResult& b) {
 struct Figures {
   std::vector<double> whole, sharded, slowest, overhead;
   int rows = 0, differing = 0, failed = 0;
+  int best_differs = 0, valid_differs = 0, pose_differs = 0, clusters_differ = 0;  // what differed, first reason only
 };
 
 }  // namespace
@@ -170,13 +171,24 @@ int main(int argc, char** argv) {
       const std::size_t rows = std::max(r.output.clusters.size(), e.output.clusters.size());
       for (std::size_t i = 0; i < rows; ++i) {
         ++f.rows;
-        if (i >= r.output.clusters.size() || i >= e.output.clusters.size() || differs(r.output.clusters[i], e.output.clusters[i]))
+        if (i >= r.output.clusters.size() || i >= e.output.clusters.size()) {
           ++f.differing;
+          ++f.clusters_differ;
+        } else if (differs(r.output.clusters[i], e.output.clusters[i])) {
+          ++f.differing;
+          const auto& a = r.output.clusters[i];
+          const auto& b = e.output.clusters[i];
+          if (a.best_candidate != b.best_candidate) ++f.best_differs;
+          else if (a.valid != b.valid) ++f.valid_differs;
+          else ++f.pose_differs;
+        }
       }
     }
     for (pid_t p : pids) stop(p);
     std::printf("shards %d (views %s; split in %.1f s): %d rows, %d differ from the whole database's, %d queries failed\n", n,
                 views.c_str(), split_s, f.rows, f.differing, f.failed);
+    std::printf("  of which: best candidate %d, only accepted / rejected %d, only the pose %d, cluster count %d\n",
+                f.best_differs, f.valid_differs, f.pose_differs, f.clusters_differ);
     std::printf("  round trip p50 / p95 [ms]: whole %.1f / %.1f, sharded %.1f / %.1f, slowest shard %.1f / %.1f\n",
                 percentile(f.whole, 0.5), percentile(f.whole, 0.95), percentile(f.sharded, 0.5), percentile(f.sharded, 0.95),
                 percentile(f.slowest, 0.5), percentile(f.slowest, 0.95));
