@@ -43,6 +43,7 @@ using ServiceStatusMsg = objrec_msg_dds__ServiceStatus_;
 using ImageResultMsg = objrec_msg_dds__ImageResult_;
 using ImageDetectionMsg = objrec_msg_dds__ImageDetection_;
 using MonoPoseMsg = objrec_msg_dds__MonoPose_;
+using ServiceMemberMsg = objrec_msg_dds__ServiceMember_;
 
 OBJREC_DDS_TYPE_SUPPORT(sensor_msgs_msg_dds__PointCloud2_)
 OBJREC_DDS_TYPE_SUPPORT(vision_msgs_msg_dds__Detection3DArray_)
@@ -54,6 +55,7 @@ OBJREC_DDS_TYPE_SUPPORT(objrec_msg_dds__EnrolmentRequest_)
 OBJREC_DDS_TYPE_SUPPORT(objrec_msg_dds__EnrolmentReply_)
 OBJREC_DDS_TYPE_SUPPORT(objrec_msg_dds__Catalogue_)
 OBJREC_DDS_TYPE_SUPPORT(objrec_msg_dds__ServiceStatus_)
+OBJREC_DDS_TYPE_SUPPORT(objrec_msg_dds__ServiceMember_)
 
 /// Wire status codes (Status_Constants in objrec_msgs.idl).
 enum class WireStatus : std::uint8_t {
