@@ -74,6 +74,8 @@ recognition:
     max_objects: 5
     # nearest views of each shortlisted object (range 1 .. 1000)
     views_per_object: 4
+    # a rejected cluster is aligned once more against this many nearest views of each shortlisted object, with other random streams; kept only when accepted; 0 = no second try (range 0 .. 1000)
+    retry_views_per_object: 0
     # the most voted objects by the cluster's local features join the shortlist if missing (robust to a hidden part); 0 = no votes (range 0 .. 100000)
     vote_objects: 2
     # model keypoints (over every view) each cluster keypoint votes with, once per object (range 1 .. 1000)
@@ -92,6 +94,10 @@ recognition:
   ransac:
     # hypotheses per view and radius (range 1 .. 1e+07)
     max_iterations: 3000
+    # hypotheses per view and radius of the second try (shortlist.retry_views_per_object); 0 = max_iterations (range 0 .. 1e+07)
+    retry_iterations: 0
+    # stop once a sample of two right correspondences would have been drawn with this probability (from the share of keypoints agreeing with the best hypothesis); max_iterations stays the cap; 0 = the fixed budget (range 0 .. 0.999999)
+    confidence: 0
     # model features matched to each cluster feature (range 1 .. 16)
     feature_neighbours: 3
     # 2 oriented correspondences per sample; false = 3 points (PCL, paper 003)
@@ -142,6 +148,10 @@ recognition:
     max_overlap: 0.97
     # near-symmetries kept per object, most overlapping first (range 0 .. 100)
     max_per_object: 4
+    # candidate near-symmetries: turns by multiples of this about the model's principal axes (rounded to divide the full turn), each refined by ICP of the model against itself [deg] (range 1 .. 180)
+    turn_step_deg: 60
+    # also turn about the directions the model's surface normals gather along (a box's faces; a near-cube's principal axes need not follow them)
+    normal_axes: false
     # near-symmetries closer than this rotation... [deg] (range 0 .. 180)
     distinct_rotation_deg: 15
     # ...and this translation are one [m] (range 0 .. 1)

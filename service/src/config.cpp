@@ -69,6 +69,9 @@ void visitConfig(Config& c, V& v) {
   v.field("enabled", s.enabled, "", {}, "false = every view is a candidate (the seed's exhaustive loop)");
   v.field("max_objects", s.max_objects, "", Range{1, 100000}, "objects whose views go on to RANSAC");
   v.field("views_per_object", s.views_per_object, "", Range{1, 1000}, "nearest views of each shortlisted object");
+  v.field("retry_views_per_object", s.retry_views_per_object, "", Range{0, 1000},
+          "a rejected cluster is aligned once more against this many nearest views of each shortlisted object, with "
+          "other random streams; kept only when accepted; 0 = no second try");
   v.field("vote_objects", s.vote_objects, "", Range{0, 100000},
           "the most voted objects by the cluster's local features join the shortlist if missing (robust to a hidden part); 0 = no votes");
   v.field("vote_neighbours", s.vote_neighbours, "", Range{1, 1000},
@@ -86,6 +89,11 @@ void visitConfig(Config& c, V& v) {
   v.begin("ransac", "RANSAC initial alignment from FPFH correspondences (paper 003 Algorithm 1, line 7).");
   auto& a = r.ransac;
   v.field("max_iterations", a.max_iterations, "", Range{1, 1e7}, "hypotheses per view and radius");
+  v.field("retry_iterations", a.retry_iterations, "", Range{0, 1e7},
+          "hypotheses per view and radius of the second try (shortlist.retry_views_per_object); 0 = max_iterations");
+  v.field("confidence", a.confidence, "", Range{0, 0.999999},
+          "stop once a sample of two right correspondences would have been drawn with this probability (from the "
+          "share of keypoints agreeing with the best hypothesis); max_iterations stays the cap; 0 = the fixed budget");
   v.field("feature_neighbours", a.feature_neighbours, "", Range{1, 16}, "model features matched to each cluster feature");
   v.field("sample_with_normals", a.sample_with_normals, "", {}, "2 oriented correspondences per sample; false = 3 points (PCL, paper 003)");
   v.field("normal_tolerance_deg", a.normal_tolerance_deg, "deg", Range{1, 90}, "pre-rejection: the pair's normal angles must agree within this");
@@ -117,6 +125,12 @@ void visitConfig(Config& c, V& v) {
   v.field("min_overlap", al.min_overlap, "", Range{0, 1}, "share of the model a rotation maps onto itself, to count as a near-symmetry");
   v.field("max_overlap", al.max_overlap, "", Range{0, 1}, "at or above this the rotation is an exact symmetry and is not tried");
   v.field("max_per_object", al.max_per_object, "", Range{0, 100}, "near-symmetries kept per object, most overlapping first");
+  v.field("turn_step_deg", al.turn_step_deg, "deg", Range{1, 180},
+          "candidate near-symmetries: turns by multiples of this about the model's principal axes (rounded to divide "
+          "the full turn), each refined by ICP of the model against itself");
+  v.field("normal_axes", al.normal_axes, "", {},
+          "also turn about the directions the model's surface normals gather along (a box's faces; a near-cube's "
+          "principal axes need not follow them)");
   v.field("distinct_rotation_deg", al.distinct_rotation_deg, "deg", Range{0, 180}, "near-symmetries closer than this rotation...");
   v.field("distinct_translation", al.distinct_translation, "m", Range{0, 1}, "...and this translation are one");
   v.field("margin", al.margin, "", Range{0, 1}, "an alternative replaces the winner only when it scores this much higher");

@@ -133,7 +133,7 @@ std::vector<double> symmetryInputs(const RecognitionParams& r) {
   const AlternativeParams& a = r.alternatives;
   return {double(i.max_iterations), i.max_correspondence_distance, i.convergence_translation, i.convergence_rotation_deg,
           double(i.max_points), double(i.screening_points), double(i.screening_iterations), double(a.enabled),
-          a.min_overlap, a.max_overlap, double(a.max_per_object), a.revolution_min_overlap, r.scoring.inlier_distance,
+          a.min_overlap, a.max_overlap, double(a.max_per_object), a.turn_step_deg, double(a.normal_axes), a.revolution_min_overlap, r.scoring.inlier_distance,
           r.scoring.visibility_cell_voxels};  // and the views' sights
 }
 

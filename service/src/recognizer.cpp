@@ -48,18 +48,37 @@ ClusterOutcome recognizeCluster(const pipeline::ClusterIndices& points, std::siz
                                 const pipeline::Deadline& deadline) {
   ClusterOutcome outcome;
   if (targets.views) {
-    pipeline::ClusterJob job(points, cluster_index, scene, scene_index, library, params, targets.objects, deadline);
-    if (pipeline::describe(job) && pipeline::shortlist(job)) {
-      pipeline::align(job);
-      if (pipeline::selectPoses(job)) {
-        pipeline::refine(job);
-        pipeline::resolveAmbiguity(job);
-        pipeline::decide(job);
-        outcome.object = job.hypotheses.front().object;
-        outcome.T_object_work = job.hypotheses.front().alignment.T_object_work;
+    const auto run = [&](const RecognitionParams& p, ClusterOutcome& o) {
+      pipeline::ClusterJob job(points, cluster_index, scene, scene_index, library, p, targets.objects, deadline);
+      const bool described = pipeline::describe(job);
+      if (described && pipeline::shortlist(job)) {
+        pipeline::align(job);
+        if (pipeline::selectPoses(job)) {
+          pipeline::refine(job);
+          pipeline::resolveAmbiguity(job);
+          pipeline::decide(job);
+          o.object = job.hypotheses.front().object;
+          o.T_object_work = job.hypotheses.front().alignment.T_object_work;
+        }
       }
+      o.result = std::move(job.result);
+      return described;
+    };
+    const bool described = run(params, outcome);
+    // A rejected cluster is aligned once more against more views of each shortlisted object, with other random
+    // streams; the second answer replaces the first only when it is accepted, so the cost falls on hard clusters.
+    if (described && !outcome.result.valid && params.shortlist.retry_views_per_object > 0) {
+      RecognitionParams again = params;
+      again.shortlist.views_per_object = params.shortlist.retry_views_per_object;
+      if (params.ransac.retry_iterations > 0) again.ransac.max_iterations = params.ransac.retry_iterations;
+      again.ransac.seed = pipeline::mix(params.ransac.seed ^ 0x5265747279ull);
+      ClusterOutcome second;
+      run(again, second);
+      StageTimings both = second.result.timings;
+      both += outcome.result.timings;
+      if (second.result.valid) outcome = std::move(second);
+      outcome.result.timings = both;
     }
-    outcome.result = std::move(job.result);
   } else {
     Points3f work;
     for (std::uint32_t i : points) work.push_back(scene.points[i]);

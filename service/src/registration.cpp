@@ -268,7 +268,24 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
   Points3f src(3), dst(3);
   const float cos_tolerance = std::cos(params.normal_tolerance_deg * float(M_PI) / 180.f);
   Points3f src4(4), dst4(4);
-  for (; it < params.max_iterations; ++it) {
+  // Until confidence: the hypotheses needed to draw two right correspondences with that probability, from the
+  // share of keypoints whose matches agree with the best hypothesis (one of k matches right: a sample is right
+  // with probability (w / k)^2). Updated when the best hypothesis changes.
+  long needed = params.max_iterations;
+  const auto neededFor = [&](const Eigen::Isometry3f& T) {
+    const float d2 = params.inlier_distance * params.inlier_distance;
+    std::size_t agree = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3f t = T * q[i];
+      for (int a = 0; a < k; ++a)
+        if ((t - p[i * k + a]).squaredNorm() < d2) { ++agree; break; }
+    }
+    const double right = std::pow(double(agree) / double(n) / double(k), 2.0);
+    if (right <= 0) return long(params.max_iterations);
+    if (right >= 1) return 1l;
+    return long(std::ceil(std::log(1.0 - double(params.confidence)) / std::log(1.0 - right)));
+  };
+  for (; it < params.max_iterations && it < needed; ++it) {
     Eigen::Isometry3f T;
     if (params.sample_with_normals) {
       // Two oriented correspondences fix a pose. Pre-rejection: a rigid motion keeps the pair's distance and
@@ -312,6 +329,7 @@ Alignment ransacAlign(const ClusterFeatures& cluster, std::size_t radius_index, 
       best_score = sc;
       best_T = T;
       if (sc.value() >= params.stop_inlier_fraction) { ++it; break; }
+      if (params.confidence > 0) needed = neededFor(T);
     }
   }
   best.iterations = it;
@@ -429,16 +447,63 @@ Eigen::Isometry3f turnAbout(const RevolutionAxis& axis, double angle) {
   return Eigen::Isometry3f(rotationAbout(axis.direction.cast<double>(), angle, axis.point.cast<double>()).cast<float>());
 }
 
+// Three orthogonal directions along which the model's surface normals gather, up to sign (a box's face normals),
+// from the object's sample points: the normal shared by the most samples within 15 degrees, then the one most
+// shared among those at right angles to it (within 15 degrees), made orthogonal; the third completes them.
+Eigen::Matrix3f normalAxes(const ObjectModel& object) {
+  const Points3f& normals = object.fused.normals;
+  const std::vector<std::uint32_t>& samples = object.index->samples;
+  const float close = std::cos(15.f * float(M_PI) / 180.f), square = std::sin(15.f * float(M_PI) / 180.f);
+  // The sign-aligned mean of the sample normals within 15 degrees of the most shared one, among those `eligible`.
+  const auto dominant = [&](const auto& eligible) {
+    std::size_t best = 0, best_count = 0;
+    for (std::size_t a = 0; a < samples.size(); ++a) {
+      const Eigen::Vector3f& na = normals[samples[a]];
+      if (!eligible(na)) continue;
+      std::size_t count = 0;
+      for (std::uint32_t b : samples) count += std::fabs(na.dot(normals[b])) >= close ? 1 : 0;
+      if (count > best_count) { best = a; best_count = count; }  // the first of equal counts
+    }
+    const Eigen::Vector3f& seed = normals[samples[best]];
+    Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+    for (std::uint32_t b : samples) {
+      const float d = seed.dot(normals[b]);
+      if (std::fabs(d) >= close) sum += d >= 0 ? normals[b] : Eigen::Vector3f(-normals[b]);
+    }
+    return Eigen::Vector3f(sum.norm() > 0 ? sum.normalized() : seed);
+  };
+  Eigen::Matrix3f axes = Eigen::Matrix3f::Identity();
+  if (samples.empty()) return axes;
+  const Eigen::Vector3f a = dominant([](const Eigen::Vector3f&) { return true; });
+  Eigen::Vector3f b = dominant([&](const Eigen::Vector3f& n) { return std::fabs(n.dot(a)) <= square; });
+  b -= b.dot(a) * a;
+  if (b.norm() < 1e-3f) b = a.unitOrthogonal();
+  b.normalize();
+  axes.col(0) = a;
+  axes.col(1) = b;
+  axes.col(2) = a.cross(b);
+  return axes;
+}
+
 }  // namespace
 
 std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const IcpParams& icp,
                                               const AlternativeParams& params, float inlier_distance) {
   std::vector<Eigen::Isometry3f> out;
   if (!params.enabled || params.max_per_object <= 0 || object.fused.size() < 10) return out;
-  // Candidates: turns by multiples of 60 degrees about the model's principal axes through its centroid, each
-  // refined by ICP of the model against itself. Axes and centre need not be exact: the ICP finds the true ones.
+  // Candidates: turns by multiples of turn_step_deg (rounded to divide the full turn) about the model's principal
+  // axes through its centroid, each refined by ICP of the model against itself. Axes and centre need not be exact:
+  // the ICP finds the true ones. Multiples of 60 degrees miss a near-cube's quarter turns when the ICP from 60 or
+  // 120 slides to 0 or 180; a step of 30 or 45 starts at 90.
   const Eigen::Vector3f c = centroid(object.fused.points);
-  const Eigen::Matrix3f axes = principalAxes(object.fused.points, c);
+  const Eigen::Matrix3f principal = principalAxes(object.fused.points, c);
+  // A near-cube's principal moments are nearly equal, so its principal axes need not follow its faces: its face
+  // normals are then candidate axes too.
+  std::vector<Eigen::Vector3f> axes = {principal.col(0), principal.col(1), principal.col(2)};
+  if (params.normal_axes) {
+    const Eigen::Matrix3f faces = normalAxes(object);
+    for (int a = 0; a < 3; ++a) axes.push_back(faces.col(a));
+  }
   ClusterFeatures self;
   self.cloud = object.fused;
   struct Found {
@@ -446,11 +511,12 @@ std::vector<Eigen::Isometry3f> nearSymmetries(const ObjectModel& object, const I
     float overlap;
   };
   std::vector<Found> found;
-  for (int a = 0; a < 3; ++a)
-    for (int step = 1; step < 6; ++step) {
+  const int steps = std::max(2, int(std::lround(360.0 / std::clamp(double(params.turn_step_deg), 1.0, 180.0))));
+  for (std::size_t a = 0; a < axes.size(); ++a)
+    for (int step = 1; step < steps; ++step) {
       Alignment start;
       start.valid = true;
-      start.T_object_work.linear() = Eigen::AngleAxisf(float(step * M_PI / 3), axes.col(a)).toRotationMatrix();
+      start.T_object_work.linear() = Eigen::AngleAxisf(float(step * 2 * M_PI / steps), axes[a]).toRotationMatrix();
       start.T_object_work.translation() = c - start.T_object_work.linear() * c;
       const Alignment fit = icpRefine(self, object, start, icp, icp.max_points, icp.max_iterations, inlier_distance);
       const float turn = Eigen::AngleAxisf(fit.T_object_work.linear()).angle();

@@ -84,6 +84,10 @@ struct ShortlistParams {
   bool enabled = true;      ///< false: every view is a candidate (the seed's exhaustive Algorithm 2 loop)
   int max_objects = 5;      ///< objects whose views go on to RANSAC (nearest by their best view)
   int views_per_object = 4; ///< nearest views of each of those objects
+  /// A cluster whose answer is rejected is aligned once more against this many nearest views of each shortlisted
+  /// object, with other random streams; the second answer replaces the first only when it is accepted. 0 = no
+  /// second try.
+  int retry_views_per_object = 0;
   /// The objects with the most votes of the cluster's local features, which join the shortlist when the global
   /// descriptor did not pick them: each cluster keypoint votes once for every object among its vote_neighbours
   /// nearest model keypoints (first FPFH radius). A global descriptor changes when part of the object is
@@ -104,6 +108,11 @@ struct ShortlistParams {
 /// RANSAC initial alignment from FPFH correspondences with pre-rejection (paper 003 Algorithm 1 line 7).
 struct RansacParams {
   int max_iterations = 3000;     ///< hypotheses per (view, radius)
+  int retry_iterations = 0;      ///< hypotheses per (view, radius) of the second try (shortlist.retry_views_per_object); 0 = max_iterations
+  /// Until confidence: stop once a sample of two right correspondences would have been drawn with this
+  /// probability, judged from the share of cluster keypoints whose matches agree with the best hypothesis (each
+  /// keypoint's right match one of its feature_neighbours); max_iterations stays the cap. 0 = the fixed budget.
+  float confidence = 0.f;
   int feature_neighbours = 3;    ///< each cluster feature is matched to this many nearest model features
   bool sample_with_normals = true;  ///< 2 oriented correspondences per sample (else 3 points, as PCL/paper 003)
   float normal_tolerance_deg = 15.f;  ///< pre-rejection: pair angles must agree within this
@@ -140,6 +149,13 @@ struct AlternativeParams {
   float min_overlap = 0.5f;   ///< share of the model a rotation maps onto the model, for it to be a near-symmetry
   float max_overlap = 0.97f;  ///< at or above this it is an exact symmetry (the can's axis): every pose scores alike
   int max_per_object = 4;     ///< near-symmetries kept per object, most overlapping first (more did not help)
+  /// Candidate near-symmetries are turns by multiples of this about the model's principal axes (rounded to divide
+  /// the full turn), each refined by the model's ICP against itself. 60 misses the quarter turns of a near-cube
+  /// unless the ICP slides there from 60 or 120.
+  float turn_step_deg = 60.f;
+  /// Also turn about the three directions the model's surface normals gather along (a box's faces): a near-cube's
+  /// principal moments are nearly equal, so its principal axes need not follow its faces.
+  bool normal_axes = false;
   /// Two near-symmetries closer than this rotation and translation [m] are one (the other is dropped).
   float distinct_rotation_deg = 15.f;
   float distinct_translation = 0.01f;

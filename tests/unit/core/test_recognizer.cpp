@@ -340,5 +340,42 @@ TEST(Recognizer, AnEmptyLibraryAnswersWithAReason) {
   EXPECT_NE(out.clusters[0].reason.find("no views"), std::string::npos);
 }
 
+
+// Occluded drills and hammers (35 % of the points removed around one of them, the seed's protocol): how many are
+// accepted as the right object within 5 degrees of their pose.
+int rightAtPose(const Recognizer& rec, int& total) {
+  int right = 0;
+  total = 0;
+  for (const char* shape : {"drill", "hammer"})
+    for (float az = 10; az < 360; az += 45)
+      for (int centre = 0; centre < 2; ++centre, ++total) {
+        const Eigen::Isometry3f T_true = cameraAt(az, 35.f, 0.75f);
+        const PointCloud full = renderQuery(shape, T_true, "stereo", 40 + std::uint64_t(total));
+        const PointCloud q = occludeAround(full, full.points[full.points.size() * std::size_t(1 + 2 * centre) / 4], 0.35);
+        const RecognitionOutput out = rec.recognize(q);
+        if (out.clusters.empty()) continue;
+        const ClusterResult& r = out.clusters[0];
+        const double rre = rotationErrorDeg(r.T_sensor_object.rotation(), T_true.cast<double>().rotation());
+        right += r.valid && r.object == shape && rre < 5.0 ? 1 : 0;
+      }
+  return right;
+}
+
+// A rejected cluster is aligned once more against more views of each shortlisted object, with other random
+// streams, and the second answer counts only when it is accepted. With one view per object the first try often
+// aligns an occluded drill or hammer badly (25 of 32 right when this was written, 29 with the second try).
+TEST(Recognizer, ARejectedOccludedObjectIsAlignedAgainOnMoreViews) {
+  Config c;
+  RecognitionParams once = c.recognition;
+  once.shortlist.views_per_object = 1;
+  RecognitionParams again = once;
+  again.shortlist.retry_views_per_object = 8;
+  int n = 0;
+  const int right_once = rightAtPose(Recognizer(once, library()), n);
+  const int right_again = rightAtPose(Recognizer(again, library()), n);
+  EXPECT_GE(right_again, right_once + 3) << "of " << n;
+  EXPECT_GE(right_again, n - 4) << "of " << n;
+}
+
 }  // namespace
 }  // namespace objrec

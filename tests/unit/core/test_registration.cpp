@@ -716,5 +716,64 @@ TEST(Registration, LocalFeaturesVoteForTheObjectTheySee) {
     }
 }
 
+// A box's quarter turns map most of it onto itself. Turns by multiples of 60 degrees about the principal axes find
+// a tea box's quarter turns about its long axis (the ICP slides there from 60 or 120) but not the one about its
+// shortest axis; starting at 90 degrees, and about the directions its face normals gather along, finds that too.
+TEST(Registration, QuarterTurnsOfABoxAreFoundWithFaceAxesAndSmallerSteps) {
+  Config config;
+  const RecognitionParams& p = config.recognition;
+  const auto library = ModelLibrary::build(renderViews("tea_box", 6, p, config.enrolment, 1), p, 1);
+  const ObjectModel& box = *library->findObject("tea_box");
+  const auto quarterTurns = [&](float step, bool faces) {
+    AlternativeParams alt = p.alternatives;
+    alt.turn_step_deg = step;
+    alt.normal_axes = faces;
+    std::set<int> axes;  // the box's axis each quarter turn is about (0 = its long axis x)
+    for (const Eigen::Isometry3f& S : pipeline::nearSymmetries(box, p.icp, alt, p.scoring.inlier_distance)) {
+      const Eigen::AngleAxisf turn(S.linear());
+      if (std::fabs(turn.angle() * 180.f / float(M_PI) - 90.f) > 10.f) continue;
+      int axis = 0;
+      turn.axis().cwiseAbs().maxCoeff(&axis);
+      axes.insert(axis);
+    }
+    return axes;
+  };
+  EXPECT_EQ(quarterTurns(60.f, false), std::set<int>{0}) << "the defaults find the turns about the long axis";
+  EXPECT_EQ(quarterTurns(30.f, true), (std::set<int>{0, 2}));
+}
+
+// Until confidence: with the early stop at a high score out of the way, RANSAC on a view that aligns stops once
+// two right correspondences would have been drawn with the given probability, where the fixed budget runs every
+// hypothesis (views that do not align run to the cap); the best alignment is as good.
+TEST(Registration, RansacStopsAtConfidenceInsteadOfItsWholeBudget) {
+  const Fixture& f = fixture();
+  RansacParams fixed = f.config.recognition.ransac;
+  fixed.stop_inlier_fraction = 1.f;
+  RansacParams confident = fixed;
+  confident.confidence = 0.99f;
+  const RecognitionParams& p = f.config.recognition;
+  const Eigen::Isometry3f T_true = cameraAt(140.f, 35.f);
+  const Described d = describe(renderQuery("drill", T_true), p);
+  const ObjectModel& drill = *f.library->findObject("drill");
+  const auto best = [&](const RansacParams& r, int& iterations) {
+    pipeline::Alignment top;
+    iterations = 0;
+    for (const auto& view : drill.views) {
+      const auto a = pipeline::ransacAlign(d.cluster, 0, *view, drill, r, p.scoring.inlier_distance, 1000);
+      iterations += a.iterations;
+      if (a.valid && (!top.valid || a.score > top.score)) top = a;
+    }
+    return top;
+  };
+  int fixed_iterations = 0, confident_iterations = 0;
+  const pipeline::Alignment all = best(fixed, fixed_iterations), early = best(confident, confident_iterations);
+  EXPECT_EQ(fixed_iterations, fixed.max_iterations * int(drill.views.size()));
+  EXPECT_LT(confident_iterations, fixed_iterations);
+  ASSERT_TRUE(early.valid);
+  EXPECT_LT(early.iterations, confident.max_iterations) << "the view that aligns best stops first";
+  EXPECT_GT(early.score, all.score - 0.05f);
+  EXPECT_LT(rotationErrorDeg(early.T_object_work.inverse().rotation().cast<double>(), T_true.rotation().cast<double>()), 10.0);
+}
+
 }  // namespace
 }  // namespace objrec
