@@ -24,6 +24,9 @@
 #   benchmark-turbidN  tuning: the benchmark's objects and views, queries through turbid water (N = 1..3)
 #   wide, wide-turbidN tuning: the same objects, views and queries from almost the whole sphere at 0.4-1.2 m
 #   heldout*         held out: objrec-scansim presets heldout (ToF), heldout-structured, heldout-water1..3
+#   heldout*-swap    held out, never used for a decision: the ToF and structured-light sensors with the roles
+#                    swapped (another seed; four of the enrolled meshes are now the unknown objects, and the four
+#                    unknown ones are enrolled), so that rejection is measured on other unknown shapes
 #   heldout-vs-1000  held out: the heldout queries against its views plus benchmark-1000's (~1,100 views)
 #   realscans-*      held out: real scans (Stanford bunny, Happy Buddha), each against views of the others, with
 #                    the heldout preset's 12 objects as distractors
@@ -86,6 +89,17 @@ if [ "$mode" = all ] || [ "$mode" = heldout ]; then
     fi
     enrol "$preset"
     evaluate "$preset" "$preset" "$preset" --occlude "$levels" --evidence "$out/$preset.ev.csv"
+  done
+  # The same sensors with the objects' roles swapped: no setting was ever looked at on these.
+  swap_objects=diplodocus,blobby,man,blade,bunny00,armadillo,mushroom,femur,turbine,pig,head,bones
+  for preset in heldout heldout-structured; do
+    if [ ! -f "$out/$preset-swap/queries.csv" ]; then
+      echo "== ray casting $preset-swap"
+      "$bin/tests/scansim/objrec-scansim" --preset "$preset" --meshes "$meshes" --out "$out/$preset-swap" --seed 7 \
+        --objects "$swap_objects" --unknown bull,elk,knot1,cheese --force --quiet
+    fi
+    enrol "$preset-swap"
+    evaluate "$preset-swap" "$preset-swap" "$preset-swap" --occlude "$levels" --evidence "$out/$preset-swap.ev.csv"
   done
   # The acceptance model refitted on the 8 tuning sets' evidence, and checked on the held-out sets' (it prints both;
   # nothing is written: `--write my.yaml` would).
@@ -162,7 +176,7 @@ sets = [("benchmark", "tuning"), ("benchmark-turbid1", "tuning"), ("benchmark-tu
         ("benchmark-turbid3", "tuning"), ("wide", "tuning"), ("wide-turbid1", "tuning"), ("wide-turbid2", "tuning"),
         ("wide-turbid3", "tuning"), ("heldout", "held-out"), ("heldout-structured", "held-out"),
         ("heldout-water1", "held-out"), ("heldout-water2", "held-out"), ("heldout-water3", "held-out"),
-        ("heldout-vs-1000", "held-out")]
+        ("heldout-swap", "held-out"), ("heldout-structured-swap", "held-out"), ("heldout-vs-1000", "held-out")]
 for run, kind in sets:
     path = os.path.join(out, run + ".json")
     if not os.path.exists(path):
