@@ -38,6 +38,7 @@ target_link_libraries(objrec_service_input PUBLIC objrec_dds objrec_dds_images)
 add_executable(objrec-service
   server/main.cpp
   server/server.cpp
+  server/wire_failure.cpp
   server/membership.cpp
   server/request_intake.cpp
   server/model_store.cpp)

@@ -8,6 +8,7 @@
 #include "model_store.hpp"
 #include "reply_router.hpp"
 #include "request_intake.hpp"
+#include "wire_failure.hpp"
 #include "work_queue.hpp"
 
 #include "objrec/cloud_io.hpp"
@@ -30,7 +31,6 @@
 #include <chrono>
 #include <map>
 #include <mutex>
-#include <new>
 #include <optional>
 #include <thread>
 
@@ -729,17 +729,10 @@ void Server::Impl::processRequest(const dds::RecognitionRequestMsg& req, Clock::
                                           " ms after the deadline of " + std::to_string(req.options.deadline_ms) + " ms");
     status = dds::statusOf(*output);
     if (kind_ms) kind_ms->add(msBetween(started_at, Clock::now()));
-  } catch (const Error& e) {
-    status = dds::recognitionStatusFor(e.code());
-    message = e.what();
-    output.reset();
-  } catch (const std::bad_alloc&) {
-    status = WireStatus::InternalError;
-    message = "out of memory while processing the request";
-    output.reset();
-  } catch (const std::exception& e) {
-    status = WireStatus::InternalError;
-    message = std::string("unexpected error: ") + e.what();
+  } catch (...) {
+    const WireFailure failure = currentFailure(dds::recognitionStatusFor);
+    status = failure.status;
+    message = failure.message;
     output.reset();
   }
   // With underwater.stereo_left_detections, the left image's 2-D detections go first, to a client that listens
@@ -916,17 +909,10 @@ void Server::Impl::processImageRequest(const dds::RecognitionRequestMsg& req, Cl
                                           " ms after the deadline of " + std::to_string(req.options.deadline_ms) + " ms");
     status = output->detections.empty() ? WireStatus::NoMatch : WireStatus::Ok;
     kind_ms.add(msBetween(started_at, Clock::now()));
-  } catch (const Error& e) {
-    status = dds::recognitionStatusFor(e.code());
-    message = e.what();
-    output.reset();
-  } catch (const std::bad_alloc&) {
-    status = WireStatus::InternalError;
-    message = "out of memory while processing the request";
-    output.reset();
-  } catch (const std::exception& e) {
-    status = WireStatus::InternalError;
-    message = std::string("unexpected error: ") + e.what();
+  } catch (...) {
+    const WireFailure failure = currentFailure(dds::recognitionStatusFor);
+    status = failure.status;
+    message = failure.message;
     output.reset();
   }
   imageReply(req, req.input_kind, status, message, output ? &*output : nullptr, poses_note, received, queue_ms);
@@ -952,13 +938,10 @@ void Server::Impl::stereoDetections2d(const dds::RecognitionRequestMsg& req, Clo
     output = recognizeImage(req.images._buffer[0], none ? nullptr : &req.camera_infos._buffer[0], candidates, poses_note);
     if (none) poses_note = "no primitive among the request's candidate objects";
     status = output->detections.empty() ? WireStatus::NoMatch : WireStatus::Ok;
-  } catch (const Error& e) {
-    status = dds::recognitionStatusFor(e.code());
-    message = e.what();
-    output.reset();
-  } catch (const std::exception& e) {
-    status = WireStatus::InternalError;
-    message = std::string("unexpected error: ") + e.what();
+  } catch (...) {
+    const WireFailure failure = currentFailure(dds::recognitionStatusFor);
+    status = failure.status;
+    message = failure.message;
     output.reset();
   }
   imageReply(req, req.input_kind, status, message, output ? &*output : nullptr, poses_note, received, queue_ms, false);
@@ -1086,13 +1069,11 @@ void Server::Impl::processEnrolment(const dds::EnrolmentRequestMsg& req, Clock::
       message = std::to_string(outcome->imported.errors.size()) + " file(s) failed; first: " +
                 outcome->imported.errors.front().message;
     }
-  } catch (const Error& e) {
-    status = dds::enrolmentStatusFor(e.code());
-    message = e.what();
+  } catch (...) {
+    const WireFailure failure = currentFailure(dds::enrolmentStatusFor);
+    status = failure.status;
+    message = failure.message;
     recognizer->setLibrary(store.library());  // an import stopped half-way may have changed it
-  } catch (const std::exception& e) {
-    status = WireStatus::InternalError;
-    message = std::string("unexpected error: ") + e.what();
   }
   publishCatalogue();
   enrolmentReply(req, status, message, outcome ? &*outcome : nullptr, received);
