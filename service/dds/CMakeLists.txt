@@ -35,9 +35,16 @@ target_include_directories(objrec_service_input PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_include_directories(objrec_service_input PUBLIC $<TARGET_PROPERTY:objrec_model_db,INTERFACE_INCLUDE_DIRECTORIES>)
 target_link_libraries(objrec_service_input PUBLIC objrec_dds objrec_dds_images)
 
+# server.cpp is the wiring (start, the dispatcher loop, the threads, shutdown); each role has its own file pair
+# (server.cpp's head lists them).
 add_executable(objrec-service
   server/main.cpp
   server/server.cpp
+  server/recognition_handler.cpp
+  server/ros_bridge.cpp
+  server/enrolment_handler.cpp
+  server/catalogue_publisher.cpp
+  server/status_publisher.cpp
   server/wire_failure.cpp
   server/membership.cpp
   server/request_intake.cpp

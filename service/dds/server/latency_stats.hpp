@@ -1,13 +1,19 @@
-// Latency percentiles over the last N answers (a ring buffer), for the status topic.
+// Latency percentiles over the last N answers (a ring buffer), for the status topic and the admission rule.
 #pragma once
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <mutex>
 #include <vector>
 
 namespace objrec::service {
+
+using Clock = std::chrono::steady_clock;
+
+/// The time from `a` to `b` [ms].
+inline double msBetween(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
 class LatencyStats {
  public:
