@@ -100,17 +100,6 @@ TEST(FleetRules, ARepeatedRequestIsSeenOnceWithinTheWindow) {
   EXPECT_EQ(fleet::instancePartition("host:12*?"), "objrec.instance.host:12__");
 }
 
-/// The request ids of every reply line of a service log, with how often each was answered.
-std::map<std::string, int> replies(const std::string& log) {
-  std::map<std::string, int> ids;
-  const std::string key = "event=reply request_id=";
-  for (std::size_t p = log.find(key); p != std::string::npos; p = log.find(key, p + 1)) {
-    const std::size_t b = p + key.size();
-    ++ids[log.substr(b, log.find(' ', b) - b)];
-  }
-  return ids;
-}
-
 class Fleet : public ::testing::Test {
  protected:
   void SetUp() override {

@@ -271,6 +271,18 @@ inline ClientOptions clientOptions(int domain, const std::string& client_id = ""
 
 
 
+/// The request ids of every reply line of a service log (objrec-service's `event=reply request_id=...`), with how
+/// often each was answered.
+inline std::map<std::string, int> replies(const std::string& log) {
+  std::map<std::string, int> ids;
+  const std::string key = "event=reply request_id=";
+  for (std::size_t p = log.find(key); p != std::string::npos; p = log.find(key, p + 1)) {
+    const std::size_t b = p + key.size();
+    ++ids[log.substr(b, log.find(' ', b) - b)];
+  }
+  return ids;
+}
+
 /// Counts the occurrences of `needle` in `text`.
 inline std::size_t count(const std::string& text, const std::string& needle) {
   std::size_t n = 0;
