@@ -3,8 +3,8 @@
 // Enrols generated views of the scene's objects into a fresh SQLite database, starts the real objrec-service on
 // DOMAIN (default 79) on loopback, sends the generated 640x480 table-top stereo pair REQUESTS times (default 50)
 // with objrec::Client::recognizeStereo, one at a time, and prints the round-trip percentiles.
-#include "support/service_fixture.hpp"  // tests/integration: database, service process, client options
-#include "support/table_scene.hpp"      // tests/integration: the scene and its enrolled database
+#include "../support/bench_service.hpp"  // the service process and its client; percentile
+#include "support/table_scene.hpp"         // tests/integration: the scene and its enrolled database
 
 #include <algorithm>
 #include <cstdio>
@@ -22,16 +22,10 @@ int main(int argc, char** argv) {
   o.db = table.dir / "models.db";
   o.domain = domain;
   o.log = table.dir / "service.log";
-  itest::ServiceProcess service(o);
-  Client client(itest::clientOptions(domain));
-  if (!client.waitForService(std::chrono::seconds(30))) {
-    std::fprintf(stderr, "no service on domain %d:\n%s\n", domain, service.log().c_str());
-    return 1;
-  }
-  auto pct = [](std::vector<double> v, double p) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : v[std::min(v.size() - 1, std::size_t(p * double(v.size())))];
-  };
+  bench::BenchService running(o);
+  if (!running.ready()) return 1;
+  Client& client = running.client;
+  using bench::percentile;
   // Two kinds of request: the bare pair (the table is removed as a plane), and the pair with the table's world
   // frame and crop box (what a robot with a marker or a fixed extrinsic sends; paper 003's bounded region).
   const RequestOptions cropped = table.worldFrameAndCropBox();
@@ -61,11 +55,12 @@ int main(int argc, char** argv) {
       clusters.push_back(double(r.output.clusters.size()));
     }
     std::printf("%-24s round trip p50 %6.1f  p95 %6.1f | in service p50 %6.1f | recogniser p50 %6.1f | both objects %d/%zu\n", name,
-                pct(rt, 0.5), pct(rt, 0.95), pct(sv, 0.5), pct(rec, 0.5), ok, rt.size());
+                percentile(rt, 0.5), percentile(rt, 0.95), percentile(sv, 0.5), percentile(rec, 0.5), ok, rt.size());
     // Where the recogniser's time goes (medians per stage, summed over clusters), to see what to speed up.
     std::printf("%-24s   preprocess %.1f  features %.1f  ransac %.1f  icp %.1f  verify %.1f  clusters %.0f\n", "",
-                pct(pre, 0.5), pct(feat, 0.5), pct(ransac, 0.5), pct(icp, 0.5), pct(verify, 0.5), pct(clusters, 0.5));
+                percentile(pre, 0.5), percentile(feat, 0.5), percentile(ransac, 0.5), percentile(icp, 0.5),
+                percentile(verify, 0.5), percentile(clusters, 0.5));
   }
-  service.stop();
+  running.service.stop();
   return 0;
 }

@@ -1,5 +1,6 @@
-// Helpers the benchmarks share (objrec-bench-dds, objrec-bench-security): percentiles of timings, the table-top
-// cloud they send, and starting an objrec-service child process with its output in a log file.
+// Helpers the benchmarks share (objrec-bench-dds, -security, -shards, -image-dds, -stereo-dds): percentiles of
+// timings, the table-top cloud they send, and starting an objrec-service child process with its output in a log
+// file (bench_service.hpp: the same through the integration tests' ServiceProcess, with a client that waits).
 #pragma once
 
 #include <fcntl.h>

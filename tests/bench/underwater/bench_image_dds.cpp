@@ -7,7 +7,7 @@
 // (enhancement + ROI_shape + the mono poses, timed here), then the same image as an IMAGE request with
 // objrec::Client::recognizeImage (round trip). Prints the percentiles of both, the service's own time and the
 // difference, which is what DDS adds (the image there and the answer back).
-#include "support/service_fixture.hpp"  // tests/integration: database, service process, client options
+#include "../support/bench_service.hpp"  // the service process and its client; percentile
 
 #include "objrec/underwater/image_recognition.hpp"
 
@@ -42,16 +42,9 @@ int main(int argc, char** argv) {
   o.domain = domain;
   o.workers = 1;
   o.log = tmp / "service.log";
-  itest::ServiceProcess service(o);
-  Client client(itest::clientOptions(domain));
-  if (!client.waitForService(std::chrono::seconds(30))) {
-    std::fprintf(stderr, "no service on domain %d:\n%s\n", domain, service.log().c_str());
-    return 1;
-  }
-  auto pct = [](std::vector<double> v, double p) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : v[std::min(v.size() - 1, std::size_t(p * double(v.size())))];
-  };
+  bench::BenchService running(o);
+  if (!running.ready()) return 1;
+  Client& client = running.client;
   const std::vector<NamedPrimitive> prims = {{"pipe", Primitive::cylinder(0.05)}};
   std::vector<double> offline, rt, sv, diff;
   int same = 0, n = 0;
@@ -98,7 +91,8 @@ int main(int argc, char** argv) {
               dir.c_str());
   std::printf("%-34s %8s %8s %8s\n", "", "p50", "p90", "max");
   auto row = [&](const char* name, const std::vector<double>& v) {
-    std::printf("%-34s %8.1f %8.1f %8.1f\n", name, pct(v, 0.5), pct(v, 0.9), pct(v, 1.0));
+    std::printf("%-34s %8.1f %8.1f %8.1f\n", name, bench::percentile(v, 0.5), bench::percentile(v, 0.9),
+                bench::percentile(v, 1.0));
   };
   row("offline (library call, in process)", offline);
   row("DDS round trip (recognizeImage)", rt);
