@@ -197,25 +197,38 @@ class Generator {
 
   Result modelView(const Task& t) const {
     const Object& o = objects_[std::size_t(t.object)];
-    const Eigen::Isometry3f T_camera_object = t.T_object_camera.inverse();
-    const Scene scene(std::vector<Placement>{{o.shape.get(), Eigen::Affine3f(T_camera_object.matrix()), 0}});
-    const RangeImage image = castImage(scene, sensor_.camera);
-    const std::vector<std::uint8_t> lit = projectorVisibility(scene, image, sensor_);
     Aabb crop = o.box;
     crop.min.array() -= spec_.model_crop_margin_m;
     crop.max.array() += spec_.model_crop_margin_m;
-    Random rng(t.seed);
+    // A thin part seen edge-on can give a sensor no return at all (structured light's incidence and projector
+    // shadows): then the camera is tilted about the object in 20 degree steps until the view holds some surface.
+    Eigen::Isometry3f T_object_camera = t.T_object_camera;
     Points3f points;
-    for (int f = 0; f < spec_.frames; ++f)
-      for (const SensorReturn& r : filtered(captureFrame(image, lit, sensor_, clear_, 0, rng))) {
-        const Eigen::Vector3f p = t.T_object_camera * r.point;
-        if ((p.array() >= crop.min.array()).all() && (p.array() <= crop.max.array()).all()) points.push_back(p);
+    for (int tilt = 0; tilt < 9; ++tilt) {
+      if (tilt > 0) {
+        const Eigen::AngleAxisf step(float(20.0 * M_PI / 180.0), t.T_object_camera.linear().col(0));
+        T_object_camera = Eigen::Isometry3f(Eigen::AngleAxisf(step.angle() * float(tilt), step.axis())) * t.T_object_camera;
       }
-    datagen::writePcdBinary((out_ / "models" / o.name / (t.id + ".pcd")).string(), points, t.T_object_camera);
+      const Eigen::Isometry3f T_camera_object = T_object_camera.inverse();
+      const Scene scene(std::vector<Placement>{{o.shape.get(), Eigen::Affine3f(T_camera_object.matrix()), 0}});
+      const RangeImage image = castImage(scene, sensor_.camera);
+      const std::vector<std::uint8_t> lit = projectorVisibility(scene, image, sensor_);
+      Random rng(t.seed);
+      points.clear();
+      for (int f = 0; f < spec_.frames; ++f)
+        for (const SensorReturn& r : filtered(captureFrame(image, lit, sensor_, clear_, 0, rng))) {
+          const Eigen::Vector3f p = T_object_camera * r.point;
+          if ((p.array() >= crop.min.array()).all() && (p.array() <= crop.max.array()).all()) points.push_back(p);
+        }
+      if (points.size() >= kMinViewPoints) break;
+    }
+    datagen::writePcdBinary((out_ / "models" / o.name / (t.id + ".pcd")).string(), points, T_object_camera);
     Result res;
     res.points = points.size();
     return res;
   }
+
+  static constexpr std::size_t kMinViewPoints = 100;  // a view with fewer is cast again from a tilted camera
 
   std::vector<SensorReturn> filtered(std::vector<SensorReturn> frame) const {
     return spec_.model_filter == "edges" ? dropDepthEdges(frame, sensor_.camera) : frame;

@@ -248,6 +248,28 @@ TEST(scansimDatasetErrors, TheModelFilterThinsTheModelViewsOnly) {
   EXPECT_EQ(test::readFile(dir.path() / "raw" / "queries" / "q0001.pcd"), test::readFile(dir.path() / "edges" / "queries" / "q0001.pcd"));
 }
 
+// A sheet seen edge-on gives structured light no return at all: every model view still holds some surface
+// (the camera is tilted about the object until it does).
+TEST(scansimDatasetErrors, EveryModelViewOfASheetHoldsSurface) {
+  test::TempDir dir("scansim-sheet");
+  fs::create_directories(dir.path() / "meshes");
+  test::writeOff(dir.path() / "meshes" / "sheet.off", test::scaled(unitBox(), {1.f, 1.f, 0.002f}));
+  ScanSpec s = presetSpec("tiny");
+  s.meshes_dir = (dir.path() / "meshes").string();
+  s.objects = {"sheet"};
+  s.unknown = {};
+  s.sensor = "structured";
+  s.queries = 1;
+  s.views = 24;
+  generateScanDataset(s, dir.file("out"));
+  for (int v = 0; v < s.views; ++v) {
+    char name[32];
+    std::snprintf(name, sizeof name, "view_%02d.pcd", v);
+    const auto view = loadCloud(dir.file(std::string("out/models/sheet/") + name));
+    EXPECT_GE(view.points.size(), 100u) << name;
+  }
+}
+
 TEST(scansimDatasetErrors, StructuredWaterDatasetWithOccludersOnly) {
   test::TempDir dir("scansim-sw");
   test::writeTestMeshes(dir.path() / "meshes");
