@@ -201,13 +201,14 @@ class Generator {
     crop.min.array() -= spec_.model_crop_margin_m;
     crop.max.array() += spec_.model_crop_margin_m;
     // A thin part seen edge-on can give a sensor no return at all (structured light's incidence and projector
-    // shadows): then the camera is tilted about the object in 20 degree steps until the view holds some surface.
+    // shadows): then the camera is tilted about the object, 20 degrees more each time, until the view holds surface.
     Eigen::Isometry3f T_object_camera = t.T_object_camera;
     Points3f points;
     for (int tilt = 0; tilt < 9; ++tilt) {
-      if (tilt > 0) {
-        const Eigen::AngleAxisf step(float(20.0 * M_PI / 180.0), t.T_object_camera.linear().col(0));
-        T_object_camera = Eigen::Isometry3f(Eigen::AngleAxisf(step.angle() * float(tilt), step.axis())) * t.T_object_camera;
+      if (tilt > 0) {  // about the camera's x axis, then its y axis (a sheet edge-on along one stays so about it)
+        const Eigen::Vector3f axis = t.T_object_camera.linear().col(tilt % 2 ? 0 : 1);
+        const float angle = float((tilt + 1) / 2) * float(20.0 * M_PI / 180.0);
+        T_object_camera = Eigen::Isometry3f(Eigen::AngleAxisf(angle, axis)) * t.T_object_camera;
       }
       const Eigen::Isometry3f T_camera_object = T_object_camera.inverse();
       const Scene scene(std::vector<Placement>{{o.shape.get(), Eigen::Affine3f(T_camera_object.matrix()), 0}});
