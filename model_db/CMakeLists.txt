@@ -5,6 +5,7 @@ add_library(objrec_model_db
   src/schema.cpp     # schema SQL, versions, migrations, checks at open
   src/model_db.cpp   # the store: objects, views, descriptors
   src/enrolment.cpp  # building, registering, importing and re-indexing views (include/objrec/enrolment.hpp)
+  src/catalogue.cpp  # the catalogue's acts on a file: LocalCatalogue (include/objrec/catalogue.hpp)
 )
 target_include_directories(objrec_model_db
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

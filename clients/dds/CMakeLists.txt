@@ -2,9 +2,10 @@
 #
 # objrec_client: objrec::Client (include/objrec/client.hpp). Links Cyclone through objrec_dds; its public
 # header has no DDS types.
-add_library(objrec_client STATIC src/client.cpp src/shard_merge.cpp)
+add_library(objrec_client STATIC src/client.cpp src/shard_merge.cpp src/remote_catalogue.cpp)
 target_include_directories(objrec_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(objrec_client PUBLIC objrec_core objrec_stereo objrec_underwater PRIVATE objrec_dds objrec_dds_images spdlog::spdlog Threads::Threads)
+# RemoteCatalogue implements objrec_model_db's Catalogue interface (objrec/catalogue.hpp).
+target_link_libraries(objrec_client PUBLIC objrec_core objrec_model_db objrec_stereo objrec_underwater PRIVATE objrec_dds objrec_dds_images spdlog::spdlog Threads::Threads)
 # ServiceStatusInfo is objrec_dds's plain ServiceStatus (service_status.hpp, no DDS types): its headers only.
 target_include_directories(objrec_client PUBLIC $<TARGET_PROPERTY:objrec_dds,INTERFACE_INCLUDE_DIRECTORIES>)
 

@@ -22,7 +22,9 @@
 #include "cli_common.hpp"
 
 #include "objrec/client.hpp"
+#include "objrec/remote_catalogue.hpp"
 
+#include "objrec/catalogue.hpp"
 #include "objrec/cloud_io.hpp"
 #include "objrec/config.hpp"
 #include "objrec/dds/dds_config.hpp"
@@ -189,66 +191,114 @@ class ImportProgressPrinter {
   double last_print_s_ = -1e9;
 };
 
-// ---- commands ----------------------------------------------------------------------------------------------
+// ---- the target: the database file (--db) or a running objrec-service (--service) --------------------------
 
-int cmdAdd(const GlobalOptions& g, objrec::Config config, const AddOptions& a) {
-  if (a.register_view) config.enrolment.register_to_object = true;
-  std::optional<Eigen::Vector3f> viewpoint;
+std::unique_ptr<objrec::Client> connect(const GlobalOptions& g) {
+  if (g.timeout_ms < 1) throw Error(ErrorCode::InvalidInput, "--timeout-ms must be >= 1");
+  objrec::ClientOptions o;
+  o.domain = g.domain;
+  o.network_interface = g.interface;
+  o.security_folder = objrec::dds::chooseSecurityFolder(g.security, g.config);
+  o.fleet = objrec::fleetOptionsFromConfig(g.config);
+  o.discovery_timeout = std::chrono::milliseconds(std::min(g.timeout_ms, 10000));
+  auto client = std::make_unique<objrec::Client>(o);
+  if (!client->waitForService(o.discovery_timeout))
+    throw Error(ErrorCode::Timeout, "no objrec-service found on domain " + std::to_string(g.domain) + " within " +
+                                        std::to_string(o.discovery_timeout.count()) + " ms" +
+                                        (g.interface.empty() ? "" : " (interface " + g.interface + ")"));
+  return client;
+}
+
+// One objrec::Catalogue with what it works on: LocalCatalogue on the file opened with `mode` (only add and import
+// create it), or RemoteCatalogue on the service. Every act below goes through `catalogue`, so the same act prints
+// the same output on either target.
+struct Target {
+  std::optional<objrec::ModelDatabase> db;
+  std::unique_ptr<objrec::Client> client;
+  std::unique_ptr<objrec::Catalogue> catalogue;
+  objrec::Catalogue* operator->() { return catalogue.get(); }
+};
+
+std::unique_ptr<Target> openTarget(const GlobalOptions& g, const objrec::Config& config, const std::string& command,
+                                   objrec::OpenMode mode, bool create) {
+  auto t = std::make_unique<Target>();
+  if (g.service) {
+    t->client = connect(g);
+    t->catalogue = std::make_unique<objrec::RemoteCatalogue>(*t->client, std::chrono::milliseconds(g.timeout_ms),
+                                                             std::chrono::milliseconds(std::min(g.timeout_ms, 3000)));
+  } else {
+    t->db.emplace(openDatabase(g, command, mode, create));
+    t->catalogue = std::make_unique<objrec::LocalCatalogue>(*t->db, config);
+  }
+  return t;
+}
+
+// ---- the acts: one printer each, for both targets -------------------------------------------------------------
+// JSON keys a target cannot know (the service's reply and catalogue topic do not carry them) are left out, never
+// printed as null: add's registration.reference_views; import's replaced and stopped; list's primitive of an object
+// without views; show's has_normals, voxel_size, viewpoint, source and descriptors; remove's removed_views and
+// primitive for a whole object. import's `errors` is [{file, error, code}] from a file and [message] from a
+// service, as before; `error_messages` ([message], both) is the canonical one.
+
+int cmdAdd(const GlobalOptions& g, const objrec::Config& config, const AddOptions& a) {
+  objrec::AddViewAct act;
+  act.object = a.object;
+  act.view = a.view;
+  act.replace = a.replace;
+  act.register_view = a.register_view;
   if (!a.viewpoint.empty()) {
     const auto v = objrec::cli::parseNumbers("--viewpoint", a.viewpoint, 3);
-    viewpoint = Eigen::Vector3f(float(v[0]), float(v[1]), float(v[2]));
+    act.viewpoint = Eigen::Vector3f(float(v[0]), float(v[1]), float(v[2]));
   }
-  // Read every frame before touching the database: a bad file must not leave a new empty database behind.
-  std::vector<objrec::PointCloud> frames;
-  std::string source;
+  // Read every frame before touching the target: a bad file must not leave a new empty database behind.
   for (const auto& f : a.frames) {
-    frames.push_back(objrec::loadCloudChecked(f, config.recognition.input));
+    act.frames.push_back(objrec::loadCloudChecked(f, config.recognition.input));
     std::error_code ec;
     const fs::path abs = fs::absolute(f, ec);
-    source += (source.empty() ? "" : ";") + (ec ? f : abs.lexically_normal().string());
-    spdlog::debug("read {}: {} points", f, frames.back().size());
+    act.source += (act.source.empty() ? "" : ";") + (ec ? f : abs.lexically_normal().string());
+    spdlog::debug("read {}: {} points", f, act.frames.back().size());
   }
-  NewDatabaseGuard guard(g.db);
-  objrec::AddViewResult r;
+  NewDatabaseGuard guard(g.service ? std::string() : g.db);
+  objrec::AddedView r;
   try {
-    auto db = openDatabase(g, "add", objrec::OpenMode::ReadWrite, true);
-    objrec::Enroller enroller(db, config);
-    r = enroller.addView(a.object, a.view, frames, source, viewpoint,
-                         a.replace ? objrec::IfViewExists::Replace : objrec::IfViewExists::Fail);
+    auto target = openTarget(g, config, "add", objrec::OpenMode::ReadWrite, true);
+    r = (*target)->addView(act);
   } catch (...) {
     guard.cleanUpIfEmpty();
     throw;
   }
+  const Eigen::Isometry3d& T = r.T_object_input;
   if (g.json) {
     ojson j;
-    j["object"] = a.object;
-    j["view"] = a.view;
+    j["object"] = r.object;
+    j["view"] = r.view;
     j["view_id"] = r.view_id;
     j["points"] = r.points;
-    j["frames"] = frames.size();
+    j["frames"] = r.frames;
     j["replaced"] = r.replaced;
     ojson reg;
-    reg["performed"] = r.registration.performed;
-    if (r.registration.performed) {
-      const Eigen::Isometry3d& T = r.registration.T_object_input;
+    reg["performed"] = r.registered;
+    if (r.registered) {
       const Eigen::Quaterniond q(T.rotation());
-      reg["fitness"] = r.registration.fitness;
-      reg["coverage"] = r.registration.coverage;
-      reg["reference_views"] = r.registration.reference_views;
+      reg["fitness"] = r.fitness;
+      reg["coverage"] = r.coverage;
+      if (r.reference_views) reg["reference_views"] = *r.reference_views;
       reg["T_object_input"] = {{"t", {T.translation().x(), T.translation().y(), T.translation().z()}},
                                {"q", {q.x(), q.y(), q.z(), q.w()}}};
     }
     j["registration"] = std::move(reg);
+    j["catalogue_version"] = r.catalogue_version;
     std::cout << j.dump() << "\n";
   } else {
-    std::cout << (r.replaced ? "replaced" : "stored") << " view " << a.object << "/" << a.view << " (id " << r.view_id
-              << ", " << r.points << " points from " << frames.size() << " frame(s))\n";
-    if (r.registration.performed) {
-      const Eigen::Isometry3d& T = r.registration.T_object_input;
+    std::cout << (r.replaced ? "replaced" : "stored") << " view " << r.object << "/" << r.view << " (id " << r.view_id
+              << ", " << r.points << " points from " << r.frames << " frame(s)); catalogue version "
+              << r.catalogue_version << "\n";
+    if (r.registered) {
       const double angle = Eigen::AngleAxisd(T.rotation()).angle() * 180.0 / M_PI;
-      std::cout << "registered to " << r.registration.reference_views << " enrolled view(s): fitness "
-                << fixed(r.registration.fitness, 3) << ", coverage " << fixed(r.registration.coverage, 3)
-                << "; frames moved by " << fixed(T.translation().norm(), 4) << " m and " << fixed(angle, 2) << " deg\n";
+      std::cout << "registered to "
+                << (r.reference_views ? std::to_string(*r.reference_views) + " enrolled view(s)" : "the enrolled views")
+                << ": fitness " << fixed(r.fitness, 3) << ", coverage " << fixed(r.coverage, 3) << "; frames moved by "
+                << fixed(T.translation().norm(), 4) << " m and " << fixed(angle, 2) << " deg\n";
     }
   }
   return 0;
@@ -256,50 +306,59 @@ int cmdAdd(const GlobalOptions& g, objrec::Config config, const AddOptions& a) {
 
 int cmdImport(const GlobalOptions& g, const objrec::Config& config, const ImportCliOptions& o) {
   if (o.jobs < 0) throw Error(ErrorCode::InvalidInput, "--jobs must be >= 0 (0 = all cores)");
-  // Check the folder before creating a database for it.
-  std::error_code ec;
-  if (!fs::is_directory(fs::path(o.dataset) / "models", ec)) {
-    if (!fs::exists(o.dataset, ec)) throw Error(ErrorCode::NotFound, "dataset folder '" + o.dataset + "' does not exist");
-    throw Error(ErrorCode::NotFound, "dataset folder '" + o.dataset + "' has no models/ folder (see docs/dataset-format.md)");
+  if (!g.service) {
+    // Check the folder before creating a database for it (a service checks the path on its own host).
+    std::error_code ec;
+    if (!fs::is_directory(fs::path(o.dataset) / "models", ec)) {
+      if (!fs::exists(o.dataset, ec)) throw Error(ErrorCode::NotFound, "dataset folder '" + o.dataset + "' does not exist");
+      throw Error(ErrorCode::NotFound, "dataset folder '" + o.dataset + "' has no models/ folder (see docs/dataset-format.md)");
+    }
   }
   objrec::ImportOptions options;
   options.replace = o.replace;
   options.stop_on_error = o.stop_on_error;
   options.jobs = o.jobs;
-  NewDatabaseGuard guard(g.db);
-  objrec::ImportReport report;
+  NewDatabaseGuard guard(g.service ? std::string() : g.db);
+  objrec::ImportedDataset r;
   try {
-    auto db = openDatabase(g, "import", objrec::OpenMode::ReadWrite, true);
-    objrec::Enroller enroller(db, config);
+    auto target = openTarget(g, config, "import", objrec::OpenMode::ReadWrite, true);
     ImportProgressPrinter printer;
-    report = enroller.importDataset(o.dataset, options, [&](const objrec::ImportProgress& p) { printer(p); });
+    r = (*target)->importDataset(o.dataset, options, [&](const objrec::ImportProgress& p) { printer(p); });
   } catch (...) {
     guard.cleanUpIfEmpty();
     throw;
   }
   guard.cleanUpIfEmpty();
-  for (const auto& e : report.errors) spdlog::error("{}", e.message);
-  if (report.stopped) spdlog::error("import stopped at the first error (--stop-on-error)");
+  for (const auto& e : r.error_messages) spdlog::error("{}", e);
+  if (r.stopped.value_or(false)) spdlog::error("import stopped at the first error (--stop-on-error)");
   if (g.json) {
     ojson j;
-    j["files"] = report.files;
-    j["imported"] = report.imported;
-    j["replaced"] = report.replaced;
-    j["skipped"] = report.skipped;
-    j["failed"] = report.errors.size();
-    j["stopped"] = report.stopped;
-    j["seconds"] = std::round(report.seconds * 100) / 100;
-    ojson errors = ojson::array();
-    for (const auto& e : report.errors)
-      errors.push_back({{"file", e.file}, {"error", e.message}, {"code", objrec::exitCodeFor(e.code)}});
-    j["errors"] = std::move(errors);
+    j["files"] = r.files;
+    j["imported"] = r.imported;
+    if (r.replaced) j["replaced"] = *r.replaced;
+    j["skipped"] = r.skipped;
+    j["failed"] = r.failed;
+    if (r.stopped) j["stopped"] = *r.stopped;
+    j["seconds"] = std::round(r.seconds * 100) / 100;
+    if (r.issues) {
+      ojson errors = ojson::array();
+      for (const auto& e : *r.issues)
+        errors.push_back({{"file", e.file}, {"error", e.message}, {"code", objrec::exitCodeFor(e.code)}});
+      j["errors"] = std::move(errors);
+    } else {
+      j["errors"] = r.error_messages;
+    }
+    j["error_messages"] = r.error_messages;
+    j["catalogue_version"] = r.catalogue_version;
     std::cout << j.dump() << "\n";
   } else {
-    std::cout << "imported " << report.imported << " view(s) (" << report.replaced << " replaced), skipped "
-              << report.skipped << " already enrolled, " << report.errors.size() << " failed, of " << report.files
-              << " file(s) in " << fixed(report.seconds, 1) << " s\n";
+    std::cout << "imported " << r.imported << " view(s)"
+              << (r.replaced ? " (" + std::to_string(*r.replaced) + " replaced)" : std::string()) << ", skipped "
+              << r.skipped << " already enrolled, " << r.failed << " failed, of " << r.files << " file(s) in "
+              << fixed(r.seconds, 1) << " s; catalogue version " << r.catalogue_version << "\n";
   }
-  return report.errors.empty() ? 0 : objrec::exitCodeFor(report.errors.front().code);
+  if (r.failure) throw Error(*r.failure, r.failure_message);
+  return 0;
 }
 
 // {"shape": "cylinder", "radius": R, "length": L or null} / {"shape": "box", "sides": [a, b, c]}; null for views.
@@ -310,8 +369,11 @@ ojson primitiveJson(const std::optional<objrec::Primitive>& p) {
   return {{"shape", "cylinder"}, {"radius", p->radius}, {"length", p->length > 0 ? ojson(p->length) : ojson(nullptr)}};
 }
 
-// The SHAPE column of `list`: "views", "cylinder:r=0.05,l=1.2" (l only when given), "box:0.4x0.3x0.2" [m].
-std::string shapeText(const std::optional<objrec::Primitive>& p) {
+// The SHAPE column of `list`: "views", "cylinder:r=0.05,l=1.2" (l only when given), "box:0.4x0.3x0.2" [m];
+// "unknown" for an object without views on a service (the catalogue topic does not carry shapes).
+std::string shapeText(const objrec::ObjectSummary& o) {
+  if (!o.shape_known) return "unknown";
+  const auto& p = o.primitive;
   if (!p) return "views";
   const auto num = [](double v) {
     char buf[32];
@@ -323,108 +385,116 @@ std::string shapeText(const std::optional<objrec::Primitive>& p) {
   return "cylinder:r=" + num(p->radius) + (p->length > 0 ? ",l=" + num(p->length) : "");
 }
 
-int cmdList(const GlobalOptions& g) {
-  auto db = openDatabase(g, "list", objrec::OpenMode::ReadOnly, false);
-  const auto objects = db.listObjects();
+int cmdList(const GlobalOptions& g, const objrec::Config& config) {
+  auto target = openTarget(g, config, "list", objrec::OpenMode::ReadOnly, false);
+  const objrec::CatalogueList list = (*target)->list();
   if (g.json) {
     ojson arr = ojson::array();
-    for (const auto& o : objects)
-      arr.push_back({{"object", o.name}, {"views", o.view_count}, {"points", o.total_points}, {"created_at", o.created_at},
-                     {"primitive", primitiveJson(o.primitive)}});
+    for (const auto& o : list.objects) {
+      ojson j = {{"object", o.name}, {"views", o.views}, {"points", o.points}, {"created_at", o.created_at}};
+      if (o.shape_known) j["primitive"] = primitiveJson(o.primitive);
+      arr.push_back(std::move(j));
+    }
     std::cout << arr.dump() << "\n";
     return 0;
   }
   std::printf("%-28s %6s %10s  %-20s  %s\n", "OBJECT", "VIEWS", "POINTS", "CREATED", "SHAPE");
-  for (const auto& o : objects)
-    std::printf("%-28s %6zu %10zu  %-20s  %s\n", o.name.c_str(), o.view_count, o.total_points, o.created_at.c_str(),
-                shapeText(o.primitive).c_str());
-  std::printf("%zu object(s), catalogue version %llu\n", objects.size(), (unsigned long long)db.catalogueVersion());
+  for (const auto& o : list.objects)
+    std::printf("%-28s %6zu %10zu  %-20s  %s\n", o.name.c_str(), o.views, o.points, o.created_at.c_str(),
+                shapeText(o).c_str());
+  std::printf("%zu object(s), catalogue version %llu\n", list.objects.size(), (unsigned long long)list.catalogue_version);
   return 0;
 }
 
-std::string descriptorsText(const objrec::ViewInfo& v) {
+std::string descriptorsText(const objrec::ShownView& v) {
+  if (!v.descriptors) return "-";
   std::string s;
-  for (const auto& d : v.descriptors) {
+  for (const auto& d : *v.descriptors) {
     if (!s.empty()) s += " ";
     s += d.kind == "fpfh" ? "fpfh@" + fixed(d.radius * 1000, 1) + "mm:" + std::to_string(d.count) : d.kind;
   }
   return s.empty() ? "none" : s;
 }
 
-int cmdShow(const GlobalOptions& g, const NameArgs& n) {
-  auto db = openDatabase(g, "show", objrec::OpenMode::ReadOnly, false);
-  if (const auto p = db.getPrimitive(n.object)) {  // NotFound names the known objects
-    if (!n.view.empty())
-      throw Error(ErrorCode::NotFound, "object '" + n.object + "' is a primitive (" + objrec::describe(*p) +
-                                           ") and has no views, so no view '" + n.view + "'");
-    if (g.json) std::cout << ojson({{"object", n.object}, {"primitive", primitiveJson(p)}, {"views", ojson::array()}}).dump() << "\n";
-    else std::cout << "object " << n.object << ": primitive " << objrec::describe(*p) << ", no views\n";
+ojson viewJson(const objrec::ShownView& v) {
+  ojson j;
+  j["id"] = v.id;
+  j["object"] = v.object;
+  j["view"] = v.view;
+  j["points"] = v.points;
+  if (v.has_normals) j["has_normals"] = *v.has_normals;
+  j["frames"] = v.frames;
+  if (v.voxel_size) j["voxel_size"] = *v.voxel_size;
+  if (v.viewpoint) j["viewpoint"] = vecJson(*v.viewpoint);
+  if (v.source) j["source"] = *v.source;
+  j["added_at"] = v.added_at;
+  if (v.descriptors) {
+    ojson d = ojson::array();
+    for (const auto& x : *v.descriptors) d.push_back({{"kind", x.kind}, {"radius", x.radius}, {"dim", x.dim}, {"count", x.count}});
+    j["descriptors"] = std::move(d);
+  }
+  return j;
+}
+
+int cmdShow(const GlobalOptions& g, const objrec::Config& config, const NameArgs& n) {
+  auto target = openTarget(g, config, "show", objrec::OpenMode::ReadOnly, false);
+  const objrec::ShownObject s = (*target)->show(n.object, n.view);
+  if (s.primitive) {
+    if (g.json) std::cout << ojson({{"object", s.object}, {"primitive", primitiveJson(s.primitive)}, {"views", ojson::array()}}).dump() << "\n";
+    else std::cout << "object " << s.object << ": primitive " << objrec::describe(*s.primitive) << ", no views\n";
     return 0;
   }
-  const auto views = db.listViews(n.object);
-  auto viewJson = [](const objrec::ViewInfo& v) {
-    ojson j;
-    j["id"] = v.id;
-    j["object"] = v.object;
-    j["view"] = v.name;
-    j["points"] = v.points;
-    j["has_normals"] = v.has_normals;
-    j["frames"] = v.frames;
-    j["voxel_size"] = v.voxel_size;
-    j["viewpoint"] = vecJson(v.viewpoint);
-    j["source"] = v.source;
-    j["added_at"] = v.added_at;
-    ojson d = ojson::array();
-    for (const auto& x : v.descriptors) d.push_back({{"kind", x.kind}, {"radius", x.radius}, {"dim", x.dim}, {"count", x.count}});
-    j["descriptors"] = std::move(d);
-    return j;
-  };
   if (n.view.empty()) {
     if (g.json) {
       ojson arr = ojson::array();
-      for (const auto& v : views) arr.push_back(viewJson(v));
+      for (const auto& v : s.views) arr.push_back(viewJson(v));
       std::cout << arr.dump() << "\n";
       return 0;
     }
     std::printf("%6s  %-24s %7s %6s %8s  %-20s  %s\n", "ID", "VIEW", "POINTS", "FRAMES", "VOXEL", "ADDED", "DESCRIPTORS");
-    for (const auto& v : views)
-      std::printf("%6lld  %-24s %7zu %6d %7.1fmm  %-20s  %s\n", (long long)v.id, v.name.c_str(), v.points, v.frames,
-                  v.voxel_size * 1000.0, v.added_at.c_str(), descriptorsText(v).c_str());
-    std::printf("object %s: %zu view(s)\n", n.object.c_str(), views.size());
-    return 0;
-  }
-  for (const auto& v : views) {
-    if (v.name != n.view) continue;
-    if (g.json) {
-      std::cout << viewJson(v).dump() << "\n";
-      return 0;
+    for (const auto& v : s.views) {
+      const std::string voxel = v.voxel_size ? fixed(*v.voxel_size * 1000.0, 1) + "mm" : std::string("-");
+      std::printf("%6lld  %-24s %7zu %6d %9s  %-20s  %s\n", (long long)v.id, v.view.c_str(), v.points, v.frames,
+                  voxel.c_str(), v.added_at.c_str(), descriptorsText(v).c_str());
     }
-    std::cout << "object:      " << v.object << "\nview:        " << v.name << "\nid:          " << v.id
-              << "\npoints:      " << v.points << (v.has_normals ? " (with normals)" : " (no normals)")
-              << "\nframes:      " << v.frames << "\nvoxel size:  " << fixed(v.voxel_size * 1000.0, 2) << " mm"
-              << "\nviewpoint:   " << vecText(v.viewpoint) << "\nsource:      " << v.source
-              << "\nadded at:    " << v.added_at << "\ndescriptors: " << descriptorsText(v) << "\n";
+    std::printf("object %s: %zu view(s)\n", s.object.c_str(), s.views.size());
     return 0;
   }
-  db.getView(n.object, n.view);  // throws NotFound naming the views the object has
+  const objrec::ShownView& v = s.views.front();
+  if (g.json) {
+    std::cout << viewJson(v).dump() << "\n";
+    return 0;
+  }
+  const std::string unknown = "unknown (not published by the service)";
+  std::cout << "object:      " << v.object << "\nview:        " << v.view << "\nid:          " << v.id
+            << "\npoints:      " << v.points
+            << (v.has_normals ? (*v.has_normals ? " (with normals)" : " (no normals)") : "")
+            << "\nframes:      " << v.frames
+            << "\nvoxel size:  " << (v.voxel_size ? fixed(*v.voxel_size * 1000.0, 2) + " mm" : unknown)
+            << "\nviewpoint:   " << (v.viewpoint ? vecText(*v.viewpoint) : unknown)
+            << "\nsource:      " << (v.source ? *v.source : unknown) << "\nadded at:    " << v.added_at
+            << "\ndescriptors: " << (v.descriptors ? descriptorsText(v) : unknown) << "\n";
   return 0;
 }
 
-int cmdRemove(const GlobalOptions& g, const NameArgs& n) {
-  auto db = openDatabase(g, "remove", objrec::OpenMode::ReadWrite, false);
-  if (n.view.empty()) {
-    if (const auto p = db.getPrimitive(n.object)) {
-      db.removeObject(n.object);
-      std::cout << "removed primitive " << n.object << " (" << objrec::describe(*p) << ")\n";
-      return 0;
-    }
-    const std::size_t count = db.listViews(n.object).size();
-    db.removeObject(n.object);
-    std::cout << "removed object " << n.object << " with " << count << " view(s)\n";
-  } else {
-    db.removeView(n.object, n.view);
-    std::cout << "removed view " << n.object << "/" << n.view << "\n";
+int cmdRemove(const GlobalOptions& g, const objrec::Config& config, const NameArgs& n) {
+  auto target = openTarget(g, config, "remove", objrec::OpenMode::ReadWrite, false);
+  const objrec::Removal r = (*target)->remove(n.object, n.view);
+  if (g.json) {
+    ojson j;
+    j["object"] = r.object;
+    j["view"] = r.view.empty() ? ojson(nullptr) : ojson(r.view);
+    if (r.removed_views) j["removed_views"] = *r.removed_views;
+    if (r.view.empty() && r.primitive) j["primitive"] = primitiveJson(*r.primitive);
+    j["catalogue_version"] = r.catalogue_version;
+    std::cout << j.dump() << "\n";
+    return 0;
   }
+  if (!r.view.empty()) std::cout << "removed view " << r.object << "/" << r.view;
+  else if (r.primitive && *r.primitive) std::cout << "removed primitive " << r.object << " (" << objrec::describe(**r.primitive) << ")";
+  else if (r.removed_views) std::cout << "removed object " << r.object << " with " << *r.removed_views << " view(s)";
+  else std::cout << "removed object " << r.object;
+  std::cout << "; catalogue version " << r.catalogue_version << "\n";
   return 0;
 }
 
@@ -522,7 +592,7 @@ int cmdSplit(const GlobalOptions& g, const SplitOptions& o) {
   return 0;
 }
 
-int cmdAddPrimitive(const GlobalOptions& g, const PrimitiveOptions& o) {
+int cmdAddPrimitive(const GlobalOptions& g, const objrec::Config& config, const PrimitiveOptions& o) {
   objrec::Primitive p;
   if (!o.cylinder.empty()) {
     const auto v = objrec::cli::parseNumbers("--cylinder", o.cylinder, 0);
@@ -538,29 +608,23 @@ int cmdAddPrimitive(const GlobalOptions& g, const PrimitiveOptions& o) {
   } else {
     throw Error(ErrorCode::InvalidInput, "add-primitive needs --cylinder RADIUS[,LENGTH] or --box A,B,C (metres)");
   }
-  NewDatabaseGuard guard(g.db);
-  std::int64_t id = 0;
-  std::uint64_t version = 0;
-  bool replaced = false;
+  NewDatabaseGuard guard(g.service ? std::string() : g.db);
+  objrec::AddedPrimitive r;
   try {
-    auto db = openDatabase(g, "add-primitive", objrec::OpenMode::ReadWrite, true);
-    if (o.replace) {
-      for (const auto& info : db.listObjects()) replaced = replaced || (info.name == o.object && info.primitive);
-    }
-    id = db.addPrimitive(o.object, p, o.replace);
-    version = db.catalogueVersion();
+    auto target = openTarget(g, config, "add-primitive", objrec::OpenMode::ReadWrite, true);
+    r = (*target)->addPrimitive(o.object, p, o.replace);
   } catch (...) {
     guard.cleanUpIfEmpty();
     throw;
   }
   if (g.json) {
-    std::cout << ojson({{"object", o.object}, {"object_id", id}, {"primitive", primitiveJson(p)}, {"replaced", replaced},
-                        {"catalogue_version", version}})
+    std::cout << ojson({{"object", r.object}, {"object_id", r.object_id}, {"primitive", primitiveJson(r.primitive)},
+                        {"replaced", r.replaced}, {"catalogue_version", r.catalogue_version}})
                      .dump()
               << "\n";
   } else {
-    std::cout << (replaced ? "replaced" : "stored") << " primitive " << o.object << " (id " << id << ", "
-              << objrec::describe(p) << "); catalogue version " << version << "\n";
+    std::cout << (r.replaced ? "replaced" : "stored") << " primitive " << r.object << " (id " << r.object_id << ", "
+              << objrec::describe(r.primitive) << "); catalogue version " << r.catalogue_version << "\n";
   }
   return 0;
 }
@@ -603,164 +667,6 @@ int cmdCheck(const GlobalOptions& g, const objrec::Config& config) {
               << report.warnings.size() << " warning(s)): " << g.db << "\n";
   }
   return report.ok() ? 0 : objrec::exitCodeFor(ErrorCode::Database);
-}
-
-// ---- the same commands against a running objrec-service (--service) ---------------------------------------
-
-std::unique_ptr<objrec::Client> connect(const GlobalOptions& g) {
-  if (g.timeout_ms < 1) throw Error(ErrorCode::InvalidInput, "--timeout-ms must be >= 1");
-  objrec::ClientOptions o;
-  o.domain = g.domain;
-  o.network_interface = g.interface;
-  o.security_folder = objrec::dds::chooseSecurityFolder(g.security, g.config);
-  o.fleet = objrec::fleetOptionsFromConfig(g.config);
-  o.discovery_timeout = std::chrono::milliseconds(std::min(g.timeout_ms, 10000));
-  auto client = std::make_unique<objrec::Client>(o);
-  if (!client->waitForService(o.discovery_timeout))
-    throw Error(ErrorCode::Timeout, "no objrec-service found on domain " + std::to_string(g.domain) + " within " +
-                                        std::to_string(o.discovery_timeout.count()) + " ms" +
-                                        (g.interface.empty() ? "" : " (interface " + g.interface + ")"));
-  return client;
-}
-
-// A refused change becomes the error (and exit code) of its status.
-void checkReply(const objrec::EnrolmentReply& r) {
-  if (!r.ok()) throw Error(objrec::errorCodeOf(r.status), std::string(objrec::toString(r.status)) + ": " + r.message);
-}
-
-int svcAdd(const GlobalOptions& g, const objrec::Config& config, const AddOptions& a) {
-  objrec::AddViewOptions options;
-  if (!a.viewpoint.empty()) {
-    const auto v = objrec::cli::parseNumbers("--viewpoint", a.viewpoint, 3);
-    options.viewpoint = Eigen::Vector3f(float(v[0]), float(v[1]), float(v[2]));
-  }
-  options.replace = a.replace;
-  options.register_view = a.register_view;
-  std::vector<objrec::PointCloud> frames;
-  for (const auto& f : a.frames) {
-    frames.push_back(objrec::loadCloudChecked(f, config.recognition.input));
-    std::error_code ec;
-    const fs::path abs = fs::absolute(f, ec);
-    options.source += (options.source.empty() ? "" : ";") + (ec ? f : abs.lexically_normal().string());
-  }
-  auto client = connect(g);
-  const objrec::EnrolmentReply r =
-      client->addView(a.object, a.view, frames, options, std::chrono::milliseconds(g.timeout_ms));
-  checkReply(r);
-  if (g.json) {
-    ojson j;
-    j["object"] = a.object;
-    j["view"] = a.view;
-    j["view_id"] = r.view_id;
-    j["points"] = r.points;
-    j["frames"] = frames.size();
-    j["replaced"] = r.replaced;
-    j["registration"] = {{"performed", r.registered}};
-    if (r.registered) {
-      j["registration"]["fitness"] = r.registration_fitness;
-      j["registration"]["coverage"] = r.registration_coverage;
-    }
-    j["catalogue_version"] = r.catalogue_version;
-    std::cout << j.dump() << "\n";
-  } else {
-    std::cout << (r.replaced ? "replaced" : "stored") << " view " << a.object << "/" << a.view << " (id " << r.view_id
-              << ", " << r.points << " points from " << frames.size() << " frame(s)) in the service; catalogue version "
-              << r.catalogue_version << "\n";
-    if (r.registered)
-      std::cout << "registered to the enrolled views: fitness " << fixed(r.registration_fitness, 3) << ", coverage "
-                << fixed(r.registration_coverage, 3) << "\n";
-  }
-  return 0;
-}
-
-int svcImport(const GlobalOptions& g, const ImportCliOptions& o) {
-  if (o.jobs < 0) throw Error(ErrorCode::InvalidInput, "--jobs must be >= 0 (0 = all cores)");
-  objrec::ImportDatasetOptions options;
-  options.replace = o.replace;
-  options.stop_on_error = o.stop_on_error;
-  options.jobs = o.jobs;
-  auto client = connect(g);
-  const objrec::EnrolmentReply r = client->importDataset(o.dataset, options, std::chrono::milliseconds(g.timeout_ms));
-  for (const auto& e : r.errors) spdlog::error("{}", e);
-  // A partly failed import still reports what it did.
-  if (r.status != objrec::ReplyStatus::Ok && r.files == 0) checkReply(r);
-  if (g.json) {
-    ojson j;
-    j["files"] = r.files;
-    j["imported"] = r.imported;
-    j["skipped"] = r.skipped;
-    j["failed"] = r.failed;
-    j["seconds"] = std::round(r.seconds * 100) / 100;
-    j["errors"] = r.errors;
-    j["catalogue_version"] = r.catalogue_version;
-    std::cout << j.dump() << "\n";
-  } else {
-    std::cout << "imported " << r.imported << " view(s), skipped " << r.skipped << " already enrolled, " << r.failed
-              << " failed, of " << r.files << " file(s) in " << fixed(r.seconds, 1)
-              << " s (on the service); catalogue version " << r.catalogue_version << "\n";
-  }
-  checkReply(r);
-  return 0;
-}
-
-int svcList(const GlobalOptions& g) {
-  auto client = connect(g);
-  const auto catalogue = client->catalogue(std::chrono::milliseconds(std::min(g.timeout_ms, 3000)));
-  std::uint64_t version = 0;
-  for (const auto& e : catalogue) version = std::max(version, e.catalogue_version);
-  if (g.json) {
-    ojson arr = ojson::array();
-    for (const auto& e : catalogue)
-      arr.push_back({{"object", e.object}, {"views", e.views.size()}, {"points", e.total_points}, {"created_at", e.created_at}});
-    std::cout << arr.dump() << "\n";
-    return 0;
-  }
-  std::printf("%-28s %6s %10s  %s\n", "OBJECT", "VIEWS", "POINTS", "CREATED");
-  for (const auto& e : catalogue)
-    std::printf("%-28s %6zu %10zu  %s\n", e.object.c_str(), e.views.size(), e.total_points, e.created_at.c_str());
-  std::printf("%zu object(s), catalogue version %llu (service on domain %d)\n", catalogue.size(),
-              (unsigned long long)version, g.domain);
-  return 0;
-}
-
-int svcShow(const GlobalOptions& g, const NameArgs& n) {
-  auto client = connect(g);
-  const auto catalogue = client->catalogue(std::chrono::milliseconds(std::min(g.timeout_ms, 3000)));
-  const objrec::CatalogueEntry* entry = nullptr;
-  std::string known;
-  for (const auto& e : catalogue) {
-    if (e.object == n.object) entry = &e;
-    known += (known.empty() ? "" : ", ") + e.object;
-  }
-  if (!entry)
-    throw Error(ErrorCode::NotFound, "the service has no object '" + n.object + "'; its objects: " + (known.empty() ? "(none)" : known));
-  ojson arr = ojson::array();
-  bool found = n.view.empty();
-  if (!g.json) std::printf("%6s  %-24s %7s %6s  %s\n", "ID", "VIEW", "POINTS", "FRAMES", "ADDED");
-  for (const auto& v : entry->views) {
-    if (!n.view.empty() && v.name != n.view) continue;
-    found = true;
-    if (g.json)
-      arr.push_back({{"id", v.id}, {"object", entry->object}, {"view", v.name}, {"points", v.points}, {"frames", v.frames},
-                     {"added_at", v.added_at}});
-    else
-      std::printf("%6lld  %-24s %7zu %6d  %s\n", (long long)v.id, v.name.c_str(), v.points, v.frames, v.added_at.c_str());
-  }
-  if (!found) throw Error(ErrorCode::NotFound, "object '" + n.object + "' has no view '" + n.view + "' in the service");
-  if (g.json) std::cout << (n.view.empty() ? arr.dump() : arr.front().dump()) << "\n";
-  else std::printf("object %s: %zu view(s)\n", entry->object.c_str(), entry->views.size());
-  return 0;
-}
-
-int svcRemove(const GlobalOptions& g, const NameArgs& n) {
-  auto client = connect(g);
-  const auto timeout = std::chrono::milliseconds(g.timeout_ms);
-  const objrec::EnrolmentReply r = n.view.empty() ? client->removeObject(n.object, timeout) : client->removeView(n.object, n.view, timeout);
-  checkReply(r);
-  if (n.view.empty()) std::cout << "removed object " << n.object << " from the service";
-  else std::cout << "removed view " << n.object << "/" << n.view << " from the service";
-  std::cout << "; catalogue version " << r.catalogue_version << "\n";
-  return 0;
 }
 
 }  // namespace
@@ -863,28 +769,24 @@ int main(int argc, char** argv) {
           g.config.empty() ? objrec::dds::DdsFileSettings{} : objrec::dds::loadDdsFileSettings(g.config), true);
       return 0;
     }
+    if (g.service && !g.db.empty()) throw Error(ErrorCode::InvalidInput, "give either --db FILE or --service, not both");
+    // The catalogue's acts, on the file or on the service (the same code, the same output).
+    if (*add_cmd) return cmdAdd(g, config, add);
+    if (*import_cmd || short_import) return cmdImport(g, config, imp);
+    if (*list_cmd) return cmdList(g, config);
+    if (*show_cmd) return cmdShow(g, config, show);
+    if (*remove_cmd) return cmdRemove(g, config, rm);
     if (g.service) {
-      if (!g.db.empty()) throw Error(ErrorCode::InvalidInput, "give either --db FILE or --service, not both");
-      if (*add_cmd) return svcAdd(g, config, add);
-      if (*import_cmd || short_import) return svcImport(g, imp);
-      if (*list_cmd) return svcList(g);
-      if (*show_cmd) return svcShow(g, show);
-      if (*remove_cmd) return svcRemove(g, rm);
       if (*prim_cmd)
         throw Error(ErrorCode::InvalidInput, "add-primitive works on a database file only (--db FILE); a service on "
                                              "that file publishes the primitive when it next polls the file");
       throw Error(ErrorCode::InvalidInput, "export, reindex, check and split work on a database file only (--db FILE)");
     }
-    if (*add_cmd) return cmdAdd(g, config, add);
-    if (*import_cmd || short_import) return cmdImport(g, config, imp);
-    if (*list_cmd) return cmdList(g);
-    if (*show_cmd) return cmdShow(g, show);
-    if (*remove_cmd) return cmdRemove(g, rm);
     if (*export_cmd) return cmdExport(g, config, ex);
     if (*reindex_cmd) return cmdReindex(g, config, reindex_jobs);
     if (*check_cmd) return cmdCheck(g, config);
     if (*split_cmd) return cmdSplit(g, split);
-    if (*prim_cmd) return cmdAddPrimitive(g, prim);
+    if (*prim_cmd) return cmdAddPrimitive(g, config, prim);
     throw Error(ErrorCode::Internal, "no command handled");
   });
 }

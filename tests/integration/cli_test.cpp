@@ -198,6 +198,92 @@ TEST_F(DdsCli, APrimitiveAddedToTheServicesFileIsPublishedAndCanBeRemoved) {
   for (const auto& o : nlohmann::json::parse(r.out)) EXPECT_NE(o["object"], "pipe");
 }
 
+// objrec-enroll's acts go through one interface (objrec/catalogue.hpp) with a file and a service behind it: the
+// same acts on a copy of the service's file (--db) and on the service (--service) print the same JSON, key for
+// key and in the same order, and the same text -- apart from the keys only the file knows (README, "One interface,
+// two targets"), which the file prints and the service leaves out, and import's wall time.
+TEST_F(DdsCli, EnrollPrintsTheSameForTheSameActOnAFileAndOnTheService) {
+  const std::string copy = tmp / "offline.db";  // the service's file before any change: the same catalogue
+  fs::copy_file(tmp / "models.db", copy);
+  if (fs::exists(tmp / "models.db-wal")) fs::copy_file(tmp / "models.db-wal", copy + "-wal");
+  const auto local = [&](const std::string& args) {
+    return runProcess(std::string(OBJREC_ENROLL_EXE) + " --db " + q(copy) + " " + args, tmp.path());
+  };
+  using ojson = nlohmann::ordered_json;
+  // Runs `args` both ways; both must succeed and, without `file_only` on the file's side and without `timings` on
+  // either, print the same JSON.
+  const auto sameJson = [&](const std::string& args, const std::vector<std::string>& file_only,
+                            const std::vector<std::string>& timings = {}) {
+    const ProcessResult a = local(args + " --json"), b = enroll(args + " --json");
+    ASSERT_EQ(a.exit_code, 0) << args << ": " << a.err;
+    ASSERT_EQ(b.exit_code, 0) << args << ": " << b.err;
+    ojson ja = ojson::parse(a.out), jb = ojson::parse(b.out);
+    const auto strip = [&](ojson& doc, bool expect_present) {
+      const auto one = [&](ojson& o) {
+        for (const auto& k : file_only) {
+          EXPECT_EQ(o.contains(k), expect_present) << args << ": key " << k << " in " << o.dump();
+          o.erase(k);
+        }
+      };
+      if (doc.is_array()) for (auto& o : doc) one(o);
+      else one(doc);
+    };
+    strip(ja, true);
+    strip(jb, false);
+    for (const auto& k : timings) {
+      EXPECT_TRUE(ja.contains(k) && jb.contains(k)) << args << ": " << k;
+      ja.erase(k);
+      jb.erase(k);
+    }
+    EXPECT_EQ(ja, jb) << args << "\nfile:    " << a.out << "service: " << b.out;
+  };
+  const auto sameText = [&](const std::string& args) {
+    const ProcessResult a = local(args), b = enroll(args);
+    ASSERT_EQ(a.exit_code, 0) << args << ": " << a.err;
+    ASSERT_EQ(b.exit_code, 0) << args << ": " << b.err;
+    EXPECT_EQ(a.out, b.out) << args;
+  };
+  const std::vector<std::string> view_file_only = {"has_normals", "voxel_size", "viewpoint", "source", "descriptors"};
+  const std::string frame = q(dataset + "/models/hammer/view_00.pcd");
+
+  sameJson("list", {});
+  sameText("list");
+  sameJson("show hammer", view_file_only);
+  sameJson("show hammer view_01", view_file_only);
+  sameJson("add --object hammer --view extra " + frame, {});
+  sameJson("add --object hammer --view extra --replace " + frame, {});
+  sameText("add --object hammer --view extra2 " + frame);
+  sameJson("remove hammer extra", {});
+  sameText("remove hammer extra2");
+  sameJson("show hammer", view_file_only);
+  sameJson("remove mug", {"removed_views", "primitive"});
+  // A removal's version reaches a new client in the service's status (once a second): wait for it, as documented.
+  {
+    Client c(clientOptions(domain));
+    ASSERT_TRUE(c.waitForService(10s));
+    const auto want = ModelDatabase::open(copy, OpenMode::ReadOnly).catalogueVersion();
+    std::uint64_t seen = 0;
+    for (int i = 0; i < 40 && seen < want; ++i) {
+      if (const auto s = c.status(1500ms)) seen = s->catalogue_version;
+      if (seen < want) std::this_thread::sleep_for(100ms);
+    }
+    ASSERT_EQ(seen, want) << "the service's status never showed the removal's catalogue version";
+  }
+  sameJson("list", {});
+  sameText("list");
+  sameJson("import --dataset " + q(dataset), {"replaced", "stopped"}, {"seconds"});  // mug's views come back
+
+  // A refused act fails alike: the same exit code, and both messages name what is missing.
+  for (const std::string args : {"show no_such_object", "show hammer no_such_view", "remove hammer no_such_view"}) {
+    const ProcessResult a = local(args), b = enroll(args);
+    EXPECT_EQ(a.exit_code, 3) << args << ": " << a.err;
+    EXPECT_EQ(b.exit_code, a.exit_code) << args << ": " << b.err;
+    const std::string missing = args.substr(args.rfind(' ') + 1);
+    EXPECT_NE(a.err.find(missing), std::string::npos) << a.err;
+    EXPECT_NE(b.err.find(missing), std::string::npos) << b.err;
+  }
+}
+
 TEST_F(DdsCli, EnrollWithoutAServiceFailsWithAClearMessage) {
   const ProcessResult r = runProcess(std::string(OBJREC_ENROLL_EXE) + " --service --domain " + std::to_string(kNoServiceDomain) +
                                          " --interface lo --timeout-ms 800 list", tmp.path());
