@@ -1,5 +1,6 @@
 #include "model_store.hpp"
 
+#include "objrec/catalogue.hpp"
 #include "objrec/error.hpp"
 
 #include <spdlog/spdlog.h>
@@ -58,35 +59,55 @@ EnrolmentOutcome ModelStore::apply(const EnrolmentChange& c) {
     if (config_.enrolment.db_max_mib > 0)
       rw_->setMaxSize(std::uint64_t(config_.enrolment.db_max_mib * 1024.0 * 1024.0));
   }
-  Config config = config_;
-  if (c.register_view) config.enrolment.register_to_object = true;
-  Enroller enroller(*rw_, config);
+  // The same LocalCatalogue acts objrec-enroll --db FILE runs (objrec/catalogue.hpp): what the service applies is
+  // what the tool applies to a file.
+  LocalCatalogue catalogue(*rw_, config_);
   EnrolmentOutcome out;
   const std::uint64_t before = ro_.catalogueVersion();
   try {
     switch (c.op) {
-      case EnrolmentChange::Op::AddView:
-        out.added = enroller.addView(c.object, c.view, c.frames, c.source, c.viewpoint,
-                                     c.replace ? IfViewExists::Replace : IfViewExists::Fail);
+      case EnrolmentChange::Op::AddView: {
+        AddViewAct act;
+        act.object = c.object;
+        act.view = c.view;
+        act.frames = c.frames;
+        act.source = c.source;
+        act.viewpoint = c.viewpoint;
+        act.replace = c.replace;
+        act.register_view = c.register_view;
+        const AddedView r = catalogue.addView(act);
+        out.added.view_id = r.view_id;
+        out.added.points = r.points;
+        out.added.replaced = r.replaced;
+        out.added.registration.performed = r.registered;
+        out.added.registration.fitness = r.fitness;
+        out.added.registration.coverage = r.coverage;
+        out.added.registration.T_object_input = r.T_object_input;
+        out.added.registration.reference_views = r.reference_views.value_or(0);
         break;
+      }
       case EnrolmentChange::Op::RemoveView:
-        rw_->removeView(c.object, c.view);
-        out.removed_views = 1;
-        break;
       case EnrolmentChange::Op::RemoveObject:
-        out.removed_views = rw_->listViews(c.object).size();
-        rw_->removeObject(c.object);
+        out.removed_views =
+            catalogue.remove(c.object, c.op == EnrolmentChange::Op::RemoveView ? c.view : std::string()).removed_views.value_or(0);
         break;
       case EnrolmentChange::Op::ImportDataset: {
         ImportOptions options;
         options.replace = c.replace;
         options.stop_on_error = c.stop_on_error;
         options.jobs = c.jobs;
-        out.imported = enroller.importDataset(c.dataset_dir, options, [](const ImportProgress& p) {
+        const ImportedDataset r = catalogue.importDataset(c.dataset_dir, options, [](const ImportProgress& p) {
           if (p.done % 25 == 0 || p.done == p.total)
             spdlog::info("event=import_progress done={} total={} imported={} skipped={} failed={}", p.done, p.total,
                          p.imported, p.skipped, p.failed);
         });
+        out.imported.files = r.files;
+        out.imported.imported = r.imported;
+        out.imported.replaced = r.replaced.value_or(0);
+        out.imported.skipped = r.skipped;
+        out.imported.errors = r.issues.value_or(std::vector<ImportIssue>{});
+        out.imported.stopped = r.stopped.value_or(false);
+        out.imported.seconds = r.seconds;
         break;
       }
     }
