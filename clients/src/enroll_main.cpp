@@ -19,6 +19,10 @@
 // The service applies each change atomically before it replies; a recognition sent after the reply sees it.
 // export, reindex, check and add-primitive work on a database file only (a service on that file republishes its
 // catalogue when it next polls the file's version). No service in time: exit code 7.
+//
+// Both targets are one objrec::Catalogue (objrec/catalogue.hpp): LocalCatalogue on the file, RemoteCatalogue on the
+// service. Each act has one printer, so the same act prints the same JSON and text on either; keys only the file
+// knows are left out over DDS (listed above cmdAdd).
 #include "cli_common.hpp"
 
 #include "objrec/client.hpp"
