@@ -3,6 +3,7 @@
 // recognition test imports the whole test-small preset.
 #include "enrolment_test_support.hpp"
 
+#include "objrec/catalogue.hpp"
 #include "objrec/cloud_io.hpp"
 #include "objrec/config.hpp"
 #include "objrec/enrolment.hpp"
@@ -263,6 +264,74 @@ TEST(Enrolment, AddViewStoresReplacesAndRefuses) {
 }
 
 // ---- registration to the object's views ------------------------------------------------------------------
+
+// LocalCatalogue (objrec/catalogue.hpp): each act's result says what was done, as the file then holds it.
+TEST(Enrolment, LocalCatalogueActsReportWhatTheyDid) {
+  TempDir tmp("catalogue");
+  const std::string data = test::makeDataset(test::smallSpec({"mug", "hammer"}, 3), tmp / "data");
+  auto db = ModelDatabase::open(tmp / "m.db", OpenMode::ReadWrite, true);
+  LocalCatalogue catalogue(db, Config{});
+
+  const ImportedDataset imported = catalogue.importDataset(data, {});
+  EXPECT_EQ(imported.files, 6u);
+  EXPECT_EQ(imported.imported, 6u);
+  EXPECT_EQ(imported.failed, 0u);
+  EXPECT_FALSE(imported.failure);
+  ASSERT_TRUE(imported.replaced && imported.stopped && imported.issues);
+  EXPECT_EQ(*imported.replaced, 0u);
+  EXPECT_EQ(imported.catalogue_version, db.catalogueVersion());
+
+  const CatalogueList list = catalogue.list();
+  ASSERT_EQ(list.objects.size(), 2u);
+  EXPECT_EQ(list.objects[0].name, "hammer");
+  EXPECT_EQ(list.objects[0].views, 3u);
+  EXPECT_TRUE(list.objects[0].shape_known);
+  EXPECT_FALSE(list.objects[0].primitive);
+  EXPECT_EQ(list.catalogue_version, db.catalogueVersion());
+
+  AddViewAct act;
+  act.object = "mug";
+  act.view = "extra";
+  act.frames = {loadCloud(data + "/models/mug/view_00.pcd")};
+  act.source = "test";
+  const AddedView added = catalogue.addView(act);
+  EXPECT_EQ(added.view_id, viewIds(db).at({"mug", "extra"}));
+  EXPECT_EQ(added.points, db.getView("mug", "extra").cloud.size());
+  EXPECT_EQ(added.frames, 1u);
+  EXPECT_FALSE(added.replaced);
+  EXPECT_EQ(added.catalogue_version, list.catalogue_version + 1);
+  act.replace = true;
+  EXPECT_TRUE(catalogue.addView(act).replaced);
+
+  const ShownObject one = catalogue.show("mug", "extra");
+  ASSERT_EQ(one.views.size(), 1u);
+  EXPECT_EQ(one.views[0].source, std::optional<std::string>("test"));
+  ASSERT_TRUE(one.views[0].descriptors);
+  EXPECT_FALSE(one.views[0].descriptors->empty());
+  EXPECT_EQ(catalogue.show("mug").views.size(), 4u);
+  EXPECT_EQ(codeOf([&] { catalogue.show("mug", "nope"); }), ErrorCode::NotFound);
+  EXPECT_EQ(codeOf([&] { catalogue.show("teapot"); }), ErrorCode::NotFound);
+
+  const Removal view = catalogue.remove("mug", "extra");
+  EXPECT_EQ(view.removed_views, std::optional<std::size_t>(1));
+  const Removal object = catalogue.remove("mug");
+  EXPECT_EQ(object.removed_views, std::optional<std::size_t>(3));
+  ASSERT_TRUE(object.primitive);
+  EXPECT_FALSE(*object.primitive);
+  EXPECT_EQ(object.catalogue_version, view.catalogue_version + 1);
+  EXPECT_EQ(codeOf([&] { catalogue.remove("mug"); }), ErrorCode::NotFound);
+
+  const AddedPrimitive pipe = catalogue.addPrimitive("pipe", Primitive::cylinder(0.05, 1.2), false);
+  EXPECT_FALSE(pipe.replaced);
+  EXPECT_TRUE(catalogue.addPrimitive("pipe", Primitive::cylinder(0.06, 0.0), true).replaced);
+  const ShownObject shown = catalogue.show("pipe");
+  ASSERT_TRUE(shown.primitive);
+  EXPECT_DOUBLE_EQ(shown.primitive->radius, 0.06);
+  const Removal gone = catalogue.remove("pipe");
+  ASSERT_TRUE(gone.primitive && *gone.primitive);
+  EXPECT_EQ(gone.removed_views, std::optional<std::size_t>(0));
+  EXPECT_EQ(catalogue.list().objects.size(), 1u);
+}
 
 TEST(Enrolment, RegisterToObjectBringsAMovedViewBackIntoTheObjectFrame) {
   TempDir tmp("register");
