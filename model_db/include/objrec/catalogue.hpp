@@ -1,7 +1,8 @@
 // The catalogue's acts -- add a view, import a dataset, list, show, remove, add a primitive -- behind one
 // interface, with two implementations:
-//  - LocalCatalogue (here): a model database file, through the Enroller and ModelDatabase calls the service's
-//    enrolment thread makes (service/dds/server/model_store.cpp);
+//  - LocalCatalogue (here): a model database file, through the Enroller and ModelDatabase. The service's enrolment
+//    thread applies every change through it too (service/dds/server/model_store.cpp), so a service, a replica
+//    and `objrec-enroll --db FILE` apply a change with the same code;
 //  - RemoteCatalogue (clients/dds, objrec/remote_catalogue.hpp): a running objrec-service, through
 //    objrec::Client's enrolment calls and its catalogue topic.
 // objrec-enroll drives both (--db FILE / --service) and prints each act's result one way, so the same act prints
