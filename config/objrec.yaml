@@ -616,6 +616,42 @@ underwater:
       differential: 0.6
       # CR: share of coordinates from the mutant (range 0 .. 1)
       crossover: 0.9
+  # A cylinder from a rectified pair and a mask: matching, the masked cloud, a cylinder_fit method, photometric refinement.
+  stereo_cylinder:
+    # service/stereo's matcher: bm | sgbm | accurate (census + SGM)
+    matcher: bm
+    # bm / sgbm matching window, odd [px] (range 1 .. 255)
+    window: 9
+    # disparities searched, a multiple of 16 [px] (range 16 .. 2048)
+    disparity_range: 192
+    # the matched rectangle is the mask's box grown by this [px] (range 0 .. 1000)
+    roi_margin: 8
+    # the mask is eroded by this before its points are fitted [px] (range 0 .. 100)
+    erode_px: 2
+    # eq. 8 inlier threshold of this stage's fits; 0 = cylinder_fit.threshold (range 0 .. 10)
+    fit_threshold: 0.02
+    # PCA normal neighbourhood of this stage's cloud; 0 = cylinder_fit.normal_radius [m] (range 0 .. 10)
+    fit_normal_radius: 0.03
+    # photometric refinement of the fitted cylinder against the two images (not in the seed)
+    refine: true
+    # Gaussian blur before the band-pass; a first pass runs at twice this [px] (range 0.1 .. 20)
+    refine_sigma_px: 1
+    # band-pass: blurred image minus its box mean over this square, odd [px] (range 3 .. 255)
+    refine_highpass_px: 9
+    # mask pixels used at most (regular subsample) (range 100 .. 1e+07)
+    refine_max_pixels: 6000
+    # Levenberg-Marquardt iterations per pass (two passes per start) (range 1 .. 100000)
+    refine_iterations: 50
+    # a refinement moving the radius or axis more than this is rejected [m] (range 0.0001 .. 10)
+    refine_max_change: 0.1
+    # weight of a mask boundary pixel's silhouette residual (ray to surface [px]) against a masked pixel's photometric one; 0 = none (range 0 .. 1000)
+    refine_silhouette_weight: 1
+    # scale of the silhouette residuals (Cauchy) [px] (range 0.01 .. 100)
+    refine_silhouette_px: 3
+    # a second start: radius + this, axis as far away (front kept); 0 = one start [m] (range 0 .. 1)
+    refine_start_offset: 0.01
+    # a masked pixel whose ray misses the cylinder costs as a difference of this many scales (range 0 .. 100)
+    refine_miss_cost: 3
   # optional mask image (255 = the vehicle's own arm) ROI_shape ignores; empty = none
   exclusion_mask: ""
   # objrec-service: STEREO requests also get their left image's 2-D detections (objrec/image_result/<client>); costs enhancement + ROI_shape per request

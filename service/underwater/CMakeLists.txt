@@ -13,6 +13,7 @@ add_library(objrec_underwater
   src/image_recognition.cpp
   src/image_eval.cpp
   src/underwater_config.cpp
+  src/photometric_cylinder.cpp
 )
 target_include_directories(objrec_underwater PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(objrec_underwater
@@ -26,6 +27,11 @@ target_link_libraries(objrec_underwater_pcl PUBLIC objrec_underwater PRIVATE ${P
 target_include_directories(objrec_underwater_pcl SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(objrec_underwater_pcl PRIVATE ${PCL_DEFINITIONS})
 
+# objrec_underwater_stereo: a cylinder from a rectified pair and a mask (service/stereo's matcher, the fits, PCL's
+# reference, the photometric refinement); objrec-underwater and objrec-eval --images (seed Table 4) link it.
+add_library(objrec_underwater_stereo src/stereo_cylinder.cpp)
+target_link_libraries(objrec_underwater_stereo PUBLIC objrec_underwater PRIVATE objrec_underwater_pcl objrec_stereo opencv_imgproc)
+
 # objrec-underwater: detect in one image, or score a labelled image dataset (TrashCan, SUIM).
 add_executable(objrec-underwater tools/underwater_main.cpp)
 target_link_libraries(objrec-underwater PRIVATE objrec_underwater objrec_cli_common opencv_imgproc opencv_imgcodecs
@@ -35,4 +41,4 @@ target_link_libraries(objrec-underwater PRIVATE objrec_model_db)
 # fit-cylinder / bench-cylinder: PCL's cylinder segmentation as the reference.
 target_link_libraries(objrec-underwater PRIVATE objrec_underwater_pcl)
 # bench-generated: the stereo matcher of service/stereo on generated pairs.
-target_link_libraries(objrec-underwater PRIVATE objrec_stereo)
+target_link_libraries(objrec-underwater PRIVATE objrec_stereo objrec_underwater_stereo)

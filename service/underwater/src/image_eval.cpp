@@ -106,6 +106,7 @@ ImageEvalResult evaluateImageDataset(const std::vector<ImageFrame>& frames, cons
         }
         r.distances.push_back(m);
       }
+    if (o.on_frame) o.on_frame(f, img, truth, out);
     r.frames.push_back(std::move(fe));
   }
   return r;

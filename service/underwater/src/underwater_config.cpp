@@ -23,6 +23,10 @@ void validateUnderwaterParams(const UnderwaterParams& params) {
   if (!(params.shape.min_area < params.shape.max_area)) bad("shape.min_area", "must be below max_area");
   if (!(params.cylinder_fit.common.radius_min < params.cylinder_fit.common.radius_max))
     bad("cylinder_fit.radius_min", "must be below radius_max");
+  const auto& sc = params.stereo_cylinder;
+  if (sc.window % 2 == 0) bad("stereo_cylinder.window", "must be odd");
+  if (sc.disparity_range % 16 != 0) bad("stereo_cylinder.disparity_range", "must be a multiple of 16");
+  if (sc.refine_highpass_px % 2 == 0) bad("stereo_cylinder.refine_highpass_px", "must be odd");
 }
 
 namespace {

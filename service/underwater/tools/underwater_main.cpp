@@ -9,7 +9,8 @@
 //   objrec-underwater fit-cylinder --cloud F.pcd [--method ransac|pso|de|pcl|all] [--radius R | --db DB --object NAME]
 //                                  [--mask M.png] [--max-z Z] [--remove-plane] [--json] [--config F] [--set KEY=VALUE]...
 //   objrec-underwater bench-cylinder [--clouds N] [--first-seed S] [--points P] [--method ...] [--known-radius] [--json]
-//   objrec-underwater bench-generated --dataset DIR [--dataset DIR2 ...] [--matcher bm|sgbm|accurate] [--json]
+//   objrec-underwater bench-generated --dataset DIR [--dataset DIR2 ...] [--matcher bm|sgbm|accurate] [--window N]
+//                                     [--method ransac|pso|de|pcl] [--json] [--config F] [--set KEY=VALUE]...
 //   objrec-underwater print-config [--config F] [--set KEY=VALUE]...
 //
 // --config: a YAML file with an `underwater:` section (config/objrec.yaml); --set overrides one key of the
@@ -27,6 +28,7 @@
 #include "objrec/underwater/frame.hpp"
 #include "objrec/underwater/image_eval.hpp"
 #include "objrec/underwater/pcl_cylinder.hpp"
+#include "objrec/underwater/stereo_cylinder.hpp"
 #include "objrec/underwater/underwater.hpp"
 #include "objrec/underwater/underwater_config.hpp"
 #include "objrec/stereo/camera_info.hpp"
@@ -251,13 +253,16 @@ int main(int argc, char** argv) {
                                      "cylinder errors against the true pose");
   common(bg);
   std::vector<std::string> bench_sets;
-  std::string stereo_matcher = "sgbm";
+  std::string stereo_matcher;
   bg->add_option("--dataset", bench_sets, "a generated set (objects.csv with cylinder columns, camera.yaml, stereo.yaml); repeatable")
       ->required();
-  bg->add_option("--matcher", stereo_matcher, "the stereo matcher of service/stereo: bm | sgbm | accurate (default sgbm)")
+  bg->add_option("--matcher", stereo_matcher, "the stereo matcher of service/stereo: bm | sgbm | accurate (default: stereo_cylinder.matcher)")
       ->check(CLI::IsMember({"bm", "sgbm", "accurate"}));
   int stereo_window = 0;
-  bg->add_option("--window", stereo_window, "bm / sgbm matching window [px], odd (default: the stereo section's, 15)")->check(CLI::Range(1, 255));
+  bg->add_option("--window", stereo_window, "bm / sgbm matching window [px], odd (default: stereo_cylinder.window)")->check(CLI::Range(1, 255));
+  std::string bench_method = "ransac";
+  bg->add_option("--method", bench_method, "the stereo fit: ransac | pso | de | pcl (default ransac)")
+      ->check(CLI::IsMember({"ransac", "pso", "de", "pcl"}));
   bg->add_flag("--json", json, "print the figures as JSON");
   CLI::App* pc = app.add_subcommand("print-config", "print the underwater section (with --config and --set applied)");
   common(pc);
@@ -487,6 +492,15 @@ int main(int argc, char** argv) {
     }
 
     if (bg->parsed()) {
+      StereoCylinderParams sc_params = params.stereo_cylinder;
+      if (!stereo_matcher.empty())
+        sc_params.matcher = stereo_matcher == "bm"     ? StereoCylinderMatcher::BlockMatching
+                            : stereo_matcher == "sgbm" ? StereoCylinderMatcher::SemiGlobal
+                                                       : StereoCylinderMatcher::Accurate;
+      if (stereo_window > 0) sc_params.window = stereo_window;
+      if (stereo_matcher.empty()) stereo_matcher = sc_params.matcher == StereoCylinderMatcher::BlockMatching ? "bm"
+                                                   : sc_params.matcher == StereoCylinderMatcher::SemiGlobal  ? "sgbm"
+                                                                                                             : "accurate";
       nlohmann::json all = nlohmann::json::array();
       if (!json)
         std::printf("set              frames  P     R     F     | pipes  mono det: ok  dist err %% med/p90 | mono true contour: ok  err %% med/p90 | "
@@ -500,21 +514,16 @@ int main(int argc, char** argv) {
         K << info.K[0], info.K[1], info.K[2], info.K[3], info.K[4], info.K[5], info.K[6], info.K[7], info.K[8];
         const bool has_stereo = std::filesystem::exists(dir / "stereo.yaml");
         std::optional<stereo::Rectifier> rect;
-        std::optional<stereo::DisparityMatcher> matcher;
-        stereo::ReprojectParams reproject;
-        reproject.colour = false;
+        std::optional<StereoCylinderEstimator> estimator;
+        const StereoFitMethod fit_method = parseStereoFitMethod(bench_method);
         if (has_stereo) {
           rect.emplace(stereo::loadStereoCalibration((dir / "stereo.yaml").string()));
-          stereo::MatcherParams mp;
-          mp.algorithm = stereo_matcher == "bm" ? stereo::MatcherKind::BlockMatching
-                         : stereo_matcher == "sgbm" ? stereo::MatcherKind::SemiGlobal
-                                                    : stereo::MatcherKind::Accurate;
-          mp.disparity_range = 192;  // 0.5 m and farther for f 800 px, baseline 0.12 m
-          if (stereo_window > 0) mp.correlation_window_size = stereo_window;
-          matcher.emplace(mp, stereo::PostFilterParams{});
+          estimator.emplace(sc_params, params.cylinder_fit);
         }
         ScoreSummary total;
         std::vector<double> mono_det, mono_true, st_r, st_a, sd_r, sd_a, cloud_mm, disparity_err, disparity_err_inner, disparity_err_bg;
+        std::vector<double> raw_r, raw_a, ms_refine, ms_fit_all;
+        int refined_ok = 0;
         int pipes = 0;
         for (const auto& f : frames) {
           const cv::Mat img = readColourImage(f.image_path);
@@ -544,16 +553,19 @@ int main(int argc, char** argv) {
               if (boxIoU(d.box, f.targets[t]) >= best) best = boxIoU(d.box, f.targets[t]), match = &d;
             if (match)
               if (const auto e = mono(*match)) mono_det.push_back(*e);
-            const cv::Mat target = truth == 255;
-            if (const auto e = mono(regionFromMask(target, params.shape))) mono_true.push_back(*e);
+            if (const auto e = mono(regionFromMask(truth == 255, params.shape))) mono_true.push_back(*e);
             if (!has_stereo || f.image_path.empty()) continue;
             const std::string right_path = f.image_path.substr(0, f.image_path.rfind('.')) + ".right.png";
             if (!std::filesystem::exists(right_path)) continue;
             const cv::Mat right = readColourImage(right_path);
             cv::Rect roi = f.targets[t];
             if (match) roi |= match->box;
-            roi = cv::Rect(roi.x - 8, roi.y - 8, roi.width + 16, roi.height + 16) & cv::Rect(0, 0, img.cols, img.rows);
-            const stereo::Disparity disp = matcher->compute(img, right, roi);
+            const int margin = sc_params.roi_margin;
+            roi = cv::Rect(roi.x - margin, roi.y - margin, roi.width + 2 * margin, roi.height + 2 * margin) & cv::Rect(0, 0, img.cols, img.rows);
+            const cv::Mat target = truth == 255;
+            // One matching of the union of both boxes serves the true mask's and the detection's clouds.
+            const StereoCylinderCloud sc_true = estimator->cloud(img, right, target, rect->Q(), roi);
+            const cv::Mat1f& disp_value = sc_true.disparity;
             // With the generator's true depth (--depth): the matcher's disparity error on the target.
             const std::string depth_path = f.image_path.substr(0, f.image_path.rfind('.')) + ".depth.tiff";
             if (std::filesystem::exists(depth_path)) {
@@ -566,55 +578,71 @@ int main(int argc, char** argv) {
               if (z.type() == CV_32FC1 && z.size() == img.size())
                 for (int v = roi.y; v < roi.y + roi.height; ++v)
                   for (int u = roi.x; u < roi.x + roi.width; ++u) {
-                    if (!(z.at<float>(v, u) > 0) || !std::isfinite(disp.value(v, u))) continue;
-                    const double e = disp.value(v, u) - fb / z.at<float>(v, u);
+                    if (!(z.at<float>(v, u) > 0) || !std::isfinite(disp_value(v, u))) continue;
+                    const double e = disp_value(v, u) - fb / z.at<float>(v, u);
                     if (truth.at<uchar>(v, u) == 255) err.push_back(e);
                     if (inner.at<uchar>(v, u)) err_inner.push_back(e);
                     if (truth.at<uchar>(v, u) == 0) err_bg.push_back(e);
                   }
+              // The true cylinder's depth along each masked pixel's ray against the rendered depth (the model check).
+              if (z.type() == CV_32FC1 && z.size() == img.size()) {
+                std::vector<double> dz;
+                const Eigen::Vector3d a = ct.direction.normalized(), q = -(ct.point - ct.point.dot(a) * a);
+                for (int v = roi.y; v < roi.y + roi.height; ++v)
+                  for (int u = roi.x; u < roi.x + roi.width; ++u) {
+                    if (truth.at<uchar>(v, u) != 255 || !(z.at<float>(v, u) > 0)) continue;
+                    const Eigen::Vector3d r((u - K(0, 2)) / K(0, 0), (v - K(1, 2)) / K(1, 1), 1.0);
+                    const Eigen::Vector3d w = r - r.dot(a) * a;
+                    const double A = w.squaredNorm(), B = 2 * w.dot(q), C = q.squaredNorm() - ct.radius * ct.radius, D = B * B - 4 * A * C;
+                    if (D < 0) continue;
+                    dz.push_back(((-B - std::sqrt(D)) / (2 * A) - z.at<float>(v, u)) * 1e3);
+                  }
+                spdlog::debug("{}: true cylinder depth - rendered depth on the mask: median {:.2f} mm, p10 {:.2f}, p90 {:.2f} ({} px)", f.id,
+                              median(dz), percentile(dz, 0.1), percentile(dz, 0.9), dz.size());
+              }
               if (!err.empty()) disparity_err.push_back(median(err));
               if (!err_inner.empty()) disparity_err_inner.push_back(median(err_inner));
               if (!err_bg.empty()) disparity_err_bg.push_back(median(err_bg));
             }
-            const PointCloud cloud = stereo::disparityToCloud(disp.value, rect->Q(), cv::Mat(), reproject);
             Cylinder truth_cyl;
             truth_cyl.point = ct.point;
             truth_cyl.direction = ct.direction;
             truth_cyl.radius = ct.radius;
-            // The masked cloud (the mask eroded by 2 px: matching windows straddle its edge) -> RANSAC fit.
-            auto fitIn = [&](const cv::Mat& m, std::vector<double>& r_err, std::vector<double>& a_err) {
-              cv::Mat er;
-              cv::erode(m, er, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5)));
-              Cloud3f pts;
-              for (int v = 0; v < er.rows; ++v)
-                for (int u = 0; u < er.cols; ++u)
-                  if (er.at<uchar>(v, u) && cloud.points[std::size_t(v) * cloud.width + std::size_t(u)].allFinite())
-                    pts.push_back(cloud.points[std::size_t(v) * cloud.width + std::size_t(u)]);
-              if (pts.size() < std::size_t(params.cylinder_fit.common.min_points)) return;
-              std::vector<double> res;
-              std::vector<double> signed_mm;
-              for (const auto& q : pts) {
-                res.push_back(euclideanDistance(truth_cyl, q.cast<double>()) * 1e3);
-                const Eigen::Vector3d rel = q.cast<double>() - ct.point;
-                signed_mm.push_back(((rel - ct.direction * rel.dot(ct.direction)).norm() - ct.radius) * 1e3);
+            // The masked cloud (the mask eroded by stereo_cylinder.erode_px) -> the fit -> the photometric refinement.
+            auto fitIn = [&](const StereoCylinderCloud& sc, const cv::Mat& m, std::vector<double>& r_err, std::vector<double>& a_err,
+                             bool first) {
+              if (first && !sc.points.empty()) {
+                std::vector<double> res;
+                for (const auto& q : sc.points) res.push_back(euclideanDistance(truth_cyl, q.cast<double>()) * 1e3);
+                spdlog::debug("{}: {} masked stereo points, |d_E| to the true cylinder median {:.1f} mm, p90 {:.1f} mm", f.id,
+                              sc.points.size(), median(res), percentile(res, 0.9));
+                cloud_mm.push_back(median(res));
               }
-              spdlog::debug("{}: signed distance to the true surface median {:.1f} mm", f.id, median(signed_mm));
-              spdlog::debug("{}: {} masked stereo points, |d_E| to the true cylinder median {:.1f} mm, p90 {:.1f} mm", f.id, pts.size(),
-                            median(res), percentile(res, 0.9));
-              if (&r_err == &st_r) cloud_mm.push_back(median(res));
-              CylinderFit fit;
+              StereoCylinderResult res;
               try {
-                fit = fitCylinder(pts, {}, CylinderMethod::Ransac, params.cylinder_fit);
-              } catch (const Error& e) {  // too few points with a normal: this pipe's fit failed
+                res = estimator->fit(sc, img, right, m, rect->Q(), fit_method);
+              } catch (const Error& e) {  // e.g. too few points with a normal: this pipe's fit failed
                 spdlog::debug("{}: no fit: {}", f.id, e.what());
                 return;
               }
-              if (!fit.valid) return;
-              r_err.push_back(std::abs(fit.cylinder.radius - ct.radius) * 1e3);
-              a_err.push_back(axisAngle(fit.cylinder.direction, ct.direction) * 180 / M_PI);
+              if (!res.valid) return;
+              if (first) {
+                raw_r.push_back(std::abs(res.fit.cylinder.radius - ct.radius) * 1e3);
+                raw_a.push_back(axisAngle(res.fit.cylinder.direction, ct.direction) * 180 / M_PI);
+                ms_fit_all.push_back(res.fit.ms_fit);
+                if (res.refinement.valid) ++refined_ok, ms_refine.push_back(res.refinement.ms);
+                spdlog::debug("{}: fit r {:.1f} mm -> refined {:.1f} mm (true {:.1f}), refinement {} {} cost {:.3f} -> {:.3f}", f.id,
+                              res.fit.cylinder.radius * 1e3, res.cylinder.radius * 1e3, ct.radius * 1e3, res.refinement.valid ? "ok" : "no",
+                              res.refinement.reason, res.refinement.cost_before, res.refinement.cost_after);
+              }
+              r_err.push_back(std::abs(res.cylinder.radius - ct.radius) * 1e3);
+              a_err.push_back(axisAngle(res.cylinder.direction, ct.direction) * 180 / M_PI);
             };
-            fitIn(target, st_r, st_a);
-            if (match) fitIn(match->mask & target, sd_r, sd_a);
+            fitIn(sc_true, target, st_r, st_a, true);
+            if (match) {
+              const cv::Mat dm = match->mask & target;
+              if (cv::countNonZero(dm) > 0) fitIn(estimator->maskedCloud(sc_true, dm, rect->Q()), dm, sd_r, sd_a, false);
+            }
             spdlog::debug("{}: d_true {:.3f} m", f.id, d_true);
           }
         }
@@ -627,7 +655,12 @@ int main(int argc, char** argv) {
                             {"stereo_true_mask", {{"matcher", stereo_matcher}, {"ok", st_r.size()}, {"radius_error_mm_median", median(st_r)},
                                                   {"radius_error_mm_p90", percentile(st_r, 0.9)}, {"axis_error_deg_median", median(st_a)},
                                                   {"axis_error_deg_p90", percentile(st_a, 0.9)}}},
-                            {"stereo_detection_mask", {{"ok", sd_r.size()}, {"radius_error_mm_median", median(sd_r)}, {"axis_error_deg_median", median(sd_a)}}}};
+                            {"stereo_detection_mask", {{"ok", sd_r.size()}, {"radius_error_mm_median", median(sd_r)}, {"axis_error_deg_median", median(sd_a)}}},
+                            {"stereo_true_mask_before_refinement", {{"method", bench_method}, {"ok", raw_r.size()}, {"radius_error_mm_median", median(raw_r)},
+                                                                    {"radius_error_mm_p90", percentile(raw_r, 0.9)}, {"axis_error_deg_median", median(raw_a)},
+                                                                    {"axis_error_deg_p90", percentile(raw_a, 0.9)}}},
+                            {"refinement", {{"enabled", sc_params.refine}, {"accepted", refined_ok}, {"ms_median", median(ms_refine)},
+                                            {"fit_ms_median", median(ms_fit_all)}}}};
         all.push_back(j);
         if (!json)
           std::printf("%-16s %4d  %.2f  %.2f  %.2f  | %4d   %3zu  %6.2f / %-6.2f | %3zu  %6.2f / %-6.2f | %3zu  %6.2f / %-6.2f  %6.2f / %-6.2f | %3zu %6.2f %6.2f\n",
@@ -639,6 +672,11 @@ int main(int argc, char** argv) {
                       "p10 %+.3f, p90 %+.3f; 6 px inside the edge %+.3f; background of the ROI %+.3f\n",
                       "", median(disparity_err), percentile(disparity_err, 0.1), percentile(disparity_err, 0.9),
                       median(disparity_err_inner), median(disparity_err_bg));
+        if (!raw_r.empty() && !json)
+          std::printf("%-16s stereo (%s, true mask) before the photometric refinement: radius err mm med/p90 %.2f / %.2f, axis err deg "
+                      "med/p90 %.2f / %.2f; refinement accepted on %d of %zu fits (%s), %.0f ms median (fit %.1f ms)\n",
+                      "", bench_method.c_str(), median(raw_r), percentile(raw_r, 0.9), median(raw_a), percentile(raw_a, 0.9), refined_ok,
+                      raw_r.size(), sc_params.refine ? "on" : "off", median(ms_refine), median(ms_fit_all));
         if (!cloud_mm.empty() && !json)
           std::printf("%-16s masked stereo points to the true surface: median of the per-pipe median |d_E| %.1f mm\n", "", median(cloud_mm));
       }

@@ -9,6 +9,7 @@
 #include "objrec/underwater/frame.hpp"
 #include "objrec/underwater/params.hpp"
 
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -23,6 +24,10 @@ struct ImageEvalOptions {
   /// With a camera: the mono distance (eq. 5) of each target that has a cylinder pose in objects.csv, from the
   /// detection matched to it (radius from objects.csv, the size an enrolled primitive would give).
   std::optional<DatasetCamera> camera;
+  /// Called after each frame's detection, untimed, with the frame, its image, its target mask (loadTargetMask) and
+  /// what the detector gave: work that needs more than this library (objrec-eval's stereo Table 4) joins here
+  /// without a second detection run.
+  std::function<void(const ImageFrame& frame, const cv::Mat& image, const cv::Mat& truth, const FrameOutput& out)> on_frame;
 };
 
 /// One cylinder target's mono distance against its truth.

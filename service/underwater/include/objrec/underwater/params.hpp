@@ -109,6 +109,39 @@ struct MonoCylinderParams {
   double min_angle_deg = 0.05;   ///< [deg] two tangent planes closer than this give no distance (parallel lines)
 };
 
+/// The matcher of a stereo cylinder's cloud (service/stereo's DisparityMatcher).
+enum class StereoCylinderMatcher { BlockMatching, SemiGlobal, Accurate };
+
+/// A cylinder from a rectified stereo pair and a mask (seed 3.3-3.4; stereo_cylinder.hpp): matching inside the
+/// mask's box, the cloud of the eroded mask, a cylinder_fit method, then (not in the seed) a photometric refinement
+/// of that cylinder against the two images. Block matching takes the farther, more textured seabed's disparity near
+/// a pipe's edges and averages the disparity of the curved surface over its window (both make the pipe too far and
+/// its radius wrong, README "Generated underwater image sets"); the refinement instead predicts each masked pixel's
+/// disparity from the cylinder itself (ray-cylinder intersection, d = f b / z) and minimises the robust difference
+/// of the band-passed left image and the right image sampled there (Nelder-Mead over axis direction, axis offset
+/// and radius; Levenberg-Marquardt on Cauchy-weighted residuals), with the mask's boundary pixels held to the
+/// silhouette. Defaults chosen on generated seed 1 (README).
+struct StereoCylinderParams {
+  StereoCylinderMatcher matcher = StereoCylinderMatcher::BlockMatching;  ///< bm | sgbm | accurate
+  int window = 9;               ///< [px] bm / sgbm matching window, odd, 1..255
+  int disparity_range = 192;    ///< [px] disparities searched, multiple of 16 (192: 0.5 m and farther at f 800 px, b 0.12 m)
+  int roi_margin = 8;           ///< [px] the matched rectangle is the mask's box grown by this, 0..1000
+  int erode_px = 2;             ///< [px] the mask is eroded by this before its points are fitted (windows straddle its edge), 0..100
+  double fit_threshold = 0.02;  ///< eq. 8 inlier threshold of this stage's fits (replaces cylinder_fit.threshold here); 0 = cylinder_fit's
+  double fit_normal_radius = 0.03;  ///< [m] PCA normal neighbourhood of this stage's cloud; 0 = cylinder_fit's
+  bool refine = true;           ///< photometric refinement of the fitted cylinder against the pair
+  double refine_sigma_px = 1.0;      ///< [px] Gaussian blur of both images before the band-pass; a first pass runs at twice this, > 0
+  int refine_highpass_px = 9;        ///< [px] band-pass: the blurred image minus its box mean over this square, odd, 3..255
+  int refine_max_pixels = 6000;      ///< mask pixels used at most (a regular subsample), 100..1e7
+  int refine_iterations = 50;        ///< Levenberg-Marquardt iterations per pass (two passes per start), 1..100000
+  double refine_max_change = 0.1;    ///< [m] a refinement that moves the radius or the axis by more than this is rejected, > 0
+  double refine_miss_cost = 3.0;     ///< a masked pixel whose ray misses the cylinder costs as a difference of this many scales, 0..100
+  double refine_silhouette_weight = 1.0;  ///< weight of a mask boundary pixel's silhouette residual (its ray's distance to the
+                                          ///< surface [px]) against a masked pixel's photometric one; 0 = none, 0..1000
+  double refine_silhouette_px = 3.0;      ///< [px] scale of the silhouette residuals (Cauchy), > 0
+  double refine_start_offset = 0.01;      ///< [m] a second start: radius + this, axis as far away (front surface kept); 0 = one start
+};
+
 /// The whole `underwater:` section.
 struct UnderwaterParams {
   EnhanceParams enhance;
@@ -117,6 +150,7 @@ struct UnderwaterParams {
   RoiShapeParams shape;
   MonoCylinderParams cylinder;
   CylinderFitConfig cylinder_fit;
+  StereoCylinderParams stereo_cylinder;
   std::string exclusion_mask;  ///< optional mask image (255 = the vehicle's own arm) excluded from ROI_shape
   /// objrec-service: STEREO requests also get the 2-D detections of their raw left image (on the client's
   /// objrec/image_result/<client_id>, for clients that read it). Off by default: it adds enhancement + ROI_shape

@@ -122,6 +122,31 @@ void visitUnderwaterParams(UnderwaterParams& p, V& v) {
   v.field("crossover", f.de.crossover, "", Range{0, 1}, "CR: share of coordinates from the mutant");
   v.end();
   v.end();
+  auto& sc = p.stereo_cylinder;
+  v.begin("stereo_cylinder", "A cylinder from a rectified pair and a mask: matching, the masked cloud, a cylinder_fit method, photometric refinement.");
+  v.enumeration("matcher", sc.matcher,
+                EnumNames<StereoCylinderMatcher>{{"bm", StereoCylinderMatcher::BlockMatching},
+                                                 {"sgbm", StereoCylinderMatcher::SemiGlobal},
+                                                 {"accurate", StereoCylinderMatcher::Accurate}},
+                "service/stereo's matcher: bm | sgbm | accurate (census + SGM)");
+  v.field("window", sc.window, "px", Range{1, 255}, "bm / sgbm matching window, odd");
+  v.field("disparity_range", sc.disparity_range, "px", Range{16, 2048}, "disparities searched, a multiple of 16");
+  v.field("roi_margin", sc.roi_margin, "px", Range{0, 1000}, "the matched rectangle is the mask's box grown by this");
+  v.field("erode_px", sc.erode_px, "px", Range{0, 100}, "the mask is eroded by this before its points are fitted");
+  v.field("fit_threshold", sc.fit_threshold, "", Range{0, 10}, "eq. 8 inlier threshold of this stage's fits; 0 = cylinder_fit.threshold");
+  v.field("fit_normal_radius", sc.fit_normal_radius, "m", Range{0, 10}, "PCA normal neighbourhood of this stage's cloud; 0 = cylinder_fit.normal_radius");
+  v.field("refine", sc.refine, "", Range{0, 1}, "photometric refinement of the fitted cylinder against the two images (not in the seed)");
+  v.field("refine_sigma_px", sc.refine_sigma_px, "px", Range{0.1, 20}, "Gaussian blur before the band-pass; a first pass runs at twice this");
+  v.field("refine_highpass_px", sc.refine_highpass_px, "px", Range{3, 255}, "band-pass: blurred image minus its box mean over this square, odd");
+  v.field("refine_max_pixels", sc.refine_max_pixels, "", Range{100, 1e7}, "mask pixels used at most (regular subsample)");
+  v.field("refine_iterations", sc.refine_iterations, "", Range{1, 100000}, "Levenberg-Marquardt iterations per pass (two passes per start)");
+  v.field("refine_max_change", sc.refine_max_change, "m", Range{1e-4, 10}, "a refinement moving the radius or axis more than this is rejected");
+  v.field("refine_silhouette_weight", sc.refine_silhouette_weight, "", Range{0, 1000},
+          "weight of a mask boundary pixel's silhouette residual (ray to surface [px]) against a masked pixel's photometric one; 0 = none");
+  v.field("refine_silhouette_px", sc.refine_silhouette_px, "px", Range{0.01, 100}, "scale of the silhouette residuals (Cauchy)");
+  v.field("refine_start_offset", sc.refine_start_offset, "m", Range{0, 1}, "a second start: radius + this, axis as far away (front kept); 0 = one start");
+  v.field("refine_miss_cost", sc.refine_miss_cost, "", Range{0, 100}, "a masked pixel whose ray misses the cylinder costs as a difference of this many scales");
+  v.end();
   v.text("exclusion_mask", p.exclusion_mask, "optional mask image (255 = the vehicle's own arm) ROI_shape ignores; empty = none");
   v.field("stereo_left_detections", p.stereo_left_detections, "", Range{0, 1},
           "objrec-service: STEREO requests also get their left image's 2-D detections (objrec/image_result/<client>); costs enhancement + ROI_shape per request");
