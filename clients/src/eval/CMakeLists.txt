@@ -26,6 +26,8 @@ if(TARGET objrec_model_db AND TARGET objrec_cli_common)
   target_link_libraries(objrec-eval PRIVATE objrec_eval objrec_model_db objrec_cli_common spdlog::spdlog)
   # --images: the underwater image datasets of issue 11, scored by objrec_underwater.
   target_link_libraries(objrec-eval PRIVATE objrec_underwater)
+  # --images Table 4: the stereo cylinder of each pipe (service/stereo's matcher, the fits and PCL's reference).
+  target_link_libraries(objrec-eval PRIVATE objrec_underwater_stereo objrec_stereo)
 endif()
 
 # objrec-fit-acceptance: fits the acceptance model's coefficients to objrec-eval --evidence files.

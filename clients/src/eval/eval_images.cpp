@@ -7,7 +7,10 @@
 // is a TN. precision = TP / (TP + FP), recall = TP / (TP + FN), accuracy = (TP + TN) / (TP + TN + FP + FN),
 // FP rate = FP / (FP + TN), F = 2 P R / (P + R). The curves sweep ROI_shape's sigma_th (eq. 3) with every other
 // setting fixed. Table 3: for every target with a cylinder pose in objects.csv, the mono distance (eq. 5) from
-// the detection matched to it, against the distance from the camera centre to the true axis.
+// the detection matched to it, against the distance from the camera centre to the true axis. Table 4: for every
+// target with a cylinder pose and a right image, the stereo cylinder (stereo_cylinder.hpp: matching inside the
+// mask's box, the eroded mask's cloud, each fit method, the photometric refinement) from the mask of the detection
+// matched to it (the pipeline) and from the true mask (the stereo alone), against the true radius and axis.
 #include "eval_images.hpp"
 
 #include "cli_common.hpp"
@@ -15,6 +18,8 @@
 #include "objrec/error.hpp"
 #include "objrec/eval/plots.hpp"
 #include "objrec/underwater/image_eval.hpp"
+#include "objrec/underwater/stereo_cylinder.hpp"
+#include "objrec/stereo/stereo.hpp"
 #include "objrec/underwater/underwater_config.hpp"
 
 #include <nlohmann/json.hpp>
@@ -25,6 +30,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
 
 namespace objrec::eval {
 
@@ -113,6 +119,65 @@ DistanceStats distanceStats(const std::vector<const uw::MonoDistance*>& list) {
   return s;
 }
 
+// ---- Table 4 ----------------------------------------------------------------------------------------------
+
+std::vector<uw::StereoFitMethod> parseStereoMethods(const std::string& text) {
+  if (text.empty()) return uw::allStereoFitMethods();
+  if (text == "none") return {};
+  std::vector<uw::StereoFitMethod> out;
+  for (const auto& item : cli::splitList(text)) {
+    try {
+      out.push_back(uw::parseStereoFitMethod(item));
+    } catch (const Error&) {
+      throw Error(ErrorCode::InvalidInput, "--stereo-methods: '" + item + "' is not ransac, pso, de or pcl (or none)");
+    }
+  }
+  if (out.empty()) throw Error(ErrorCode::InvalidInput, "--stereo-methods '" + text + "' holds no method");
+  return out;
+}
+
+// One stereo fit of one target.
+struct StereoRecord {
+  std::string image;
+  int target = 0;
+  std::string mask;  // "detection" | "true"
+  uw::StereoFitMethod method = uw::StereoFitMethod::Ransac;
+  double true_radius = 0;
+  bool valid = false;
+  std::string reason;
+  double radius = 0, radius_before = 0, axis_deg = 0, ms_fit = 0, ms_refine = 0;
+  bool refined = false;
+};
+
+ojson stereoStats(const std::vector<const StereoRecord*>& list) {
+  std::vector<double> r, err, abs_err, abs_before, axis, ms_fit, ms_refine;
+  int refined = 0;
+  for (const auto* x : list) {
+    if (!x->valid) continue;
+    r.push_back(x->radius * 1e3);
+    err.push_back((x->radius - x->true_radius) * 1e3);
+    abs_err.push_back(std::abs(x->radius - x->true_radius) * 1e3);
+    abs_before.push_back(std::abs(x->radius_before - x->true_radius) * 1e3);
+    axis.push_back(x->axis_deg);
+    ms_fit.push_back(x->ms_fit);
+    if (x->refined) ms_refine.push_back(x->ms_refine), ++refined;
+  }
+  return {{"fits", list.size()},
+          {"valid", r.size()},
+          {"refined", refined},
+          {"radius_mean_mm", r4(uw::meanOf(r))},
+          {"radius_std_mm", r4(uw::stdOf(r))},
+          {"radius_max_mm", r4(uw::quantileOf(r, 1.0))},
+          {"error_mean_mm", r4(uw::meanOf(err))},
+          {"error_std_mm", r4(uw::stdOf(err))},
+          {"abs_error_median_mm", r4(uw::quantileOf(abs_err, 0.5))},
+          {"abs_error_max_mm", r4(uw::quantileOf(abs_err, 1.0))},
+          {"abs_error_median_before_refinement_mm", r4(uw::quantileOf(abs_before, 0.5))},
+          {"axis_error_median_deg", r4(uw::quantileOf(axis, 0.5))},
+          {"fit_ms_median", r4(uw::quantileOf(ms_fit, 0.5))},
+          {"refine_ms_median", r4(uw::quantileOf(ms_refine, 0.5))}};
+}
+
 ojson latency(const std::vector<double>& v) {
   return {{"mean", r4(uw::meanOf(v))},         {"p50", r4(uw::quantileOf(v, 0.5))}, {"p90", r4(uw::quantileOf(v, 0.9))},
           {"p95", r4(uw::quantileOf(v, 0.95))}, {"max", r4(uw::quantileOf(v, 1.0))}};
@@ -138,6 +203,76 @@ int runImageEvaluation(const ImageEvalCommand& c) {
   if (detector == uw::DetectorKind::Shape) eo.sigma_sweep = sweep;
   const std::optional<uw::DatasetCamera> camera = uw::readDatasetCamera(c.images);
   if (cylinder_columns) eo.camera = camera;
+
+  // Table 4: the stereo cylinder of each target with a pose, from the frame's detection (no second detection run).
+  const std::vector<uw::StereoFitMethod> stereo_methods = parseStereoMethods(c.stereo_methods);
+  const bool has_stereo = fs::exists(fs::path(c.images) / "stereo.yaml");
+  std::optional<stereo::Rectifier> rect;
+  std::unique_ptr<uw::StereoCylinderEstimator> estimator;
+  std::vector<StereoRecord> stereo_records;
+  int stereo_targets = 0, stereo_detected = 0;
+  if (cylinder_columns && has_stereo && !stereo_methods.empty()) {
+    rect.emplace(stereo::loadStereoCalibration((fs::path(c.images) / "stereo.yaml").string()));
+    estimator = std::make_unique<uw::StereoCylinderEstimator>(params.stereo_cylinder, params.cylinder_fit);
+    eo.on_frame = [&](const uw::ImageFrame& f, const cv::Mat& img, const cv::Mat& truth, const uw::FrameOutput& out) {
+      const std::string right_path = f.image_path.substr(0, f.image_path.rfind('.')) + ".right.png";
+      for (std::size_t t = 0; t < f.targets.size() && t < f.cylinders.size(); ++t) {
+        if (!f.cylinders[t] || !fs::exists(right_path)) continue;
+        const uw::CylinderTruth& ct = *f.cylinders[t];
+        ++stereo_targets;
+        const cv::Mat right = uw::readColourImage(right_path);
+        const uw::Detection* match = nullptr;
+        double best = eo.min_iou;
+        for (const auto& d : out.detections)
+          if (const double iou = uw::boxIoU(d.box, f.targets[t]); iou >= best) best = iou, match = &d;
+        if (match) ++stereo_detected;
+        const cv::Mat target = truth == 255;
+        std::vector<std::pair<std::string, cv::Mat>> masks;
+        if (match) masks.emplace_back("detection", match->mask);
+        if (cv::countNonZero(target) > 0) masks.emplace_back("true", target);
+        for (const auto& [name, mask] : masks) {
+          uw::StereoCylinderCloud cloud;
+          try {
+            cloud = estimator->cloud(img, right, mask, rect->Q());
+          } catch (const Error& e) {
+            for (const auto m : stereo_methods) {
+              StereoRecord rec;
+              rec.image = f.id;
+              rec.target = int(t);
+              rec.mask = name;
+              rec.method = m;
+              rec.true_radius = ct.radius;
+              rec.reason = e.what();
+              stereo_records.push_back(rec);
+            }
+            continue;
+          }
+          for (const auto m : stereo_methods) {
+            StereoRecord rec;
+            rec.image = f.id;
+            rec.target = int(t);
+            rec.mask = name;
+            rec.method = m;
+            rec.true_radius = ct.radius;
+            try {
+              const uw::StereoCylinderResult res = estimator->fit(cloud, img, right, mask, rect->Q(), m);
+              rec.valid = res.valid;
+              rec.reason = res.reason;
+              rec.radius = res.cylinder.radius;
+              rec.radius_before = res.fit.cylinder.radius;
+              rec.axis_deg = uw::axisAngle(res.cylinder.direction, ct.direction) * 180.0 / M_PI;
+              rec.ms_fit = res.fit.ms_fit;
+              rec.refined = res.refinement.valid;
+              rec.ms_refine = res.refinement.ms;
+            } catch (const Error& e) {
+              rec.reason = e.what();
+            }
+            stereo_records.push_back(rec);
+          }
+        }
+      }
+    };
+  }
   const uw::ImageEvalResult r = uw::evaluateImageDataset(frames, params, eo);
   uw::writeImagePredictions(c.predictions, r);
 
@@ -159,7 +294,11 @@ int runImageEvaluation(const ImageEvalCommand& c) {
                  "fp_rate = fp/(fp+tn)"},
       {"curves", "table2 at each sigma_th of the sweep (ROI_shape's eq. 3 threshold), every other setting fixed"},
       {"table3", "per target with a cylinder pose in objects.csv: eq. 5's distance from the detection matched to it (radius from "
-                 "objects.csv) against the distance from the camera centre to the true axis"}};
+                 "objects.csv) against the distance from the camera centre to the true axis"},
+      {"table4", "per target with a cylinder pose and a right image: the stereo cylinder (underwater.stereo_cylinder: matching in the "
+                 "mask's box, the eroded mask's cloud, the fit method, the photometric refinement) from the mask of the detection matched "
+                 "to it (detection_mask) and from the true mask (true_mask); radius mean / std / max of the valid fits, error = radius - "
+                 "true radius, axis error = angle to the true axis"}};
   rep["table1_pixels"] = {{"tp", s.px_tp},
                           {"tn", s.px_tn},
                           {"fp", s.px_fp},
@@ -223,6 +362,62 @@ int runImageEvaluation(const ImageEvalCommand& c) {
   }
   if (!t3["available"].get<bool>()) std::printf("Table 3 (mono distance): not available: %s\n", t3["reason"].get<std::string>().c_str());
   rep["table3_mono_distance"] = t3;
+
+  // Table 4.
+  ojson t4;
+  if (stereo_methods.empty()) {
+    t4["available"] = false;
+    t4["reason"] = "--stereo-methods none";
+  } else if (!cylinder_columns) {
+    t4["available"] = false;
+    t4["reason"] = "objects.csv has no cylinder pose columns (cpx,cpy,cpz,cdx,cdy,cdz,radius)";
+  } else if (!has_stereo) {
+    t4["available"] = false;
+    t4["reason"] = "the dataset has no stereo.yaml";
+  } else if (stereo_targets == 0) {
+    t4["available"] = false;
+    t4["reason"] = "no cylinder target has a right image (<frame>.right.png)";
+  } else {
+    t4["available"] = true;
+    t4["targets"] = stereo_targets;
+    t4["detected"] = stereo_detected;
+    ojson per = ojson::array();
+    std::printf("Table 4 (stereo cylinder radius, seed 3.4): %d cylinder targets with a pair, %d detected; per mask and method: fits, "
+                "valid, radius mean / std / max [mm], error mean / std [mm], |error| median / max [mm] (before refinement), axis error "
+                "median [deg], fit ms median\n",
+                stereo_targets, stereo_detected);
+    for (const char* mask : {"detection", "true"}) {
+      for (const auto m : stereo_methods) {
+        std::vector<const StereoRecord*> list;
+        for (const auto& x : stereo_records)
+          if (x.mask == mask && x.method == m) list.push_back(&x);
+        const ojson st = stereoStats(list);
+        t4[std::string(mask) + "_mask"][uw::toString(m)] = st;
+        std::printf("  %-9s %-6s %4zu %4zu  %6.2f %6.2f %6.2f  %+7.2f %6.2f  %6.2f %7.2f (%6.2f)  %6.2f  %7.1f\n", mask, uw::toString(m),
+                    list.size(), st["valid"].get<std::size_t>(), st["radius_mean_mm"].get<double>(), st["radius_std_mm"].get<double>(),
+                    st["radius_max_mm"].get<double>(), st["error_mean_mm"].get<double>(), st["error_std_mm"].get<double>(),
+                    st["abs_error_median_mm"].get<double>(), st["abs_error_max_mm"].get<double>(),
+                    st["abs_error_median_before_refinement_mm"].get<double>(), st["axis_error_median_deg"].get<double>(),
+                    st["fit_ms_median"].get<double>());
+      }
+    }
+    for (const auto& x : stereo_records) {
+      ojson pj = {{"image", x.image}, {"target", x.target}, {"mask", x.mask}, {"method", uw::toString(x.method)},
+                  {"true_radius_m", r4(x.true_radius)}, {"valid", x.valid}};
+      if (x.valid) {
+        pj["radius_m"] = std::round(x.radius * 1e5) / 1e5;
+        pj["radius_before_refinement_m"] = std::round(x.radius_before * 1e5) / 1e5;
+        pj["axis_error_deg"] = r4(x.axis_deg);
+        pj["refined"] = x.refined;
+      } else {
+        pj["reason"] = x.reason;
+      }
+      per.push_back(pj);
+    }
+    t4["fits_list"] = per;
+  }
+  if (!t4["available"].get<bool>()) std::printf("Table 4 (stereo cylinder radius): not available: %s\n", t4["reason"].get<std::string>().c_str());
+  rep["table4_stereo_radius"] = t4;
 
   std::vector<double> t_enh, t_det, t_all;
   ojson per_frame = ojson::array();

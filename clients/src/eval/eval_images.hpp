@@ -1,6 +1,6 @@
 // objrec-eval --images: an image dataset folder (docs/dataset-format.md, "Image datasets") through the
 // underwater detectors of objrec_underwater, scored by its evaluateImageDataset (the scoring objrec-underwater
-// eval prints), with seed 000's Tables 1-3, the PR and ROC curves over sigma_th (Figures 8-9) and the latency
+// eval prints), with seed 000's Tables 1-4, the PR and ROC curves over sigma_th (Figures 8-9) and the latency
 // percentiles per stage.
 #pragma once
 
@@ -18,6 +18,7 @@ struct ImageEvalCommand {
   std::string config;                ///< YAML with an `underwater:` section ("" = defaults)
   std::vector<std::string> sets;     ///< KEY=VALUE overrides of the section
   std::string sigma_sweep;           ///< comma-separated sigma_th values, "none", or "" = the default sweep
+  std::string stereo_methods;        ///< Table 4's fits: comma-separated ransac, pso, de, pcl; "none"; "" = all four
 };
 
 /// Runs the command, prints the tables on stdout and writes the files. Returns the exit code (0).

@@ -6,7 +6,7 @@
 //               [--evidence OUT.csv] [--candidates OUT.csv] [--plots DIR] [--occlude LO:HI[,LO:HI...]] [--seed N] [--config FILE] [--threads N] [--compare-exhaustive]
 //               [--no-crop] [--remove-plane] [-v]
 //   objrec-eval --images DIR --predictions OUT.csv --report OUT.json [--plots DIR] [--detector shape|area|colour]
-//               [--sigma-sweep S1,S2,...|none] [--config FILE] [--set KEY=VALUE]...
+//               [--sigma-sweep S1,S2,...|none] [--stereo-methods ransac,pso,de,pcl|none] [--config FILE] [--set KEY=VALUE]...
 //   objrec-eval [--config FILE] --print-config
 //
 // --images (issue 11): an image dataset folder (docs/dataset-format.md, "Image datasets", or SUIM's layout)
@@ -15,7 +15,8 @@
 // columns image,instance,x0,y0,x1,y1,score (one `none` row with empty box columns for a frame without a
 // detection); OUT.json and stdout hold seed 000's Table 1 (pixels), Table 2 (objects, at the operating point, per
 // video and over the sigma_th sweep), Table 3 (mono distance, when objects.csv has the cylinder pose columns and
-// the folder a camera.yaml) and the latency percentiles per stage; DIR gets precision_recall_sigma.png and
+// the folder a camera.yaml), Table 4 (stereo cylinder radius per fit method, when it also has stereo.yaml and
+// .right.png pairs) and the latency percentiles per stage; DIR gets precision_recall_sigma.png and
 // roc_sigma.png (Figures 8-9). Definitions in eval_images.cpp and in the report.
 //
 // Outputs (formats in clients/include/objrec/eval/report.hpp):
@@ -271,6 +272,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"shape", "area", "colour"}));
   app.add_option("--sigma-sweep", o.images.sigma_sweep,
                  "--images: sigma_th values of the PR/ROC sweep, comma-separated, or none (default 0 to 1.01 in 16 steps)");
+  app.add_option("--stereo-methods", o.images.stereo_methods,
+                 "--images: the stereo cylinder fits of Table 4, comma-separated ransac,pso,de,pcl, or none (default all four; "
+                 "needs stereo.yaml, .right.png pairs and cylinder poses in objects.csv)");
   app.add_option("--set", o.images.sets, "--images: override one key of the `underwater:` section, KEY=VALUE; repeatable");
 
   return objrec::cli::run(app, argc, argv, [&]() -> int {
@@ -296,7 +300,7 @@ int main(int argc, char** argv) {
       o.images.config = o.config;
       return objrec::eval::runImageEvaluation(o.images);
     }
-    for (const char* name : {"--detector", "--sigma-sweep", "--set"})
+    for (const char* name : {"--detector", "--sigma-sweep", "--stereo-methods", "--set"})
       if (app.get_option(name)->count() > 0)
         throw Error(ErrorCode::InvalidInput, std::string(name) + " applies to image datasets (--images) only");
     return run(o, config);

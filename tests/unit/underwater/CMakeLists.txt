@@ -24,3 +24,7 @@ underwater_add_test(underwater_image_cli_test SOURCES test_image_cli.cpp LIBS ob
 add_dependencies(underwater_image_cli_test objrec-underwater objrec-recognize objrec-eval)
 # Generated underwater image sets (tests/datagen's underwater.hpp) against the true poses they were drawn from.
 underwater_add_test(underwater_generated_test SOURCES test_generated.cpp LIBS objrec_datagen)
+# The stereo cylinder of a generated pair and seed Table 4 in objrec-eval --images (ctest -R StereoCylinder).
+underwater_add_test(underwater_stereo_cylinder_test SOURCES test_stereo_cylinder.cpp
+                    LIBS objrec_underwater_stereo objrec_stereo objrec_datagen nlohmann_json::nlohmann_json)
+add_dependencies(underwater_stereo_cylinder_test objrec-eval)
