@@ -54,7 +54,8 @@ struct StereoCylinderResult {
 
 class StereoCylinderEstimator {
  public:
-  /// Validates nothing itself: the matcher refuses its parameters (Error(Config)), the fits theirs.
+  /// The matcher refuses its parameters (Error(Config)), validateCylinderFitConfig the fit's (Error(InvalidInput)).
+  /// Not thread-safe (the matcher keeps state): one estimator per thread.
   StereoCylinderEstimator(const StereoCylinderParams& params, const CylinderFitConfig& fit);
   ~StereoCylinderEstimator();
   StereoCylinderEstimator(StereoCylinderEstimator&&) noexcept;
