@@ -24,10 +24,11 @@ add_library(objrec_dds_images STATIC src/image_convert.cpp)
 target_link_libraries(objrec_dds_images PUBLIC objrec_dds objrec_stereo objrec_underwater)
 
 # objrec-service: the recognition service (the one DDS adapter of the recogniser).
-# objrec_service_input: how the service decodes what arrives (image requests -> cloud, enrolment requests ->
-# changes). A library of its own so that the fuzz harnesses (tests/fuzz) run the service's own decoding.
+# objrec_service_input: how the service decodes what arrives (image requests -> cloud, a colour image and its
+# camera_info -> what the detector takes, enrolment requests -> changes). A library of its own so that the fuzz harnesses (tests/fuzz) run the service's own decoding.
 add_library(objrec_service_input STATIC
   server/image_input.cpp
+  server/image_request.cpp
   server/enrolment_request.cpp)
 target_include_directories(objrec_service_input PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/server)
 # model_store.hpp's types (EnrolmentChange) come from objrec_model_db's headers; no model_db code runs here, so

@@ -160,6 +160,25 @@ void requests() {
     writeBytes("dds_request", lying ? "regress-stereo-camera-info-100000px" : stereo_pair ? "seed-stereo" : "seed-depth",
                fuzz::serialize(objrec_msg_dds__RecognitionRequest__desc, &req));
   }
+  // IMAGE: one bgr8 image, its camera_info, a primitive as the candidate (the harness's library holds "pipe").
+  {
+    dds::RecognitionRequestMsg req{};
+    req.request_id = arena.str("r5");
+    req.client_id = arena.str("fuzz");
+    req.header = header(arena);
+    req.input_kind = objrec_msg_dds__InputKind_Constants_IMAGE;
+    const stereo::Image pixels = image(CV_8UC3, stereo::Encoding::Bgr8, 70);  // borrowed until serialised
+    auto* images = arena.array<dds::ImageMsg>(1);
+    auto* infos = arena.array<dds::CameraInfoMsg>(1);
+    dds::fillImage(images[0], pixels, req.header, arena);
+    dds::fillCameraInfo(infos[0], camera("rov", 0), req.header, arena);
+    dds::setSequence(req.images, images, 1);
+    dds::setSequence(req.camera_infos, infos, 1);
+    RequestOptions o;
+    o.candidate_objects = {"pipe"};
+    dds::fillOptions(req.options, o, 0, arena);
+    writeBytes("dds_request", "seed-image", fuzz::serialize(objrec_msg_dds__RecognitionRequest__desc, &req));
+  }
 }
 
 void enrolments() {

@@ -1,5 +1,6 @@
 #include "recognition_handler.hpp"
 
+#include "image_request.hpp"
 #include "wire_failure.hpp"
 
 #include "objrec/cloud_io.hpp"
@@ -149,33 +150,13 @@ void RecognitionHandler::reply(const dds::RecognitionRequestMsg& req, WireStatus
 underwater::ImageRecognition RecognitionHandler::recognizeImage(const dds::ImageMsg& image, const dds::CameraInfoMsg* info,
                                                                 const std::vector<std::string>& candidates,
                                                                 std::string& poses_note) const {
-  // 1. The image, and the camera matrix of its camera_info (same size), both checked.
-  const cv::Mat bgr = dds::colourImageOf(image, "image");
-  std::optional<Eigen::Matrix3d> K;
-  if (info) K = dds::cameraMatrixOf(*info, bgr.size(), "camera_infos[0]", "images[0]");
-  // 2. The primitives to pose: the library's, or those the request names (each must be a primitive).
-  const auto library = store_.library();
-  std::vector<NamedPrimitive> primitives;
-  if (candidates.empty()) {
-    primitives = library->primitives();
-  } else {
-    for (const auto& name : candidates) {
-      auto it = std::find_if(library->primitives().begin(), library->primitives().end(),
-                             [&](const NamedPrimitive& p) { return p.object == name; });
-      if (it != library->primitives().end()) primitives.push_back(*it);
-      else if (library->findObject(name))
-        throw Error(ErrorCode::InvalidInput, "candidate_objects: '" + name +
-                                                 "' is view-based, not a primitive: a pose from one image needs a cylinder or a box");
-      else throw Error(ErrorCode::NotFound, "candidate_objects: unknown object '" + name + "'");
-    }
-  }
-  poses_note = !K ? "no camera_info: a pose from one image needs the camera matrix"
-               : primitives.empty() ? "the service's model database holds no primitive (objrec-enroll add-primitive)"
-                                    : "";
+  // 1-2. The image, the camera matrix of its camera_info, the primitives to pose, all checked (image_request.hpp).
+  ColourImageInput in = decodeColourImage(image, info, *store_.library(), candidates);
+  poses_note = in.poses_note;
   // 3. Enhancement + ROI_shape, the mono poses (objrec_underwater, the library call objrec-recognize --image makes).
   const std::string& excl_path = options_.underwater.exclusion_mask;
-  const cv::Mat excl = excl_path.empty() ? cv::Mat() : underwater::readMaskImage(excl_path, bgr.size(), "exclusion mask");
-  return underwater::recognizeImage(bgr, options_.underwater, underwater::DetectorKind::Shape, excl, primitives, K);
+  const cv::Mat excl = excl_path.empty() ? cv::Mat() : underwater::readMaskImage(excl_path, in.bgr.size(), "exclusion mask");
+  return underwater::recognizeImage(in.bgr, options_.underwater, underwater::DetectorKind::Shape, excl, in.primitives, in.K);
 }
 
 void RecognitionHandler::serveImage(const dds::RecognitionRequestMsg& req, Clock::time_point received) {
@@ -188,12 +169,7 @@ void RecognitionHandler::serveImage(const dds::RecognitionRequestMsg& req, Clock
   try {
     const RequestOptions options = dds::fromWire(req.options, received);
     admit(req, options, started_at, queue_ms, &kind_ms);
-    if (req.images._length != 1)
-      throw Error(ErrorCode::InvalidInput, "an IMAGE request needs images = [colour image], got " +
-                                               std::to_string(req.images._length) + " images");
-    if (req.camera_infos._length > 1)
-      throw Error(ErrorCode::InvalidInput, "an IMAGE request takes camera_infos = [] or [its camera], got " +
-                                               std::to_string(req.camera_infos._length));
+    checkImageRequest(req);
     output = recognizeImage(req.images._buffer[0], req.camera_infos._length ? &req.camera_infos._buffer[0] : nullptr,
                             options.candidate_objects, poses_note);
     if (options.deadline && Clock::now() > *options.deadline)
