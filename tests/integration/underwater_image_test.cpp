@@ -6,9 +6,10 @@
 //  - an empty, truncated or depth-encoded image, or a camera_info of another size, is INVALID_INPUT naming the
 //    problem, and the next good request is answered;
 //  - a ROS 2 node publishing sensor_msgs Image + CameraInfo on /objrec/image, /objrec/camera_info gets a
-//    vision_msgs Detection2DArray on /objrec/detections_2d with its header, class_id, score and boxes;
-//  - with underwater.stereo_left_detections, a STEREO request gets its left image's 2-D detections with its result
-//    (and none without).
+//    vision_msgs Detection2DArray on /objrec/detections_2d with its header, class_id, score and boxes, and the
+//    mono poses of the pipe as a Detection3DArray on /objrec/detections (empty when the camera_info is unusable);
+//  - with underwater.stereo_left_detections, a STEREO request gets its left image's 2-D detections with its result,
+//    and a pair on the ROS 2 stereo topics its left image's Detection2DArray (none without the switch).
 #include "support/ros2_detections.hpp"
 #include "support/service_fixture.hpp"
 
@@ -37,7 +38,7 @@
 namespace objrec::itest {
 namespace {
 
-constexpr int kDomainBase = 228;  // 228..232: after every other executable's base
+constexpr int kDomainBase = 216;  // 216..227: after RecordReplay (212..214); 228..232 are the Shards tests
 const std::string kPipeFrame =
     std::string(OBJREC_SHARED_DATA) + "/underwater/trashcan/vid_000210/vid_000210_frame0000058.jpg";
 constexpr double kPipeRadius = 0.05;
@@ -299,12 +300,17 @@ TEST_F(UnderwaterImages, StereoRequestsGetTheLeftImagesDetectionsWhenConfigured)
   EXPECT_EQ(on.output.clusters.size(), off.output.clusters.size());
 }
 
-/// A ROS 2 camera node: /objrec/image and /objrec/camera_info writers, a /objrec/detections_2d reader.
+/// A ROS 2 camera node: /objrec/image and /objrec/camera_info writers (or, `stereo`, the left and right
+/// image_raw and camera_info writers), a /objrec/detections_2d reader and (Ros2Participant) a /objrec/detections one.
 class RosImageNode : public Ros2Participant {
  public:
-  explicit RosImageNode(int domain) : Ros2Participant(domain) {
-    image_ = writer(sensor_msgs_msg_dds__Image__desc, "rt/objrec/image");
-    info_ = writer(sensor_msgs_msg_dds__CameraInfo__desc, "rt/objrec/camera_info");
+  explicit RosImageNode(int domain, bool stereo = false) : Ros2Participant(domain) {
+    image_ = writer(sensor_msgs_msg_dds__Image__desc, stereo ? "rt/objrec/left/image_raw" : "rt/objrec/image");
+    info_ = writer(sensor_msgs_msg_dds__CameraInfo__desc, stereo ? "rt/objrec/left/camera_info" : "rt/objrec/camera_info");
+    if (stereo) {
+      right_image_ = writer(sensor_msgs_msg_dds__Image__desc, "rt/objrec/right/image_raw");
+      right_info_ = writer(sensor_msgs_msg_dds__CameraInfo__desc, "rt/objrec/right/camera_info");
+    }
     dds_qos_t* qos = dds_create_qos();
     dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
     dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
@@ -322,13 +328,21 @@ class RosImageNode : public Ros2Participant {
       CHECK_DDS(dds_get_publication_matched_status(image_, &a));
       CHECK_DDS(dds_get_publication_matched_status(info_, &b));
       CHECK_DDS(dds_get_subscription_matched_status(reader2d_, &c));
-      if (a.current_count > 0 && b.current_count > 0 && c.current_count > 0) return true;
+      bool right = true;
+      for (dds_entity_t w : {right_image_, right_info_}) {
+        dds_publication_matched_status_t r{};
+        if (w) CHECK_DDS(dds_get_publication_matched_status(w, &r));
+        right = right && (!w || r.current_count > 0);
+      }
+      if (a.current_count > 0 && b.current_count > 0 && c.current_count > 0 && right && readerMatched()) return true;
       std::this_thread::sleep_for(20ms);
     }
     return false;
   }
   dds_entity_t image() const { return image_; }
   dds_entity_t info() const { return info_; }
+  dds_entity_t rightImage() const { return right_image_; }
+  dds_entity_t rightInfo() const { return right_info_; }
 
   struct Box {
     std::string class_id, id, frame_id;
@@ -383,7 +397,39 @@ class RosImageNode : public Ros2Participant {
   }
 
  private:
-  dds_entity_t image_ = 0, info_ = 0, reader2d_ = 0;
+  dds_entity_t image_ = 0, info_ = 0, right_image_ = 0, right_info_ = 0, reader2d_ = 0;
+};
+
+/// A sensor_msgs Image and CameraInfo of `m` and `c` with one header, as a camera driver publishes them (the
+/// messages borrow `m`'s pixels and this object's strings).
+struct RosFrame {
+  RosFrame(const cv::Mat& m, const stereo::CameraInfo& c, std::int32_t sec, std::uint32_t nanosec, std::string frame_id)
+      : frame(std::move(frame_id)) {
+    im.header.stamp.sec = sec;
+    im.header.stamp.nanosec = nanosec;
+    im.header.frame_id = frame.data();
+    im.height = std::uint32_t(m.rows);
+    im.width = std::uint32_t(m.cols);
+    im.encoding = enc.data();
+    im.step = std::uint32_t(m.step[0]);
+    im.data._buffer = m.data;
+    im.data._length = im.data._maximum = std::uint32_t(m.step[0] * m.rows);
+    ci.header = im.header;
+    ci.height = c.height;
+    ci.width = c.width;
+    ci.distortion_model = model.data();
+    ci.d._buffer = dist.data();
+    ci.d._length = ci.d._maximum = 5;
+    std::copy(c.K.begin(), c.K.end(), ci.k);
+    std::copy(c.R.begin(), c.R.end(), ci.r);
+    std::copy(c.P.begin(), c.P.end(), ci.p);
+  }
+  RosFrame(const RosFrame&) = delete;
+  RosFrame& operator=(const RosFrame&) = delete;
+  std::string frame, enc = "bgr8", model = "plumb_bob";
+  std::vector<double> dist = std::vector<double>(5, 0.0);
+  sensor_msgs_msg_dds__Image_ im{};
+  sensor_msgs_msg_dds__CameraInfo_ ci{};
 };
 
 TEST_F(UnderwaterImages, Ros2ImageTopicGivesADetection2DArrayWithTheHeader) {
@@ -453,6 +499,120 @@ TEST_F(UnderwaterImages, Ros2ImageTopicGivesADetection2DArrayWithTheHeader) {
   EXPECT_EQ(out.nanosec, 78u);
   EXPECT_TRUE(out.boxes.empty());
   EXPECT_NE(service->log().find("is for 640x480 images"), std::string::npos);
+}
+
+TEST_F(UnderwaterImages, Ros2ImageTopicGivesThePipesMonoPoseAsADetection3DArray) {
+  const underwater::ImageRecognition expected = offline();
+  // The frame's pipe is posed (eq. 4-5 with the enrolled radius): the 3-D answer has something to carry.
+  std::vector<std::size_t> posed;
+  for (std::size_t i = 0; i < expected.detections.size(); ++i)
+    if (!expected.detections[i].poses.empty() && expected.detections[i].poses[0].valid) posed.push_back(i);
+  ASSERT_GE(posed.size(), 1u);
+  client.reset();
+  RosImageNode node(domain);
+  ASSERT_TRUE(node.waitForService(20s)) << service->log();
+  RosFrame f(image, camera, 1700000400, 5u, "rov_camera");
+  CHECK_DDS(dds_write(node.info(), &f.ci));
+  CHECK_DDS(dds_write(node.image(), &f.im));
+  RosImageNode::Array2d boxes;
+  ASSERT_TRUE(node.take2d(boxes, 30s)) << service->log();
+  EXPECT_EQ(boxes.boxes.size(), expected.detections.size());
+  // On /objrec/detections: the header copied, one detection per posed one, the pose offline's T_camera_object.
+  Ros2Participant::Array out;
+  ASSERT_TRUE(node.take(out, 30s)) << service->log();
+  EXPECT_EQ(out.sec, 1700000400);
+  EXPECT_EQ(out.nanosec, 5u);
+  EXPECT_EQ(out.frame_id, "rov_camera");
+  ASSERT_EQ(out.detections.size(), posed.size());
+  for (std::size_t k = 0; k < posed.size(); ++k) {
+    const auto& d = out.detections[k];
+    const auto& e = expected.detections[posed[k]];
+    const Eigen::Isometry3d& T = e.poses[0].T_camera_object;
+    EXPECT_EQ(d.class_id, "pipe");
+    EXPECT_EQ(d.score, e.score);
+    EXPECT_EQ(d.sec, out.sec);
+    EXPECT_EQ(d.frame_id, "rov_camera");
+    EXPECT_LT((d.position - T.translation()).norm(), 1e-9) << d.position.transpose() << " vs " << T.translation().transpose();
+    EXPECT_NEAR(d.position.norm(), (T.translation()).norm(), 1e-9);
+    // The orientation: object z along the pipe's axis, as the mono pose says (a quaternion's sign is free).
+    const Eigen::Quaterniond q = d.orientation.normalized();
+    EXPECT_NEAR(std::abs(q.dot(Eigen::Quaterniond(T.rotation()))), 1.0, 1e-9);
+    EXPECT_LT(((q * Eigen::Vector3d::UnitZ()).cross(e.poses[0].axis_direction)).norm(), 1e-6);
+    // The box: the pipe's diameter across, no extent along the axis (one image does not show its ends).
+    EXPECT_NEAR(d.box_size.x(), 2 * kPipeRadius, 1e-12);
+    EXPECT_NEAR(d.box_size.y(), 2 * kPipeRadius, 1e-12);
+    EXPECT_EQ(d.box_size.z(), 0.0);
+  }
+  // A camera_info of another size: an empty Detection3DArray with the image's header; the service goes on.
+  f.ci.width = 640;
+  f.ci.height = 480;
+  f.ci.header.stamp.nanosec = f.im.header.stamp.nanosec = 6u;
+  CHECK_DDS(dds_write(node.info(), &f.ci));
+  CHECK_DDS(dds_write(node.image(), &f.im));
+  ASSERT_TRUE(node.take(out, 30s)) << service->log();
+  EXPECT_EQ(out.nanosec, 6u);
+  EXPECT_EQ(out.frame_id, "rov_camera");
+  EXPECT_TRUE(out.detections.empty());
+  EXPECT_TRUE(service->running());
+}
+
+TEST_F(UnderwaterImages, Ros2StereoTopicsGiveTheLeftDetections2dOnlyWhenConfigured) {
+  // The rectified pair of StereoRequestsGetTheLeftImagesDetectionsWhenConfigured, on the ROS 2 stereo topics.
+  cv::Mat right(image.size(), image.type(), cv::Scalar::all(0));
+  image(cv::Rect(16, 0, image.cols - 16, image.rows)).copyTo(right(cv::Rect(0, 0, image.cols - 16, image.rows)));
+  stereo::CameraInfo right_info = camera;
+  right_info.P[3] = -400.0 * 0.1;
+  auto sendPair = [&](RosImageNode& node, std::uint32_t nanosec) {
+    RosFrame l(image, camera, 1700000500, nanosec, "left"), r(right, right_info, 1700000500, nanosec, "right");
+    CHECK_DDS(dds_write(node.info(), &l.ci));
+    CHECK_DDS(dds_write(node.rightInfo(), &r.ci));
+    CHECK_DDS(dds_write(node.rightImage(), &r.im));
+    CHECK_DDS(dds_write(node.image(), &l.im));
+  };
+  {
+    // Off (the default): the pair's Detection3DArray, and nothing on /objrec/detections_2d.
+    client.reset();
+    RosImageNode node(domain, true);
+    ASSERT_TRUE(node.waitForService(20s)) << service->log();
+    sendPair(node, 1u);
+    Ros2Participant::Array out;
+    ASSERT_TRUE(node.take(out, 60s)) << service->log();
+    EXPECT_EQ(out.nanosec, 1u);
+    EXPECT_EQ(out.frame_id, "left");
+    RosImageNode::Array2d none;
+    EXPECT_FALSE(node.take2d(none, 2s)) << "a Detection2DArray without underwater.stereo_left_detections";
+  }
+  // On: the raw left image's detections, as offline, with the left image's header, then the Detection3DArray.
+  const std::string cfg = dir / "stereo_left.yaml";
+  std::ofstream(cfg) << "underwater:\n  stereo_left_detections: true\n";
+  startService({"--config", cfg});
+  client.reset();
+  RosImageNode node(domain, true);
+  ASSERT_TRUE(node.waitForService(20s)) << service->log();
+  sendPair(node, 2u);
+  RosImageNode::Array2d boxes;
+  ASSERT_TRUE(node.take2d(boxes, 60s)) << service->log();
+  EXPECT_EQ(boxes.sec, 1700000500);
+  EXPECT_EQ(boxes.nanosec, 2u);
+  EXPECT_EQ(boxes.frame_id, "left");
+  const underwater::ImageRecognition expected = offline();
+  ASSERT_GE(expected.detections.size(), 1u);
+  ASSERT_EQ(boxes.boxes.size(), expected.detections.size());
+  for (std::size_t i = 0; i < boxes.boxes.size(); ++i) {
+    const auto& b = boxes.boxes[i];
+    const auto& e = expected.detections[i];
+    EXPECT_EQ(b.frame_id, "left");
+    EXPECT_EQ(b.score, e.score);
+    EXPECT_EQ(b.class_id, !e.poses.empty() && e.poses[0].valid ? "pipe" : "unknown");
+    EXPECT_DOUBLE_EQ(b.cx, e.box.x + 0.5 * (e.box.width - 1));
+    EXPECT_DOUBLE_EQ(b.cy, e.box.y + 0.5 * (e.box.height - 1));
+    EXPECT_EQ(b.w, e.box.width);
+    EXPECT_EQ(b.h, e.box.height);
+  }
+  Ros2Participant::Array out;
+  ASSERT_TRUE(node.take(out, 60s)) << service->log();
+  EXPECT_EQ(out.nanosec, 2u);
+  EXPECT_EQ(out.frame_id, "left");
 }
 
 }  // namespace

@@ -56,6 +56,9 @@ class RecognitionHandler {
   /// view-based.
   underwater::ImageRecognition recognizeImage(const dds::ImageMsg& image, const dds::CameraInfoMsg* info,
                                               const std::vector<std::string>& candidates, std::string& poses_note) const;
+  /// underwater.stereo_left_detections: stereo pairs (STEREO requests, the ROS 2 stereo topics) also give the left
+  /// image's 2-D detections.
+  bool stereoLeftDetections() const { return options_.underwater.stereo_left_detections; }
 
  private:
   void serveImage(const dds::RecognitionRequestMsg& req, Clock::time_point received);

@@ -198,8 +198,11 @@ void RosBridge::process(const RecognitionJob& job) {
 
 void RosBridge::answerEmpty(const RecognitionJob& job) {
   if (job.ros_cloud) publishDetections((*job.ros_cloud)->header, nullptr);
-  else if (job.ros_images && job.ros_images->mono) publishDetections2d(job.ros_images->header(), nullptr);
-  else if (job.ros_images) publishDetections(job.ros_images->header(), nullptr);
+  else if (job.ros_images && job.ros_images->mono) publishMono(job.ros_images->header(), nullptr);
+  else if (job.ros_images) {
+    if (job.ros_images->stereo && images_.stereoLeftDetections()) publishDetections2d(job.ros_images->header(), nullptr);
+    publishDetections(job.ros_images->header(), nullptr);
+  }
 }
 
 void RosBridge::processCloud(const dds::PointCloud2Msg& msg) {
@@ -257,7 +260,30 @@ void RosBridge::processImages(const RosImageSet& set) {
                  dds::str(header.frame_id), header.stamp.sec, header.stamp.nanosec, e.what());
     output.reset();
   }
+  // With underwater.stereo_left_detections, a recognised pair's raw left image gives its 2-D detections too, on
+  // /objrec/detections_2d before the pair's Detection3DArray (as STEREO requests get theirs before their result).
+  if (set.stereo && images_.stereoLeftDetections())
+    stereoDetections2d(set, output.has_value());
   publishDetections(header, output ? &*output : nullptr);
+}
+
+void RosBridge::stereoDetections2d(const RosImageSet& set, bool recognised) {
+  const dds::HeaderMsg& header = set.header();
+  std::optional<underwater::ImageRecognition> output;
+  if (recognised) {
+    try {
+      std::string note;
+      output = images_.recognizeImage(**set.images[kLeftImage], &**set.infos[kLeftInfo], {}, note);
+      spdlog::info("event=ros_detections_2d kind=stereo_left frame_id={} stamp={}.{:09d} detections={} ms={:.1f}",
+                   dds::str(header.frame_id), header.stamp.sec, header.stamp.nanosec, output->detections.size(),
+                   output->ms_enhance + output->ms_detect + output->ms_poses);
+    } catch (const std::exception& e) {
+      spdlog::warn("event=ros_bad_image kind=stereo_left frame_id={} stamp={}.{:09d} message=\"{}\"",
+                   dds::str(header.frame_id), header.stamp.sec, header.stamp.nanosec, e.what());
+      output.reset();
+    }
+  }
+  publishDetections2d(header, output ? &*output : nullptr);
 }
 
 void RosBridge::processMono(const RosImageSet& set) {
@@ -272,12 +298,21 @@ void RosBridge::processMono(const RosImageSet& set) {
                  header.stamp.sec, header.stamp.nanosec, output->detections.size(),
                  output->ms_enhance + output->ms_detect + output->ms_poses);
   } catch (const std::exception& e) {
-    // An unusable image or camera_info gets an empty Detection2DArray; the service goes on.
+    // An unusable image or camera_info gets empty arrays; the service goes on.
     spdlog::warn("event=ros_bad_image frame_id={} stamp={}.{:09d} message=\"{}\"", dds::str(header.frame_id),
                  header.stamp.sec, header.stamp.nanosec, e.what());
     output.reset();
   }
-  publishDetections2d(header, output ? &*output : nullptr);
+  publishMono(header, output ? &*output : nullptr);
+}
+
+void RosBridge::publishMono(const dds::HeaderMsg& header, const underwater::ImageRecognition* output) {
+  // The boxes, then the mono poses of the posed ones (an empty array when none), like a cloud's detections.
+  publishDetections2d(header, output);
+  dds::Arena arena;
+  dds::Detection3DArrayMsg d{};
+  dds::fillDetections3D(d, header, output, arena);
+  detections_writer_.write(d);
 }
 
 void RosBridge::publishDetections(const dds::HeaderMsg& header, const RecognitionOutput* output) {

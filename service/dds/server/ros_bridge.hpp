@@ -1,7 +1,8 @@
 // The ROS 2 side of the service (rmw_cyclonedds_cpp nodes, no bridge process): rt/objrec/points and the image
 // topics in -- the stereo, depth and mono image sets synchronised by stamp (exact_time_sync.hpp) --, and
-// rt/objrec/detections (Detection3DArray, one per cloud or set) and rt/objrec/detections_2d (Detection2DArray, one
-// per mono image) out. ROS 2 QoS defaults; the readers take XCDR1 only, as rmw_cyclonedds writes.
+// rt/objrec/detections (Detection3DArray, one per cloud or set; a mono image's mono poses) and
+// rt/objrec/detections_2d (Detection2DArray, one per mono image, and per stereo pair with
+// underwater.stereo_left_detections) out. ROS 2 QoS defaults; the readers take XCDR1 only, as rmw_cyclonedds writes.
 //
 // The topics have no addressing: every instance reads them (so that a takeover needs no new match), and only the
 // one that serves the unaddressed path recognises what arrives (membership.hpp), so that each message is answered
@@ -79,6 +80,11 @@ class RosBridge {
   void processMono(const RosImageSet& set);
   void publishDetections(const dds::HeaderMsg& header, const RecognitionOutput* output);
   void publishDetections2d(const dds::HeaderMsg& header, const underwater::ImageRecognition* output);
+  /// A mono image's answer: its Detection2DArray and the Detection3DArray of its posed detections.
+  void publishMono(const dds::HeaderMsg& header, const underwater::ImageRecognition* output);
+  /// underwater.stereo_left_detections: the Detection2DArray of a stereo set's left image (empty when the pair
+  /// was not `recognised`).
+  void stereoDetections2d(const RosImageSet& set, bool recognised);
 
   const RecognitionParams& params_;
   const Recognizer& recognizer_;

@@ -219,4 +219,37 @@ void fillDetections2D(Detection2DArrayMsg& out, const HeaderMsg& header, const u
   setSequence(out.detections, dets, r->detections.size());
 }
 
+void fillDetections3D(Detection3DArrayMsg& out, const HeaderMsg& header, const underwater::ImageRecognition* r, Arena& arena) {
+  out = Detection3DArrayMsg{};
+  out.header = copyHeader(header, arena);
+  if (!r) return;
+  auto firstValid = [](const underwater::ImageDetection& d) -> const underwater::MonoPose* {
+    for (const auto& p : d.poses)
+      if (p.valid) return &p;
+    return nullptr;
+  };
+  std::size_t n = 0;
+  for (const auto& d : r->detections) n += firstValid(d) ? 1 : 0;
+  auto* dets = arena.array<Detection3DMsg>(n);
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < r->detections.size(); ++i) {
+    const underwater::MonoPose* posed = firstValid(r->detections[i]);
+    if (!posed) continue;
+    Detection3DMsg& m = dets[k++];
+    m.header = out.header;  // the same strings, in the same arena
+    auto* hyp = arena.array<HypothesisWithPoseMsg>(1);
+    hyp->hypothesis.class_id = arena.str(posed->object);
+    hyp->hypothesis.score = r->detections[i].score;
+    hyp->pose.pose = toPose(posed->T_camera_object);  // covariance stays 0, as on the cloud path
+    setSequence(m.results, hyp, 1);
+    m.bbox.center = toPose(posed->T_camera_object);
+    if (posed->shape == PrimitiveShape::Box)
+      m.bbox.size = {posed->sides_m.x(), posed->sides_m.y(), posed->sides_m.z()};
+    else
+      m.bbox.size = {2 * posed->radius_m, 2 * posed->radius_m, 0.0};  // the axis point is the nearest, not the middle
+    m.id = arena.str(std::to_string(i));
+  }
+  setSequence(out.detections, dets, n);
+}
+
 }  // namespace objrec::dds

@@ -50,5 +50,12 @@ underwater::ImageRecognition fromWire(const ImageResultMsg& msg);
 /// ((x0 + x1) / 2, (y0 + y1) / 2), size = x1 - x0 + 1 by y1 - y0 + 1 [px], theta 0; id = the detection's index.
 /// An empty array when `r` is null (an image the service could not use).
 void fillDetections2D(Detection2DArrayMsg& out, const HeaderMsg& header, const underwater::ImageRecognition* r, Arena& arena);
+/// vision_msgs/Detection3DArray for ROS 2 (/objrec/detections, the cloud path's layout): `header` copied into the
+/// array and every detection; only the detections with a valid mono pose, each with one hypothesis: class_id and
+/// pose of the first primitive whose mono pose is valid (the one fillDetections2D names), score = the detection's;
+/// bbox centre = T_camera_object, size = the primitive's [m] (a cylinder 2r x 2r x 0: one image does not say
+/// where along its axis it ends, T_camera_object's origin is the axis point nearest the camera; a box its sides); id = the detection's index (as in the Detection2DArray of the same image). An empty array
+/// when `r` is null or nothing is posed (no camera_info, no primitive, no valid pose).
+void fillDetections3D(Detection3DArrayMsg& out, const HeaderMsg& header, const underwater::ImageRecognition* r, Arena& arena);
 
 }  // namespace objrec::dds
