@@ -618,7 +618,7 @@ underwater:
       crossover: 0.9
   # optional mask image (255 = the vehicle's own arm) ROI_shape ignores; empty = none
   exclusion_mask: ""
-  # objrec-service: STEREO requests also get their left image's 2-D detections (objrec/image_result/<client>); costs enhancement + ROI_shape per request
+  # objrec-service: stereo pairs (STEREO requests, the ROS 2 stereo topics) also get their left image's 2-D detections (objrec/image_result/<client>, /objrec/detections_2d); costs enhancement + ROI_shape per pair
   stereo_left_detections: false
 # DDS settings of every objrec program (objrec_dds).
 dds:

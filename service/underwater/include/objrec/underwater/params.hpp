@@ -119,8 +119,9 @@ struct UnderwaterParams {
   CylinderFitConfig cylinder_fit;
   std::string exclusion_mask;  ///< optional mask image (255 = the vehicle's own arm) excluded from ROI_shape
   /// objrec-service: STEREO requests also get the 2-D detections of their raw left image (on the client's
-  /// objrec/image_result/<client_id>, for clients that read it). Off by default: it adds enhancement + ROI_shape
-  /// to every stereo request (README "Underwater images", the figures).
+  /// objrec/image_result/<client_id>, for clients that read it), and so do pairs on the ROS 2 stereo topics (on
+  /// /objrec/detections_2d). Off by default: it adds enhancement + ROI_shape to every stereo pair (README
+  /// "Underwater images", the figures).
   bool stereo_left_detections = false;
 };
 

@@ -124,7 +124,7 @@ void visitUnderwaterParams(UnderwaterParams& p, V& v) {
   v.end();
   v.text("exclusion_mask", p.exclusion_mask, "optional mask image (255 = the vehicle's own arm) ROI_shape ignores; empty = none");
   v.field("stereo_left_detections", p.stereo_left_detections, "", Range{0, 1},
-          "objrec-service: STEREO requests also get their left image's 2-D detections (objrec/image_result/<client>); costs enhancement + ROI_shape per request");
+          "objrec-service: stereo pairs (STEREO requests, the ROS 2 stereo topics) also get their left image's 2-D detections (objrec/image_result/<client>, /objrec/detections_2d); costs enhancement + ROI_shape per pair");
 }
 
 /// Parses a YAML text holding the section's keys under a top-level `underwater:` key (a whole objrec config
