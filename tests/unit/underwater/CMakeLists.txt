@@ -19,6 +19,10 @@ underwater_add_test(underwater_cli_test SOURCES test_cli.cpp LIBS objrec_model_d
 add_dependencies(underwater_cli_test objrec-underwater)
 underwater_add_test(underwater_box_pose_test SOURCES test_box_pose.cpp)
 underwater_add_test(underwater_cylinder_fit_test SOURCES test_cylinder_fit.cpp LIBS objrec_underwater_pcl)
+# The ROS 2 messages of an image's answer (/objrec/detections_2d, /objrec/detections), without DDS traffic.
+if(TARGET objrec_dds_images)
+  underwater_add_test(underwater_ros_messages_test SOURCES test_ros_messages.cpp LIBS objrec_dds_images)
+endif()
 # objrec-recognize --image and objrec-eval --images as processes (ctest -R 'ImageCli|ImageEval').
 underwater_add_test(underwater_image_cli_test SOURCES test_image_cli.cpp LIBS objrec_model_db nlohmann_json::nlohmann_json)
 add_dependencies(underwater_image_cli_test objrec-underwater objrec-recognize objrec-eval)
