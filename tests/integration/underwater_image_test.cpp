@@ -114,7 +114,9 @@ class UnderwaterImages : public ::testing::Test {
   }
   void startService(std::vector<std::string> extra) {
     client.reset();
-    if (service) EXPECT_EQ(service->stop(), 0) << service->log();
+    if (service) {
+      EXPECT_EQ(service->stop(), 0) << service->log();
+    }
     ServiceOptions o;
     o.db = dir / "models.db";
     o.domain = domain;
