@@ -209,6 +209,17 @@ cv::Matx33d CameraInfo::rectifiedK() const {
 
 void validateCameraInfo(const CameraInfo& info, const std::string& what) {
   if (info.width == 0 || info.height == 0) configError(what + ": image size is 0");
+  // NaN passes no comparison and infinity passes "> 0": each number is checked first, so that no pose, map or
+  // cloud is computed from a camera that is not one.
+  auto finite = [&](const char* field, const auto& values) {
+    for (std::size_t i = 0; i < values.size(); ++i)
+      if (!std::isfinite(values[i]))
+        configError(what + ": " + field + " entry " + std::to_string(i) + " is " + number(values[i]) + ", not a finite number");
+  };
+  finite("camera_matrix", info.K);
+  finite("distortion_coefficients", info.D);
+  finite("rectification_matrix", info.R);
+  finite("projection_matrix", info.P);
   if (!(info.K[0] > 0) || !(info.K[4] > 0)) configError(what + ": camera_matrix fx and fy must be positive");
   if (info.K[8] != 1.0) configError(what + ": camera_matrix must end in 1 (K[2][2] = " + number(info.K[8]) + ")");
   const auto& m = info.distortion_model;

@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 namespace objrec::stereo {
 namespace {
@@ -152,6 +153,24 @@ TEST(CameraInfoYaml, BadFilesNameTheKey) {
                                        "distortion_model: equidistant\ndistortion_coefficients: {rows: 1, cols: 4, data: [0,0,0,0]}\n"); },
               ErrorCode::Config, "fisheye");
   expectError([] { parseCameraInfoYaml("a: [unclosed\n"); }, ErrorCode::Config, "not valid YAML");
+}
+
+TEST(CameraInfoYaml, NumbersThatAreNotFiniteAreRefusedByField) {
+  // fx = inf passed "fx > 0", and a NaN cx or P entry passed every test (found by fuzzing IMAGE requests).
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  CameraInfo c = sampleCamera();
+  c.K[0] = inf;
+  expectError([&] { validateCameraInfo(c, "left"); }, ErrorCode::Config, "left: camera_matrix entry 0 is inf");
+  c = sampleCamera();
+  c.K[2] = nan;
+  expectError([&] { validateCameraInfo(c, "left"); }, ErrorCode::Config, "camera_matrix entry 2");
+  c = sampleCamera();
+  c.D[1] = nan;
+  expectError([&] { validateCameraInfo(c, "left"); }, ErrorCode::Config, "distortion_coefficients entry 1");
+  c = sampleCamera();
+  c.P[3] = -inf;
+  expectError([&] { validateCameraInfo(c, "left"); }, ErrorCode::Config, "projection_matrix entry 3");
+  EXPECT_NO_THROW(validateCameraInfo(sampleCamera(), "left"));
 }
 
 TEST(StereoCalibrationFiles, OneFileOrTwo) {
