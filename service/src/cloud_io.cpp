@@ -266,6 +266,14 @@ void checkPlyHeader(const std::string& path, const InputLimits& limits) {
   bool in_vertex = false, in_element = false, ended = false;
   std::size_t vertex_bytes = 0, vertex_props = 0, header_bytes = line.size() + 1;
   std::vector<std::pair<std::string, std::string>> vertex_properties;  // (type, name), in order
+  // Every element's count and the fewest bytes (binary) or values (ascii) one of its items can take: PCL's reader
+  // loops over every declared item, so a face element of 5e10 items without data kept it busy for minutes.
+  struct Element {
+    std::string name;
+    long long count = 0;
+    std::size_t min_bytes = 0, values = 0;
+  };
+  std::vector<Element> elements;
   const auto scalar = [](const std::string& t) -> std::size_t {
     if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
     if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
@@ -302,6 +310,7 @@ void checkPlyHeader(const std::string& path, const InputLimits& limits) {
         n = -1;
       }
       if (words.size() != 2 || n < 0) bad("expected 'element <name> <count>'");
+      elements.push_back({words[0].substr(0, 30), n, 0, 0});
       in_element = true;
       in_vertex = words[0] == "vertex";
       if (in_vertex) {
@@ -314,9 +323,13 @@ void checkPlyHeader(const std::string& path, const InputLimits& limits) {
         if (words.size() != 4 || !scalar(words[1]) || !scalar(words[2])) bad("expected 'property list <count type> <item type> <name>'");
         if (words[1] == "float" || words[1] == "float32" || words[1] == "double" || words[1] == "float64") bad("a list count must be an integer type");
         if (in_vertex) bad("a list property in the vertex element (objrec reads scalar vertex properties only)");
+        elements.back().min_bytes += scalar(words[1]);  // an empty list holds its count only
+        ++elements.back().values;
       } else {
         if (words.size() != 2) bad("expected 'property <type> <name>'");
         if (!scalar(words[0])) bad("unknown property type '" + words[0] + "'");
+        elements.back().min_bytes += scalar(words[0]);
+        ++elements.back().values;
         if (in_vertex) {
           vertex_bytes += scalar(words[0]);
           ++vertex_props;
@@ -366,6 +379,18 @@ void checkPlyHeader(const std::string& path, const InputLimits& limits) {
     throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' is truncated: " + std::to_string(payload) +
                                              " bytes of ascii data cannot hold " + std::to_string(vertices) + " vertices of " +
                                              std::to_string(vertex_props) + " values");
+  // The other elements must fit too, and one without properties may not declare more items than a cloud's limit.
+  long double needed = 0;
+  for (const Element& e : elements) {
+    if (e.values == 0 && std::uint64_t(e.count) > limits.max_points)
+      throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "': element " + e.name + " declares " + std::to_string(e.count) +
+                                               " items without properties, more than the limit of " +
+                                               std::to_string(limits.max_points));
+    needed += (long double)(e.count) * (long double)(format == "ascii" ? e.values : e.min_bytes);
+  }
+  if (needed > (long double)(payload))
+    throw Error(ErrorCode::InvalidInput, "PLY file '" + path + "' is truncated: " + std::to_string(payload) +
+                                             " bytes of data cannot hold the elements its header declares");
 }
 
 }  // namespace

@@ -208,6 +208,20 @@ TEST(CloudIo, HeadersThatPromiseTooMuchAreRefusedBeforePclReads) {
   std::ofstream(list_ply, std::ios::binary) << "ply\nformat ascii 1.0\nelement vertex 2\ntroperty fent face 1\n"
                                                "property list uchar int vertex_indices\nend_header\n1 2 3\n4 5 6\n";
   EXPECT_NE(invalidInputMessage([&] { loadCloud(list_ply); }).find("unknown keyword 'troperty'"), std::string::npos);
+  // Found by fuzzing: PCL's reader loops over every declared item, so an element of 5e10 items without properties
+  // (or whose items the data cannot hold) kept it busy for minutes.
+  const std::string empty_items = tempPath("empty-items.ply");
+  std::ofstream(empty_items, std::ios::binary) << "ply\nformat binary_little_endian 1.0\nelement vertex 1\n"
+                                                  "property float x\nproperty float y\nproperty float z\n"
+                                                  "element face 55555555550\nend_header\n" << std::string(12, '\0');
+  EXPECT_NE(invalidInputMessage([&] { loadCloud(empty_items); }).find("element face declares 55555555550 items without properties"),
+            std::string::npos);
+  const std::string faces = tempPath("faces.ply");
+  std::ofstream(faces, std::ios::binary) << "ply\nformat binary_little_endian 1.0\nelement vertex 1\n"
+                                            "property float x\nproperty float y\nproperty float z\n"
+                                            "element face 1000000\nproperty list uchar int vertex_indices\nend_header\n"
+                                         << std::string(12 + 100, '\0');
+  EXPECT_NE(invalidInputMessage([&] { loadCloud(faces); }).find("cannot hold the elements"), std::string::npos);
   // A well-formed ascii file still loads.
   const std::string ok = tempPath("ok.pcd");
   std::ofstream(ok, std::ios::binary) << fields << "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n";
